@@ -1,0 +1,189 @@
+//! Forward kinematics with moving carriages (thesis 3.2.4, Algorithm 1).
+//!
+//! Given cable lengths and carriage heights, find the pose that minimises
+//! `½ Σ (ρ_i(pose) − L_i)²` by Levenberg–Marquardt. With 8 cables on 6 DOF the system is
+//! overdetermined; inconsistent lengths (the thesis' Table 3 run) give the least-squares pose and
+//! its residual. The Jacobian is analytic: for a small translation `δp` and a small rotation
+//! `δθ` applied on the left (`R ← exp(δθ)·R`), `δρ_i = −u_iᵀ·δp − ((R·b_i) × u_i)ᵀ·δθ`, i.e.
+//! `J = −Wᵀ` with W the structure matrix. Positions are kept inside box bounds by projection.
+
+use nalgebra::{Matrix6, UnitQuaternion, Vector3, Vector6};
+
+use crate::{Aabb, CableGeometry, Pose, Robot};
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FkOptions {
+    /// Largest number of accepted Levenberg–Marquardt steps.
+    pub max_iterations: usize,
+    /// Stop when a step moves the pose by less than this (m, and rad).
+    pub step_tolerance: f64,
+    /// Stop when the largest gradient component of the cost is below this (m², per m or rad).
+    pub gradient_tolerance: f64,
+    /// Bounds on the platform position (world frame, m).
+    pub position_bounds: Aabb,
+}
+
+impl FkOptions {
+    /// Defaults for `robot`: 100 iterations, tolerances near machine precision, position kept
+    /// inside the robot's workspace box.
+    pub fn new(robot: &Robot) -> Self {
+        Self {
+            max_iterations: 100,
+            step_tolerance: 1e-14,
+            gradient_tolerance: 1e-15,
+            position_bounds: robot.workspace_box,
+        }
+    }
+}
+
+/// Outcome of one forward-kinematics solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FkSolution {
+    /// Best pose found.
+    pub pose: Pose,
+    /// Accepted steps taken.
+    pub iterations: usize,
+    /// `‖ρ(pose) − L‖` (m); near zero when the lengths are consistent.
+    pub residual_norm: f64,
+    /// True when a stationary point was reached (step or gradient below tolerance) within the
+    /// iteration budget. A converged solve can still have a large residual when the lengths are
+    /// inconsistent: check `residual_norm`.
+    pub converged: bool,
+}
+
+/// Forward-kinematics solver with its buffers, built once per robot. Solving allocates nothing.
+#[derive(Debug, Clone)]
+pub struct ForwardKinematics {
+    current: CableGeometry,
+    candidate: CableGeometry,
+}
+
+fn sum_squared_residual(geometry: &CableGeometry, lengths: &[f64]) -> f64 {
+    geometry
+        .lengths
+        .iter()
+        .zip(lengths)
+        .map(|(rho, l)| (rho - l).powi(2))
+        .sum()
+}
+
+/// `Jᵀ·r = −W·r`: gradient of half the summed squared residual.
+fn gradient(geometry: &CableGeometry, lengths: &[f64]) -> Vector6<f64> {
+    let mut g = Vector6::zeros();
+    for (i, (rho, l)) in geometry.lengths.iter().zip(lengths).enumerate() {
+        g -= geometry.structure.column(i) * (rho - l);
+    }
+    g
+}
+
+fn apply_step(pose: &Pose, step: &Vector6<f64>, bounds: &Aabb) -> Pose {
+    let translation: Vector3<f64> = step.fixed_rows::<3>(0).into_owned();
+    let rotation: Vector3<f64> = step.fixed_rows::<3>(3).into_owned();
+    let mut orientation = UnitQuaternion::from_scaled_axis(rotation) * pose.orientation;
+    orientation.renormalize_fast();
+    Pose {
+        position: bounds.clamp(&(pose.position + translation)),
+        orientation,
+    }
+}
+
+impl ForwardKinematics {
+    /// Buffers for `robot`.
+    pub fn new(robot: &Robot) -> Self {
+        Self {
+            current: CableGeometry::new(robot),
+            candidate: CableGeometry::new(robot),
+        }
+    }
+
+    /// Pose for cable `lengths` (m) with carriages at `heights` (m), starting from `initial`
+    /// (warm start: pass the last pose).
+    pub fn solve(
+        &mut self,
+        robot: &Robot,
+        lengths: &[f64],
+        heights: &[f64],
+        initial: &Pose,
+        options: &FkOptions,
+    ) -> FkSolution {
+        let mut pose = Pose {
+            position: options.position_bounds.clamp(&initial.position),
+            orientation: initial.orientation,
+        };
+        self.current.update(robot, &pose, heights);
+        let mut cost = sum_squared_residual(&self.current, lengths);
+        let mut damping: Option<f64> = None;
+        let mut iterations = 0;
+        let mut converged = false;
+
+        while iterations < options.max_iterations {
+            let g = gradient(&self.current, lengths);
+            if g.amax() <= options.gradient_tolerance || cost == 0.0 {
+                converged = true;
+                break;
+            }
+            // Gauss–Newton matrix JᵀJ = W·Wᵀ.
+            let w = &self.current.structure;
+            let normal: Matrix6<f64> = w * w.transpose();
+            let diagonal = normal.diagonal().map(|d| d.max(1e-12));
+            let mut lambda = *damping.get_or_insert(1e-3 * diagonal.max());
+            let accepted = loop {
+                let mut damped = normal;
+                for k in 0..6 {
+                    damped[(k, k)] += lambda * diagonal[k];
+                }
+                let step = match damped.cholesky() {
+                    Some(c) => c.solve(&(-g)),
+                    None => {
+                        lambda *= 10.0;
+                        continue;
+                    }
+                };
+                let next = apply_step(&pose, &step, &options.position_bounds);
+                self.candidate.update(robot, &next, heights);
+                let next_cost = sum_squared_residual(&self.candidate, lengths);
+                if next_cost < cost {
+                    break Some((next, next_cost, step));
+                }
+                lambda *= 4.0;
+                if lambda > 1e16 * diagonal.max() {
+                    break None;
+                }
+            };
+            let Some((next, next_cost, step)) = accepted else {
+                // No step lowers the cost: we are at a minimum to machine precision.
+                converged = true;
+                break;
+            };
+            let moved = (next.position - pose.position)
+                .norm()
+                .max(step.fixed_rows::<3>(3).norm());
+            pose = next;
+            cost = next_cost;
+            std::mem::swap(&mut self.current, &mut self.candidate);
+            damping = Some((lambda / 3.0).max(1e-15 * diagonal.max()));
+            iterations += 1;
+            if moved <= options.step_tolerance * (1.0 + pose.position.norm()) {
+                converged = true;
+                break;
+            }
+        }
+        FkSolution {
+            pose,
+            iterations,
+            residual_norm: cost.sqrt(),
+            converged,
+        }
+    }
+}
+
+/// One-off forward kinematics with fresh buffers and default options.
+pub fn forward_kinematics(
+    robot: &Robot,
+    lengths: &[f64],
+    heights: &[f64],
+    initial: &Pose,
+) -> FkSolution {
+    ForwardKinematics::new(robot).solve(robot, lengths, heights, initial, &FkOptions::new(robot))
+}

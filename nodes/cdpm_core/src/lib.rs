@@ -1,0 +1,22 @@
+//! Pure math of the reconfigurable cable-driven parallel mechanism (CDPM) of Youssef (UQAC 2020):
+//! robot model, inverse and forward kinematics, cable distances, wrench feasibility, the
+//! thesis' online reconfiguration rule and an offline simulation.
+//!
+//! No ROS, no async, no I/O beyond reading the files the caller names. Units are SI (m, rad, N,
+//! s); every world quantity is in the robot's fixed frame, Z up (REP-103). Cables are numbered
+//! from 0 here and from 1 in every user-facing output.
+
+pub mod distance;
+pub mod fk;
+pub mod kinematics;
+pub mod pose;
+pub mod reconfig;
+pub mod robot;
+pub mod simulate;
+pub mod tension;
+pub mod trajectory;
+
+pub use fk::{FkOptions, FkSolution, ForwardKinematics, forward_kinematics};
+pub use kinematics::CableGeometry;
+pub use pose::Pose;
+pub use robot::{Aabb, Actuators, Cable, Interval, Rail, Robot, RobotError};

@@ -1,0 +1,340 @@
+//! The thesis' online reconfiguration rule (Fig. 15, eq. 4-5 and 4-6).
+//!
+//! Every decision period, with the platform at the commanded pose and the carriages where they
+//! are, every cable pair is measured. For each pair `i < j` closer than the threshold the higher
+//! carriage (ties: `i`) is raised by `Δq`, at most once per cable per decision. Rails are ideal:
+//! a carriage is at its set-point at once. A carriage that cannot rise (mechanical limit, or
+//! the minimum gap below the next carriage on a shared rail) holds and is reported; with
+//! [`OnLimit::Repulsive`] the platform is also pushed away along the gradient of the pair's
+//! distance (Meziane et al., thesis ref. [47]) and so leaves the commanded trajectory.
+
+use nalgebra::Vector3;
+
+use crate::Robot;
+use crate::distance::PairDistance;
+
+/// Carriage set-points are kept on a 1 nm grid so that repeated steps do not accumulate
+/// rounding error (7.5 + 8 × 0.1 is 8.3, not 8.299999999999999).
+const SET_POINTS_PER_M: f64 = 1e9;
+
+/// What to do when the carriage that should rise cannot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OnLimit {
+    /// Keep the carriage where it is and report it; the trajectory stays as commanded.
+    Hold,
+    /// Hold, and offset the platform by `gain · (threshold − d) · ∇ₚd` summed over the blocked
+    /// pairs, at most `max_offset_m` long: a repulsive force through a unit compliance. `∇ₚd`
+    /// is the gradient of the pair distance with respect to the platform position.
+    Repulsive {
+        /// Offset per metre of missing clearance per unit gradient (dimensionless).
+        gain: f64,
+        /// Longest offset from the commanded position (m).
+        max_offset_m: f64,
+    },
+}
+
+/// Parameters of the thesis rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThesisRuleConfig {
+    /// Pairs closer than this trigger a move (m).
+    pub threshold_m: f64,
+    /// Step `Δq` of one move (m).
+    pub step_m: f64,
+    /// Time between decisions (s).
+    pub decision_period_s: f64,
+    /// Behaviour at a carriage limit.
+    pub on_limit: OnLimit,
+}
+
+/// A rule parameter that makes no sense.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct ConfigError {
+    /// Parameter name.
+    pub field: &'static str,
+    /// What is wrong.
+    pub reason: String,
+}
+
+impl ThesisRuleConfig {
+    /// The thesis' settings for a given threshold: Δq = 0.1 m, 0.1 s decisions, hold at limits.
+    pub fn new(threshold_m: f64) -> Self {
+        Self {
+            threshold_m,
+            step_m: 0.1,
+            decision_period_s: 0.1,
+            on_limit: OnLimit::Hold,
+        }
+    }
+
+    /// Refuses non-finite or non-positive values, naming the parameter.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = |field: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    field,
+                    reason: format!("must be a finite number > 0, got {v}"),
+                })
+            }
+        };
+        positive("threshold", self.threshold_m)?;
+        positive("dq", self.step_m)?;
+        positive("decision_period", self.decision_period_s)?;
+        if let OnLimit::Repulsive { gain, max_offset_m } = self.on_limit {
+            positive("repulsive_gain", gain)?;
+            positive("repulsive_max_offset", max_offset_m)?;
+        }
+        Ok(())
+    }
+}
+
+/// One outcome of a decision for a pair below the threshold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Action {
+    /// The pair `(i, j)`, 0-based, `i < j`.
+    pub pair: (usize, usize),
+    /// Measured distance that triggered it (m).
+    pub distance: f64,
+    /// The carriage chosen to rise (0-based).
+    pub cable: usize,
+    /// Its height after the decision (m).
+    pub z: f64,
+    /// True if it rose; false if it was held at its limit.
+    pub moved: bool,
+}
+
+/// The outcome of one decision. Buffers are reused between decisions.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Decision {
+    /// Moves and held carriages, in pair order.
+    pub actions: Vec<Action>,
+    /// Offset of the platform from its commanded position (m); zero unless
+    /// [`OnLimit::Repulsive`] acted.
+    pub platform_offset: Vector3<f64>,
+}
+
+/// The rule with its state (time of the last decision, per-decision claims).
+#[derive(Debug, Clone)]
+pub struct ThesisRule {
+    config: ThesisRuleConfig,
+    last_decision_t: Option<f64>,
+    claimed: Vec<bool>,
+}
+
+impl ThesisRule {
+    /// A rule for `robot`; `config` must have passed [`ThesisRuleConfig::validate`].
+    pub fn new(robot: &Robot, config: ThesisRuleConfig) -> Self {
+        Self {
+            config,
+            last_decision_t: None,
+            claimed: vec![false; robot.cable_count()],
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ThesisRuleConfig {
+        &self.config
+    }
+
+    /// Whether a decision is due at time `t` (s). The first call always is.
+    pub fn is_due(&self, t: f64) -> bool {
+        // A thousandth of the period absorbs the rounding of sample times such as 0.1·k.
+        self.last_decision_t
+            .is_none_or(|last| t - last >= self.config.decision_period_s * (1.0 - 1e-3))
+    }
+
+    /// Decides at time `t` from `pairs` (all pairs, measured at the commanded pose with the
+    /// carriages at `heights`), raising carriages in `heights` in place.
+    pub fn decide(
+        &mut self,
+        robot: &Robot,
+        t: f64,
+        pairs: &[PairDistance],
+        heights: &mut [f64],
+        decision: &mut Decision,
+    ) {
+        self.last_decision_t = Some(t);
+        self.claimed.fill(false);
+        decision.actions.clear();
+        decision.platform_offset = Vector3::zeros();
+        let threshold = self.config.threshold_m;
+        for pair in pairs.iter().filter(|p| p.closest.distance < threshold) {
+            // Eq. 4-5: the carriage that is higher rises (ties: the lower-numbered cable).
+            let cable = if heights[pair.i] >= heights[pair.j] {
+                pair.i
+            } else {
+                pair.j
+            };
+            if self.claimed[cable] {
+                continue;
+            }
+            self.claimed[cable] = true;
+            let limit = robot.raise_limit(cable, heights);
+            let current = heights[cable];
+            let moved = current < limit - 1.0 / SET_POINTS_PER_M;
+            if moved {
+                // Eq. 4-6, stopping at the limit if the full step would pass it.
+                let target = (current + self.config.step_m).min(limit);
+                heights[cable] = (target * SET_POINTS_PER_M).round() / SET_POINTS_PER_M;
+            } else if let OnLimit::Repulsive { gain, .. } = self.config.on_limit {
+                decision.platform_offset +=
+                    gain * (threshold - pair.closest.distance) * distance_gradient(pair);
+            }
+            decision.actions.push(Action {
+                pair: (pair.i, pair.j),
+                distance: pair.closest.distance,
+                cable,
+                z: heights[cable],
+                moved,
+            });
+        }
+        if let OnLimit::Repulsive { max_offset_m, .. } = self.config.on_limit {
+            let length = decision.platform_offset.norm();
+            if length > max_offset_m {
+                decision.platform_offset *= max_offset_m / length;
+            }
+        }
+    }
+}
+
+/// Gradient of a pair's distance with respect to a translation of the platform. The closest
+/// point at parameter `s` from the carriage moves by `s·δp`, so `∇ₚd = (s − t)·n` with `n` the
+/// unit vector from the point on cable j to the point on cable i.
+fn distance_gradient(pair: &PairDistance) -> Vector3<f64> {
+    let c = &pair.closest;
+    let between = c.on_first - c.on_second;
+    if c.distance <= 0.0 {
+        return Vector3::zeros();
+    }
+    between / c.distance * (c.s - c.t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{CableGeometry, Pose, distance::all_cable_pairs};
+
+    fn thesis() -> Robot {
+        Robot::from_yaml(include_str!("../../../params/robots/thesis_8cable.yaml")).unwrap()
+    }
+
+    fn decide_at(
+        robot: &Robot,
+        config: ThesisRuleConfig,
+        pose: &Pose,
+        heights: &mut [f64],
+    ) -> Decision {
+        let geometry = CableGeometry::compute(robot, pose, heights);
+        let mut pairs = Vec::new();
+        all_cable_pairs(&geometry, &mut pairs);
+        let mut rule = ThesisRule::new(robot, config);
+        let mut decision = Decision::default();
+        rule.decide(robot, 0.0, &pairs, heights, &mut decision);
+        decision
+    }
+
+    #[test]
+    fn raises_the_higher_carriage_once_per_decision() {
+        // At the circular run's first pose all four same-rail pairs are at ≈ 0.1315 m.
+        let robot = thesis();
+        let mut heights = robot.home_heights();
+        let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
+        let d = decide_at(&robot, ThesisRuleConfig::new(0.132), &pose, &mut heights);
+        let moved: Vec<_> = d
+            .actions
+            .iter()
+            .map(|a| (a.pair, a.cable, a.moved))
+            .collect();
+        assert_eq!(
+            moved,
+            vec![
+                ((0, 1), 0, true),
+                ((2, 3), 2, true),
+                ((4, 5), 4, true),
+                ((6, 7), 6, true)
+            ]
+        );
+        assert_eq!(heights, vec![7.6, 0.5, 7.6, 0.5, 7.6, 0.5, 7.6, 0.5]);
+    }
+
+    #[test]
+    fn holds_at_the_mechanical_limit_and_reports() {
+        let yaml = include_str!("../../../params/robots/thesis_8cable.yaml").replacen(
+            "z_limits: [0.0, 10.0]",
+            "z_limits: [0.0, 7.5]",
+            1,
+        );
+        let robot = Robot::from_yaml(&yaml).unwrap();
+        let mut heights = robot.home_heights();
+        let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
+        let d = decide_at(&robot, ThesisRuleConfig::new(0.132), &pose, &mut heights);
+        assert_eq!(d.actions[0].pair, (0, 1));
+        assert!(!d.actions[0].moved);
+        assert_eq!(heights[0], 7.5);
+        assert_eq!(d.platform_offset, Vector3::zeros());
+    }
+
+    #[test]
+    fn repulsive_offset_increases_the_blocked_pair_distance() {
+        let yaml = include_str!("../../../params/robots/thesis_8cable.yaml").replacen(
+            "z_limits: [0.0, 10.0]",
+            "z_limits: [0.0, 7.5]",
+            1,
+        );
+        let robot = Robot::from_yaml(&yaml).unwrap();
+        let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
+        let mut config = ThesisRuleConfig::new(0.132);
+        config.on_limit = OnLimit::Repulsive {
+            gain: 50.0,
+            max_offset_m: 0.05,
+        };
+        let mut heights = robot.home_heights();
+        let d = decide_at(&robot, config, &pose, &mut heights);
+        let offset = d.platform_offset;
+        assert!(offset.norm() > 0.0 && offset.norm() <= 0.05 + 1e-15);
+        let distance_of_pair_1_2 = |p: &Pose| {
+            let g = CableGeometry::compute(&robot, p, &heights);
+            crate::distance::segment_segment(&g.segment(0), &g.segment(1)).distance
+        };
+        let moved = Pose::from_position(pose.position + offset);
+        assert!(distance_of_pair_1_2(&moved) > distance_of_pair_1_2(&pose));
+    }
+
+    #[test]
+    fn validation_names_the_parameter() {
+        let mut c = ThesisRuleConfig::new(0.0);
+        assert_eq!(c.validate().unwrap_err().field, "threshold");
+        c.threshold_m = 0.1;
+        c.step_m = f64::NAN;
+        assert_eq!(c.validate().unwrap_err().field, "dq");
+        c.step_m = 0.1;
+        c.on_limit = OnLimit::Repulsive {
+            gain: 1.0,
+            max_offset_m: -1.0,
+        };
+        assert_eq!(c.validate().unwrap_err().field, "repulsive_max_offset");
+    }
+
+    #[test]
+    fn decisions_follow_the_period() {
+        let robot = thesis();
+        let mut config = ThesisRuleConfig::new(0.132);
+        config.decision_period_s = 0.2;
+        let mut rule = ThesisRule::new(&robot, config);
+        let mut heights = robot.home_heights();
+        let mut decision = Decision::default();
+        let due: Vec<bool> = (0..5)
+            .map(|k| {
+                let t = 0.1 * k as f64;
+                let due = rule.is_due(t);
+                if due {
+                    rule.decide(&robot, t, &[], &mut heights, &mut decision);
+                }
+                due
+            })
+            .collect();
+        assert_eq!(due, vec![true, false, true, false, true]);
+    }
+}
