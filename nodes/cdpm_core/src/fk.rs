@@ -6,10 +6,20 @@
 //! its residual. The Jacobian is analytic: for a small translation `δp` and a small rotation
 //! `δθ` applied on the left (`R ← exp(δθ)·R`), `δρ_i = −u_iᵀ·δp − ((R·b_i) × u_i)ᵀ·δθ`, i.e.
 //! `J = −Wᵀ` with W the structure matrix. Positions are kept inside box bounds by projection.
+//!
+//! Inconsistent lengths leave residuals of the order of a metre, where the Gauss–Newton matrix
+//! `JᵀJ` alone converges only linearly (and crawls along the flat directions of a symmetric
+//! robot). The damped matrix is therefore the exact Hessian of the cost,
+//! `JᵀJ + Σ r_i ∇²ρ_i`, which gives quadratic convergence at any residual; the damping keeps
+//! every step a descent step far from the minimum.
 
-use nalgebra::{Matrix6, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix3x6, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use crate::{Aabb, CableGeometry, Pose, Robot};
+
+/// Steps shorter than this (m, rad) switch the damped matrix from Gauss–Newton to the exact
+/// Hessian.
+const NEWTON_RADIUS: f64 = 1e-2;
 
 /// Solver settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,6 +87,36 @@ fn gradient(geometry: &CableGeometry, lengths: &[f64]) -> Vector6<f64> {
     g
 }
 
+/// Hessian of `½ Σ r_i²` in the local chart `(δp, δθ)`: `Σ (J_iᵀ J_i + r_i ∇²ρ_i)`.
+///
+/// With `s = A − B`, `u = s/ρ`, `r = R·b` and `ds = −δp + [r]×·δθ − ½ δθ × (δθ × r) + …`:
+/// `∇²ρ = Jₛᵀ (I − u uᵀ)/ρ Jₛ + diag(0, (u·r) I − (u rᵀ + r uᵀ)/2)` with `Jₛ = [−I, [r]×]`.
+fn hessian(geometry: &CableGeometry, lengths: &[f64]) -> Matrix6<f64> {
+    let mut h = Matrix6::zeros();
+    for (i, (&rho, l)) in geometry.lengths.iter().zip(lengths).enumerate() {
+        let column = geometry.structure.column(i);
+        h += column * column.transpose();
+        if rho <= 0.0 {
+            continue;
+        }
+        let residual = rho - l;
+        let u: Vector3<f64> = geometry.directions.column(i).into_owned();
+        let r: Vector3<f64> = geometry.anchor_offsets.column(i).into_owned();
+        let mut js = Matrix3x6::zeros();
+        js.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(-Matrix3::identity()));
+        js.fixed_view_mut::<3, 3>(0, 3).copy_from(&r.cross_matrix());
+        let projector = (Matrix3::identity() - u * u.transpose()) / rho;
+        let mut second = js.transpose() * projector * js;
+        let rotation_part =
+            Matrix3::identity() * u.dot(&r) - (u * r.transpose() + r * u.transpose()) * 0.5;
+        let mut block = second.fixed_view_mut::<3, 3>(3, 3);
+        block += rotation_part;
+        h += second * residual;
+    }
+    h
+}
+
 fn apply_step(pose: &Pose, step: &Vector6<f64>, bounds: &Aabb) -> Pose {
     let translation: Vector3<f64> = step.fixed_rows::<3>(0).into_owned();
     let rotation: Vector3<f64> = step.fixed_rows::<3>(3).into_owned();
@@ -116,6 +156,7 @@ impl ForwardKinematics {
         let mut damping: Option<f64> = None;
         let mut iterations = 0;
         let mut converged = false;
+        let mut last_step = f64::INFINITY;
 
         while iterations < options.max_iterations {
             let g = gradient(&self.current, lengths);
@@ -123,10 +164,16 @@ impl ForwardKinematics {
                 converged = true;
                 break;
             }
-            // Gauss–Newton matrix JᵀJ = W·Wᵀ.
+            // Gauss–Newton far away (robust), exact Hessian close in (quadratic at any residual).
             let w = &self.current.structure;
-            let normal: Matrix6<f64> = w * w.transpose();
-            let diagonal = normal.diagonal().map(|d| d.max(1e-12));
+            let gauss_newton: Matrix6<f64> = w * w.transpose();
+            let normal = if last_step < NEWTON_RADIUS {
+                hessian(&self.current, lengths)
+            } else {
+                gauss_newton
+            };
+            // Marquardt scaling by the diagonal of JᵀJ, which is never negative.
+            let diagonal = gauss_newton.diagonal().map(|d| d.max(1e-12));
             let mut lambda = *damping.get_or_insert(1e-3 * diagonal.max());
             let accepted = loop {
                 let mut damped = normal;
@@ -159,6 +206,7 @@ impl ForwardKinematics {
             let moved = (next.position - pose.position)
                 .norm()
                 .max(step.fixed_rows::<3>(3).norm());
+            last_step = moved;
             pose = next;
             cost = next_cost;
             std::mem::swap(&mut self.current, &mut self.candidate);
@@ -186,4 +234,43 @@ pub fn forward_kinematics(
     initial: &Pose,
 ) -> FkSolution {
     ForwardKinematics::new(robot).solve(robot, lengths, heights, initial, &FkOptions::new(robot))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hessian_matches_second_differences_of_the_cost() {
+        let robot =
+            Robot::from_yaml(include_str!("../../../params/robots/thesis_8cable.yaml")).unwrap();
+        let heights = robot.home_heights();
+        // Inconsistent lengths, so that the second-order term matters.
+        let lengths = [5.6, 5.9, 6.2, 5.5, 5.8, 6.0, 5.7, 6.1];
+        let pose = Pose::from_xyz_rpy([3.2, 3.9, 4.1], [0.2, -0.1, 0.3]);
+        let unbounded = Aabb {
+            min: Vector3::repeat(-100.0),
+            max: Vector3::repeat(100.0),
+        };
+        // Cost at the chart point δ around `pose`.
+        let cost = |delta: Vector6<f64>| {
+            let moved = apply_step(&pose, &delta, &unbounded);
+            0.5 * sum_squared_residual(&CableGeometry::compute(&robot, &moved, &heights), &lengths)
+        };
+        let h = hessian(&CableGeometry::compute(&robot, &pose, &heights), &lengths);
+        let step = 1e-4;
+        let e = |k: usize| Vector6::from_fn(|m, _| if m == k { step } else { 0.0 });
+        for m in 0..6 {
+            for k in 0..6 {
+                let numeric = (cost(e(m) + e(k)) - cost(e(m) - e(k)) - cost(e(k) - e(m))
+                    + cost(-e(m) - e(k)))
+                    / (4.0 * step * step);
+                assert!(
+                    (h[(m, k)] - numeric).abs() < 1e-5,
+                    "H[{m},{k}] = {} vs {numeric}",
+                    h[(m, k)]
+                );
+            }
+        }
+    }
 }
