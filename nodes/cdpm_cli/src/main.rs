@@ -1,1 +1,385 @@
-fn main() {}
+//! `cdpm`: offline tools over the core library — simulate a trajectory under a reconfiguration
+//! rule, inverse and forward kinematics. Every command prints a human summary, or JSON on
+//! stdout with `--json`; errors go to stderr with a non-zero exit code.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use cdpm_core::reconfig::{OnLimit, ThesisRuleConfig};
+use cdpm_core::simulate::{Run, simulate};
+use cdpm_core::trajectory::Trajectory;
+use cdpm_core::{CableGeometry, FkOptions, ForwardKinematics, Pose, Robot, tension};
+use clap::{Parser, Subcommand, ValueEnum};
+use serde_json::json;
+
+#[derive(Parser)]
+#[command(
+    name = "cdpm",
+    version,
+    about = "Reconfigurable cable-driven parallel mechanism: offline tools"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a commanded trajectory under a reconfiguration rule and summarise it.
+    Simulate(SimulateArgs),
+    /// Inverse kinematics: cable lengths, unit vectors and structure matrix at a pose.
+    Ik(IkArgs),
+    /// Forward kinematics: the pose from cable lengths and carriage heights.
+    Fk(FkArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Policy {
+    /// Thesis Fig. 15: raise the higher carriage of each close pair by --dq.
+    Thesis,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum OnLimitArg {
+    /// Keep the carriage at its limit and report it.
+    Hold,
+    /// Also push the platform away along the distance gradient (leaves the trajectory).
+    Repulsive,
+}
+
+#[derive(clap::Args)]
+struct SimulateArgs {
+    /// Robot description (YAML).
+    #[arg(long)]
+    robot: PathBuf,
+    /// Trajectory CSV with header t,x,y,z,roll,pitch,yaw (s, m, rad).
+    #[arg(long)]
+    trajectory: PathBuf,
+    /// Reconfiguration policy.
+    #[arg(long, value_enum, default_value = "thesis")]
+    policy: Policy,
+    /// Cable pairs closer than this trigger a move (m).
+    #[arg(long)]
+    threshold: f64,
+    /// Carriage step per move (m).
+    #[arg(long, default_value_t = 0.1)]
+    dq: f64,
+    /// Time between decisions (s).
+    #[arg(long, default_value_t = 0.1)]
+    decision_period: f64,
+    /// What to do when the carriage to move is at its limit.
+    #[arg(long, value_enum, default_value = "hold")]
+    on_limit: OnLimitArg,
+    /// Repulsive offset per metre of missing clearance (with --on-limit repulsive).
+    #[arg(long, default_value_t = 1.0)]
+    repulsive_gain: f64,
+    /// Longest repulsive offset of the platform (m).
+    #[arg(long, default_value_t = 0.05)]
+    repulsive_max_offset: f64,
+    /// Initial carriage heights z1,..,zn (m); default: the robot's home heights.
+    #[arg(long)]
+    rails: Option<String>,
+    /// Write the JSON summary to this file.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// Write one CSV row per tick (heights, lengths, closest pair, feasibility) to this file.
+    #[arg(long)]
+    ticks: Option<PathBuf>,
+    /// Print the JSON summary on stdout instead of the human summary.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+struct IkArgs {
+    /// Robot description (YAML).
+    #[arg(long)]
+    robot: PathBuf,
+    /// Platform pose x,y,z[,roll,pitch,yaw] (m, rad; R = Rz(yaw)·Ry(pitch)·Rx(roll)).
+    #[arg(long, allow_hyphen_values = true)]
+    pose: String,
+    /// Carriage heights z1,..,zn (m); default: the robot's home heights.
+    #[arg(long, allow_hyphen_values = true)]
+    rails: Option<String>,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+struct FkArgs {
+    /// Robot description (YAML).
+    #[arg(long)]
+    robot: PathBuf,
+    /// Cable lengths l1,..,ln (m).
+    #[arg(long)]
+    lengths: String,
+    /// Carriage heights z1,..,zn (m).
+    #[arg(long)]
+    rails: String,
+    /// Initial guess x,y,z[,roll,pitch,yaw]; default: centre of the workspace box, level.
+    #[arg(long, allow_hyphen_values = true)]
+    initial: Option<String>,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Parses `a,b,c`, naming the option in errors.
+fn parse_numbers(option: &str, text: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .enumerate()
+        .map(|(k, item)| {
+            let item = item.trim();
+            match item.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => bail!("{option}: item {} is not a finite number: {item:?}", k + 1),
+            }
+        })
+        .collect()
+}
+
+fn parse_pose(option: &str, text: &str) -> Result<Pose> {
+    let v = parse_numbers(option, text)?;
+    match v.len() {
+        3 => Ok(Pose::from_xyz_rpy([v[0], v[1], v[2]], [0.0; 3])),
+        6 => Ok(Pose::from_xyz_rpy([v[0], v[1], v[2]], [v[3], v[4], v[5]])),
+        n => bail!("{option}: expected x,y,z or x,y,z,roll,pitch,yaw, got {n} numbers"),
+    }
+}
+
+/// One value per cable, named after `option`.
+fn parse_per_cable(robot: &Robot, option: &str, text: &str) -> Result<Vec<f64>> {
+    let v = parse_numbers(option, text)?;
+    if v.len() != robot.cable_count() {
+        bail!(
+            "{option}: {} values given, robot {} has {} cables",
+            v.len(),
+            robot.name,
+            robot.cable_count()
+        );
+    }
+    Ok(v)
+}
+
+fn heights(robot: &Robot, rails: Option<&str>) -> Result<Vec<f64>> {
+    let z = match rails {
+        Some(text) => parse_per_cable(robot, "--rails", text)?,
+        None => robot.home_heights(),
+    };
+    robot
+        .check_heights(&z)
+        .map_err(|e| anyhow::anyhow!("--{e}"))?;
+    Ok(z)
+}
+
+fn load_robot(path: &Path) -> Result<Robot> {
+    Robot::load(path).with_context(|| format!("robot file {}", path.display()))
+}
+
+fn pose_json(pose: &Pose) -> serde_json::Value {
+    let q = pose.orientation.quaternion();
+    json!({
+        "position": [pose.position.x, pose.position.y, pose.position.z],
+        "rpy": pose.rpy(),
+        "quaternion_xyzw": [q.i, q.j, q.k, q.w],
+    })
+}
+
+fn run_simulate(args: &SimulateArgs) -> Result<()> {
+    let robot = load_robot(&args.robot)?;
+    let trajectory = Trajectory::load(&args.trajectory)?;
+    let config = ThesisRuleConfig {
+        threshold_m: args.threshold,
+        step_m: args.dq,
+        decision_period_s: args.decision_period,
+        on_limit: match args.on_limit {
+            OnLimitArg::Hold => OnLimit::Hold,
+            OnLimitArg::Repulsive => OnLimit::Repulsive {
+                gain: args.repulsive_gain,
+                max_offset_m: args.repulsive_max_offset,
+            },
+        },
+    };
+    config.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+    let Policy::Thesis = args.policy;
+    let initial = heights(&robot, args.rails.as_deref())?;
+    let run = simulate(&robot, &trajectory, config, &initial);
+    let summary = serde_json::to_string_pretty(&run.summary)?;
+    if let Some(path) = &args.summary {
+        std::fs::write(path, format!("{summary}\n"))
+            .with_context(|| format!("writing summary {}", path.display()))?;
+    }
+    if let Some(path) = &args.ticks {
+        write_ticks(path, &run).with_context(|| format!("writing ticks {}", path.display()))?;
+    }
+    if args.json {
+        println!("{summary}");
+    } else {
+        print_simulation(&robot, args, &run);
+    }
+    Ok(())
+}
+
+fn write_ticks(path: &Path, run: &Run) -> Result<()> {
+    let mut out = csv::Writer::from_path(path)?;
+    let n = run.summary.rails.initial_z.len();
+    let mut header = vec!["t".to_owned()];
+    header.extend((1..=n).map(|i| format!("z_{i}")));
+    header.extend((1..=n).map(|i| format!("length_{i}")));
+    header.extend(
+        [
+            "closest_i",
+            "closest_j",
+            "closest_distance",
+            "feasible",
+            "deviation_m",
+        ]
+        .map(String::from),
+    );
+    out.write_record(&header)?;
+    for tick in &run.ticks {
+        let mut row = vec![tick.t.to_string()];
+        row.extend(tick.heights.iter().map(f64::to_string));
+        row.extend(tick.lengths.iter().map(f64::to_string));
+        row.push(tick.closest_pair.0[0].to_string());
+        row.push(tick.closest_pair.0[1].to_string());
+        row.push(tick.closest_pair.1.to_string());
+        row.push(u8::from(tick.feasible).to_string());
+        row.push(tick.deviation_m.to_string());
+        out.write_record(&row)?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) {
+    let s = &run.summary;
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|z| format!("{z:.3}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    println!(
+        "{} on {}: {} ticks, dt {} s, policy {}, threshold {} m",
+        robot.name,
+        args.trajectory.display(),
+        s.ticks,
+        s.dt,
+        s.policy,
+        s.threshold_m
+    );
+    println!(
+        "carriage moves: {} (held at a limit: {})",
+        s.events.len(),
+        s.at_limit.len()
+    );
+    println!("initial heights (m): {}", list(&s.rails.initial_z));
+    println!("final heights (m):   {}", list(&s.rails.final_z));
+    println!("travel (m):          {}", list(&s.rails.travel_m));
+    println!(
+        "min cable-cable clearance: {:.4} m; ticks below threshold: {}",
+        s.clearance.cable_cable_min_m, s.clearance.ticks_below_threshold
+    );
+    println!(
+        "wrench-feasible ticks: {}/{}",
+        s.tension.feasible_ticks, s.ticks
+    );
+    println!(
+        "max trajectory deviation: {} m",
+        s.trajectory.max_deviation_m
+    );
+    if let Some(path) = &args.summary {
+        println!("summary: {}", path.display());
+    }
+}
+
+fn run_ik(args: &IkArgs) -> Result<()> {
+    let robot = load_robot(&args.robot)?;
+    let pose = parse_pose("--pose", &args.pose)?;
+    let z = heights(&robot, args.rails.as_deref())?;
+    let g = CableGeometry::compute(&robot, &pose, &z);
+    let feasible = tension::check_wrench_feasibility(&robot, &g.structure).is_feasible();
+    if args.json {
+        let out = json!({
+            "robot": robot.name,
+            "pose": pose_json(&pose),
+            "rails": z,
+            "lengths": g.lengths,
+            "unit_vectors": g.directions.column_iter().map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>(),
+            "structure_matrix": g.structure.row_iter().map(|r| r.iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "wrench_feasible": feasible,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("{:<10} {:>10} {:>10}", "cable", "z (m)", "length (m)");
+        for (i, cable) in robot.cables.iter().enumerate() {
+            println!("{:<10} {:>10.4} {:>10.6}", cable.name, z[i], g.lengths[i]);
+        }
+        println!("wrench-feasible: {}", if feasible { "yes" } else { "no" });
+    }
+    Ok(())
+}
+
+fn run_fk(args: &FkArgs) -> Result<()> {
+    let robot = load_robot(&args.robot)?;
+    let lengths = parse_per_cable(&robot, "--lengths", &args.lengths)?;
+    if let Some(k) = lengths.iter().position(|&l| l <= 0.0) {
+        bail!("--lengths: item {} must be > 0, got {}", k + 1, lengths[k]);
+    }
+    let z = heights(&robot, Some(&args.rails))?;
+    let initial = match &args.initial {
+        Some(text) => parse_pose("--initial", text)?,
+        None => Pose::from_position(robot.workspace_box.center()),
+    };
+    let sol = ForwardKinematics::new(&robot).solve(
+        &robot,
+        &lengths,
+        &z,
+        &initial,
+        &FkOptions::new(&robot),
+    );
+    if args.json {
+        let out = json!({
+            "pose": pose_json(&sol.pose),
+            "iterations": sol.iterations,
+            "residual_norm": sol.residual_norm,
+            "converged": sol.converged,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        let p = sol.pose.position;
+        let [r, pi, y] = sol.pose.rpy();
+        println!("position (m): {:.9} {:.9} {:.9}", p.x, p.y, p.z);
+        println!("rpy (rad):    {r:.9} {pi:.9} {y:.9}");
+        println!(
+            "{} after {} iterations, residual {:.3e} m",
+            if sol.converged {
+                "converged"
+            } else {
+                "NOT converged"
+            },
+            sol.iterations,
+            sol.residual_norm
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Simulate(args) => run_simulate(args),
+        Command::Ik(args) => run_ik(args),
+        Command::Fk(args) => run_fk(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

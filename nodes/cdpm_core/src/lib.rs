@@ -20,3 +20,10 @@ pub use fk::{FkOptions, FkSolution, ForwardKinematics, forward_kinematics};
 pub use kinematics::CableGeometry;
 pub use pose::Pose;
 pub use robot::{Aabb, Actuators, Cable, Interval, Rail, Robot, RobotError};
+
+/// Rounds to the nanometre (or nanosecond). Set-points, travel sums and sampling periods are
+/// kept on this grid so that repeated 0.1 steps read 8.3, not 8.299999999999999; no physical
+/// quantity here is meaningful below it.
+pub fn round_to_nano(value: f64) -> f64 {
+    (value * 1e9).round() / 1e9
+}

@@ -13,10 +13,6 @@ use nalgebra::Vector3;
 use crate::Robot;
 use crate::distance::PairDistance;
 
-/// Carriage set-points are kept on a 1 nm grid so that repeated steps do not accumulate
-/// rounding error (7.5 + 8 × 0.1 is 8.3, not 8.299999999999999).
-const SET_POINTS_PER_M: f64 = 1e9;
-
 /// What to do when the carriage that should rise cannot.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum OnLimit {
@@ -173,11 +169,11 @@ impl ThesisRule {
             self.claimed[cable] = true;
             let limit = robot.raise_limit(cable, heights);
             let current = heights[cable];
-            let moved = current < limit - 1.0 / SET_POINTS_PER_M;
+            let moved = current < limit - 1e-9;
             if moved {
                 // Eq. 4-6, stopping at the limit if the full step would pass it.
                 let target = (current + self.config.step_m).min(limit);
-                heights[cable] = (target * SET_POINTS_PER_M).round() / SET_POINTS_PER_M;
+                heights[cable] = crate::round_to_nano(target);
             } else if let OnLimit::Repulsive { gain, .. } = self.config.on_limit {
                 decision.platform_offset +=
                     gain * (threshold - pair.closest.distance) * distance_gradient(pair);

@@ -168,7 +168,10 @@ pub struct Robot {
 // ---- file format -------------------------------------------------------------------------
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a robot description (a YAML mapping)"
+)]
 struct RobotFile {
     name: String,
     #[serde(default = "default_frame_id")]
@@ -286,7 +289,10 @@ impl Robot {
     pub fn from_yaml(text: &str) -> Result<Self, RobotError> {
         let deserializer = serde_norway::Deserializer::from_str(text);
         let file: RobotFile = serde_path_to_error::deserialize(deserializer).map_err(|e| {
-            let field = e.path().to_string();
+            let field = match e.path().to_string() {
+                root if root == "." => "(document)".to_owned(),
+                path => path,
+            };
             let message = e.inner().to_string();
             // The YAML parser sometimes prefixes the path itself; say it once.
             let message = match message.strip_prefix(&format!("{field}: ")) {
@@ -491,10 +497,13 @@ impl Robot {
         for (i, (z, c)) in heights.iter().zip(&self.cables).enumerate() {
             if !z.is_finite() || *z < c.z_limits.min || *z > c.z_limits.max {
                 return Err(invalid(
-                    format!("rails[{i}]"),
+                    "rails",
                     format!(
-                        "height {z} of {} is outside z_limits [{}, {}]",
-                        c.name, c.z_limits.min, c.z_limits.max
+                        "cable {} ({}): height {z} is outside z_limits [{}, {}]",
+                        i + 1,
+                        c.name,
+                        c.z_limits.min,
+                        c.z_limits.max
                     ),
                 ));
             }
@@ -503,9 +512,10 @@ impl Robot {
             for pair in rail.cables.windows(2) {
                 if heights[pair[1]] - heights[pair[0]] < self.actuators.carriage_min_gap {
                     return Err(invalid(
-                        format!("rails[{}]", pair[1]),
+                        "rails",
                         format!(
-                            "{} must stay at least {} m above {} on their shared rail",
+                            "cable {} ({}) must stay at least {} m above {} on their shared rail",
+                            pair[1] + 1,
                             self.cables[pair[1]].name,
                             self.actuators.carriage_min_gap,
                             self.cables[pair[0]].name
@@ -617,6 +627,14 @@ mod tests {
     }
 
     #[test]
+    fn refuses_a_document_that_is_not_a_mapping() {
+        assert_eq!(
+            error_of("- 1\n- 2\n"),
+            "(document): invalid type: sequence, expected a robot description (a YAML mapping)"
+        );
+    }
+
+    #[test]
     fn refuses_missing_keys() {
         let yaml = thesis_with("weight_n: 25.0\n", "");
         assert!(error_of(&yaml).contains("missing field `weight_n`"));
@@ -711,7 +729,16 @@ mod tests {
         robot.check_heights(&heights).unwrap();
         heights[5] = 11.0;
         let message = robot.check_heights(&heights).unwrap_err().to_string();
-        assert!(message.starts_with("rails[5]: height 11"), "{message}");
+        assert_eq!(
+            message,
+            "rails: cable 6 (cable_6): height 11 is outside z_limits [0, 10]"
+        );
+        heights[5] = 7.45;
+        let message = robot.check_heights(&heights).unwrap_err().to_string();
+        assert_eq!(
+            message,
+            "rails: cable 5 (cable_5) must stay at least 0.1 m above cable_6 on their shared rail"
+        );
         assert!(robot.check_heights(&heights[..7]).is_err());
     }
 }

@@ -213,7 +213,7 @@ pub fn simulate(
             rails: RailsSummary {
                 initial_z: initial_heights.to_vec(),
                 final_z: heights,
-                travel_m: travel,
+                travel_m: travel.into_iter().map(crate::round_to_nano).collect(),
             },
             events,
             at_limit,

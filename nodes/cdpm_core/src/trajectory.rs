@@ -126,11 +126,11 @@ impl Trajectory {
         Ok(Self { samples })
     }
 
-    /// Mean sampling period (s); 0 for a single sample.
+    /// Mean sampling period (s, to the nanosecond); 0 for a single sample.
     pub fn mean_dt(&self) -> f64 {
         match (self.samples.first(), self.samples.last()) {
             (Some(first), Some(last)) if self.samples.len() > 1 => {
-                (last.t - first.t) / (self.samples.len() - 1) as f64
+                crate::round_to_nano((last.t - first.t) / (self.samples.len() - 1) as f64)
             }
             _ => 0.0,
         }
@@ -154,7 +154,7 @@ mod tests {
             t.samples[1].pose.position,
             nalgebra::Vector3::new(3.01, 3.599, 4.0)
         );
-        assert!((t.mean_dt() - 0.1).abs() < 1e-12);
+        assert_eq!(t.mean_dt(), 0.1);
     }
 
     #[test]
