@@ -49,6 +49,7 @@ enum OnLimitArg {
 }
 
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 struct SimulateArgs {
     /// Robot description (YAML).
     #[arg(long)]
@@ -78,7 +79,7 @@ struct SimulateArgs {
     #[arg(long, default_value_t = 0.05)]
     repulsive_max_offset: f64,
     /// Initial carriage heights z1,..,zn (m); default: the robot's home heights.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     rails: Option<String>,
     /// Write the JSON summary to this file.
     #[arg(long)]
@@ -92,6 +93,7 @@ struct SimulateArgs {
 }
 
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 struct IkArgs {
     /// Robot description (YAML).
     #[arg(long)]
@@ -108,15 +110,16 @@ struct IkArgs {
 }
 
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 struct FkArgs {
     /// Robot description (YAML).
     #[arg(long)]
     robot: PathBuf,
     /// Cable lengths l1,..,ln (m).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     lengths: String,
     /// Carriage heights z1,..,zn (m).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     rails: String,
     /// Initial guess x,y,z[,roll,pitch,yaw]; default: centre of the workspace box, level.
     #[arg(long, allow_hyphen_values = true)]

@@ -1,0 +1,305 @@
+//! The `cdpm` binary as a user runs it: the README's main command, JSON outputs, and errors.
+
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn repo(path: &str) -> String {
+    format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn cdpm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cdpm"))
+        .args(args)
+        .output()
+        .expect("cdpm runs")
+}
+
+fn json_of(output: &Output) -> Value {
+    assert!(
+        output.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("stdout is JSON")
+}
+
+fn stderr_of(output: &Output) -> String {
+    assert!(!output.status.success(), "expected failure");
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+const ROBOT: &str = "params/robots/thesis_8cable.yaml";
+
+#[test]
+fn readme_main_command_writes_the_thesis_summary() {
+    let dir = std::env::temp_dir().join(format!("cdpm-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let summary_path = dir.join("circular.summary.json");
+    let ticks_path = dir.join("circular.ticks.csv");
+    let output = cdpm(&[
+        "simulate",
+        "--robot",
+        &repo(ROBOT),
+        "--trajectory",
+        &repo("params/trajectories/circular.csv"),
+        "--policy",
+        "thesis",
+        "--threshold",
+        "0.132",
+        "--summary",
+        summary_path.to_str().unwrap(),
+        "--ticks",
+        ticks_path.to_str().unwrap(),
+    ]);
+    assert!(output.status.success());
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(text.contains("wrench-feasible ticks: 200/200"), "{text}");
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary_path).unwrap()).unwrap();
+    assert_eq!(summary["ticks"], 200);
+    assert_eq!(summary["dt"], 0.1);
+    assert_eq!(
+        summary["rails"]["final_z"],
+        serde_json::json!([8.3, 0.5, 8.3, 0.5, 8.3, 0.5, 8.3, 0.5])
+    );
+    let first = &summary["events"][0];
+    assert_eq!(first["t"], 0.0);
+    assert_eq!(first["kind"], "cable_cable");
+    assert_eq!(first["pair"], serde_json::json!([1, 2]));
+    assert_eq!(first["moved"], 1);
+    assert_eq!(first["z"], 7.6);
+    for key in ["cable_cable_min_m", "ticks_below_threshold"] {
+        assert!(summary["clearance"][key].is_number(), "{key}");
+    }
+    assert_eq!(summary["tension"]["feasible_ticks"], 200);
+    assert_eq!(summary["tension"]["infeasible_ticks"], 0);
+    assert_eq!(summary["trajectory"]["max_deviation_m"], 0.0);
+    // The tick log: header plus one row per tick, z_1 ending at 8.3.
+    let ticks = std::fs::read_to_string(&ticks_path).unwrap();
+    let lines: Vec<&str> = ticks.lines().collect();
+    assert_eq!(lines.len(), 201);
+    assert!(lines[0].starts_with("t,z_1,z_2"));
+    assert!(lines[200].starts_with("19.9,8.3,0.5,"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn simulate_json_on_stdout_equals_the_summary_file() {
+    let dir = std::env::temp_dir().join(format!("cdpm-cli-json-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.json");
+    let out = cdpm(&[
+        "simulate",
+        "--robot",
+        &repo(ROBOT),
+        "--trajectory",
+        &repo("params/trajectories/sinusoidal.csv"),
+        "--threshold",
+        "0.118",
+        "--json",
+        "--summary",
+        path.to_str().unwrap(),
+    ]);
+    let stdout = json_of(&out);
+    let file: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(stdout, file);
+    assert!(!stdout["events"].as_array().unwrap().is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn repulsive_mode_leaves_the_trajectory_when_the_carriage_is_blocked() {
+    // Limit carriage 1 to its home height: pair 1-2 can only be relieved by the platform.
+    let dir = std::env::temp_dir().join(format!("cdpm-cli-rep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let robot = dir.join("limited.yaml");
+    let yaml = std::fs::read_to_string(repo(ROBOT)).unwrap().replacen(
+        "z_limits: [0.0, 10.0]",
+        "z_limits: [0.0, 7.5]",
+        1,
+    );
+    std::fs::write(&robot, yaml).unwrap();
+    let run = |mode: &str| {
+        json_of(&cdpm(&[
+            "simulate",
+            "--robot",
+            robot.to_str().unwrap(),
+            "--trajectory",
+            &repo("params/trajectories/circular.csv"),
+            "--threshold",
+            "0.132",
+            "--on-limit",
+            mode,
+            "--repulsive-gain",
+            "20",
+            "--json",
+        ]))
+    };
+    let hold = run("hold");
+    assert!(!hold["at_limit"].as_array().unwrap().is_empty());
+    assert_eq!(hold["trajectory"]["max_deviation_m"], 0.0);
+    assert_eq!(hold["rails"]["final_z"][0], 7.5);
+    let repulsive = run("repulsive");
+    let deviation = repulsive["trajectory"]["max_deviation_m"].as_f64().unwrap();
+    assert!(deviation > 0.0 && deviation <= 0.05 + 1e-12, "{deviation}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn ik_json_lengths_by_hand() {
+    let out = json_of(&cdpm(&[
+        "ik",
+        "--robot",
+        &repo(ROBOT),
+        "--pose",
+        "3.5,3.5,4",
+        "--json",
+    ]));
+    let lengths = out["lengths"].as_array().unwrap();
+    assert_eq!(lengths.len(), 8);
+    for l in lengths {
+        assert!((l.as_f64().unwrap() - 35.8475f64.sqrt()).abs() < 1e-12);
+    }
+    assert_eq!(out["structure_matrix"].as_array().unwrap().len(), 6);
+    assert_eq!(out["wrench_feasible"], true);
+}
+
+#[test]
+fn ik_accepts_orientation_and_rails_and_fk_inverts_it() {
+    let rails = "7.9,0.5,8.1,0.6,7.7,0.5,8.3,0.4";
+    let ik = json_of(&cdpm(&[
+        "ik",
+        "--robot",
+        &repo(ROBOT),
+        "--pose",
+        "3.2,3.9,4.1,0.05,-0.1,0.2",
+        "--rails",
+        rails,
+        "--json",
+    ]));
+    let lengths: Vec<String> = ik["lengths"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| format!("{:.17}", v.as_f64().unwrap()))
+        .collect();
+    let fk = json_of(&cdpm(&[
+        "fk",
+        "--robot",
+        &repo(ROBOT),
+        "--lengths",
+        &lengths.join(","),
+        "--rails",
+        rails,
+        "--json",
+    ]));
+    assert_eq!(fk["converged"], true);
+    let position: Vec<f64> = fk["pose"]["position"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let rpy: Vec<f64> = fk["pose"]["rpy"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    for (got, want) in position
+        .iter()
+        .chain(&rpy)
+        .zip([3.2, 3.9, 4.1, 0.05, -0.1, 0.2])
+    {
+        assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+    }
+}
+
+#[test]
+fn bad_inputs_are_refused_with_the_field_named() {
+    let bad_pose = cdpm(&["ik", "--robot", &repo(ROBOT), "--pose", "3.5,abc,4"]);
+    assert_eq!(
+        stderr_of(&bad_pose).trim(),
+        "error: --pose: item 2 is not a finite number: \"abc\""
+    );
+    let bad_rails = cdpm(&[
+        "ik",
+        "--robot",
+        &repo(ROBOT),
+        "--pose",
+        "3.5,3.5,4",
+        "--rails",
+        "1,2",
+    ]);
+    assert!(
+        stderr_of(&bad_rails).contains("--rails: 2 values given, robot thesis_8cable has 8 cables")
+    );
+    let high_rail = cdpm(&[
+        "ik",
+        "--robot",
+        &repo(ROBOT),
+        "--pose",
+        "3.5,3.5,4",
+        "--rails",
+        "7.5,0.5,7.5,0.5,7.5,0.5,7.5,12",
+    ]);
+    assert!(
+        stderr_of(&high_rail)
+            .contains("--rails: cable 8 (cable_8): height 12 is outside z_limits [0, 10]")
+    );
+    let missing = cdpm(&[
+        "ik",
+        "--robot",
+        "/nonexistent/robot.yaml",
+        "--pose",
+        "1,2,3",
+    ]);
+    assert!(stderr_of(&missing).contains("robot file /nonexistent/robot.yaml"));
+    let threshold = cdpm(&[
+        "simulate",
+        "--robot",
+        &repo(ROBOT),
+        "--trajectory",
+        &repo("params/trajectories/circular.csv"),
+        "--threshold",
+        "-1",
+    ]);
+    assert!(stderr_of(&threshold).contains("--threshold: must be a finite number > 0, got -1"));
+    let trajectory = cdpm(&[
+        "simulate",
+        "--robot",
+        &repo(ROBOT),
+        "--trajectory",
+        &repo(ROBOT),
+        "--threshold",
+        "0.1",
+    ]);
+    assert!(stderr_of(&trajectory).contains("header must be `t,x,y,z,roll,pitch,yaw`"));
+}
+
+#[test]
+fn invalid_robot_file_names_the_field() {
+    let dir = std::env::temp_dir().join(format!("cdpm-cli-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let robot = dir.join("bad.yaml");
+    let yaml = std::fs::read_to_string(repo(ROBOT)).unwrap().replacen(
+        "z_limits: [0.0, 10.0]",
+        "z_limits: [10.0, 0.0]",
+        2,
+    );
+    std::fs::write(&robot, yaml).unwrap();
+    let out = cdpm(&[
+        "ik",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--pose",
+        "3.5,3.5,4",
+    ]);
+    let message = stderr_of(&out);
+    assert!(
+        message.contains("cables[0].z_limits: min 10 > max 0"),
+        "{message}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
