@@ -87,15 +87,24 @@ fn gradient(geometry: &CableGeometry, lengths: &[f64]) -> Vector6<f64> {
     g
 }
 
-/// Hessian of `½ Σ r_i²` in the local chart `(δp, δθ)`: `Σ (J_iᵀ J_i + r_i ∇²ρ_i)`.
+/// `JᵀJ = W·Wᵀ`, summed column by column so that no n × 6 transpose is allocated.
+fn gauss_newton_matrix(geometry: &CableGeometry) -> Matrix6<f64> {
+    geometry
+        .structure
+        .column_iter()
+        .fold(Matrix6::zeros(), |sum, column| {
+            sum + column * column.transpose()
+        })
+}
+
+/// Second-order part `Σ r_i ∇²ρ_i` of the Hessian of `½ Σ r_i²` in the local chart `(δp, δθ)`;
+/// the full Hessian is `JᵀJ` plus this.
 ///
 /// With `s = A − B`, `u = s/ρ`, `r = R·b` and `ds = −δp + [r]×·δθ − ½ δθ × (δθ × r) + …`:
 /// `∇²ρ = Jₛᵀ (I − u uᵀ)/ρ Jₛ + diag(0, (u·r) I − (u rᵀ + r uᵀ)/2)` with `Jₛ = [−I, [r]×]`.
-fn hessian(geometry: &CableGeometry, lengths: &[f64]) -> Matrix6<f64> {
+fn residual_curvature(geometry: &CableGeometry, lengths: &[f64]) -> Matrix6<f64> {
     let mut h = Matrix6::zeros();
     for (i, (&rho, l)) in geometry.lengths.iter().zip(lengths).enumerate() {
-        let column = geometry.structure.column(i);
-        h += column * column.transpose();
         if rho <= 0.0 {
             continue;
         }
@@ -165,10 +174,9 @@ impl ForwardKinematics {
                 break;
             }
             // Gauss–Newton far away (robust), exact Hessian close in (quadratic at any residual).
-            let w = &self.current.structure;
-            let gauss_newton: Matrix6<f64> = w * w.transpose();
+            let gauss_newton = gauss_newton_matrix(&self.current);
             let normal = if last_step < NEWTON_RADIUS {
-                hessian(&self.current, lengths)
+                gauss_newton + residual_curvature(&self.current, lengths)
             } else {
                 gauss_newton
             };
@@ -257,7 +265,8 @@ mod tests {
             let moved = apply_step(&pose, &delta, &unbounded);
             0.5 * sum_squared_residual(&CableGeometry::compute(&robot, &moved, &heights), &lengths)
         };
-        let h = hessian(&CableGeometry::compute(&robot, &pose, &heights), &lengths);
+        let geometry = CableGeometry::compute(&robot, &pose, &heights);
+        let h = gauss_newton_matrix(&geometry) + residual_curvature(&geometry, &lengths);
         let step = 1e-4;
         let e = |k: usize| Vector6::from_fn(|m, _| if m == k { step } else { 0.0 });
         for m in 0..6 {
