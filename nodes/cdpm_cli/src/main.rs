@@ -8,8 +8,10 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use cdpm_core::reconfig::{OnLimit, ThesisRuleConfig};
 use cdpm_core::simulate::{Run, simulate};
+use cdpm_core::tension::{Method, Objective, TensionAllocator};
 use cdpm_core::trajectory::Trajectory;
-use cdpm_core::{CableGeometry, FkOptions, ForwardKinematics, Pose, Robot, tension};
+use cdpm_core::workspace::{Grid, map_workspace};
+use cdpm_core::{Aabb, CableGeometry, FkOptions, ForwardKinematics, Pose, Robot};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
 
@@ -32,6 +34,77 @@ enum Command {
     Ik(IkArgs),
     /// Forward kinematics: the pose from cable lengths and carriage heights.
     Fk(FkArgs),
+    /// Tension allocation at a pose: tensions, feasibility, margin, binding limits.
+    Tension(TensionArgs),
+    /// Constant-orientation wrench-feasible workspace on a grid.
+    Workspace(WorkspaceArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    /// Exact null-space polygon for 8 cables (else clarabel QP).
+    Fast,
+    /// clarabel QP.
+    Qp,
+    /// clarabel LP (the thesis' feasibility LP, as the margin LP).
+    Lp,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ObjectiveArg {
+    /// Smallest 2-norm of the tensions.
+    MinNorm,
+    /// Closest to the middle of each cable's limits.
+    Centered,
+}
+
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+struct TensionArgs {
+    /// Robot description (YAML).
+    #[arg(long)]
+    robot: PathBuf,
+    /// Platform pose x,y,z[,roll,pitch,yaw] (m, rad).
+    #[arg(long, allow_hyphen_values = true)]
+    pose: String,
+    /// Carriage heights z1,..,zn (m); default: the robot's home heights.
+    #[arg(long, allow_hyphen_values = true)]
+    rails: Option<String>,
+    /// Allocation method.
+    #[arg(long, value_enum, default_value = "fast")]
+    method: MethodArg,
+    /// What to minimise among feasible tensions.
+    #[arg(long, value_enum, default_value = "min-norm")]
+    objective: ObjectiveArg,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+struct WorkspaceArgs {
+    /// Robot description (YAML).
+    #[arg(long)]
+    robot: PathBuf,
+    /// Grid spacing (m).
+    #[arg(long)]
+    step: f64,
+    /// Carriage heights z1,..,zn (m); default: the robot's home heights.
+    #[arg(long, allow_hyphen_values = true)]
+    rails: Option<String>,
+    /// Region xmin,xmax,ymin,ymax,zmin,zmax (m); default: the robot's workspace_box.
+    #[arg(long = "box", allow_hyphen_values = true)]
+    region: Option<String>,
+    /// Constant platform orientation roll,pitch,yaw (rad).
+    #[arg(long, allow_hyphen_values = true, default_value = "0,0,0")]
+    orientation: String,
+    /// Write the feasible points (x,y,z) to this CSV file.
+    #[arg(long)]
+    points: Option<PathBuf>,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -237,10 +310,12 @@ fn write_ticks(path: &Path, run: &Run) -> Result<()> {
             "closest_j",
             "closest_distance",
             "feasible",
+            "margin_n",
             "deviation_m",
         ]
         .map(String::from),
     );
+    header.extend((1..=n).map(|i| format!("tension_{i}")));
     out.write_record(&header)?;
     for tick in &run.ticks {
         let mut row = vec![tick.t.to_string()];
@@ -250,7 +325,9 @@ fn write_ticks(path: &Path, run: &Run) -> Result<()> {
         row.push(tick.closest_pair.0[1].to_string());
         row.push(tick.closest_pair.1.to_string());
         row.push(u8::from(tick.feasible).to_string());
+        row.push(tick.margin_n.to_string());
         row.push(tick.deviation_m.to_string());
+        row.extend(tick.tensions.iter().map(f64::to_string));
         out.write_record(&row)?;
     }
     out.flush()?;
@@ -291,6 +368,10 @@ fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) {
         s.tension.feasible_ticks, s.ticks
     );
     println!(
+        "tensions {:.2}..{:.2} N, largest step {:.3} N, smallest margin {:.3} N",
+        s.tension.min_n, s.tension.max_n, s.tension.max_step_n, s.tension.min_margin_n
+    );
+    println!(
         "max trajectory deviation: {} m",
         s.trajectory.max_deviation_m
     );
@@ -304,7 +385,7 @@ fn run_ik(args: &IkArgs) -> Result<()> {
     let pose = parse_pose("--pose", &args.pose)?;
     let z = heights(&robot, args.rails.as_deref())?;
     let g = CableGeometry::compute(&robot, &pose, &z);
-    let feasible = tension::check_wrench_feasibility(&robot, &g.structure).is_feasible();
+    let feasible = TensionAllocator::new(&robot, Objective::MinimumNorm).is_feasible(&g.structure);
     if args.json {
         let out = json!({
             "robot": robot.name,
@@ -371,12 +452,143 @@ fn run_fk(args: &FkArgs) -> Result<()> {
     Ok(())
 }
 
+fn run_tension(args: &TensionArgs) -> Result<()> {
+    let robot = load_robot(&args.robot)?;
+    let pose = parse_pose("--pose", &args.pose)?;
+    let z = heights(&robot, args.rails.as_deref())?;
+    let g = CableGeometry::compute(&robot, &pose, &z);
+    let objective = match args.objective {
+        ObjectiveArg::MinNorm => Objective::MinimumNorm,
+        ObjectiveArg::Centered => Objective::Centered,
+    };
+    let method = match args.method {
+        MethodArg::Fast => Method::Fast,
+        MethodArg::Qp => Method::Qp,
+        MethodArg::Lp => Method::Lp,
+    };
+    let mut allocator = TensionAllocator::new(&robot, objective);
+    let a = allocator.solve(&g.structure, method);
+    let method_name = |m: Method| match m {
+        Method::Fast => "fast",
+        Method::Qp => "qp",
+        Method::Lp => "lp",
+    };
+    if args.json {
+        let out = json!({
+            "robot": robot.name,
+            "pose": pose_json(&pose),
+            "rails": z,
+            "method": method_name(a.method),
+            "tensions": a.tensions,
+            "feasible": a.feasible,
+            "margin": a.margin.is_finite().then_some(a.margin),
+            "binding": a.binding,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("{:<10} {:>12} {:>8}", "cable", "tension (N)", "binds");
+        for (i, cable) in robot.cables.iter().enumerate() {
+            let binds = match a.binding[i] {
+                cdpm_core::tension::Binding::Free => "",
+                cdpm_core::tension::Binding::Lower => "min",
+                cdpm_core::tension::Binding::Upper => "max",
+            };
+            println!("{:<10} {:>12.6} {:>8}", cable.name, a.tensions[i], binds);
+        }
+        println!(
+            "{} (method {}), margin {:.6} N",
+            if a.feasible { "feasible" } else { "INFEASIBLE" },
+            method_name(a.method),
+            a.margin
+        );
+    }
+    Ok(())
+}
+
+fn run_workspace(args: &WorkspaceArgs) -> Result<()> {
+    let robot = load_robot(&args.robot)?;
+    let z = heights(&robot, args.rails.as_deref())?;
+    let region = match &args.region {
+        Some(text) => {
+            let v = parse_numbers("--box", text)?;
+            if v.len() != 6 {
+                bail!(
+                    "--box: expected xmin,xmax,ymin,ymax,zmin,zmax, got {} numbers",
+                    v.len()
+                );
+            }
+            Aabb {
+                min: nalgebra::Vector3::new(v[0], v[2], v[4]),
+                max: nalgebra::Vector3::new(v[1], v[3], v[5]),
+            }
+        }
+        None => robot.workspace_box,
+    };
+    let rpy = parse_numbers("--orientation", &args.orientation)?;
+    let [roll, pitch, yaw] = rpy[..] else {
+        bail!(
+            "--orientation: expected roll,pitch,yaw, got {} numbers",
+            rpy.len()
+        );
+    };
+    let grid = Grid::new(region, args.step).map_err(|e| anyhow::anyhow!("--{e}"))?;
+    let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(grid.total() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let started = std::time::Instant::now();
+    let map = map_workspace(
+        &robot,
+        &z,
+        nalgebra::UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+        &grid,
+        args.points.is_some(),
+        &|n| progress.inc(n as u64),
+    );
+    let elapsed_s = started.elapsed().as_secs_f64();
+    progress.finish_and_clear();
+    if let Some(path) = &args.points {
+        let mut out = csv::Writer::from_path(path)
+            .with_context(|| format!("writing points {}", path.display()))?;
+        out.write_record(["x", "y", "z"])?;
+        for p in &map.points {
+            out.write_record([p.x, p.y, p.z].map(|v| v.to_string()))?;
+        }
+        out.flush()?;
+    }
+    if args.json {
+        let out = json!({
+            "total_points": map.total_points,
+            "feasible_points": map.feasible_points,
+            "volume_m3": map.volume_m3,
+            "elapsed_s": elapsed_s,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{} of {} points feasible ({} × {} × {} grid, step {} m): {:.3} m³ in {:.2} s",
+            map.feasible_points,
+            map.total_points,
+            grid.counts[0],
+            grid.counts[1],
+            grid.counts[2],
+            grid.step,
+            map.volume_m3,
+            elapsed_s
+        );
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Simulate(args) => run_simulate(args),
         Command::Ik(args) => run_ik(args),
         Command::Fk(args) => run_fk(args),
+        Command::Tension(args) => run_tension(args),
+        Command::Workspace(args) => run_workspace(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -303,3 +303,91 @@ fn invalid_robot_file_names_the_field() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn tension_json_fast_and_qp_agree() {
+    let run = |method: &str| {
+        json_of(&cdpm(&[
+            "tension",
+            "--robot",
+            &repo(ROBOT),
+            "--pose",
+            "3.2,3.9,4.1,0.05,-0.1,0.2",
+            "--method",
+            method,
+            "--json",
+        ]))
+    };
+    let fast = run("fast");
+    let qp = run("qp");
+    assert_eq!(fast["method"], "fast");
+    assert_eq!(qp["method"], "qp");
+    assert_eq!(fast["feasible"], true);
+    assert!(fast["margin"].as_f64().unwrap() > 0.0);
+    assert_eq!(fast["binding"].as_array().unwrap().len(), 8);
+    let tensions = |v: &Value| -> Vec<f64> {
+        v["tensions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t.as_f64().unwrap())
+            .collect()
+    };
+    for (f, q) in tensions(&fast).iter().zip(tensions(&qp)) {
+        assert!((f - q).abs() < 1e-6 * q, "{f} vs {q}");
+    }
+    let infeasible = json_of(&cdpm(&[
+        "tension",
+        "--robot",
+        &repo(ROBOT),
+        "--pose",
+        "0.4,0.4,4",
+        "--json",
+    ]));
+    assert_eq!(infeasible["feasible"], false);
+    assert!(infeasible["margin"].as_f64().unwrap() < 0.0);
+}
+
+#[test]
+fn workspace_json_and_points_file() {
+    let dir = std::env::temp_dir().join(format!("cdpm-cli-ws-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let points = dir.join("points.csv");
+    let out = json_of(&cdpm(&[
+        "workspace",
+        "--robot",
+        &repo(ROBOT),
+        "--step",
+        "0.5",
+        "--box",
+        "1,6,1,6,1,7",
+        "--orientation",
+        "0,0,0.1",
+        "--points",
+        points.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(out["total_points"], 11 * 11 * 13);
+    let feasible = out["feasible_points"].as_u64().unwrap();
+    assert!(feasible > 0 && feasible < 11 * 11 * 13);
+    assert_eq!(out["volume_m3"].as_f64().unwrap(), feasible as f64 * 0.125);
+    assert!(out["elapsed_s"].as_f64().unwrap() >= 0.0);
+    let rows = std::fs::read_to_string(&points).unwrap();
+    assert_eq!(rows.lines().count() as u64, feasible + 1);
+    assert_eq!(rows.lines().next(), Some("x,y,z"));
+    let bad = cdpm(&["workspace", "--robot", &repo(ROBOT), "--step", "0"]);
+    assert!(stderr_of(&bad).contains("--step: must be a finite number > 0, got 0"));
+    let bad = cdpm(&[
+        "workspace",
+        "--robot",
+        &repo(ROBOT),
+        "--step",
+        "0.5",
+        "--box",
+        "1,2,3",
+    ]);
+    assert!(
+        stderr_of(&bad).contains("--box: expected xmin,xmax,ymin,ymax,zmin,zmax, got 3 numbers")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -15,6 +15,7 @@ pub mod robot;
 pub mod simulate;
 pub mod tension;
 pub mod trajectory;
+pub mod workspace;
 
 pub use fk::{FkOptions, FkSolution, ForwardKinematics, forward_kinematics};
 pub use kinematics::CableGeometry;

@@ -3,14 +3,14 @@
 //! Tick k uses trajectory sample k. In one tick: the platform arrives at the commanded pose with
 //! the carriages where they are; every pair is measured (that is the clearance the robot has);
 //! if a decision is due the rule moves carriages (ideal rails) and may offset the platform; the
-//! resulting configuration is checked for wrench feasibility.
+//! resulting configuration gets its minimum-norm tensions (fast method) and margin.
 
 use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::distance::{PairDistance, all_cable_pairs};
 use crate::reconfig::{Decision, ThesisRule, ThesisRuleConfig};
-use crate::tension::check_wrench_feasibility;
+use crate::tension::{Method, Objective, TensionAllocator};
 use crate::trajectory::Trajectory;
 use crate::{CableGeometry, Pose, Robot};
 
@@ -76,13 +76,31 @@ pub struct ClearanceSummary {
     pub ticks_below_threshold: usize,
 }
 
-/// Wrench-feasibility counts (clarabel LP), after each tick's moves.
+/// Minimum-norm tension allocation (fast method) after each tick's moves.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TensionSummary {
     /// Ticks where tensions within limits balance the wrench.
     pub feasible_ticks: usize,
-    /// Ticks proven infeasible or left undetermined by the solver.
+    /// Ticks where no such tensions exist.
     pub infeasible_ticks: usize,
+    /// Smallest allocated tension over all cables and ticks (N).
+    pub min_n: f64,
+    /// Largest allocated tension over all cables and ticks (N).
+    pub max_n: f64,
+    /// Largest change of one cable's tension between consecutive ticks (N).
+    pub max_step_n: f64,
+    /// Smallest margin over the run (N); negative: infeasible by that much. `null` if some tick
+    /// admits no equilibrium at all.
+    #[serde(serialize_with = "finite_or_null")]
+    pub min_margin_n: f64,
+}
+
+fn finite_or_null<S: serde::Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+    if value.is_finite() {
+        serializer.serialize_f64(*value)
+    } else {
+        serializer.serialize_none()
+    }
 }
 
 /// How far the platform left the commanded trajectory.
@@ -103,6 +121,10 @@ pub struct TickRecord {
     pub lengths: Vec<f64>,
     /// Closest pair (1-based) and its distance (m), measured before the decision.
     pub closest_pair: ([usize; 2], f64),
+    /// Allocated tensions after the decision (N).
+    pub tensions: Vec<f64>,
+    /// Tension margin after the decision (N).
+    pub margin_n: f64,
     /// Wrench-feasible after the decision.
     pub feasible: bool,
     /// Distance of the platform from its commanded position (m).
@@ -153,6 +175,10 @@ pub fn simulate(
     let mut pairs = Vec::new();
     let mut decision = Decision::default();
     let mut offset = Vector3::zeros();
+    let mut allocator = TensionAllocator::new(robot, Objective::MinimumNorm);
+    let mut previous_tensions: Option<Vec<f64>> = None;
+    let (mut min_n, mut max_n, mut max_step_n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0_f64);
+    let mut min_margin = f64::INFINITY;
 
     let mut events = Vec::new();
     let mut at_limit = Vec::new();
@@ -190,14 +216,26 @@ pub fn simulate(
             orientation: sample.pose.orientation,
         };
         geometry.update(robot, &actual, &heights);
-        let feasible = check_wrench_feasibility(robot, &geometry.structure).is_feasible();
+        let allocation = allocator.solve(&geometry.structure, Method::Fast);
+        let feasible = allocation.feasible;
         feasible_ticks += usize::from(feasible);
+        min_margin = min_margin.min(allocation.margin);
+        for (i, &t) in allocation.tensions.iter().enumerate() {
+            min_n = min_n.min(t);
+            max_n = max_n.max(t);
+            if let Some(previous) = &previous_tensions {
+                max_step_n = max_step_n.max((t - previous[i]).abs());
+            }
+        }
+        previous_tensions = Some(allocation.tensions.clone());
         max_deviation = max_deviation.max(offset.norm());
         records.push(TickRecord {
             t: sample.t,
             heights: heights.clone(),
             lengths: geometry.lengths.clone(),
             closest_pair,
+            tensions: allocation.tensions.clone(),
+            margin_n: allocation.margin,
             feasible,
             deviation_m: offset.norm(),
         });
@@ -224,6 +262,10 @@ pub fn simulate(
             tension: TensionSummary {
                 feasible_ticks,
                 infeasible_ticks: ticks - feasible_ticks,
+                min_n,
+                max_n,
+                max_step_n,
+                min_margin_n: min_margin,
             },
             trajectory: TrajectorySummary {
                 max_deviation_m: max_deviation,

@@ -11,6 +11,7 @@ use std::cell::Cell;
 
 use cdpm_core::distance::all_cable_pairs;
 use cdpm_core::reconfig::{Decision, ThesisRule, ThesisRuleConfig};
+use cdpm_core::tension::{Method, Objective, TensionAllocator};
 use cdpm_core::{CableGeometry, FkOptions, ForwardKinematics, Pose, Robot};
 
 thread_local! {
@@ -64,6 +65,7 @@ fn hot_paths_do_not_allocate() {
     let options = FkOptions::new(&robot);
     let mut rule = ThesisRule::new(&robot, ThesisRuleConfig::new(0.132));
     let mut decision = Decision::default();
+    let mut allocator = TensionAllocator::new(&robot, Objective::MinimumNorm);
     // Warm-up: buffers reach their working size.
     let first = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
     geometry.update(&robot, &first, &heights);
@@ -78,12 +80,18 @@ fn hot_paths_do_not_allocate() {
     let fk_heights = heights.clone();
     let lengths = CableGeometry::compute(&robot, &pose, &fk_heights).lengths;
     let mut solution = None;
+    let mut feasible = (false, false);
     let count = allocations_during(|| {
         geometry.update(&robot, &pose, &heights);
         all_cable_pairs(&geometry, &mut pairs);
         rule.decide(&robot, 0.1, &pairs, &mut heights, &mut decision);
         solution = Some(fk.solve(&robot, &lengths, &fk_heights, &first, &options));
+        feasible = (
+            allocator.solve(&geometry.structure, Method::Fast).feasible,
+            allocator.is_feasible(&geometry.structure),
+        );
     });
     assert_eq!(count, 0);
+    assert_eq!(feasible, (true, true));
     assert!(solution.unwrap().converged);
 }

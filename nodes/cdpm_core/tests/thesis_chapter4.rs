@@ -78,6 +78,11 @@ fn circular_0132_matches_figures_16_to_19() {
     // Every tick wrench-feasible within 20–120 N; the rule never leaves the trajectory.
     assert_eq!(s.tension.feasible_ticks, 200);
     assert_eq!(s.tension.infeasible_ticks, 0);
+    assert!(s.tension.min_n >= 20.0 - 1e-9 && s.tension.max_n <= 120.0 + 1e-9);
+    assert!(s.tension.min_margin_n > 0.0);
+    // Continuous: no cable's tension jumps by more than a few newtons between ticks, even at
+    // the ticks where carriages move.
+    assert!(s.tension.max_step_n < 5.0, "{}", s.tension.max_step_n);
     assert_eq!(s.trajectory.max_deviation_m, 0.0);
     assert!(s.at_limit.is_empty());
     // The clearance stats agree with the events: the run's minimum is one that triggered.
