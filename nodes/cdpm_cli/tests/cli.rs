@@ -312,7 +312,7 @@ fn tension_json_fast_and_qp_agree() {
             "--robot",
             &repo(ROBOT),
             "--pose",
-            "3.2,3.9,4.1,0.05,-0.1,0.2",
+            "3.2,3.9,4.1,0.02,-0.03,0.05",
             "--method",
             method,
             "--json",
