@@ -7,8 +7,9 @@
 //! `‖t‖² = ‖t_p‖² + ‖λ‖²`: the minimum-norm tensions are the polygon's point closest to the
 //! origin, the centred ones its point closest to `Nᵀ·t_mid`. The margin (largest s with
 //! `t_min + s ≤ t ≤ t_max − s`) is a three-variable LP whose optimum is a vertex where three of
-//! the 16 limit distances are equal; all 560 triples are tried. Fixed-size arithmetic only:
-//! nothing is allocated.
+//! the 16 limit distances are equal and, by its optimality condition, the three constraint
+//! normals hold the origin in their convex hull; the triples among the 560 that pass this test
+//! are solved. Fixed-size arithmetic only: nothing is allocated.
 
 use nalgebra::{SMatrix, SVector, Vector2};
 
@@ -212,6 +213,9 @@ impl NullSpaceProblem {
         for a in 0..CONSTRAINTS {
             for b in a + 1..CONSTRAINTS {
                 for c in b + 1..CONSTRAINTS {
+                    if !surrounds_origin(&self.normals[a], &self.normals[b], &self.normals[c]) {
+                        continue;
+                    }
                     // Slacks of a, b and c equal: (n_b − n_a)·λ = c_b − c_a, same for c.
                     let m = nalgebra::Matrix2::from_rows(&[
                         (self.normals[b] - self.normals[a]).transpose(),
@@ -233,6 +237,15 @@ impl NullSpaceProblem {
         }
         best
     }
+}
+
+/// True when the origin lies in the triangle (possibly degenerate) spanned by `a`, `b`, `c`:
+/// the KKT condition `Σ μ_k n_k = 0, μ ≥ 0` of a vertex optimum of the margin LP.
+fn surrounds_origin(a: &Vector2<f64>, b: &Vector2<f64>, c: &Vector2<f64>) -> bool {
+    const EPS: f64 = 1e-12;
+    let cross = |u: &Vector2<f64>, v: &Vector2<f64>| u.x * v.y - u.y * v.x;
+    let (ab, bc, ca) = (cross(a, b), cross(b, c), cross(c, a));
+    (ab >= -EPS && bc >= -EPS && ca >= -EPS) || (ab <= EPS && bc <= EPS && ca <= EPS)
 }
 
 fn strongest_column(
