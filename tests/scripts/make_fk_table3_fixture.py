@@ -20,14 +20,8 @@ from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.spatial.transform import Rotation
 
-# Table 4 (rails, home heights) and Table 2 (platform anchors), as in params/robots/thesis_8cable.yaml.
-RAILS = np.array([[0, 0], [0, 0], [0, 7], [0, 7], [7, 7], [7, 7], [7, 0], [7, 0]], float)
-ANCHORS = np.array([
-    [-0.15, -0.25, -0.25], [-0.25, -0.15, 0.25], [-0.15, 0.25, -0.25], [-0.25, 0.15, 0.25],
-    [0.15, 0.25, -0.25], [0.25, 0.15, 0.25], [0.15, -0.25, -0.25], [0.25, -0.15, 0.25],
-])
+from thesis_robot import cable_spans, rotation_matrix
 
 
 def table3(t):
@@ -40,12 +34,8 @@ def table3(t):
 
 
 def residuals(x, heights, lengths):
-    position, rpy = x[:3], x[3:]
-    # REP-103 fixed-axis roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll) = extrinsic "xyz".
-    rotation = Rotation.from_euler("xyz", rpy).as_matrix()
-    carriages = np.column_stack([RAILS, heights])
-    platform_points = position + ANCHORS @ rotation.T
-    return np.linalg.norm(carriages - platform_points, axis=1) - lengths
+    spans, _ = cable_spans(x[:3], x[3:], heights)
+    return np.linalg.norm(spans, axis=1) - lengths
 
 
 def main():
@@ -68,7 +58,7 @@ def main():
             "lengths": lengths.tolist(),
             "position": x[:3].tolist(),
             "rpy": x[3:].tolist(),
-            "rotation_matrix": Rotation.from_euler("xyz", x[3:]).as_matrix().tolist(),
+            "rotation_matrix": rotation_matrix(x[3:]).tolist(),
             "residual_norm": float(np.linalg.norm(result.fun)),
         })
     out = {

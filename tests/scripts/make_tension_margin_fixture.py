@@ -3,8 +3,8 @@
 random carriage heights, solved as an LP by scipy's HiGHS.
 
 Margin = max s subject to W t + w = 0 and t_min + s <= t <= t_max - s (N); feasible iff >= 0.
-W is built here from thesis Tables 2 and 4 with its own inverse kinematics (REP-103 roll, pitch,
-yaw via scipy's Rotation), independently of the Rust code. Writes
+W is built with the inverse kinematics of thesis_robot.py (REP-103 roll, pitch, yaw via scipy's
+Rotation), independently of the Rust code. Writes
 tests/fixtures/tension_margin_highs.json.
 
 Run from the repository root:  python3 tests/scripts/make_tension_margin_fixture.py
@@ -15,13 +15,9 @@ from pathlib import Path
 
 import numpy as np
 from scipy.optimize import linprog
-from scipy.spatial.transform import Rotation
 
-RAILS = np.array([[0, 0], [0, 0], [0, 7], [0, 7], [7, 7], [7, 7], [7, 0], [7, 0]], float)
-ANCHORS = np.array([
-    [-0.15, -0.25, -0.25], [-0.25, -0.15, 0.25], [-0.15, 0.25, -0.25], [-0.25, 0.15, 0.25],
-    [0.15, 0.25, -0.25], [0.25, 0.15, 0.25], [0.15, -0.25, -0.25], [0.25, -0.15, 0.25],
-])
+from thesis_robot import cable_spans
+
 WEIGHT_N = 25.0
 T_MIN, T_MAX = 20.0, 120.0
 Z_LIMITS, MIN_GAP = (0.0, 10.0), 0.1
@@ -46,10 +42,7 @@ def random_heights(rng):
 
 
 def structure_matrix(position, rpy, heights):
-    rotation = Rotation.from_euler("xyz", rpy).as_matrix()  # Rz(yaw) Ry(pitch) Rx(roll)
-    offsets = ANCHORS @ rotation.T
-    carriages = np.column_stack([RAILS, heights])
-    spans = carriages - (position + offsets)
+    spans, offsets = cable_spans(position, rpy, heights)
     u = spans / np.linalg.norm(spans, axis=1, keepdims=True)
     return np.vstack([u.T, np.cross(offsets, u).T])
 

@@ -61,15 +61,8 @@ enum ObjectiveArg {
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 struct TensionArgs {
-    /// Robot description (YAML).
-    #[arg(long)]
-    robot: PathBuf,
-    /// Platform pose x,y,z[,roll,pitch,yaw] (m, rad).
-    #[arg(long, allow_hyphen_values = true)]
-    pose: String,
-    /// Carriage heights z1,..,zn (m); default: the robot's home heights.
-    #[arg(long, allow_hyphen_values = true)]
-    rails: Option<String>,
+    #[command(flatten)]
+    at: RobotAtPose,
     /// Allocation method.
     #[arg(long, value_enum, default_value = "fast")]
     method: MethodArg,
@@ -165,9 +158,9 @@ struct SimulateArgs {
     json: bool,
 }
 
+/// A robot file, a platform pose and carriage heights: what `ik` and `tension` act on.
 #[derive(clap::Args)]
-#[command(allow_negative_numbers = true)]
-struct IkArgs {
+struct RobotAtPose {
     /// Robot description (YAML).
     #[arg(long)]
     robot: PathBuf,
@@ -177,6 +170,24 @@ struct IkArgs {
     /// Carriage heights z1,..,zn (m); default: the robot's home heights.
     #[arg(long, allow_hyphen_values = true)]
     rails: Option<String>,
+}
+
+impl RobotAtPose {
+    /// Loads and checks everything, and computes the inverse kinematics.
+    fn load(&self) -> Result<(Robot, Pose, Vec<f64>, CableGeometry)> {
+        let robot = load_robot(&self.robot)?;
+        let pose = parse_pose("--pose", &self.pose)?;
+        let z = heights(&robot, self.rails.as_deref())?;
+        let geometry = CableGeometry::compute(&robot, &pose, &z);
+        Ok((robot, pose, z, geometry))
+    }
+}
+
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+struct IkArgs {
+    #[command(flatten)]
+    at: RobotAtPose,
     /// Print JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -381,10 +392,7 @@ fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) {
 }
 
 fn run_ik(args: &IkArgs) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
-    let pose = parse_pose("--pose", &args.pose)?;
-    let z = heights(&robot, args.rails.as_deref())?;
-    let g = CableGeometry::compute(&robot, &pose, &z);
+    let (robot, pose, z, g) = args.at.load()?;
     let feasible = TensionAllocator::new(&robot, Objective::MinimumNorm).is_feasible(&g.structure);
     if args.json {
         let out = json!({
@@ -453,10 +461,7 @@ fn run_fk(args: &FkArgs) -> Result<()> {
 }
 
 fn run_tension(args: &TensionArgs) -> Result<()> {
-    let robot = load_robot(&args.robot)?;
-    let pose = parse_pose("--pose", &args.pose)?;
-    let z = heights(&robot, args.rails.as_deref())?;
-    let g = CableGeometry::compute(&robot, &pose, &z);
+    let (robot, pose, z, g) = args.at.load()?;
     let objective = match args.objective {
         ObjectiveArg::MinNorm => Objective::MinimumNorm,
         ObjectiveArg::Centered => Objective::Centered,

@@ -33,10 +33,9 @@ const ROBOT: &str = "params/robots/thesis_8cable.yaml";
 
 #[test]
 fn readme_main_command_writes_the_thesis_summary() {
-    let dir = std::env::temp_dir().join(format!("cdpm-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let summary_path = dir.join("circular.summary.json");
-    let ticks_path = dir.join("circular.ticks.csv");
+    let dir = tempfile::tempdir().unwrap();
+    let summary_path = dir.path().join("circular.summary.json");
+    let ticks_path = dir.path().join("circular.ticks.csv");
     let output = cdpm(&[
         "simulate",
         "--robot",
@@ -81,14 +80,12 @@ fn readme_main_command_writes_the_thesis_summary() {
     assert_eq!(lines.len(), 201);
     assert!(lines[0].starts_with("t,z_1,z_2"));
     assert!(lines[200].starts_with("19.9,8.3,0.5,"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn simulate_json_on_stdout_equals_the_summary_file() {
-    let dir = std::env::temp_dir().join(format!("cdpm-cli-json-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("s.json");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.json");
     let out = cdpm(&[
         "simulate",
         "--robot",
@@ -105,15 +102,13 @@ fn simulate_json_on_stdout_equals_the_summary_file() {
     let file: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     assert_eq!(stdout, file);
     assert!(!stdout["events"].as_array().unwrap().is_empty());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn repulsive_mode_leaves_the_trajectory_when_the_carriage_is_blocked() {
     // Limit carriage 1 to its home height: pair 1-2 can only be relieved by the platform.
-    let dir = std::env::temp_dir().join(format!("cdpm-cli-rep-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let robot = dir.join("limited.yaml");
+    let dir = tempfile::tempdir().unwrap();
+    let robot = dir.path().join("limited.yaml");
     let yaml = std::fs::read_to_string(repo(ROBOT)).unwrap().replacen(
         "z_limits: [0.0, 10.0]",
         "z_limits: [0.0, 7.5]",
@@ -143,7 +138,6 @@ fn repulsive_mode_leaves_the_trajectory_when_the_carriage_is_blocked() {
     let repulsive = run("repulsive");
     let deviation = repulsive["trajectory"]["max_deviation_m"].as_f64().unwrap();
     assert!(deviation > 0.0 && deviation <= 0.05 + 1e-12, "{deviation}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -280,9 +274,8 @@ fn bad_inputs_are_refused_with_the_field_named() {
 
 #[test]
 fn invalid_robot_file_names_the_field() {
-    let dir = std::env::temp_dir().join(format!("cdpm-cli-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let robot = dir.join("bad.yaml");
+    let dir = tempfile::tempdir().unwrap();
+    let robot = dir.path().join("bad.yaml");
     let yaml = std::fs::read_to_string(repo(ROBOT)).unwrap().replacen(
         "z_limits: [0.0, 10.0]",
         "z_limits: [10.0, 0.0]",
@@ -301,7 +294,6 @@ fn invalid_robot_file_names_the_field() {
         message.contains("cables[0].z_limits: min 10 > max 0"),
         "{message}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -350,9 +342,8 @@ fn tension_json_fast_and_qp_agree() {
 
 #[test]
 fn workspace_json_and_points_file() {
-    let dir = std::env::temp_dir().join(format!("cdpm-cli-ws-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let points = dir.join("points.csv");
+    let dir = tempfile::tempdir().unwrap();
+    let points = dir.path().join("points.csv");
     let out = json_of(&cdpm(&[
         "workspace",
         "--robot",
@@ -389,5 +380,4 @@ fn workspace_json_and_points_file() {
     assert!(
         stderr_of(&bad).contains("--box: expected xmin,xmax,ymin,ymax,zmin,zmax, got 3 numbers")
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
