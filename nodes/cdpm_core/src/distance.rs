@@ -9,6 +9,10 @@ use nalgebra::Point3;
 
 use crate::CableGeometry;
 
+/// Segments whose directions make an angle θ with sin²θ below this (θ ≈ 1e-6 rad) are treated
+/// as parallel.
+const PARALLEL_SIN_SQUARED: f64 = 1e-12;
+
 /// A straight segment, world frame (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
@@ -49,7 +53,8 @@ pub struct ClosestPoints {
 /// `P2 + t·d2` of the lines satisfy eq. 4-3, whose solution is eq. 4-4 with `a = d1·d1`,
 /// `b = d1·d2`, `c = d1·r`, `e = d2·d2`, `f = d2·r`, `den = ae − b²`. For segments, `s` is
 /// clamped to [0, 1], `t` follows as the projection of the point on the first segment onto the
-/// second, and if `t` had to be clamped, `s` is recomputed against that end point.
+/// second, and if `t` had to be clamped, `s` is recomputed against that end point. For
+/// (nearly) parallel segments the best of the four end-point-to-segment candidates is taken.
 pub fn segment_segment(first: &Segment, second: &Segment) -> ClosestPoints {
     let d1 = first.end - first.start;
     let d2 = second.end - second.start;
@@ -72,23 +77,34 @@ pub fn segment_segment(first: &Segment, second: &Segment) -> ClosestPoints {
             ((-c / a).clamp(0.0, 1.0), 0.0)
         } else {
             let b = d1.dot(&d2);
-            let den = a * e - b * b;
-            // Parallel (den ≈ 0 relative to a·e): every s has a partner t at the same distance
-            // inside the overlap, so s = 0 is as good as any, and the clamping below fixes t.
-            let mut s = if den > a * e * 1e-14 {
-                ((b * f - c * e) / den).clamp(0.0, 1.0)
+            // den = ae − b² = ‖d1 × d2‖², computed as the cross product to avoid cancellation.
+            let den = d1.cross(&d2).norm_squared();
+            if den > a * e * PARALLEL_SIN_SQUARED {
+                let mut s = ((b * f - c * e) / den).clamp(0.0, 1.0);
+                let mut t = (b * s + f) / e;
+                if t < 0.0 {
+                    t = 0.0;
+                    s = (-c / a).clamp(0.0, 1.0);
+                } else if t > 1.0 {
+                    t = 1.0;
+                    s = ((b - c) / a).clamp(0.0, 1.0);
+                }
+                (s, t)
             } else {
-                0.0
-            };
-            let mut t = (b * s + f) / e;
-            if t < 0.0 {
-                t = 0.0;
-                s = (-c / a).clamp(0.0, 1.0);
-            } else if t > 1.0 {
-                t = 1.0;
-                s = ((b - c) / a).clamp(0.0, 1.0);
+                // (Nearly) parallel: the interior solution is ill-conditioned, and the distance
+                // is (nearly) constant along the overlap, so the minimum is on the boundary of
+                // [0, 1]²: one segment's end point against the other segment.
+                let gap = |s: f64, t: f64| (r + d1 * s - d2 * t).norm_squared();
+                [
+                    (0.0, (f / e).clamp(0.0, 1.0)),
+                    (1.0, ((b + f) / e).clamp(0.0, 1.0)),
+                    ((-c / a).clamp(0.0, 1.0), 0.0),
+                    (((b - c) / a).clamp(0.0, 1.0), 1.0),
+                ]
+                .into_iter()
+                .min_by(|x, y| gap(x.0, x.1).total_cmp(&gap(y.0, y.1)))
+                .expect("four candidates")
             }
-            (s, t)
         }
     };
     let on_first = first.start + d1 * s;
@@ -260,8 +276,18 @@ mod tests {
         prop::array::uniform3(-2.0..2.0f64)
     }
 
+    /// Fixed seed: the same cases on every run, so CI is reproducible; cases that once failed
+    /// are also replayed from `proptest-regressions/`.
+    fn config() -> ProptestConfig {
+        ProptestConfig {
+            cases: 2000,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x00cd_9d31),
+            ..ProptestConfig::default()
+        }
+    }
+
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(2000))]
+        #![proptest_config(config())]
 
         #[test]
         fn agrees_with_brute_force_sampling(a in point(), b in point(), c in point(), d in point()) {
