@@ -21,6 +21,10 @@ use crate::{Aabb, CableGeometry, Pose, Robot};
 /// Hessian.
 const NEWTON_RADIUS: f64 = 1e-2;
 
+/// Largest gradient (relative to the residual) accepted as a minimum when no step lowers the
+/// cost any more.
+const STALL_GRADIENT: f64 = 1e-6;
+
 /// Solver settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FkOptions {
@@ -126,6 +130,19 @@ fn residual_curvature(geometry: &CableGeometry, lengths: &[f64]) -> Matrix6<f64>
     h
 }
 
+/// Largest gradient component that a step could still follow: position components pressing
+/// against an active bound do not count.
+fn projected_gradient(g: &Vector6<f64>, pose: &Pose, bounds: &Aabb) -> f64 {
+    (0..6)
+        .map(|k| {
+            let pressing = k < 3
+                && ((pose.position[k] <= bounds.min[k] && g[k] > 0.0)
+                    || (pose.position[k] >= bounds.max[k] && g[k] < 0.0));
+            if pressing { 0.0 } else { g[k].abs() }
+        })
+        .fold(0.0, f64::max)
+}
+
 fn apply_step(pose: &Pose, step: &Vector6<f64>, bounds: &Aabb) -> Pose {
     let translation: Vector3<f64> = step.fixed_rows::<3>(0).into_owned();
     let rotation: Vector3<f64> = step.fixed_rows::<3>(3).into_owned();
@@ -162,6 +179,14 @@ impl ForwardKinematics {
         };
         self.current.update(robot, &pose, heights);
         let mut cost = sum_squared_residual(&self.current, lengths);
+        if !cost.is_finite() {
+            return FkSolution {
+                pose,
+                iterations: 0,
+                residual_norm: cost.sqrt(),
+                converged: false,
+            };
+        }
         let mut damping: Option<f64> = None;
         let mut iterations = 0;
         let mut converged = false;
@@ -169,7 +194,8 @@ impl ForwardKinematics {
 
         while iterations < options.max_iterations {
             let g = gradient(&self.current, lengths);
-            if g.amax() <= options.gradient_tolerance || cost == 0.0 {
+            let free_gradient = projected_gradient(&g, &pose, &options.position_bounds);
+            if free_gradient <= options.gradient_tolerance || cost == 0.0 {
                 converged = true;
                 break;
             }
@@ -207,8 +233,9 @@ impl ForwardKinematics {
                 }
             };
             let Some((next, next_cost, step)) = accepted else {
-                // No step lowers the cost: we are at a minimum to machine precision.
-                converged = true;
+                // No step lowers the cost: a minimum to machine precision if the gradient is
+                // negligible at this cost's scale; otherwise the solve failed.
+                converged = free_gradient <= STALL_GRADIENT * (1.0 + cost.sqrt());
                 break;
             };
             let moved = (next.position - pose.position)
@@ -281,5 +308,31 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn absurd_lengths_are_not_converged() {
+        let robot =
+            Robot::from_yaml(include_str!("../../../params/robots/thesis_8cable.yaml")).unwrap();
+        let lengths = [1e200, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+        let start = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        let sol = forward_kinematics(&robot, &lengths, &robot.home_heights(), &start);
+        assert!(!sol.converged);
+    }
+
+    #[test]
+    fn a_pose_outside_the_bounds_converges_onto_the_bound() {
+        let robot =
+            Robot::from_yaml(include_str!("../../../params/robots/thesis_8cable.yaml")).unwrap();
+        let heights = robot.home_heights();
+        let truth = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        let lengths = CableGeometry::compute(&robot, &truth, &heights).lengths;
+        let mut options = FkOptions::new(&robot);
+        options.position_bounds.max.z = 3.9;
+        let sol =
+            ForwardKinematics::new(&robot).solve(&robot, &lengths, &heights, &truth, &options);
+        assert!(sol.converged, "{sol:?}");
+        assert!((sol.pose.position.z - 3.9).abs() < 1e-12);
+        assert!(sol.residual_norm > 0.0);
     }
 }

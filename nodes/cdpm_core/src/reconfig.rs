@@ -111,12 +111,12 @@ pub struct Decision {
     pub platform_offset: Vector3<f64>,
 }
 
-/// The rule with its state (time of the last decision, per-decision claims).
+/// The rule with its state (time of the last decision, which carriages moved in it).
 #[derive(Debug, Clone)]
 pub struct ThesisRule {
     config: ThesisRuleConfig,
     last_decision_t: Option<f64>,
-    claimed: Vec<bool>,
+    moved: Vec<bool>,
 }
 
 impl ThesisRule {
@@ -125,7 +125,7 @@ impl ThesisRule {
         Self {
             config,
             last_decision_t: None,
-            claimed: vec![false; robot.cable_count()],
+            moved: vec![false; robot.cable_count()],
         }
     }
 
@@ -152,7 +152,7 @@ impl ThesisRule {
         decision: &mut Decision,
     ) {
         self.last_decision_t = Some(t);
-        self.claimed.fill(false);
+        self.moved.fill(false);
         decision.actions.clear();
         decision.platform_offset = Vector3::zeros();
         let threshold = self.config.threshold_m;
@@ -163,20 +163,23 @@ impl ThesisRule {
             } else {
                 pair.j
             };
-            if self.claimed[cable] {
+            // At most one move per cable per decision; a held carriage reports every pair.
+            if self.moved[cable] {
                 continue;
             }
-            self.claimed[cable] = true;
             let limit = robot.raise_limit(cable, heights);
             let current = heights[cable];
             let moved = current < limit - 1e-9;
+            self.moved[cable] = moved;
             if moved {
                 // Eq. 4-6, stopping at the limit if the full step would pass it.
                 let target = (current + self.config.step_m).min(limit);
                 heights[cable] = crate::round_to_nano(target);
-            } else if let OnLimit::Repulsive { gain, .. } = self.config.on_limit {
+            } else if matches!(self.config.on_limit, OnLimit::Repulsive { .. }) {
+                // Summed relative to the threshold so that no gain or threshold can overflow
+                // the sum; each term is at most one gradient long.
                 decision.platform_offset +=
-                    gain * (threshold - pair.closest.distance) * distance_gradient(pair);
+                    (threshold - pair.closest.distance) / threshold * distance_gradient(pair);
             }
             decision.actions.push(Action {
                 pair: (pair.i, pair.j),
@@ -186,11 +189,15 @@ impl ThesisRule {
                 moved,
             });
         }
-        if let OnLimit::Repulsive { max_offset_m, .. } = self.config.on_limit {
-            let length = decision.platform_offset.norm();
-            if length > max_offset_m {
-                decision.platform_offset *= max_offset_m / length;
-            }
+        if let OnLimit::Repulsive { gain, max_offset_m } = self.config.on_limit {
+            let direction = decision.platform_offset;
+            let length = direction.norm() * gain * threshold;
+            decision.platform_offset = if length > max_offset_m {
+                // Also covers an infinite product: the direction is kept at full length.
+                direction.normalize() * max_offset_m
+            } else {
+                direction * (gain * threshold)
+            };
         }
     }
 }
@@ -296,6 +303,59 @@ mod tests {
         };
         let moved = Pose::from_position(pose.position + offset);
         assert!(distance_of_pair_1_2(&moved) > distance_of_pair_1_2(&pose));
+    }
+
+    #[test]
+    fn a_held_carriage_reports_every_blocked_pair() {
+        // Cable 1 at its limit and close to both cable 2 and (artificially) cable 3.
+        let yaml = include_str!("../../../params/robots/thesis_8cable.yaml").replacen(
+            "z_limits: [0.0, 10.0]",
+            "z_limits: [0.0, 7.5]",
+            1,
+        );
+        let robot = Robot::from_yaml(&yaml).unwrap();
+        let mut heights = robot.home_heights();
+        let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
+        // A threshold above every pair's distance: each pair involving cable 1 is blocked.
+        let d = decide_at(&robot, ThesisRuleConfig::new(10.0), &pose, &mut heights);
+        let held: Vec<_> = d
+            .actions
+            .iter()
+            .filter(|a| !a.moved)
+            .map(|a| a.pair)
+            .collect();
+        assert!(held.len() > 1, "{held:?}");
+        assert!(held.iter().all(|p| p.0 == 0 || p.1 == 0));
+        // Moving carriages still move once.
+        for cable in 1..8 {
+            assert!(
+                d.actions
+                    .iter()
+                    .filter(|a| a.moved && a.cable == cable)
+                    .count()
+                    <= 1
+            );
+        }
+    }
+
+    #[test]
+    fn huge_repulsive_gain_gives_a_finite_capped_offset() {
+        let yaml = include_str!("../../../params/robots/thesis_8cable.yaml").replacen(
+            "z_limits: [0.0, 10.0]",
+            "z_limits: [0.0, 7.5]",
+            1,
+        );
+        let robot = Robot::from_yaml(&yaml).unwrap();
+        let mut config = ThesisRuleConfig::new(1e300);
+        config.on_limit = OnLimit::Repulsive {
+            gain: 1e308,
+            max_offset_m: 0.05,
+        };
+        let mut heights = robot.home_heights();
+        let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
+        let d = decide_at(&robot, config, &pose, &mut heights);
+        assert!(d.platform_offset.iter().all(|v| v.is_finite()));
+        assert!((d.platform_offset.norm() - 0.05).abs() < 1e-12);
     }
 
     #[test]

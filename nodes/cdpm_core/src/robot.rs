@@ -13,6 +13,10 @@ use serde::Deserialize;
 /// Two rails closer than this (metres, in x and y) are the same rail.
 const SAME_RAIL_TOLERANCE_M: f64 = 1e-9;
 
+/// Slack (m) allowed on the carriage gap: heights are kept on a 1 nm grid, and 10.0 − 9.9 is
+/// 0.09999999999999964 in floating point.
+const GAP_TOLERANCE_M: f64 = 1e-9;
+
 /// Fewest cables that can fully constrain a 6-DOF platform.
 pub const MIN_CABLES: usize = 7;
 
@@ -420,7 +424,7 @@ impl Robot {
             for pair in rail.cables.windows(2) {
                 let (lower, upper) = (&cables[pair[0]], &cables[pair[1]]);
                 let gap = upper.home_z - lower.home_z;
-                if gap < actuators.carriage_min_gap {
+                if gap < actuators.carriage_min_gap - GAP_TOLERANCE_M {
                     return Err(invalid(
                         format!("cables[{}].attachment_z", pair[1]),
                         format!(
@@ -510,7 +514,8 @@ impl Robot {
         }
         for rail in &self.rails {
             for pair in rail.cables.windows(2) {
-                if heights[pair[1]] - heights[pair[0]] < self.actuators.carriage_min_gap {
+                let gap = heights[pair[1]] - heights[pair[0]];
+                if gap < self.actuators.carriage_min_gap - GAP_TOLERANCE_M {
                     return Err(invalid(
                         "rails",
                         format!(
@@ -733,6 +738,14 @@ mod tests {
             message,
             "rails: cable 6 (cable_6): height 11 is outside z_limits [0, 10]"
         );
+        // Exactly one gap apart, as the rule leaves them, is accepted despite rounding.
+        heights[5] = 0.0;
+        heights[4] = 0.1;
+        robot.check_heights(&heights).unwrap();
+        heights[0] = 10.0;
+        heights[1] = 9.9;
+        robot.check_heights(&heights).unwrap();
+        heights[4] = 7.5;
         heights[5] = 7.45;
         let message = robot.check_heights(&heights).unwrap_err().to_string();
         assert_eq!(

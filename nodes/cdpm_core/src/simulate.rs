@@ -220,14 +220,21 @@ pub fn simulate(
         let feasible = allocation.feasible;
         feasible_ticks += usize::from(feasible);
         min_margin = min_margin.min(allocation.margin);
-        for (i, &t) in allocation.tensions.iter().enumerate() {
-            min_n = min_n.min(t);
-            max_n = max_n.max(t);
-            if let Some(previous) = &previous_tensions {
-                max_step_n = max_step_n.max((t - previous[i]).abs());
+        if allocation.solved {
+            for (i, &t) in allocation.tensions.iter().enumerate() {
+                min_n = min_n.min(t);
+                max_n = max_n.max(t);
+                if let Some(previous) = &previous_tensions {
+                    max_step_n = max_step_n.max((t - previous[i]).abs());
+                }
             }
+            previous_tensions = Some(allocation.tensions.clone());
+        } else {
+            // No tensions this tick: the next step is not measured across the gap.
+            previous_tensions = None;
         }
-        previous_tensions = Some(allocation.tensions.clone());
+        // The rule keeps offsets finite; `max` would silently skip a NaN.
+        debug_assert!(offset.norm().is_finite());
         max_deviation = max_deviation.max(offset.norm());
         records.push(TickRecord {
             t: sample.t,

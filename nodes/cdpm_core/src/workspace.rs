@@ -45,7 +45,7 @@ impl Grid {
                 reason: format!("must be a finite number > 0, got {step}"),
             });
         }
-        let mut counts = [0; 3];
+        let mut per_axis = [0.0; 3];
         for (k, axis) in ["x", "y", "z"].iter().enumerate() {
             let (lo, hi) = (region.min[k], region.max[k]);
             if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
@@ -54,23 +54,24 @@ impl Grid {
                     reason: format!("{axis}: min {lo} must be <= max {hi}, both finite"),
                 });
             }
-            counts[k] = ((hi - lo) / step + 1e-9).floor() as usize + 1;
+            // Counted in floating point first: a tiny step must not overflow an integer.
+            per_axis[k] = ((hi - lo) / step + 1e-9).floor() + 1.0;
         }
-        let total = counts.iter().try_fold(1usize, |acc, &c| acc.checked_mul(c));
-        match total {
-            Some(t) if t <= MAX_GRID_POINTS => Ok(Self {
-                region,
-                step,
-                counts,
-            }),
-            _ => Err(GridError {
+        let total: f64 = per_axis.iter().product();
+        if !(total <= MAX_GRID_POINTS as f64) {
+            return Err(GridError {
                 field: "step",
                 reason: format!(
-                    "{step} m gives {} × {} × {} points, more than {MAX_GRID_POINTS}",
-                    counts[0], counts[1], counts[2]
+                    "{step} m gives {:e} points over the box, more than {MAX_GRID_POINTS}",
+                    total
                 ),
-            }),
+            });
         }
+        Ok(Self {
+            region,
+            step,
+            counts: per_axis.map(|c| c as usize),
+        })
     }
 
     /// Number of grid points.
@@ -174,6 +175,12 @@ mod tests {
     fn bad_grids_are_refused() {
         assert_eq!(Grid::new(unit_box(), 0.0).unwrap_err().field, "step");
         assert_eq!(Grid::new(unit_box(), 1e-9).unwrap_err().field, "step");
+        assert_eq!(Grid::new(unit_box(), 1e-300).unwrap_err().field, "step");
+        let huge = Aabb {
+            min: Vector3::repeat(-1e308),
+            max: Vector3::repeat(1e308),
+        };
+        assert!(Grid::new(huge, 1.0).is_err());
         let mut inverted = unit_box();
         inverted.min.x = 2.0;
         assert_eq!(Grid::new(inverted, 0.1).unwrap_err().field, "box");

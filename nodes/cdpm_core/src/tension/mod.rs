@@ -25,6 +25,9 @@ use nalgebra::{Matrix6xX, SMatrix, SVector, Vector6};
 use crate::Robot;
 use nullspace::NullSpaceProblem;
 
+/// Fast-method tensions this close to a limit (N) are placed exactly on it.
+const SNAP_TOLERANCE_N: f64 = 1e-9;
+
 /// A tension within this of a limit (N) counts as binding.
 const BINDING_TOLERANCE_N: f64 = 1e-6;
 
@@ -64,7 +67,8 @@ pub enum Binding {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Allocation {
     /// Tensions (N), one per cable. When infeasible: a maximum-margin tension vector, the one
-    /// that violates its worst limit least. Never NaN.
+    /// that violates its worst limit least. Never NaN. The fast method puts tensions within
+    /// 1e-9 N of a limit exactly on it.
     pub tensions: Vec<f64>,
     /// True when tensions within every limit balance the wrench (margin ≥ 0).
     pub feasible: bool,
@@ -74,6 +78,9 @@ pub struct Allocation {
     pub binding: Vec<Binding>,
     /// The method that produced the tensions (Fast falls back to Qp).
     pub method: Method,
+    /// False only when no solver returned tensions (numerical failure of both clarabel
+    /// problems); `tensions` are then the middle of the limits and carry no information.
+    pub solved: bool,
 }
 
 /// Builds clarabel settings: presolve off and structural zeros kept, so data can be updated.
@@ -208,6 +215,7 @@ impl TensionAllocator {
                 margin: f64::NEG_INFINITY,
                 binding: vec![Binding::Free; n],
                 method: Method::Fast,
+                solved: false,
             },
         }
     }
@@ -276,9 +284,19 @@ impl TensionAllocator {
         let (margin, margin_point) = problem.margin();
         let lambda = problem.closest_feasible(&target).unwrap_or(margin_point);
         let t = problem.tensions(&lambda);
-        self.result.tensions.copy_from_slice(t.as_slice());
+        for (i, out) in self.result.tensions.iter_mut().enumerate() {
+            // A point of the polygon's edge is on its limit up to rounding: put it there.
+            *out = if (t[i] - self.lower[i]).abs() <= SNAP_TOLERANCE_N {
+                self.lower[i]
+            } else if (t[i] - self.upper[i]).abs() <= SNAP_TOLERANCE_N {
+                self.upper[i]
+            } else {
+                t[i]
+            };
+        }
         self.result.margin = margin;
         self.result.method = Method::Fast;
+        self.result.solved = true;
         true
     }
 
@@ -329,7 +347,8 @@ impl TensionAllocator {
             None if qp_solved => worst_slack(&self.result.tensions, &self.lower, &self.upper),
             None => f64::NEG_INFINITY,
         };
-        if !lp_tensions_valid && !qp_solved {
+        self.result.solved = lp_tensions_valid || qp_solved;
+        if !self.result.solved {
             // No tension vector from either solver: report the middle of the limits.
             for (t, (l, u)) in self
                 .result
