@@ -58,7 +58,7 @@ impl Grid {
             per_axis[k] = ((hi - lo) / step + 1e-9).floor() + 1.0;
         }
         let total: f64 = per_axis.iter().product();
-        if !(total <= MAX_GRID_POINTS as f64) {
+        if total > MAX_GRID_POINTS as f64 {
             return Err(GridError {
                 field: "step",
                 reason: format!(
