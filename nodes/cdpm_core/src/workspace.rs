@@ -4,7 +4,7 @@
 //! step). Each point is tested with the robot's carriages at fixed heights: does a tension
 //! vector within the limits balance the weight and external wrench? The grid is split into
 //! (x, y) columns spread over the cores with rayon; each worker keeps one set of buffers, so
-//! nothing is allocated per pose.
+//! nothing is allocated per pose. The verdict is the fast method's margin sign (n = 8).
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rayon::prelude::*;

@@ -246,10 +246,11 @@ impl TensionAllocator {
         &self.result
     }
 
-    /// Only the verdict, as cheaply as possible (the fast polygon test for n = 8).
+    /// Only the verdict (margin ≥ 0), as cheaply as possible: for n = 8 the null-space margin
+    /// alone, without tensions.
     pub fn is_feasible(&mut self, structure: &Matrix6xX<f64>) -> bool {
-        match self.null_space_problem(structure) {
-            Some(problem) => problem.is_feasible(),
+        match self.null_space_problem(structure).and_then(|p| p.margin()) {
+            Some((margin, _)) => margin >= 0.0,
             None => self.solve(structure, Method::Lp).feasible,
         }
     }
@@ -281,8 +282,15 @@ impl TensionAllocator {
                 problem.project(&mid)
             }
         };
-        let (margin, margin_point) = problem.margin();
-        let lambda = problem.closest_feasible(&target).unwrap_or(margin_point);
+        let Some((margin, margin_point)) = problem.margin() else {
+            return false;
+        };
+        // Infeasible: the maximum-margin point is the answer and no polygon is needed.
+        let lambda = if margin < 0.0 {
+            margin_point
+        } else {
+            problem.closest_feasible(&target).unwrap_or(margin_point)
+        };
         let t = problem.tensions(&lambda);
         for (i, out) in self.result.tensions.iter_mut().enumerate() {
             // A point of the polygon's edge is on its limit up to rounding: put it there.

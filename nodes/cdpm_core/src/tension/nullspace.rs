@@ -6,12 +6,10 @@
 //! `t_min ≤ t_p + N·λ ≤ t_max` cut a convex polygon out of the λ-plane. Because `t_p ⊥ N`,
 //! `‖t‖² = ‖t_p‖² + ‖λ‖²`: the minimum-norm tensions are the polygon's point closest to the
 //! origin, the centred ones its point closest to `Nᵀ·t_mid`. The margin (largest s with
-//! `t_min + s ≤ t ≤ t_max − s`) is a three-variable LP whose optimum is a vertex where three of
-//! the 16 limit distances are equal and, by its optimality condition, the three constraint
-//! normals hold the origin in their convex hull; the triples among the 560 that pass this test
-//! are solved. Fixed-size arithmetic only: nothing is allocated.
+//! `t_min + s ≤ t ≤ t_max − s`) is a three-variable LP, solved exactly by a small simplex over
+//! triples of the 16 limits. Fixed-size arithmetic only: nothing is allocated.
 
-use nalgebra::{SMatrix, SVector, Vector2};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 /// Cables handled by this method.
 pub const CABLES: usize = 8;
@@ -58,24 +56,30 @@ impl Polygon {
         Self { vertices, len: 4 }
     }
 
-    /// Keeps the part with `normal·λ ≤ offset` (Sutherland–Hodgman for one edge).
-    fn clip(&self, normal: &Vector2<f64>, offset: f64) -> Self {
-        let mut out = Self {
-            vertices: [Vector2::zeros(); MAX_VERTICES],
-            len: 0,
-        };
+    /// Keeps the part with `normal·λ ≤ offset` (Sutherland–Hodgman for one edge), writing it
+    /// to `out`. Returns false, leaving `out` untouched, when no vertex is outside.
+    fn clip_into(&self, normal: &Vector2<f64>, offset: f64, out: &mut Self) -> bool {
+        let mut signed = [0.0; MAX_VERTICES];
+        let mut any_outside = false;
+        for (d, v) in signed.iter_mut().zip(&self.vertices[..self.len]) {
+            *d = normal.dot(v) - offset;
+            any_outside |= *d > 0.0;
+        }
+        if !any_outside {
+            return false;
+        }
+        out.len = 0;
         for k in 0..self.len {
-            let a = self.vertices[k];
-            let b = self.vertices[(k + 1) % self.len];
-            let (da, db) = (normal.dot(&a) - offset, normal.dot(&b) - offset);
+            let next = (k + 1) % self.len;
+            let (a, da, db) = (self.vertices[k], signed[k], signed[next]);
             if da <= 0.0 {
                 out.push(a);
             }
             if (da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0) {
-                out.push(a + (b - a) * (da / (da - db)));
+                out.push(a + (self.vertices[next] - a) * (da / (da - db)));
             }
         }
-        out
+        true
     }
 
     fn push(&mut self, v: Vector2<f64>) {
@@ -119,23 +123,7 @@ impl NullSpaceProblem {
         lower: &Tensions,
         upper: &Tensions,
     ) -> Option<Self> {
-        // Wᵀ = Q·R, so W = Rᵀ·Qᵀ and range(Wᵀ) = range(Q).
-        let qr = structure_transposed.qr();
-        let q = qr.q();
-        let r = qr.r();
-        let diagonal = r.diagonal().abs();
-        if diagonal.min() <= RANK_TOLERANCE * diagonal.max().max(f64::MIN_POSITIVE) {
-            return None;
-        }
-        // W·t = −w with t = Q·y: Rᵀ·y = −w.
-        let y = r.tr_solve_upper_triangular(&(-wrench))?;
-        let particular = q * y;
-        // Null space of W = orthogonal complement of range(Q): the two strongest columns of
-        // I − Q·Qᵀ, orthonormalised (twice, for accuracy).
-        let projector = SMatrix::<f64, CABLES, CABLES>::identity() - q * q.transpose();
-        let first = strongest_column(&projector, None)?;
-        let second = strongest_column(&projector, Some(&first))?;
-        let basis = SMatrix::<f64, CABLES, 2>::from_columns(&[first, second]);
+        let (particular, basis) = null_space(structure_transposed, wrench)?;
 
         let mut normals = [Vector2::zeros(); CONSTRAINTS];
         let mut offsets = [0.0; CONSTRAINTS];
@@ -170,18 +158,16 @@ impl NullSpaceProblem {
 
     fn feasible_polygon(&self) -> Polygon {
         let mut polygon = Polygon::square(self.radius);
+        let mut spare = polygon;
         for (normal, &offset) in self.normals.iter().zip(&self.offsets) {
-            polygon = polygon.clip(normal, offset);
-            if polygon.len == 0 {
-                break;
+            if polygon.clip_into(normal, offset, &mut spare) {
+                std::mem::swap(&mut polygon, &mut spare);
+                if polygon.len == 0 {
+                    break;
+                }
             }
         }
         polygon
-    }
-
-    /// True when some λ satisfies every limit.
-    pub fn is_feasible(&self) -> bool {
-        self.feasible_polygon().len > 0
     }
 
     /// The feasible λ closest to `target`, or `None` when no λ is feasible.
@@ -198,70 +184,222 @@ impl NullSpaceProblem {
         (polygon.len > 0).then(|| polygon.closest_point(target))
     }
 
-    /// Slack of the tightest limit at λ: `min_i min(t_i − t_min_i, t_max_i − t_i)`.
-    fn slack(&self, lambda: &Vector2<f64>) -> f64 {
-        self.normals
-            .iter()
-            .zip(&self.offsets)
-            .map(|(n, &c)| c - n.dot(lambda))
-            .fold(f64::INFINITY, f64::min)
+    /// The margin and a λ that attains it: `max_λ min_k (offset_k − normal_k·λ)`, or `None` if
+    /// the simplex below fails numerically (the caller then falls back to clarabel).
+    ///
+    /// Primal: max s subject to `normal_k·λ + s ≤ offset_k`. Its dual is
+    /// `min Σ μ_k offset_k` subject to `Σ μ_k (normal_k, 1) = (0, 0, 1)`, `μ ≥ 0`, whose basic
+    /// solutions are triples of constraints. The simplex walks them: the basis fixes a primal
+    /// vertex (λ, s) where its three slacks are equal to s; a constraint whose slack is below s
+    /// enters; Bland's rule (smallest index) prevents cycling. It starts from the degenerate but
+    /// dual-feasible basis {upper and lower limit of the cable with the strongest null-space row,
+    /// plus the constraint most transverse to it}.
+    pub fn margin(&self) -> Option<(f64, Vector2<f64>)> {
+        let strongest = (0..CABLES).max_by(|&i, &j| {
+            self.normals[i]
+                .norm_squared()
+                .total_cmp(&self.normals[j].norm_squared())
+        })?;
+        let axis = self.normals[strongest];
+        let cross = |u: &Vector2<f64>, v: &Vector2<f64>| u.x * v.y - u.y * v.x;
+        let transverse = (0..CONSTRAINTS).max_by(|&i, &j| {
+            cross(&axis, &self.normals[i])
+                .abs()
+                .total_cmp(&cross(&axis, &self.normals[j]).abs())
+        })?;
+        let mut basis = [strongest, strongest + CABLES, transverse];
+        let row = |k: usize| Vector3::new(self.normals[k].x, self.normals[k].y, 1.0);
+        let scale = self.offsets.iter().fold(1.0_f64, |m, c| m.max(c.abs()));
+        for _ in 0..MAX_SIMPLEX_ITERATIONS {
+            let m = Matrix3::from_rows(&basis.map(|k| row(k).transpose()));
+            let inverse = m.try_inverse()?;
+            // Primal vertex: rows of the basis hold with equality.
+            let vertex = inverse
+                * Vector3::new(
+                    self.offsets[basis[0]],
+                    self.offsets[basis[1]],
+                    self.offsets[basis[2]],
+                );
+            let (lambda, s) = (Vector2::new(vertex.x, vertex.y), vertex.z);
+            let entering = (0..CONSTRAINTS).find(|&k| {
+                !basis.contains(&k)
+                    && self.offsets[k] - self.normals[k].dot(&lambda) - s < -1e-12 * scale
+            });
+            let Some(entering) = entering else {
+                return Some((s, lambda));
+            };
+            // Dual values μ_B = M⁻ᵀ e₃ and the direction d = M⁻ᵀ a_entering.
+            let inverse_t = inverse.transpose();
+            let mu = inverse_t * Vector3::z();
+            let d = inverse_t * row(entering);
+            let leaving = (0..3).filter(|&j| d[j] > 1e-12).min_by(|&a, &b| {
+                (mu[a] / d[a])
+                    .total_cmp(&(mu[b] / d[b]))
+                    .then(basis[a].cmp(&basis[b]))
+            })?;
+            basis[leaving] = entering;
+        }
+        None
     }
+}
 
-    /// The margin and a λ that attains it: `max_λ min_k (offset_k − normal_k·λ)`.
-    pub fn margin(&self) -> (f64, Vector2<f64>) {
-        let mut best = (f64::NEG_INFINITY, Vector2::zeros());
-        for a in 0..CONSTRAINTS {
-            for b in a + 1..CONSTRAINTS {
-                for c in b + 1..CONSTRAINTS {
-                    if !surrounds_origin(&self.normals[a], &self.normals[b], &self.normals[c]) {
-                        continue;
-                    }
-                    // Slacks of a, b and c equal: (n_b − n_a)·λ = c_b − c_a, same for c.
-                    let m = nalgebra::Matrix2::from_rows(&[
-                        (self.normals[b] - self.normals[a]).transpose(),
-                        (self.normals[c] - self.normals[a]).transpose(),
-                    ]);
-                    let rhs = Vector2::new(
-                        self.offsets[b] - self.offsets[a],
-                        self.offsets[c] - self.offsets[a],
-                    );
-                    let Some(lambda) = m.try_inverse().map(|inv| inv * rhs) else {
-                        continue;
-                    };
-                    let slack = self.slack(&lambda);
-                    if slack > best.0 {
-                        best = (slack, lambda);
-                    }
+/// A simplex over 16 constraints in 3 variables ends in a handful of pivots; this many means
+/// numerical trouble.
+const MAX_SIMPLEX_ITERATIONS: usize = 64;
+
+/// Gauss–Jordan elimination of `W·t = −w` (6 × 8) with complete pivoting: returns the
+/// minimum-norm solution `t_p = −W⁺w` and an orthonormal basis N of the null space of W, or
+/// `None` if W is rank deficient. About 300 multiply-adds, a third of a Householder QR with an
+/// explicit Q.
+fn null_space(
+    structure_transposed: &SMatrix<f64, CABLES, 6>,
+    wrench: &SVector<f64, 6>,
+) -> Option<(Tensions, SMatrix<f64, CABLES, 2>)> {
+    let mut a = structure_transposed.transpose();
+    let mut b = -wrench;
+    let mut is_pivot = [false; CABLES];
+    let mut pivot_column = [0; 6];
+    let scale = a.amax();
+    for k in 0..6 {
+        // Largest remaining entry among rows k.. and non-pivot columns.
+        let (mut row, mut column, mut best) = (k, 0, -1.0);
+        for i in k..6 {
+            for j in (0..CABLES).filter(|&j| !is_pivot[j]) {
+                if a[(i, j)].abs() > best {
+                    (row, column, best) = (i, j, a[(i, j)].abs());
                 }
             }
         }
-        best
-    }
-}
-
-/// True when the origin lies in the triangle (possibly degenerate) spanned by `a`, `b`, `c`:
-/// the KKT condition `Σ μ_k n_k = 0, μ ≥ 0` of a vertex optimum of the margin LP.
-fn surrounds_origin(a: &Vector2<f64>, b: &Vector2<f64>, c: &Vector2<f64>) -> bool {
-    const EPS: f64 = 1e-12;
-    let cross = |u: &Vector2<f64>, v: &Vector2<f64>| u.x * v.y - u.y * v.x;
-    let (ab, bc, ca) = (cross(a, b), cross(b, c), cross(c, a));
-    (ab >= -EPS && bc >= -EPS && ca >= -EPS) || (ab <= EPS && bc <= EPS && ca <= EPS)
-}
-
-fn strongest_column(
-    projector: &SMatrix<f64, CABLES, CABLES>,
-    orthogonal_to: Option<&SVector<f64, CABLES>>,
-) -> Option<SVector<f64, CABLES>> {
-    let mut best: Option<SVector<f64, CABLES>> = None;
-    for column in projector.column_iter() {
-        let mut v = column.into_owned();
-        if let Some(u) = orthogonal_to {
-            v -= u * u.dot(&v);
-            v -= u * u.dot(&v);
+        if best <= RANK_TOLERANCE * scale {
+            return None;
         }
-        if best.is_none_or(|b| v.norm_squared() > b.norm_squared()) {
-            best = Some(v);
+        a.swap_rows(k, row);
+        b.swap_rows(k, row);
+        is_pivot[column] = true;
+        pivot_column[k] = column;
+        let inverse = 1.0 / a[(k, column)];
+        for j in 0..CABLES {
+            a[(k, j)] *= inverse;
+        }
+        b[k] *= inverse;
+        for i in (0..6).filter(|&i| i != k) {
+            let factor = a[(i, column)];
+            if factor != 0.0 {
+                for j in 0..CABLES {
+                    a[(i, j)] -= factor * a[(k, j)];
+                }
+                b[i] -= factor * b[k];
+            }
         }
     }
-    best.and_then(|v| v.try_normalize(1e-6))
+    // Now t_pivot(k) + Σ_free a[k, f]·t_f = b[k]: one solution with free tensions zero, and one
+    // null vector per free column.
+    let mut particular = Tensions::zeros();
+    let mut null_vectors = [Tensions::zeros(); 2];
+    let free = {
+        let mut free = [0; 2];
+        let mut next = 0;
+        for (j, _) in is_pivot.iter().enumerate().filter(|(_, p)| !**p) {
+            free[next] = j;
+            next += 1;
+        }
+        free
+    };
+    for k in 0..6 {
+        particular[pivot_column[k]] = b[k];
+        for (v, &f) in null_vectors.iter_mut().zip(&free) {
+            v[pivot_column[k]] = -a[(k, f)];
+        }
+    }
+    for (v, &f) in null_vectors.iter_mut().zip(&free) {
+        v[f] = 1.0;
+    }
+    // Orthonormal basis (Gram–Schmidt, the second vector cleaned twice).
+    let first = null_vectors[0].try_normalize(f64::MIN_POSITIVE)?;
+    let mut second = null_vectors[1];
+    second -= first * first.dot(&second);
+    second -= first * first.dot(&second);
+    let second = second.try_normalize(f64::MIN_POSITIVE)?;
+    // The minimum-norm solution is the one orthogonal to the null space.
+    particular -= first * first.dot(&particular) + second * second.dot(&particular);
+    Some((
+        particular,
+        SMatrix::<f64, CABLES, 2>::from_columns(&[first, second]),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{CableGeometry, Pose, Robot};
+
+    impl NullSpaceProblem {
+        /// Slack of the tightest limit at λ: `min_i min(t_i − t_min_i, t_max_i − t_i)`.
+        fn slack(&self, lambda: &Vector2<f64>) -> f64 {
+            self.normals
+                .iter()
+                .zip(&self.offsets)
+                .map(|(n, &c)| c - n.dot(lambda))
+                .fold(f64::INFINITY, f64::min)
+        }
+
+        /// Reference margin by brute force: every triple of limits with equal slacks.
+        fn margin_by_enumeration(&self) -> f64 {
+            let mut best = f64::NEG_INFINITY;
+            for a in 0..CONSTRAINTS {
+                for b in a + 1..CONSTRAINTS {
+                    for c in b + 1..CONSTRAINTS {
+                        let m = nalgebra::Matrix2::from_rows(&[
+                            (self.normals[b] - self.normals[a]).transpose(),
+                            (self.normals[c] - self.normals[a]).transpose(),
+                        ]);
+                        let rhs = Vector2::new(
+                            self.offsets[b] - self.offsets[a],
+                            self.offsets[c] - self.offsets[a],
+                        );
+                        if let Some(inv) = m.try_inverse() {
+                            best = best.max(self.slack(&(inv * rhs)));
+                        }
+                    }
+                }
+            }
+            best
+        }
+    }
+
+    #[test]
+    fn simplex_margin_equals_brute_force_enumeration() {
+        let robot =
+            Robot::from_yaml(include_str!("../../../../params/robots/thesis_8cable.yaml")).unwrap();
+        let lower = SVector::repeat(20.0);
+        let upper = SVector::repeat(120.0);
+        let mut checked = 0;
+        // A deterministic sweep through and beyond the workspace, level and tilted.
+        for ix in 0..15 {
+            for iy in 0..15 {
+                for (iz, tilt) in [(0, 0.0), (1, 0.15), (2, -0.2)] {
+                    let p = [
+                        0.25 + 0.46 * ix as f64,
+                        0.3 + 0.45 * iy as f64,
+                        2.0 + 2.0 * iz as f64,
+                    ];
+                    let pose = Pose::from_xyz_rpy(p, [tilt, -tilt, 0.5 * tilt]);
+                    let w = CableGeometry::compute(&robot, &pose, &robot.home_heights()).structure;
+                    let wt = SMatrix::<f64, CABLES, 6>::from_fn(|i, r| w[(r, i)]);
+                    let problem =
+                        NullSpaceProblem::new(&wt, &robot.applied_wrench(), &lower, &upper)
+                            .unwrap();
+                    let (margin, lambda) = problem.margin().unwrap();
+                    let reference = problem.margin_by_enumeration();
+                    assert!(
+                        (margin - reference).abs() < 1e-9,
+                        "{margin} vs {reference} at {p:?}"
+                    );
+                    assert!((problem.slack(&lambda) - margin).abs() < 1e-9);
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 675);
+    }
 }
