@@ -296,15 +296,10 @@ fn null_space(
     // null vector per free column.
     let mut particular = Tensions::zeros();
     let mut null_vectors = [Tensions::zeros(); 2];
-    let free = {
-        let mut free = [0; 2];
-        let mut next = 0;
-        for (j, _) in is_pivot.iter().enumerate().filter(|(_, p)| !**p) {
-            free[next] = j;
-            next += 1;
-        }
-        free
-    };
+    let mut free = [0; 2];
+    for (slot, j) in free.iter_mut().zip((0..CABLES).filter(|&j| !is_pivot[j])) {
+        *slot = j;
+    }
     for k in 0..6 {
         particular[pivot_column[k]] = b[k];
         for (v, &f) in null_vectors.iter_mut().zip(&free) {
