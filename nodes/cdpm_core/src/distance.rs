@@ -5,7 +5,7 @@
 //! parameters are clamped to the segments, because a crossing on a cable's virtual extension is
 //! no collision (thesis 4.2). Parallel and zero-length segments are handled explicitly.
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 
 use crate::CableGeometry;
 
@@ -29,6 +29,14 @@ pub struct Capsule {
     pub axis: Segment,
     /// Limb radius (m).
     pub radius: f64,
+}
+
+/// A segment as `start + [0, 1]·direction`, with its squared length.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct SegmentParts {
+    pub(crate) start: Point3<f64>,
+    pub(crate) direction: Vector3<f64>,
+    pub(crate) length_squared: f64,
 }
 
 /// Closest points of two segments.
@@ -58,14 +66,30 @@ pub struct ClosestPoints {
 pub fn segment_segment(first: &Segment, second: &Segment) -> ClosestPoints {
     let d1 = first.end - first.start;
     let d2 = second.end - second.start;
-    let r = first.start - second.start;
-    let a = d1.norm_squared();
-    let e = d2.norm_squared();
+    closest_points(
+        &first.start,
+        &d1,
+        d1.norm_squared(),
+        &second.start,
+        &d2,
+        d2.norm_squared(),
+    )
+}
+
+/// The work of [`segment_segment`] for segments `start + [0, 1]·d` with `‖d‖²` given.
+fn closest_points(
+    start1: &Point3<f64>,
+    d1: &Vector3<f64>,
+    a: f64,
+    start2: &Point3<f64>,
+    d2: &Vector3<f64>,
+    e: f64,
+) -> ClosestPoints {
+    let r = start1 - start2;
     let f = d2.dot(&r);
-    // Squared lengths below this are points; relative to the problem's scale so that the test
-    // is unit-free.
-    let scale = a.max(e).max(r.norm_squared()).max(f64::MIN_POSITIVE);
-    let tiny = scale * f64::EPSILON * f64::EPSILON;
+    // A segment whose squared length is below this is a point: relative to the longer one so
+    // that the test is unit-free (both zero: both points).
+    let tiny = a.max(e) * (f64::EPSILON * f64::EPSILON);
 
     let (s, t) = if a <= tiny && e <= tiny {
         (0.0, 0.0)
@@ -107,8 +131,8 @@ pub fn segment_segment(first: &Segment, second: &Segment) -> ClosestPoints {
             }
         }
     };
-    let on_first = first.start + d1 * s;
-    let on_second = second.start + d2 * t;
+    let on_first = start1 + d1 * s;
+    let on_second = start2 + d2 * t;
     ClosestPoints {
         distance: (on_first - on_second).norm(),
         s,
@@ -141,14 +165,20 @@ pub struct PairDistance {
 /// allocated.
 pub fn all_cable_pairs(geometry: &CableGeometry, out: &mut Vec<PairDistance>) {
     out.clear();
-    let n = geometry.cable_count();
-    for i in 0..n {
-        let first = geometry.segment(i);
-        for j in i + 1..n {
+    let segments = &geometry.segments;
+    for (i, first) in segments.iter().enumerate() {
+        for (j, second) in segments.iter().enumerate().skip(i + 1) {
             out.push(PairDistance {
                 i,
                 j,
-                closest: segment_segment(&first, &geometry.segment(j)),
+                closest: closest_points(
+                    &first.start,
+                    &first.direction,
+                    first.length_squared,
+                    &second.start,
+                    &second.direction,
+                    second.length_squared,
+                ),
             });
         }
     }

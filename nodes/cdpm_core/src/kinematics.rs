@@ -29,6 +29,8 @@ pub struct CableGeometry {
     pub directions: Matrix3xX<f64>,
     /// Structure matrix W (6 × n): force rows (N per N of tension), moment rows (m).
     pub structure: Matrix6xX<f64>,
+    /// Cable i as `A_i + [0, 1]·d_i` with `d_i = B_i − A_i`: the form the pair distances use.
+    pub(crate) segments: Vec<crate::distance::SegmentParts>,
 }
 
 impl CableGeometry {
@@ -42,6 +44,7 @@ impl CableGeometry {
             lengths: vec![0.0; n],
             directions: Matrix3xX::zeros(n),
             structure: Matrix6xX::zeros(n),
+            segments: vec![crate::distance::SegmentParts::default(); n],
         }
     }
 
@@ -65,6 +68,11 @@ impl CableGeometry {
             self.anchor_offsets.set_column(i, &offset);
             self.lengths[i] = length;
             self.directions.set_column(i, &u);
+            self.segments[i] = crate::distance::SegmentParts {
+                start: Point3::from(carriage),
+                direction: -span,
+                length_squared: length * length,
+            };
             let moment = offset.cross(&u);
             let mut column = self.structure.column_mut(i);
             column.fixed_rows_mut::<3>(0).copy_from(&u);
