@@ -100,9 +100,9 @@ fn closest_points(
         if e <= tiny {
             ((-c / a).clamp(0.0, 1.0), 0.0)
         } else {
-            let b = d1.dot(&d2);
+            let b = d1.dot(d2);
             // den = ae − b² = ‖d1 × d2‖², computed as the cross product to avoid cancellation.
-            let den = d1.cross(&d2).norm_squared();
+            let den = d1.cross(d2).norm_squared();
             if den > a * e * PARALLEL_SIN_SQUARED {
                 let mut s = ((b * f - c * e) / den).clamp(0.0, 1.0);
                 let mut t = (b * s + f) / e;
