@@ -1,11 +1,11 @@
-#!/usr/bin/env python3
-"""Independent reference for the tension margin: 2000 random poses of the thesis robot, each with
-random carriage heights, solved as an LP by scipy's HiGHS.
+"""Independent reference for the tension margin: a 2000-pose subsample (every 50th) of the
+100 000 configurations of the Rust property test, solved as an LP by scipy's HiGHS.
 
 Margin = max s subject to W t + w = 0 and t_min + s <= t <= t_max - s (N); feasible iff >= 0.
-W is built with the inverse kinematics of thesis_robot.py (REP-103 roll, pitch, yaw via scipy's
-Rotation), independently of the Rust code. Writes
-tests/fixtures/tension_margin_highs.json.
+The configurations come from the same SplitMix64 stream as
+nodes/cdpm_core/tests/tension_allocation.rs (bit-identical: the Rust test checks the stored
+poses), and W from the inverse kinematics of thesis_robot.py, independently of the Rust code.
+Writes tests/fixtures/tension_margin_highs.json.
 
 Run from the repository root:  python3 tests/scripts/make_tension_margin_fixture.py
 Needs: numpy, scipy (tests/scripts/requirements.txt).
@@ -21,24 +21,44 @@ from thesis_robot import cable_spans
 WEIGHT_N = 25.0
 T_MIN, T_MAX = 20.0, 120.0
 Z_LIMITS, MIN_GAP = (0.0, 10.0), 0.1
-BOX_MIN, BOX_MAX = np.array([0.0, 0.0, 0.0]), np.array([7.0, 7.0, 7.5])
-SAMPLES = 2000
+BOX_MIN, BOX_MAX = (0.0, 0.0, 0.0), (7.0, 7.0, 7.5)
+POSES, CHUNK, EVERY = 100_000, 1_000, 50
+MASK = (1 << 64) - 1
 
 
-def random_heights(rng):
-    """Carriage heights keeping the crossed layout: on each rail the odd cable (index 0, 2, 4,
-    6) anywhere in the upper half of the limits, the even one in the lower half, at least
-    MIN_GAP apart (resampled otherwise)."""
+class SplitMix64:
+    """The generator of the Rust property test, step for step."""
+
+    def __init__(self, seed):
+        self.state = seed & MASK
+
+    def next_u64(self):
+        self.state = (self.state + 0x9E3779B97F4A7C15) & MASK
+        z = self.state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK
+        return z ^ (z >> 31)
+
+    def uniform(self, lo, hi):
+        return lo + (hi - lo) * ((self.next_u64() >> 11) * 2.0 ** -53)
+
+
+def configuration(rng):
+    """Position uniform in the thesis box, roll/pitch/yaw in +-0.2 rad, and per rail the upper
+    carriage (cable index 0, 2, 4, 6) in the upper half of its limits, the lower one in the
+    lower half, resampled until at least MIN_GAP apart."""
+    position = [rng.uniform(lo, hi) for lo, hi in zip(BOX_MIN, BOX_MAX)]
+    rpy = [rng.uniform(-0.2, 0.2) for _ in range(3)]
     low, high = Z_LIMITS
     mid = 0.5 * (low + high)
-    z = np.zeros(8)
+    heights = [0.0] * 8
     for rail in range(4):
         while True:
             upper, lower = rng.uniform(mid, high), rng.uniform(low, mid)
             if upper - lower >= MIN_GAP:
                 break
-        z[2 * rail], z[2 * rail + 1] = upper, lower
-    return z
+        heights[2 * rail], heights[2 * rail + 1] = upper, lower
+    return position, rpy, heights
 
 
 def structure_matrix(position, rpy, heights):
@@ -70,22 +90,27 @@ def margin(w_matrix):
 
 
 def main():
-    rng = np.random.default_rng(20261213)
     samples = []
-    for _ in range(SAMPLES):
-        position = rng.uniform(BOX_MIN, BOX_MAX)
-        rpy = rng.uniform(-0.2, 0.2, size=3)
-        heights = random_heights(rng)
-        samples.append({
-            "position": position.tolist(),
-            "rpy": rpy.tolist(),
-            "heights": heights.tolist(),
-            "margin_n": margin(structure_matrix(position, rpy, heights)),
-        })
+    for chunk in range(POSES // CHUNK):
+        rng = SplitMix64(chunk)
+        for k in range(CHUNK):
+            position, rpy, heights = configuration(rng)
+            index = chunk * CHUNK + k
+            if index % EVERY:
+                continue
+            w_matrix = structure_matrix(np.array(position), np.array(rpy), np.array(heights))
+            samples.append({
+                "index": index,
+                "position": position,
+                "rpy": rpy,
+                "heights": heights,
+                "margin_n": margin(w_matrix),
+            })
     infeasible = sum(s["margin_n"] < 0 for s in samples)
     out = {
         "source": "tests/scripts/make_tension_margin_fixture.py (scipy.optimize.linprog, HiGHS)",
         "robot": "params/robots/thesis_8cable.yaml",
+        "every": EVERY,
         "samples": samples,
     }
     path = Path(__file__).resolve().parents[1] / "fixtures" / "tension_margin_highs.json"
