@@ -2,6 +2,7 @@
 //! run's reconfiguration (cables 1, 3, 5, 7 raised to 8.3 m) changes it (thesis 6.4.1).
 
 use cdpm_core::tension::{Method, Objective, TensionAllocator};
+use cdpm_core::trajectory::Trajectory;
 use cdpm_core::workspace::{Grid, map_workspace};
 use cdpm_core::{CableGeometry, Pose, Robot};
 use nalgebra::UnitQuaternion;
@@ -32,12 +33,24 @@ fn workspace_grows_after_the_circular_runs_reconfiguration() {
     assert!(before.feasible_points > 0);
     assert!(after.volume_m3 > before.volume_m3);
     assert!((before.volume_m3 - before.feasible_points as f64 * 1e-3).abs() < 1e-9);
-    // Every pose of the circular trajectory lies inside both maps' feasible set.
+    // The circular run stays wrench feasible with either carriage set: the reconfiguration
+    // never takes a commanded pose out of the workspace.
+    let trajectory = Trajectory::load(format!(
+        "{}/../../params/trajectories/circular.csv",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
     let mut allocator = TensionAllocator::new(&robot, Objective::MinimumNorm);
-    let centre = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+    let mut geometry = CableGeometry::new(&robot);
     for heights in [robot.home_heights(), AFTER_CIRCULAR_RUN.to_vec()] {
-        let g = CableGeometry::compute(&robot, &centre, &heights);
-        assert!(allocator.is_feasible(&g.structure));
+        for sample in &trajectory.samples {
+            geometry.update(&robot, &sample.pose, &heights);
+            assert!(
+                allocator.is_feasible(&geometry.structure),
+                "t = {}",
+                sample.t
+            );
+        }
     }
 }
 
