@@ -163,6 +163,7 @@ fn table_3_run_matches_scipy_least_squares() {
     let options = FkOptions::new(&robot);
     let mut worst_position: f64 = 0.0;
     let mut worst_angle: f64 = 0.0;
+    let mut most_iterations = 0;
     for sample in samples {
         let t = sample["t"].as_f64().unwrap();
         let heights = floats(&sample["heights"]);
@@ -197,8 +198,10 @@ fn table_3_run_matches_scipy_least_squares() {
         assert!(sol.residual_norm > 0.5);
         worst_position = worst_position.max(position_error);
         worst_angle = worst_angle.max(angle_error);
+        most_iterations = most_iterations.max(sol.iterations);
     }
     eprintln!(
-        "Table 3 vs scipy: worst position {worst_position:e} m, worst angle {worst_angle:e} rad"
+        "Table 3 vs scipy: worst position {worst_position:e} m, worst angle {worst_angle:e} rad, \
+         at most {most_iterations} iterations"
     );
 }
