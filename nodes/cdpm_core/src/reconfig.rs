@@ -223,6 +223,16 @@ mod tests {
         Robot::from_yaml(include_str!("../../../params/robots/thesis_8cable.yaml")).unwrap()
     }
 
+    /// The thesis robot with cable 1's carriage unable to rise above its home height.
+    fn thesis_with_cable_1_capped_at_home() -> Robot {
+        let yaml = include_str!("../../../params/robots/thesis_8cable.yaml").replacen(
+            "z_limits: [0.0, 10.0]",
+            "z_limits: [0.0, 7.5]",
+            1,
+        );
+        Robot::from_yaml(&yaml).unwrap()
+    }
+
     fn decide_at(
         robot: &Robot,
         config: ThesisRuleConfig,
@@ -264,12 +274,7 @@ mod tests {
 
     #[test]
     fn holds_at_the_mechanical_limit_and_reports() {
-        let yaml = include_str!("../../../params/robots/thesis_8cable.yaml").replacen(
-            "z_limits: [0.0, 10.0]",
-            "z_limits: [0.0, 7.5]",
-            1,
-        );
-        let robot = Robot::from_yaml(&yaml).unwrap();
+        let robot = thesis_with_cable_1_capped_at_home();
         let mut heights = robot.home_heights();
         let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
         let d = decide_at(&robot, ThesisRuleConfig::new(0.132), &pose, &mut heights);
@@ -281,12 +286,7 @@ mod tests {
 
     #[test]
     fn repulsive_offset_increases_the_blocked_pair_distance() {
-        let yaml = include_str!("../../../params/robots/thesis_8cable.yaml").replacen(
-            "z_limits: [0.0, 10.0]",
-            "z_limits: [0.0, 7.5]",
-            1,
-        );
-        let robot = Robot::from_yaml(&yaml).unwrap();
+        let robot = thesis_with_cable_1_capped_at_home();
         let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
         let mut config = ThesisRuleConfig::new(0.132);
         config.on_limit = OnLimit::Repulsive {
@@ -307,13 +307,8 @@ mod tests {
 
     #[test]
     fn a_held_carriage_reports_every_blocked_pair() {
-        // Cable 1 at its limit and close to both cable 2 and (artificially) cable 3.
-        let yaml = include_str!("../../../params/robots/thesis_8cable.yaml").replacen(
-            "z_limits: [0.0, 10.0]",
-            "z_limits: [0.0, 7.5]",
-            1,
-        );
-        let robot = Robot::from_yaml(&yaml).unwrap();
+        // Cable 1 cannot rise; with a threshold above every distance it blocks several pairs.
+        let robot = thesis_with_cable_1_capped_at_home();
         let mut heights = robot.home_heights();
         let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
         // A threshold above every pair's distance: each pair involving cable 1 is blocked.
@@ -340,12 +335,7 @@ mod tests {
 
     #[test]
     fn huge_repulsive_gain_gives_a_finite_capped_offset() {
-        let yaml = include_str!("../../../params/robots/thesis_8cable.yaml").replacen(
-            "z_limits: [0.0, 10.0]",
-            "z_limits: [0.0, 7.5]",
-            1,
-        );
-        let robot = Robot::from_yaml(&yaml).unwrap();
+        let robot = thesis_with_cable_1_capped_at_home();
         let mut config = ThesisRuleConfig::new(1e300);
         config.on_limit = OnLimit::Repulsive {
             gain: 1e308,
