@@ -31,6 +31,18 @@ fn stderr_of(output: &Output) -> String {
 
 const ROBOT: &str = "params/robots/thesis_8cable.yaml";
 
+/// The thesis robot file with its first `count` carriage limits replaced, written into `dir`.
+fn thesis_robot_with(dir: &tempfile::TempDir, z_limits: &str, count: usize) -> std::path::PathBuf {
+    let path = dir.path().join("robot.yaml");
+    let yaml = std::fs::read_to_string(repo(ROBOT)).unwrap().replacen(
+        "z_limits: [0.0, 10.0]",
+        z_limits,
+        count,
+    );
+    std::fs::write(&path, yaml).unwrap();
+    path
+}
+
 #[test]
 fn readme_main_command_writes_the_thesis_summary() {
     let dir = tempfile::tempdir().unwrap();
@@ -108,13 +120,7 @@ fn simulate_json_on_stdout_equals_the_summary_file() {
 fn repulsive_mode_leaves_the_trajectory_when_the_carriage_is_blocked() {
     // Limit carriage 1 to its home height: pair 1-2 can only be relieved by the platform.
     let dir = tempfile::tempdir().unwrap();
-    let robot = dir.path().join("limited.yaml");
-    let yaml = std::fs::read_to_string(repo(ROBOT)).unwrap().replacen(
-        "z_limits: [0.0, 10.0]",
-        "z_limits: [0.0, 7.5]",
-        1,
-    );
-    std::fs::write(&robot, yaml).unwrap();
+    let robot = thesis_robot_with(&dir, "z_limits: [0.0, 7.5]", 1);
     let run = |mode: &str| {
         json_of(&cdpm(&[
             "simulate",
@@ -275,13 +281,7 @@ fn bad_inputs_are_refused_with_the_field_named() {
 #[test]
 fn invalid_robot_file_names_the_field() {
     let dir = tempfile::tempdir().unwrap();
-    let robot = dir.path().join("bad.yaml");
-    let yaml = std::fs::read_to_string(repo(ROBOT)).unwrap().replacen(
-        "z_limits: [0.0, 10.0]",
-        "z_limits: [10.0, 0.0]",
-        2,
-    );
-    std::fs::write(&robot, yaml).unwrap();
+    let robot = thesis_robot_with(&dir, "z_limits: [10.0, 0.0]", 2);
     let out = cdpm(&[
         "ik",
         "--robot",
