@@ -117,6 +117,7 @@ pub struct ThesisRule {
     config: ThesisRuleConfig,
     last_decision_t: Option<f64>,
     moved: Vec<bool>,
+    measured: Vec<f64>,
 }
 
 impl ThesisRule {
@@ -126,6 +127,7 @@ impl ThesisRule {
             config,
             last_decision_t: None,
             moved: vec![false; robot.cable_count()],
+            measured: vec![0.0; robot.cable_count()],
         }
     }
 
@@ -153,12 +155,15 @@ impl ThesisRule {
     ) {
         self.last_decision_t = Some(t);
         self.moved.fill(false);
+        // Which carriage is higher is judged at the heights that were measured, not at heights
+        // this decision has already raised.
+        self.measured.copy_from_slice(heights);
         decision.actions.clear();
         decision.platform_offset = Vector3::zeros();
         let threshold = self.config.threshold_m;
         for pair in pairs.iter().filter(|p| p.closest.distance < threshold) {
             // Eq. 4-5: the carriage that is higher rises (ties: the lower-numbered cable).
-            let cable = if heights[pair.i] >= heights[pair.j] {
+            let cable = if self.measured[pair.i] >= self.measured[pair.j] {
                 pair.i
             } else {
                 pair.j
@@ -270,6 +275,37 @@ mod tests {
             ]
         );
         assert_eq!(heights, vec![7.6, 0.5, 7.6, 0.5, 7.6, 0.5, 7.6, 0.5]);
+    }
+
+    #[test]
+    fn the_higher_carriage_is_judged_at_the_measured_heights() {
+        // Pairs (1, 2) and (1, 3) both close; cable 3 starts 5 cm above cable 1. Cable 3 must
+        // rise for pair (1, 3) even though cable 1 has just risen above it for pair (1, 2).
+        let robot = thesis();
+        let mut heights = robot.home_heights();
+        heights[2] = 7.55;
+        let geometry = CableGeometry::compute(
+            &robot,
+            &Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]),
+            &heights,
+        );
+        let mut pairs = Vec::new();
+        all_cable_pairs(&geometry, &mut pairs);
+        // Keep only the two pairs under test, both "below the threshold".
+        pairs.retain(|p| (p.i, p.j) == (0, 1) || (p.i, p.j) == (0, 2));
+        for p in &mut pairs {
+            p.closest.distance = 0.05;
+        }
+        let mut rule = ThesisRule::new(&robot, ThesisRuleConfig::new(0.1));
+        let mut decision = Decision::default();
+        rule.decide(&robot, 0.0, &pairs, &mut heights, &mut decision);
+        let moves: Vec<_> = decision
+            .actions
+            .iter()
+            .map(|a| (a.pair, a.cable, a.moved))
+            .collect();
+        assert_eq!(moves, vec![((0, 1), 0, true), ((0, 2), 2, true)]);
+        assert_eq!((heights[0], heights[2]), (7.6, 7.65));
     }
 
     #[test]

@@ -63,6 +63,21 @@ fn circular_0132_matches_figures_16_to_19() {
     for t in [0.8, 10.9] {
         assert!(contains_time(&times, t), "pair 5-6 at {t}: {times:?}");
     }
+    // This implementation's full trigger lists, pinned so that any change to the rule shows
+    // (the thesis' times above are among them; the extra ones are discussed in the README).
+    let expected: [([usize; 2], &[f64]); 4] = [
+        ([1, 2], &[0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.9]),
+        ([3, 4], &[0.0, 0.1, 0.2, 4.4, 5.1, 5.9, 6.8, 18.7]),
+        ([5, 6], &[0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.8, 10.9]),
+        ([7, 8], &[0.0, 0.1, 4.2, 5.1, 5.9, 6.6, 7.5, 8.7]),
+    ];
+    for (pair, times) in expected {
+        let got = trigger_times(&run, pair);
+        assert_eq!(got.len(), times.len(), "pair {pair:?}: {got:?}");
+        for (g, t) in got.iter().zip(times) {
+            assert!((g - t).abs() < 1e-9, "pair {pair:?}: {got:?}");
+        }
+    }
     // Only the four same-rail pairs interfere, and the raised cable is always the high one.
     for e in &s.events {
         assert!(e.pair[1] == e.pair[0] + 1 && e.pair[0] % 2 == 1, "{e:?}");
@@ -106,6 +121,8 @@ fn sinusoidal_0118_only_pair_1_2_between_14_8_and_15_1() {
         assert_eq!(e.moved, 1);
         assert!((14.8 - 1e-9..=15.1 + 1e-9).contains(&e.t), "{e:?}");
     }
+    assert_eq!(trigger_times(&run, [1, 2]), vec![14.8, 14.9, 15.0, 15.1]);
+    assert!((s.rails.final_z[0] - 7.9).abs() < 1e-9);
     assert_eq!(s.tension.infeasible_ticks, 0);
 }
 
@@ -119,6 +136,11 @@ fn random_0119_only_pair_5_6_first_between_1_8_and_2_0() {
         assert_eq!(e.moved, 5);
     }
     assert!((1.8 - 1e-9..=2.0 + 1e-9).contains(&s.events[0].t));
+    assert_eq!(
+        trigger_times(&run, [5, 6]),
+        vec![1.8, 1.9, 2.0, 10.9, 11.0, 13.9, 14.0]
+    );
+    assert!((s.rails.final_z[4] - 8.2).abs() < 1e-9);
     assert_eq!(s.tension.infeasible_ticks, 0);
 }
 
