@@ -2,11 +2,13 @@
 //! rule, inverse and forward kinematics. Every command prints a human summary, or JSON on
 //! stdout with `--json`; errors go to stderr with a non-zero exit code.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use cdpm_core::reconfig::{OnLimit, ThesisRuleConfig};
+use cdpm_core::robot::MAX_MAGNITUDE;
 use cdpm_core::simulate::{Run, simulate};
 use cdpm_core::tension::{Method, Objective, TensionAllocator};
 use cdpm_core::trajectory::Trajectory;
@@ -14,6 +16,18 @@ use cdpm_core::workspace::{Grid, map_workspace};
 use cdpm_core::{Aabb, CableGeometry, FkOptions, ForwardKinematics, Pose, Robot};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
+
+/// `println!` that returns an error instead of panicking when stdout is closed or full.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        writeln!(std::io::stdout().lock(), $($arg)*)?
+    };
+}
+
+/// A rule or grid parameter's name as the command-line flag that sets it.
+fn flag(field: &str) -> String {
+    format!("--{}", field.replace('_', "-"))
+}
 
 #[derive(Parser)]
 #[command(
@@ -220,7 +234,11 @@ fn parse_numbers(option: &str, text: &str) -> Result<Vec<f64>> {
         .map(|(k, item)| {
             let item = item.trim();
             match item.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
+                Ok(v) if v.is_finite() && v.abs() <= MAX_MAGNITUDE => Ok(v),
+                Ok(v) if v.is_finite() => bail!(
+                    "{option}: item {} is {v:e}, beyond the sanity bound of ±{MAX_MAGNITUDE:e}",
+                    k + 1
+                ),
                 _ => bail!("{option}: item {} is not a finite number: {item:?}", k + 1),
             }
         })
@@ -289,7 +307,19 @@ fn run_simulate(args: &SimulateArgs) -> Result<()> {
             },
         },
     };
-    config.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+    // The repulsive values are checked even when unused, so a typo never passes silently.
+    let checked = ThesisRuleConfig {
+        on_limit: OnLimit::Repulsive {
+            gain: args.repulsive_gain,
+            max_offset_m: args.repulsive_max_offset,
+        },
+        ..config
+    };
+    for candidate in [config, checked] {
+        candidate
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{}: {}", flag(e.field), e.reason))?;
+    }
     let Policy::Thesis = args.policy;
     let initial = heights(&robot, args.rails.as_deref())?;
     let run = simulate(&robot, &trajectory, config, &initial);
@@ -302,9 +332,9 @@ fn run_simulate(args: &SimulateArgs) -> Result<()> {
         write_ticks(path, &run).with_context(|| format!("writing ticks {}", path.display()))?;
     }
     if args.json {
-        println!("{summary}");
+        say!("{summary}");
     } else {
-        print_simulation(&robot, args, &run);
+        print_simulation(&robot, args, &run)?;
     }
     Ok(())
 }
@@ -345,7 +375,7 @@ fn write_ticks(path: &Path, run: &Run) -> Result<()> {
     Ok(())
 }
 
-fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) {
+fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) -> Result<()> {
     let s = &run.summary;
     let list = |v: &[f64]| {
         v.iter()
@@ -353,7 +383,7 @@ fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) {
             .collect::<Vec<_>>()
             .join(" ")
     };
-    println!(
+    say!(
         "{} on {}: {} ticks, dt {} s, policy {}, threshold {} m",
         robot.name,
         args.trajectory.display(),
@@ -362,33 +392,39 @@ fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) {
         s.policy,
         s.threshold_m
     );
-    println!(
+    say!(
         "carriage moves: {} (held at a limit: {})",
         s.events.len(),
         s.at_limit.len()
     );
-    println!("initial heights (m): {}", list(&s.rails.initial_z));
-    println!("final heights (m):   {}", list(&s.rails.final_z));
-    println!("travel (m):          {}", list(&s.rails.travel_m));
-    println!(
+    say!("initial heights (m): {}", list(&s.rails.initial_z));
+    say!("final heights (m):   {}", list(&s.rails.final_z));
+    say!("travel (m):          {}", list(&s.rails.travel_m));
+    say!(
         "min cable-cable clearance: {:.4} m; ticks below threshold: {}",
-        s.clearance.cable_cable_min_m, s.clearance.ticks_below_threshold
+        s.clearance.cable_cable_min_m,
+        s.clearance.ticks_below_threshold
     );
-    println!(
+    say!(
         "wrench-feasible ticks: {}/{}",
-        s.tension.feasible_ticks, s.ticks
+        s.tension.feasible_ticks,
+        s.ticks
     );
-    println!(
+    say!(
         "tensions {:.2}..{:.2} N, largest step {:.3} N, smallest margin {:.3} N",
-        s.tension.min_n, s.tension.max_n, s.tension.max_step_n, s.tension.min_margin_n
+        s.tension.min_n,
+        s.tension.max_n,
+        s.tension.max_step_n,
+        s.tension.min_margin_n
     );
-    println!(
+    say!(
         "max trajectory deviation: {} m",
         s.trajectory.max_deviation_m
     );
     if let Some(path) = &args.summary {
-        println!("summary: {}", path.display());
+        say!("summary: {}", path.display());
     }
+    Ok(())
 }
 
 fn run_ik(args: &IkArgs) -> Result<()> {
@@ -404,13 +440,13 @@ fn run_ik(args: &IkArgs) -> Result<()> {
             "structure_matrix": g.structure.row_iter().map(|r| r.iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
             "wrench_feasible": feasible,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        say!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!("{:<10} {:>10} {:>10}", "cable", "z (m)", "length (m)");
+        say!("{:<10} {:>10} {:>10}", "cable", "z (m)", "length (m)");
         for (i, cable) in robot.cables.iter().enumerate() {
-            println!("{:<10} {:>10.4} {:>10.6}", cable.name, z[i], g.lengths[i]);
+            say!("{:<10} {:>10.4} {:>10.6}", cable.name, z[i], g.lengths[i]);
         }
-        println!("wrench-feasible: {}", if feasible { "yes" } else { "no" });
+        say!("wrench-feasible: {}", if feasible { "yes" } else { "no" });
     }
     Ok(())
 }
@@ -440,13 +476,13 @@ fn run_fk(args: &FkArgs) -> Result<()> {
             "residual_norm": sol.residual_norm,
             "converged": sol.converged,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        say!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         let p = sol.pose.position;
         let [r, pi, y] = sol.pose.rpy();
-        println!("position (m): {:.9} {:.9} {:.9}", p.x, p.y, p.z);
-        println!("rpy (rad):    {r:.9} {pi:.9} {y:.9}");
-        println!(
+        say!("position (m): {:.9} {:.9} {:.9}", p.x, p.y, p.z);
+        say!("rpy (rad):    {r:.9} {pi:.9} {y:.9}");
+        say!(
             "{} after {} iterations, residual {:.3e} m",
             if sol.converged {
                 "converged"
@@ -473,6 +509,9 @@ fn run_tension(args: &TensionArgs) -> Result<()> {
     };
     let mut allocator = TensionAllocator::new(&robot, objective);
     let a = allocator.solve(&g.structure, method);
+    if !a.solved {
+        bail!("tension: no solver found tensions at this pose (numerical failure); no verdict");
+    }
     let method_name = |m: Method| match m {
         Method::Fast => "fast",
         Method::Qp => "qp",
@@ -489,18 +528,18 @@ fn run_tension(args: &TensionArgs) -> Result<()> {
             "margin": a.margin.is_finite().then_some(a.margin),
             "binding": a.binding,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        say!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!("{:<10} {:>12} {:>8}", "cable", "tension (N)", "binds");
+        say!("{:<10} {:>12} {:>8}", "cable", "tension (N)", "binds");
         for (i, cable) in robot.cables.iter().enumerate() {
             let binds = match a.binding[i] {
                 cdpm_core::tension::Binding::Free => "",
                 cdpm_core::tension::Binding::Lower => "min",
                 cdpm_core::tension::Binding::Upper => "max",
             };
-            println!("{:<10} {:>12.6} {:>8}", cable.name, a.tensions[i], binds);
+            say!("{:<10} {:>12.6} {:>8}", cable.name, a.tensions[i], binds);
         }
-        println!(
+        say!(
             "{} (method {}), margin {:.6} N",
             if a.feasible { "feasible" } else { "INFEASIBLE" },
             method_name(a.method),
@@ -536,7 +575,8 @@ fn run_workspace(args: &WorkspaceArgs) -> Result<()> {
             rpy.len()
         );
     };
-    let grid = Grid::new(region, args.step).map_err(|e| anyhow::anyhow!("--{e}"))?;
+    let grid = Grid::new(region, args.step)
+        .map_err(|e| anyhow::anyhow!("{}: {}", flag(e.field), e.reason))?;
     let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::new(grid.total() as u64)
     } else {
@@ -569,9 +609,9 @@ fn run_workspace(args: &WorkspaceArgs) -> Result<()> {
             "volume_m3": map.volume_m3,
             "elapsed_s": elapsed_s,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        say!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!(
+        say!(
             "{} of {} points feasible ({} × {} × {} grid, step {} m): {:.3} m³ in {:.2} s",
             map.feasible_points,
             map.total_points,
@@ -597,6 +637,13 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // A reader that went away (`cdpm … | head`) is not an error of ours.
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

@@ -381,3 +381,67 @@ fn workspace_json_and_points_file() {
         stderr_of(&bad).contains("--box: expected xmin,xmax,ymin,ymax,zmin,zmax, got 3 numbers")
     );
 }
+
+#[test]
+fn a_full_stdout_is_an_error_not_a_panic() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_cdpm"))
+        .args([
+            "ik",
+            "--robot",
+            &repo(ROBOT),
+            "--pose",
+            "3.5,3.5,4",
+            "--json",
+        ])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).starts_with("error: "));
+}
+
+#[test]
+fn rule_errors_name_the_flag_and_unused_repulsive_values_are_checked() {
+    let simulate = |extra: &[&str]| {
+        let mut args = vec![
+            "simulate",
+            "--robot",
+            ROBOT_PATH.as_str(),
+            "--trajectory",
+            TRAJECTORY_PATH.as_str(),
+            "--threshold",
+            "0.132",
+        ];
+        args.extend_from_slice(extra);
+        stderr_of(&cdpm(&args))
+    };
+    assert!(
+        simulate(&["--decision-period", "0"])
+            .contains("--decision-period: must be a finite number > 0")
+    );
+    assert!(
+        simulate(&["--repulsive-gain", "-1"])
+            .contains("--repulsive-gain: must be a finite number > 0")
+    );
+    assert!(simulate(&["--repulsive-max-offset", "inf"]).contains("--repulsive-max-offset"));
+    let huge = cdpm(&[
+        "fk",
+        "--robot",
+        &repo(ROBOT),
+        "--lengths",
+        "1e300,1,1,1,1,1,1,1",
+        "--rails",
+        "7.5,0.5,7.5,0.5,7.5,0.5,7.5,0.5",
+    ]);
+    assert!(
+        stderr_of(&huge).contains("--lengths: item 1 is 1e300, beyond the sanity bound of ±1e7")
+    );
+}
+
+static ROBOT_PATH: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| repo(ROBOT));
+static TRAJECTORY_PATH: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| repo("params/trajectories/circular.csv"));

@@ -40,13 +40,13 @@ pub struct FkOptions {
 
 impl FkOptions {
     /// Defaults for `robot`: 100 iterations, tolerances near machine precision, position kept
-    /// inside the robot's workspace box.
+    /// inside the robot's frame ([`Robot::frame_box`]), where the platform physically is.
     pub fn new(robot: &Robot) -> Self {
         Self {
             max_iterations: 100,
             step_tolerance: 1e-14,
             gradient_tolerance: 1e-15,
-            position_bounds: robot.workspace_box,
+            position_bounds: robot.frame_box(),
         }
     }
 }
@@ -334,5 +334,22 @@ mod tests {
         assert!(sol.converged, "{sol:?}");
         assert!((sol.pose.position.z - 3.9).abs() < 1e-12);
         assert!(sol.residual_norm > 0.0);
+    }
+
+    #[test]
+    fn a_pose_above_the_workspace_box_but_inside_the_frame_is_recovered() {
+        let robot =
+            Robot::from_yaml(include_str!("../../../params/robots/thesis_8cable.yaml")).unwrap();
+        assert_eq!(robot.frame_box().max, Vector3::new(7.0, 7.0, 10.0));
+        let heights = robot.home_heights();
+        let truth = Pose::from_xyz_rpy([3.5, 3.5, 8.0], [0.0; 3]);
+        assert!(truth.position.z > robot.workspace_box.max.z);
+        let lengths = CableGeometry::compute(&robot, &truth, &heights).lengths;
+        let start = Pose::from_xyz_rpy([3.4, 3.6, 7.8], [0.0; 3]);
+        let sol = forward_kinematics(&robot, &lengths, &heights, &start);
+        assert!(
+            sol.converged && (sol.pose.position - truth.position).norm() < 1e-9,
+            "{sol:?}"
+        );
     }
 }

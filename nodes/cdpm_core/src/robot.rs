@@ -254,12 +254,31 @@ struct CableFile {
 
 // ---- validation --------------------------------------------------------------------------
 
+/// No length (m), force (N), moment (N·m) or speed in a robot file is anywhere near this; a
+/// larger value is a typo, and would only make the solvers' numbers meaningless.
+pub const MAX_MAGNITUDE: f64 = 1e7;
+
+/// Every value finite and at most [`MAX_MAGNITUDE`] in size.
 fn finite(field: &str, values: &[f64]) -> Result<(), RobotError> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(_) if values.len() == 1 => Err(invalid(field, "must be a finite number")),
-        Some(k) => Err(invalid(format!("{field}[{k}]"), "must be a finite number")),
+    let name = |k: usize| {
+        if values.len() == 1 {
+            field.to_owned()
+        } else {
+            format!("{field}[{k}]")
+        }
+    };
+    for (k, v) in values.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(invalid(name(k), "must be a finite number"));
+        }
+        if v.abs() > MAX_MAGNITUDE {
+            return Err(invalid(
+                name(k),
+                format!("{v} is beyond the sanity bound of ±{MAX_MAGNITUDE:e}"),
+            ));
+        }
     }
+    Ok(())
 }
 
 fn ordered(field: &str, [min, max]: [f64; 2]) -> Result<Interval, RobotError> {
@@ -460,6 +479,20 @@ impl Robot {
     /// Home heights of all carriages (m), in cable order.
     pub fn home_heights(&self) -> Vec<f64> {
         self.cables.iter().map(|c| c.home_z).collect()
+    }
+
+    /// The box the platform origin can physically be in: the rails' footprint in x and y, and
+    /// the range of the carriages' mechanical limits in z (world frame, m).
+    pub fn frame_box(&self) -> Aabb {
+        let mut min = Vector3::repeat(f64::INFINITY);
+        let mut max = Vector3::repeat(f64::NEG_INFINITY);
+        for c in &self.cables {
+            let low = Vector3::new(c.rail_xy.x, c.rail_xy.y, c.z_limits.min);
+            let high = Vector3::new(c.rail_xy.x, c.rail_xy.y, c.z_limits.max);
+            min = min.inf(&low);
+            max = max.sup(&high);
+        }
+        Aabb { min, max }
     }
 
     /// Total wrench on the platform other than the cables: weight along −Z plus the external

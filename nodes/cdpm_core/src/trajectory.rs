@@ -96,10 +96,13 @@ impl Trajectory {
                         format!("not a number: {text:?}"),
                     )
                 })?;
-                if !value.is_finite() {
+                if !value.is_finite() || value.abs() > crate::robot::MAX_MAGNITUDE {
                     return Err(fail(
                         format!("line {line}, column \"{column}\": "),
-                        format!("must be finite, got {text}"),
+                        format!(
+                            "must be finite and within ±{:e}, got {text}",
+                            crate::robot::MAX_MAGNITUDE
+                        ),
                     ));
                 }
                 values[k] = value;

@@ -89,7 +89,7 @@ fn ik_then_fk_recovers_the_pose_from_starts_0_3_m_and_10_degrees_off() {
     ];
     let mut solves = 0;
     for (name, robot) in geometries() {
-        let centre = robot.workspace_box.center();
+        let centre = robot.frame_box().center();
         let mut heights = robot.home_heights();
         // Also with carriages moved off their homes, as after a reconfiguration.
         for (k, z) in heights.iter_mut().enumerate() {
