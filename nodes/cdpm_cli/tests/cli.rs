@@ -15,6 +15,21 @@ fn cdpm(args: &[&str]) -> Output {
         .expect("cdpm runs")
 }
 
+/// `cdpm simulate --robot ROBOT --trajectory TRAJECTORY --threshold THRESHOLD EXTRA…`.
+fn simulate(robot: &str, trajectory: &str, threshold: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "simulate",
+        "--robot",
+        robot,
+        "--trajectory",
+        trajectory,
+        "--threshold",
+        threshold,
+    ];
+    args.extend_from_slice(extra);
+    cdpm(&args)
+}
+
 fn json_of(output: &Output) -> Value {
     assert!(
         output.status.success(),
@@ -48,21 +63,19 @@ fn readme_main_command_writes_the_thesis_summary() {
     let dir = tempfile::tempdir().unwrap();
     let summary_path = dir.path().join("circular.summary.json");
     let ticks_path = dir.path().join("circular.ticks.csv");
-    let output = cdpm(&[
-        "simulate",
-        "--robot",
+    let output = simulate(
         &repo(ROBOT),
-        "--trajectory",
         &repo("params/trajectories/circular.csv"),
-        "--policy",
-        "thesis",
-        "--threshold",
         "0.132",
-        "--summary",
-        summary_path.to_str().unwrap(),
-        "--ticks",
-        ticks_path.to_str().unwrap(),
-    ]);
+        &[
+            "--policy",
+            "thesis",
+            "--summary",
+            summary_path.to_str().unwrap(),
+            "--ticks",
+            ticks_path.to_str().unwrap(),
+        ],
+    );
     assert!(output.status.success());
     let text = String::from_utf8_lossy(&output.stdout);
     assert!(text.contains("wrench-feasible ticks: 200/200"), "{text}");
@@ -98,18 +111,12 @@ fn readme_main_command_writes_the_thesis_summary() {
 fn simulate_json_on_stdout_equals_the_summary_file() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.json");
-    let out = cdpm(&[
-        "simulate",
-        "--robot",
+    let out = simulate(
         &repo(ROBOT),
-        "--trajectory",
         &repo("params/trajectories/sinusoidal.csv"),
-        "--threshold",
         "0.118",
-        "--json",
-        "--summary",
-        path.to_str().unwrap(),
-    ]);
+        &["--json", "--summary", path.to_str().unwrap()],
+    );
     let stdout = json_of(&out);
     let file: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     assert_eq!(stdout, file);
@@ -122,20 +129,12 @@ fn repulsive_mode_leaves_the_trajectory_when_the_carriage_is_blocked() {
     let dir = tempfile::tempdir().unwrap();
     let robot = thesis_robot_with(&dir, "z_limits: [0.0, 7.5]", 1);
     let run = |mode: &str| {
-        json_of(&cdpm(&[
-            "simulate",
-            "--robot",
+        json_of(&simulate(
             robot.to_str().unwrap(),
-            "--trajectory",
             &repo("params/trajectories/circular.csv"),
-            "--threshold",
             "0.132",
-            "--on-limit",
-            mode,
-            "--repulsive-gain",
-            "20",
-            "--json",
-        ]))
+            &["--on-limit", mode, "--repulsive-gain", "20", "--json"],
+        ))
     };
     let hold = run("hold");
     assert!(!hold["at_limit"].as_array().unwrap().is_empty());
@@ -256,25 +255,14 @@ fn bad_inputs_are_refused_with_the_field_named() {
         "1,2,3",
     ]);
     assert!(stderr_of(&missing).contains("robot file /nonexistent/robot.yaml"));
-    let threshold = cdpm(&[
-        "simulate",
-        "--robot",
+    let threshold = simulate(
         &repo(ROBOT),
-        "--trajectory",
         &repo("params/trajectories/circular.csv"),
-        "--threshold",
         "-1",
-    ]);
+        &[],
+    );
     assert!(stderr_of(&threshold).contains("--threshold: must be a finite number > 0, got -1"));
-    let trajectory = cdpm(&[
-        "simulate",
-        "--robot",
-        &repo(ROBOT),
-        "--trajectory",
-        &repo(ROBOT),
-        "--threshold",
-        "0.1",
-    ]);
+    let trajectory = simulate(&repo(ROBOT), &repo(ROBOT), "0.1", &[]);
     assert!(stderr_of(&trajectory).contains("header must be `t,x,y,z,roll,pitch,yaw`"));
 }
 
@@ -406,28 +394,17 @@ fn a_full_stdout_is_an_error_not_a_panic() {
 
 #[test]
 fn rule_errors_name_the_flag_and_unused_repulsive_values_are_checked() {
-    let simulate = |extra: &[&str]| {
-        let mut args = vec![
-            "simulate",
-            "--robot",
-            ROBOT_PATH.as_str(),
-            "--trajectory",
-            TRAJECTORY_PATH.as_str(),
-            "--threshold",
-            "0.132",
-        ];
-        args.extend_from_slice(extra);
-        stderr_of(&cdpm(&args))
-    };
+    let circular = repo("params/trajectories/circular.csv");
+    let rule_error = |extra: &[&str]| stderr_of(&simulate(&repo(ROBOT), &circular, "0.132", extra));
     assert!(
-        simulate(&["--decision-period", "0"])
+        rule_error(&["--decision-period", "0"])
             .contains("--decision-period: must be a finite number > 0")
     );
     assert!(
-        simulate(&["--repulsive-gain", "-1"])
+        rule_error(&["--repulsive-gain", "-1"])
             .contains("--repulsive-gain: must be a finite number > 0")
     );
-    assert!(simulate(&["--repulsive-max-offset", "inf"]).contains("--repulsive-max-offset"));
+    assert!(rule_error(&["--repulsive-max-offset", "inf"]).contains("--repulsive-max-offset"));
     let huge = cdpm(&[
         "fk",
         "--robot",
@@ -441,7 +418,3 @@ fn rule_errors_name_the_flag_and_unused_repulsive_values_are_checked() {
         stderr_of(&huge).contains("--lengths: item 1 is 1e300, beyond the sanity bound of ±1e7")
     );
 }
-
-static ROBOT_PATH: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| repo(ROBOT));
-static TRAJECTORY_PATH: std::sync::LazyLock<String> =
-    std::sync::LazyLock::new(|| repo("params/trajectories/circular.csv"));
