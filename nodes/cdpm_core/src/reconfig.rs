@@ -131,11 +131,6 @@ impl ThesisRule {
         }
     }
 
-    /// The configuration.
-    pub fn config(&self) -> &ThesisRuleConfig {
-        &self.config
-    }
-
     /// Whether a decision is due at time `t` (s). The first call always is.
     pub fn is_due(&self, t: f64) -> bool {
         // A thousandth of the period absorbs the rounding of sample times such as 0.1·k.

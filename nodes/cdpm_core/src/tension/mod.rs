@@ -220,11 +220,6 @@ impl TensionAllocator {
         }
     }
 
-    /// The objective this allocator minimises.
-    pub fn objective(&self) -> Objective {
-        self.objective
-    }
-
     /// Allocates tensions for structure matrix `structure` (6 × n) with `method`.
     pub fn solve(&mut self, structure: &Matrix6xX<f64>, method: Method) -> &Allocation {
         debug_assert_eq!(structure.ncols(), self.n);
