@@ -1,0 +1,181 @@
+#!/usr/bin/env python3
+"""Golden CDR bytes for every message type the nodes use, made by an independent serializer.
+
+The bytes come from the `rosbags` package: its ROS 2 Jazzy typestore for the standard types, and
+our own `msgs/msg/*.msg` files parsed by rosbags for `cdpm_msgs`. Each sample's values are written
+beside its bytes, so the Rust test (`msgs/tests/golden_cdr.rs`) builds the same message from the
+values, encodes it and compares, then decodes the bytes and compares the values.
+
+Values are chosen so that float32 values are exact in JSON, no two fields of a message share a value (a swapped field order changes
+the bytes), strings have lengths that exercise CDR alignment, and arrays are non-empty.
+
+Run from the repository root:  python3 tests/scripts/make_cdr_golden.py
+"""
+import json
+from pathlib import Path
+
+import numpy as np
+from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys.store import Nodetype
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = ROOT / "tests" / "fixtures" / "cdr_golden.json"
+
+typestore = get_typestore(Stores.ROS2_JAZZY)
+own_types = {}
+for path in sorted((ROOT / "msgs" / "msg").glob("*.msg")):
+    own_types.update(get_types_from_msg(path.read_text(), f"cdpm_msgs/msg/{path.stem}"))
+typestore.register(own_types)
+
+NUMPY_TYPES = {
+    "bool": np.bool_, "byte": np.uint8, "char": np.uint8, "uint8": np.uint8, "int8": np.int8,
+    "uint16": np.uint16, "int16": np.int16, "uint32": np.uint32, "int32": np.int32,
+    "uint64": np.uint64, "int64": np.int64, "float32": np.float32, "float64": np.float64,
+}
+
+
+def build(typename, values):
+    """A rosbags message of `typename` from a dict, recursively; every field must be given."""
+    _, fields = typestore.fielddefs[typename]
+    names = [name for name, _ in fields]
+    if set(values) != set(names):
+        raise SystemExit(f"{typename}: fields {sorted(values)} != {sorted(names)}")
+    kwargs = {}
+    for name, (kind, detail) in fields:
+        value = values[name]
+        if kind == Nodetype.NAME:
+            kwargs[name] = build(detail, value)
+        elif kind == Nodetype.BASE:
+            kwargs[name] = value
+        else:  # sequence or array
+            (element_kind, element), _ = detail
+            if element_kind == Nodetype.NAME:
+                kwargs[name] = [build(element, v) for v in value]
+            elif element[0] == "string":
+                kwargs[name] = list(value)
+            else:
+                kwargs[name] = np.array(value, dtype=NUMPY_TYPES[element[0]])
+    return typestore.types[typename](**kwargs)
+
+
+def stamp(sec, nanosec, frame):
+    return {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": frame}
+
+
+def point(x, y, z):
+    return {"x": x, "y": y, "z": z}
+
+
+def quaternion(x, y, z, w):
+    return {"x": x, "y": y, "z": z, "w": w}
+
+
+def color(r, g, b, a):
+    return {"r": r, "g": g, "b": b, "a": a}
+
+
+POSE = {"position": point(1.5, -2.25, 4.0), "orientation": quaternion(0.125, -0.25, 0.375, 0.875)}
+TRANSFORM = {"translation": point(0.5, 0.75, -1.0), "rotation": quaternion(-0.5, 0.5, 0.25, 0.625)}
+WRENCH = {"force": point(1.0, -2.0, -245.25), "torque": point(0.03125, -0.5, 7.0)}
+HEADER = stamp(1_700_000_123, 456_789_012, "world")
+COMPRESSED = {"header": stamp(-3, 7, "cam"), "format": "png", "data": [137, 80, 78, 71, 13]}
+POINT_FIELD = {"name": "intensity", "offset": 12, "datatype": 7, "count": 1}
+KEY_VALUE = {"key": "residual_m", "value": "3.2e-10"}
+STATUS = {"level": 1, "name": "cdpm_kinematics: forward kinematics", "message": "slow",
+          "hardware_id": "cdpm", "values": [KEY_VALUE, {"key": "iterations", "value": "7"}]}
+MARKER = {
+    "header": stamp(12, 500_000_000, "world"), "ns": "cables", "id": 7, "type": 5, "action": 0,
+    "pose": POSE, "scale": point(0.01, 0.02, 0.03), "color": color(0.25, 0.5, 0.75, 1.0),
+    "lifetime": {"sec": 2, "nanosec": 1000}, "frame_locked": True,
+    "points": [point(0.0, 1.0, 2.0), point(3.0, 4.0, 5.0)],
+    "colors": [color(1.0, 0.0, 0.0, 0.5), color(0.0, 1.0, 0.0, 0.25)],
+    "texture_resource": "package://cdpm/tex.png", "texture": COMPRESSED,
+    "uv_coordinates": [{"u": 0.125, "v": 0.875}], "text": "cable 1",
+    "mesh_resource": "", "mesh_file": {"filename": "platform.stl", "data": [1, 2, 3]},
+    "mesh_use_embedded_materials": False,
+}
+PAIR = {"kind": 0, "cable_a": "cable7", "cable_b": "cable8", "person": "", "limb": "",
+        "distance": 0.131, "threshold": 0.132, "point_a": point(1.0, 2.0, 3.0),
+        "point_b": point(1.1, 2.1, 3.1)}
+HUMAN_PAIR = {"kind": 1, "cable_a": "cable3", "cable_b": "", "person": "operator_1",
+              "limb": "right_forearm", "distance": 0.25, "threshold": 0.3,
+              "point_a": point(-1.0, 0.5, 1.25), "point_b": point(-1.2, 0.5, 1.25)}
+
+SAMPLES = {
+    "builtin_interfaces/msg/Time": {"sec": -2, "nanosec": 999_999_999},
+    "builtin_interfaces/msg/Duration": {"sec": 3, "nanosec": 250},
+    "std_msgs/msg/Header": HEADER,
+    "std_msgs/msg/ColorRGBA": color(0.125, 0.25, 0.375, 0.5),
+    "std_msgs/msg/Bool": {"data": True},
+    "geometry_msgs/msg/Point": point(1.0, -2.0, 3.5),
+    "geometry_msgs/msg/Vector3": point(-0.5, 0.25, 9.81),
+    "geometry_msgs/msg/Quaternion": quaternion(0.1, 0.2, 0.3, 0.9),
+    "geometry_msgs/msg/Pose": POSE,
+    "geometry_msgs/msg/PoseStamped": {"header": HEADER, "pose": POSE},
+    "geometry_msgs/msg/Transform": TRANSFORM,
+    "geometry_msgs/msg/TransformStamped": {"header": stamp(5, 6, "world"),
+                                           "child_frame_id": "platform", "transform": TRANSFORM},
+    "geometry_msgs/msg/Wrench": WRENCH,
+    "geometry_msgs/msg/WrenchStamped": {"header": stamp(8, 9, "platform"), "wrench": WRENCH},
+    "sensor_msgs/msg/JointState": {
+        "header": stamp(0, 100_000_000, ""), "name": ["cable1", "cable1_carriage", "c"],
+        "position": [3.25, 0.5, 7.0], "velocity": [-0.125, 0.0, 1.5], "effort": [25.5, 0.0, 120.0]},
+    "sensor_msgs/msg/PointField": POINT_FIELD,
+    "sensor_msgs/msg/PointCloud2": {
+        "header": stamp(11, 12, "camera"), "height": 1, "width": 2,
+        "fields": [{"name": "x", "offset": 0, "datatype": 7, "count": 1}, POINT_FIELD],
+        "is_bigendian": False, "point_step": 16, "row_step": 32, "data": list(range(32)),
+        "is_dense": True},
+    "sensor_msgs/msg/CompressedImage": COMPRESSED,
+    "visualization_msgs/msg/UVCoordinate": {"u": 0.5, "v": -0.75},
+    "visualization_msgs/msg/MeshFile": {"filename": "a.dae", "data": [255, 0, 127]},
+    "visualization_msgs/msg/Marker": MARKER,
+    "visualization_msgs/msg/MarkerArray": {"markers": [MARKER, dict(MARKER, id=8, text="x")]},
+    "tf2_msgs/msg/TFMessage": {"transforms": [
+        {"header": stamp(1, 2, "world"), "child_frame_id": "platform", "transform": TRANSFORM},
+        {"header": stamp(3, 4, "world"), "child_frame_id": "rail_1", "transform": TRANSFORM}]},
+    "rosgraph_msgs/msg/Clock": {"clock": {"sec": 19, "nanosec": 900_000_000}},
+    "diagnostic_msgs/msg/KeyValue": KEY_VALUE,
+    "diagnostic_msgs/msg/DiagnosticStatus": STATUS,
+    "diagnostic_msgs/msg/DiagnosticArray": {"header": stamp(20, 0, ""), "status": [
+        STATUS, {"level": 2, "name": "cdpm_plant", "message": "holding: estop",
+                 "hardware_id": "", "values": []}]},
+    "cdpm_msgs/msg/WinchCommand": {"header": stamp(4, 200_000_000, "world"),
+                                   "name": ["cable1", "cable2"], "length": [5.125, 6.5],
+                                   "velocity": [0.25, -0.375]},
+    "cdpm_msgs/msg/RailCommand": {"header": stamp(4, 300_000_000, "world"),
+                                  "name": ["cable1", "cable2", "cable3"],
+                                  "height": [8.3, 0.5, 7.75]},
+    "cdpm_msgs/msg/CableTensions": {"header": stamp(4, 400_000_000, "world"),
+                                    "name": ["cable1", "cable2"], "tension": [20.0, 35.68],
+                                    "feasible": True, "margin": 37.66, "method": "fast"},
+    "cdpm_msgs/msg/ClearancePair": PAIR,
+    "cdpm_msgs/msg/Clearance": {"header": stamp(5, 100_000_000, "world"),
+                                "pairs": [PAIR, HUMAN_PAIR]},
+    "cdpm_msgs/msg/ReconfigurationEvent": {"header": stamp(0, 900_000_000, "world"), "kind": 0,
+                                           "cable_a": "cable1", "cable_b": "cable2",
+                                           "distance": 0.1315, "moved": "cable1",
+                                           "height": 8.3},
+    "cdpm_msgs/msg/MotionHold": {"header": stamp(6, 0, "world"), "hold": True,
+                                 "reason": "carriage cable7 moving"},
+}
+
+
+def main():
+    fixtures = []
+    for typename, values in SAMPLES.items():
+        cdr = typestore.serialize_cdr(build(typename, values), typename)
+        # The decoder must give back exactly the values we started from.
+        decoded = typestore.deserialize_cdr(cdr, typename)
+        assert typestore.serialize_cdr(decoded, typename) == cdr, typename
+        fixtures.append({"type": typename, "value": values, "cdr_hex": bytes(cdr).hex()})
+    OUT.write_text(json.dumps({
+        "generator": "tests/scripts/make_cdr_golden.py",
+        "serializer": "rosbags (ROS 2 Jazzy typestore; cdpm_msgs from msgs/msg/*.msg)",
+        "messages": fixtures,
+    }, indent=1) + "\n")
+    print(f"wrote {len(fixtures)} messages to {OUT.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
