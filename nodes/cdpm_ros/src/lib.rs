@@ -1,0 +1,20 @@
+//! The runtime every cdpm node uses, on ros2-client: the ROS 2 command line (`--ros-args`),
+//! parameters from params files and `-p` into one typed config per node, the discovery range and
+//! domain from the ROS 2 environment, QoS by purpose, the topic table, sim time on `/clock`,
+//! rosout and stderr logging, `/diagnostics`, and clean shutdown on SIGINT/SIGTERM.
+//!
+//! Nothing here does robot math; `cdpm_core` does, and the nodes join the two.
+
+pub mod args;
+pub mod clock;
+pub mod diagnostics;
+pub mod discovery;
+pub mod isolation;
+pub mod logging;
+pub mod names;
+pub mod node;
+pub mod params;
+pub mod qos;
+pub mod shutdown;
+
+pub use node::{RosContext, RosNode, StartError};

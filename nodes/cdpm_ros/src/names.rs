@@ -1,0 +1,274 @@
+//! Every topic the cdpm graph uses, in one table, and how a node resolves a name: relative names
+//! go under the node's namespace (`/cdpm` in our launch files), `~/x` under the node itself, then
+//! the `-r from:=to` remaps apply (the first rule whose resolved `from` equals the name wins).
+
+use ros2_client::Name;
+
+use crate::args::{Remap, Scoped};
+use crate::qos::Purpose;
+
+/// One topic: its name as the code spells it, its type, its QoS purpose, what it carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TopicSpec {
+    /// Name, relative unless it is one of the ROS-wide topics.
+    pub name: &'static str,
+    /// ROS 2 interface, e.g. `sensor_msgs/msg/JointState`.
+    pub interface: &'static str,
+    /// QoS.
+    pub purpose: Purpose,
+    /// What flows on it.
+    pub description: &'static str,
+}
+
+const fn topic(
+    name: &'static str,
+    interface: &'static str,
+    purpose: Purpose,
+    description: &'static str,
+) -> TopicSpec {
+    TopicSpec {
+        name,
+        interface,
+        purpose,
+        description,
+    }
+}
+
+/// The commanded platform pose.
+pub const POSE_CMD: TopicSpec = topic(
+    "pose_cmd",
+    "geometry_msgs/msg/PoseStamped",
+    Purpose::Lockstep,
+    "commanded platform pose, one per tick (world frame)",
+);
+/// An operator's target pose, forwarded by the trajectory node.
+pub const TARGET_POSE: TopicSpec = topic(
+    "target_pose",
+    "geometry_msgs/msg/PoseStamped",
+    Purpose::Lockstep,
+    "operator's target pose (world frame)",
+);
+/// Measured cable lengths, rates and tensions, and carriage heights.
+pub const JOINT_STATES: TopicSpec = topic(
+    "joint_states",
+    "sensor_msgs/msg/JointState",
+    Purpose::Lockstep,
+    "per cable: length (m), rate (m/s), tension (N); per carriage: height (m)",
+);
+/// Clearance of every monitored pair.
+pub const CLEARANCE: TopicSpec = topic(
+    "clearance",
+    "cdpm_msgs/msg/Clearance",
+    Purpose::Lockstep,
+    "distance and closest points of every cable-cable and cable-human pair",
+);
+/// Commanded carriage heights.
+pub const RAIL_CMD: TopicSpec = topic(
+    "rail_cmd",
+    "cdpm_msgs/msg/RailCommand",
+    Purpose::Lockstep,
+    "commanded carriage heights (m)",
+);
+/// Reconfiguration decisions.
+pub const EVENTS: TopicSpec = topic(
+    "events",
+    "cdpm_msgs/msg/ReconfigurationEvent",
+    Purpose::Status,
+    "one message per reconfiguration decision",
+);
+/// Trajectory pause requests.
+pub const MOTION_HOLD: TopicSpec = topic(
+    "motion_hold",
+    "cdpm_msgs/msg/MotionHold",
+    Purpose::Lockstep,
+    "asks the trajectory to time-scale to a stop while carriages move",
+);
+/// Commanded cable lengths.
+pub const WINCH_CMD: TopicSpec = topic(
+    "winch_cmd",
+    "cdpm_msgs/msg/WinchCommand",
+    Purpose::Lockstep,
+    "commanded cable lengths (m) and rates (m/s)",
+);
+/// Estimated platform pose.
+pub const POSE: TopicSpec = topic(
+    "pose",
+    "geometry_msgs/msg/PoseStamped",
+    Purpose::Lockstep,
+    "platform pose estimated by forward kinematics from the measured lengths",
+);
+/// Tension allocation.
+pub const TENSIONS: TopicSpec = topic(
+    "tensions",
+    "cdpm_msgs/msg/CableTensions",
+    Purpose::Lockstep,
+    "tension allocation for the commanded pose, with its margin",
+);
+/// Emergency stop.
+pub const ESTOP: TopicSpec = topic(
+    "estop",
+    "std_msgs/msg/Bool",
+    Purpose::Lockstep,
+    "true: the plant brakes and holds",
+);
+/// The robot file, for late joiners.
+pub const ROBOT_DESCRIPTION: TopicSpec = topic(
+    "robot_description",
+    "std_msgs/msg/String",
+    Purpose::Latched,
+    "the robot file in use (YAML), transient-local",
+);
+/// Sim time.
+pub const CLOCK: TopicSpec = topic(
+    "/clock",
+    "rosgraph_msgs/msg/Clock",
+    Purpose::Clock,
+    "simulation time, one per tick",
+);
+/// Moving frames.
+pub const TF: TopicSpec = topic(
+    "/tf",
+    "tf2_msgs/msg/TFMessage",
+    Purpose::Status,
+    "platform and carriage frames",
+);
+/// Fixed frames.
+pub const TF_STATIC: TopicSpec = topic(
+    "/tf_static",
+    "tf2_msgs/msg/TFMessage",
+    Purpose::Latched,
+    "rail and frame geometry, transient-local",
+);
+/// Node health.
+pub const DIAGNOSTICS: TopicSpec = topic(
+    "/diagnostics",
+    "diagnostic_msgs/msg/DiagnosticArray",
+    Purpose::Status,
+    "per node: OK/WARN/ERROR with key values",
+);
+
+/// Every topic of the graph.
+pub const TOPICS: &[TopicSpec] = &[
+    POSE_CMD,
+    TARGET_POSE,
+    JOINT_STATES,
+    CLEARANCE,
+    RAIL_CMD,
+    EVENTS,
+    MOTION_HOLD,
+    WINCH_CMD,
+    POSE,
+    TENSIONS,
+    ESTOP,
+    ROBOT_DESCRIPTION,
+    CLOCK,
+    TF,
+    TF_STATIC,
+    DIAGNOSTICS,
+];
+
+/// The ROS-wide topics, the only absolute names in the table.
+pub const GLOBAL_TOPICS: &[&str] = &["/clock", "/tf", "/tf_static", "/diagnostics"];
+
+/// Resolves names for one node: namespace, private names and remaps.
+#[derive(Clone, Debug)]
+pub struct NameResolver {
+    namespace: String,
+    node_name: String,
+    remaps: Vec<Remap>,
+}
+
+impl NameResolver {
+    /// A resolver for node `node_name` in `namespace`, with the remaps that apply to it.
+    pub fn new(namespace: &str, node_name: &str, remaps: &[Scoped<Remap>]) -> Self {
+        let remaps = remaps
+            .iter()
+            .filter(|r| r.node.as_deref().is_none_or(|n| n == node_name))
+            .map(|r| r.rule.clone())
+            .collect();
+        Self {
+            namespace: namespace.to_owned(),
+            node_name: node_name.to_owned(),
+            remaps,
+        }
+    }
+
+    /// The fully qualified name `name` stands for before remapping.
+    pub fn expand(&self, name: &str) -> String {
+        let namespace = self.namespace.trim_end_matches('/');
+        if name.starts_with('/') {
+            name.to_owned()
+        } else if let Some(private) = name.strip_prefix("~/") {
+            format!("{namespace}/{}/{private}", self.node_name)
+        } else {
+            format!("{namespace}/{name}")
+        }
+    }
+
+    /// The fully qualified name `name` resolves to, remaps applied.
+    pub fn resolve(&self, name: &str) -> String {
+        let expanded = self.expand(name);
+        self.remaps
+            .iter()
+            .find(|r| self.expand(&r.from) == expanded)
+            .map_or(expanded, |r| self.expand(&r.to))
+    }
+
+    /// The resolved name as ros2-client's `Name`.
+    pub fn resolve_name(&self, name: &str) -> Result<Name, String> {
+        let resolved = self.resolve(name);
+        Name::parse(&resolved).map_err(|e| format!("topic {name} resolves to {resolved}: {e:?}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_topic_name_is_a_valid_ros_name_relative_unless_global() {
+        for spec in TOPICS {
+            Name::parse(spec.name).unwrap_or_else(|e| panic!("{}: {e:?}", spec.name));
+            let global = GLOBAL_TOPICS.contains(&spec.name);
+            assert_eq!(spec.name.starts_with('/'), global, "{}", spec.name);
+            assert!(spec.interface.contains("/msg/"), "{}", spec.interface);
+        }
+        let mut names: Vec<&str> = TOPICS.iter().map(|t| t.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), TOPICS.len(), "topic names are unique");
+    }
+
+    #[test]
+    fn relative_private_and_absolute_names() {
+        let r = NameResolver::new("/cdpm", "plant", &[]);
+        assert_eq!(r.resolve("joint_states"), "/cdpm/joint_states");
+        assert_eq!(r.resolve("~/debug"), "/cdpm/plant/debug");
+        assert_eq!(r.resolve("/clock"), "/clock");
+        assert_eq!(
+            NameResolver::new("/", "plant", &[]).resolve("pose"),
+            "/pose"
+        );
+    }
+
+    #[test]
+    fn remaps_match_resolved_names_and_respect_their_node() {
+        let rule = |node: Option<&str>, from: &str, to: &str| Scoped {
+            node: node.map(str::to_owned),
+            rule: Remap {
+                from: from.into(),
+                to: to.into(),
+            },
+        };
+        let remaps = [
+            rule(None, "/cdpm/target_pose", "/operator/goal"),
+            rule(Some("other"), "pose_cmd", "x"),
+            rule(Some("plant"), "joint_states", "measured"),
+        ];
+        let r = NameResolver::new("/cdpm", "plant", &remaps);
+        assert_eq!(r.resolve("target_pose"), "/operator/goal");
+        assert_eq!(r.resolve("pose_cmd"), "/cdpm/pose_cmd");
+        assert_eq!(r.resolve("joint_states"), "/cdpm/measured");
+        assert!(r.resolve_name("joint_states").is_ok());
+    }
+}

@@ -1,0 +1,382 @@
+//! A ROS 2 node on ros2-client with the cdpm conventions: name and namespace from the command
+//! line, typed config from parameters, topics from the table with their QoS, our clock, logging,
+//! diagnostics and the background tasks that serve them.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use cdpm_msgs::RosMessage;
+use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
+use cdpm_msgs::rosgraph_msgs::Clock;
+use cdpm_msgs::std_msgs::Header;
+use futures::StreamExt;
+use ros2_client::dds::{Publisher, Subscription};
+use ros2_client::{Context, NodeName, NodeOptions, ParameterValue};
+use thiserror::Error;
+use tokio::sync::watch;
+use tokio::task::JoinHandle;
+
+use crate::args::{LogLevel, RosArgs, Scoped};
+use crate::clock::RosClock;
+use crate::diagnostics::Diagnostics;
+use crate::discovery::{DdsEnvironment, EnvError};
+use crate::logging::NodeLog;
+use crate::names::{self, NameResolver, TopicSpec};
+use crate::params::{self, NodeConfig, ParamError, ParamValue, Parameters};
+
+/// How often the diagnostics status is published when nothing changes.
+pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
+
+/// Why a node could not start. Each names what was wrong.
+#[derive(Debug, Error)]
+pub enum StartError {
+    /// An environment variable.
+    #[error(transparent)]
+    Environment(#[from] EnvError),
+    /// A parameter.
+    #[error(transparent)]
+    Parameter(#[from] ParamError),
+    /// The node or topic name.
+    #[error("{0}")]
+    Name(String),
+    /// DDS refused to create something.
+    #[error("DDS: {0}")]
+    Dds(String),
+}
+
+/// One DDS participant, shared by every node of a process.
+#[derive(Clone)]
+pub struct RosContext {
+    context: Context,
+    environment: DdsEnvironment,
+}
+
+impl RosContext {
+    /// A participant for the ROS 2 environment of this process.
+    pub fn from_process_environment() -> Result<Self, StartError> {
+        Self::new(DdsEnvironment::from_process()?)
+    }
+
+    /// A participant for `environment`.
+    pub fn new(environment: DdsEnvironment) -> Result<Self, StartError> {
+        let participant = environment
+            .participant()
+            .map_err(|e| StartError::Dds(e.to_string()))?;
+        let context = Context::from_domain_participant(participant)
+            .map_err(|e| StartError::Dds(e.to_string()))?;
+        Ok(Self {
+            context,
+            environment,
+        })
+    }
+
+    /// Domain and discovery range in use.
+    pub fn environment(&self) -> DdsEnvironment {
+        self.environment
+    }
+
+    /// The ros2-client context, for what this crate does not wrap.
+    pub fn inner(&self) -> &Context {
+        &self.context
+    }
+}
+
+/// A running node with its typed config `C`.
+pub struct RosNode<C: NodeConfig> {
+    node: ros2_client::Node,
+    names: NameResolver,
+    config: watch::Receiver<C>,
+    clock: RosClock,
+    log: NodeLog,
+    diagnostics: Diagnostics,
+    tasks: Vec<JoinHandle<()>>,
+}
+
+fn scoped_to<'a, T>(rule: &'a Option<Scoped<T>>, node: &str) -> Option<&'a T> {
+    rule.as_ref()
+        .filter(|r| r.node.as_deref().is_none_or(|n| n == node))
+        .map(|r| &r.rule)
+}
+
+impl<C: NodeConfig> RosNode<C> {
+    /// Starts the node `default_name` (unless `-r __node:=` renames it) in the namespace of
+    /// `-r __ns:=` (default `/`), with parameters resolved and validated. Needs a tokio runtime.
+    pub fn start(
+        context: &RosContext,
+        default_name: &str,
+        args: &RosArgs,
+    ) -> Result<Self, StartError> {
+        let base_name =
+            scoped_to(&args.node_name, default_name).map_or(default_name, String::as_str);
+        let namespace = scoped_to(&args.namespace, default_name).map_or("/", String::as_str);
+        let node_name = NodeName::new(namespace, base_name)
+            .map_err(|e| StartError::Name(format!("node {namespace}/{base_name}: {e:?}")))?;
+        let fqn = node_name.fully_qualified_name();
+
+        let (config, parameters) = params::resolve::<C>(&fqn, args)?;
+        let clock = RosClock::new(parameters.use_sim_time());
+        let (config_tx, config_rx) = watch::channel(config);
+        let mut options = NodeOptions::new().enable_rosout(args.rosout_logs);
+        for (name, value) in parameters.wire_values() {
+            options = options.declare_parameter(&name, value);
+        }
+        let live = LiveParameters::new(fqn.clone(), parameters, config_tx, clock.clone());
+        let (validate, apply) = (live.clone(), live.clone());
+        options = options
+            .parameter_validator(Box::new(move |name, value| {
+                validate.check(name, value).map(drop)
+            }))
+            .parameter_set_action(Box::new(move |name, value| apply.apply(name, value)));
+
+        let mut node = context
+            .context
+            .new_node(node_name, options)
+            .map_err(|e| StartError::Dds(e.to_string()))?;
+        live.started.store(true, Ordering::Release);
+        let rosout = args.rosout_logs.then(|| node.logging_handle());
+        let level = args.log_level.unwrap_or(LogLevel::Info);
+        let log = NodeLog::new(&fqn, level, args.stdout_logs, rosout, clock.clone());
+        let spinner = node.spinner().map_err(|e| StartError::Dds(e.to_string()))?;
+        let names = NameResolver::new(namespace, base_name, &args.remaps);
+        let mut started = Self {
+            node,
+            names,
+            config: config_rx,
+            clock,
+            log,
+            diagnostics: Diagnostics::new(&fqn),
+            tasks: Vec::new(),
+        };
+        let spin_log = started.log.clone();
+        started.tasks.push(tokio::spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                spin_log.error(format!("ros2-client spinner stopped: {e:?}"));
+            }
+        }));
+        started.serve_clock()?;
+        started.serve_diagnostics()?;
+        Ok(started)
+    }
+
+    /// Fully qualified node name, e.g. `/cdpm/cdpm_plant`.
+    pub fn fully_qualified_name(&self) -> String {
+        self.node.fully_qualified_name()
+    }
+
+    /// The current config (after any live parameter change).
+    pub fn config(&self) -> C {
+        self.config.borrow().clone()
+    }
+
+    /// A receiver that sees every accepted live parameter change.
+    pub fn config_updates(&self) -> watch::Receiver<C> {
+        self.config.clone()
+    }
+
+    /// The node's clock (sim time under `use_sim_time`).
+    pub fn clock(&self) -> &RosClock {
+        &self.clock
+    }
+
+    /// The node's logger.
+    pub fn log(&self) -> &NodeLog {
+        &self.log
+    }
+
+    /// The node's `/diagnostics` status.
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.diagnostics
+    }
+
+    /// A header stamped now (sim time under `use_sim_time`).
+    pub fn header(&self, frame_id: &str) -> Header {
+        Header::new(self.clock.now(), frame_id)
+    }
+
+    /// The name `topic` resolves to for this node (namespace and remaps applied).
+    pub fn resolve(&self, topic: &str) -> String {
+        self.names.resolve(topic)
+    }
+
+    fn topic<M: RosMessage>(
+        &mut self,
+        spec: &TopicSpec,
+        qos: ros2_client::QosProfile,
+    ) -> Result<ros2_client::dds::rustdds::Topic, StartError> {
+        if spec.interface != M::interface_name() {
+            return Err(StartError::Name(format!(
+                "topic {} carries {}, not {}",
+                spec.name,
+                spec.interface,
+                M::interface_name()
+            )));
+        }
+        let name = self
+            .names
+            .resolve_name(spec.name)
+            .map_err(StartError::Name)?;
+        self.node
+            .create_topic(&name, M::type_name(), &qos)
+            .map_err(|e| StartError::Dds(format!("topic {}: {e}", spec.name)))
+    }
+
+    /// A publisher on `spec`'s topic with its purpose's QoS.
+    pub fn publisher<M: RosMessage>(
+        &mut self,
+        spec: &TopicSpec,
+    ) -> Result<Publisher<M>, StartError> {
+        let qos = spec.purpose.publisher();
+        let topic = self.topic::<M>(spec, qos.clone())?;
+        self.node
+            .create_publisher(&topic, Some(qos))
+            .map_err(|e| StartError::Dds(format!("publisher on {}: {e}", spec.name)))
+    }
+
+    /// A subscription to `spec`'s topic with its purpose's QoS.
+    pub fn subscription<M: RosMessage>(
+        &mut self,
+        spec: &TopicSpec,
+    ) -> Result<Subscription<M>, StartError> {
+        let qos = spec.purpose.subscription();
+        let topic = self.topic::<M>(spec, qos.clone())?;
+        self.node
+            .create_subscription(&topic, Some(qos))
+            .map_err(|e| StartError::Dds(format!("subscription to {}: {e}", spec.name)))
+    }
+
+    /// The underlying ros2-client node, for what this crate does not wrap.
+    pub fn inner(&mut self) -> &mut ros2_client::Node {
+        &mut self.node
+    }
+
+    /// Keeps `task` running as long as the node, and stops it with the node.
+    pub fn spawn(&mut self, task: impl Future<Output = ()> + Send + 'static) {
+        self.tasks.push(tokio::spawn(task));
+    }
+
+    fn serve_clock(&mut self) -> Result<(), StartError> {
+        let subscription = self.subscription::<Clock>(&names::CLOCK)?;
+        let (clock, log) = (self.clock.clone(), self.log.clone());
+        self.spawn(async move {
+            let mut stream = std::pin::pin!(subscription.async_stream());
+            while let Some(received) = stream.next().await {
+                match received {
+                    Ok((message, _)) => clock.on_clock(message.clock),
+                    Err(e) => log.warn(format!(
+                        "/clock: dropped a sample that does not decode: {e}"
+                    )),
+                }
+            }
+        });
+        Ok(())
+    }
+
+    fn serve_diagnostics(&mut self) -> Result<(), StartError> {
+        let publisher = self.publisher::<DiagnosticArray>(&names::DIAGNOSTICS)?;
+        let (diagnostics, clock, log) = (
+            self.diagnostics.clone(),
+            self.clock.clone(),
+            self.log.clone(),
+        );
+        self.spawn(async move {
+            let mut period = tokio::time::interval(DIAGNOSTICS_PERIOD);
+            loop {
+                tokio::select! {
+                    _ = period.tick() => {}
+                    _ = diagnostics.level_changed() => {}
+                }
+                let array = DiagnosticArray {
+                    header: Header::new(clock.now(), ""),
+                    status: vec![diagnostics.snapshot()],
+                };
+                if let Err(e) = publisher.publish(array) {
+                    log.debug(format!("/diagnostics not published: {e}"));
+                }
+            }
+        });
+        Ok(())
+    }
+}
+
+impl<C: NodeConfig> Drop for RosNode<C> {
+    fn drop(&mut self) {
+        self.node.stop_spinner();
+        for task in &self.tasks {
+            task.abort();
+        }
+    }
+}
+
+/// Live parameter changes through the ROS 2 parameter services: only parameters declared
+/// `live` (and `use_sim_time`) may change, each change is checked like a start-up value, and the
+/// whole config is rebuilt so relations between parameters still hold.
+#[derive(Clone)]
+struct LiveParameters<C> {
+    node: String,
+    parameters: Arc<Mutex<Parameters>>,
+    config: Arc<watch::Sender<C>>,
+    clock: RosClock,
+    /// ros2-client replays the declared values through the validator while the node is built;
+    /// those were checked already.
+    started: Arc<AtomicBool>,
+}
+
+impl<C: NodeConfig> LiveParameters<C> {
+    fn new(
+        node: String,
+        parameters: Parameters,
+        config: watch::Sender<C>,
+        clock: RosClock,
+    ) -> Self {
+        Self {
+            node,
+            parameters: Arc::new(Mutex::new(parameters)),
+            config: Arc::new(config),
+            clock,
+            started: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// The parameters and config after the change, or why it is refused.
+    fn check(&self, name: &str, value: &ParameterValue) -> Result<(Parameters, C), String> {
+        let current = self
+            .parameters
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone();
+        if !self.started.load(Ordering::Acquire) {
+            let config = C::from_parameters(&current).map_err(|e| e.to_string())?;
+            return Ok((current, config));
+        }
+        if !current.is_live(name) {
+            return Err(format!(
+                "parameter '{name}' is fixed while {} runs; set it at start (-p or --params-file)",
+                self.node
+            ));
+        }
+        let value = ParamValue::try_from(value.clone())?;
+        let mut changed = current;
+        changed
+            .set("parameter service", &self.node, name, value)
+            .map_err(|e| e.to_string())?;
+        let config = C::from_parameters(&changed).map_err(|e| e.to_string())?;
+        Ok((changed, config))
+    }
+
+    fn apply(&self, name: &str, value: &ParameterValue) -> Result<(), String> {
+        if !self.started.load(Ordering::Acquire) {
+            return Ok(());
+        }
+        let (parameters, config) = self.check(name, value)?;
+        self.clock.set_use_sim_time(parameters.use_sim_time());
+        *self.parameters.lock().unwrap_or_else(|e| e.into_inner()) = parameters;
+        self.config.send_replace(config);
+        Ok(())
+    }
+}
+
+/// Parses `std::env::args()` into user and ROS arguments.
+pub fn process_args() -> Result<crate::args::CommandLine, crate::args::ArgsError> {
+    crate::args::parse(std::env::args().skip(1))
+}

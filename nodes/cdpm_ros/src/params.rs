@@ -1,0 +1,909 @@
+//! Parameters: values, the ROS 2 params file, and a node's typed, validated configuration.
+//!
+//! A node declares its parameters once, from its config struct's defaults ([`NodeConfig`]); the
+//! runtime resolves them from the defaults, then every params file (in order), then every `-p`
+//! (in order), refusing unknown names, wrong types and out-of-range values with a message that
+//! names the parameter and where the value came from.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::Path;
+
+use ros2_client::ParameterValue as WireValue;
+use serde_norway::Value as Yaml;
+use thiserror::Error;
+
+use crate::args::{RosArgs, Scoped};
+
+/// A parameter value of one of the ROS 2 parameter types.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamValue {
+    /// `bool`.
+    Bool(bool),
+    /// `integer` (i64).
+    Integer(i64),
+    /// `double`.
+    Double(f64),
+    /// `string`.
+    String(String),
+    /// `bool[]`.
+    BoolArray(Vec<bool>),
+    /// `integer[]`.
+    IntegerArray(Vec<i64>),
+    /// `double[]`.
+    DoubleArray(Vec<f64>),
+    /// `string[]`.
+    StringArray(Vec<String>),
+}
+
+impl ParamValue {
+    /// The ROS 2 type name, for messages.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Self::Bool(_) => "bool",
+            Self::Integer(_) => "integer",
+            Self::Double(_) => "double",
+            Self::String(_) => "string",
+            Self::BoolArray(_) => "bool array",
+            Self::IntegerArray(_) => "integer array",
+            Self::DoubleArray(_) => "double array",
+            Self::StringArray(_) => "string array",
+        }
+    }
+
+    /// Reads a value the way rcl reads `-p name:=value`: as YAML, strings as they are.
+    pub fn from_yaml_text(text: &str) -> Result<Self, String> {
+        let yaml: Yaml = serde_norway::from_str(text).map_err(|e| e.to_string())?;
+        match yaml {
+            Yaml::Null => Ok(Self::String(text.to_owned())),
+            other => Self::from_yaml(&other),
+        }
+    }
+
+    fn from_yaml(yaml: &Yaml) -> Result<Self, String> {
+        match yaml {
+            Yaml::Bool(b) => Ok(Self::Bool(*b)),
+            Yaml::Number(n) => match n.as_i64() {
+                Some(i) => Ok(Self::Integer(i)),
+                None => n
+                    .as_f64()
+                    .map(Self::Double)
+                    .ok_or_else(|| format!("number {n} too big")),
+            },
+            Yaml::String(s) => Ok(Self::String(s.clone())),
+            Yaml::Sequence(items) => Self::array_from_yaml(items),
+            Yaml::Null => Err("empty value".to_owned()),
+            Yaml::Mapping(_) => Err("a mapping is not a parameter value".to_owned()),
+            Yaml::Tagged(tagged) => Self::from_yaml(&tagged.value),
+        }
+    }
+
+    fn array_from_yaml(items: &[Yaml]) -> Result<Self, String> {
+        let values: Vec<Self> = items
+            .iter()
+            .map(Self::from_yaml)
+            .collect::<Result<_, _>>()?;
+        let mixed = || "an array mixes types; ROS arrays hold one type".to_owned();
+        let all = |f: fn(&Self) -> bool| values.iter().all(f);
+        Ok(if all(|v| matches!(v, Self::Bool(_))) {
+            Self::BoolArray(
+                values
+                    .iter()
+                    .map(|v| matches!(v, Self::Bool(true)))
+                    .collect(),
+            )
+        } else if all(|v| matches!(v, Self::Integer(_))) {
+            Self::IntegerArray(values.iter().filter_map(Self::as_i64).collect())
+        } else if all(|v| matches!(v, Self::Integer(_) | Self::Double(_))) {
+            // YAML `[1, 2.5]` is a double array in rcl too.
+            Self::DoubleArray(values.iter().filter_map(Self::as_f64).collect())
+        } else if all(|v| matches!(v, Self::String(_))) {
+            Self::StringArray(
+                values
+                    .iter()
+                    .filter_map(|v| v.as_str().map(str::to_owned))
+                    .collect(),
+            )
+        } else {
+            return Err(mixed());
+        })
+    }
+
+    fn as_i64(&self) -> Option<i64> {
+        if let Self::Integer(i) = self {
+            Some(*i)
+        } else {
+            None
+        }
+    }
+
+    fn as_f64(&self) -> Option<f64> {
+        match self {
+            Self::Double(d) => Some(*d),
+            Self::Integer(i) => Some(*i as f64),
+            _ => None,
+        }
+    }
+
+    fn as_str(&self) -> Option<&str> {
+        if let Self::String(s) = self {
+            Some(s)
+        } else {
+            None
+        }
+    }
+
+    /// This value as the declared type of `like`, if ROS users would expect it to be accepted:
+    /// the same type, an integer for a double, or an empty array for any array type.
+    fn coerce_to(self, like: &Self) -> Option<Self> {
+        use ParamValue::*;
+        match (self, like) {
+            (Integer(i), Double(_)) => Some(Double(i as f64)),
+            (IntegerArray(a), DoubleArray(_)) => {
+                Some(DoubleArray(a.into_iter().map(|i| i as f64).collect()))
+            }
+            (v, like) if std::mem::discriminant(&v) == std::mem::discriminant(like) => Some(v),
+            (v, BoolArray(_) | IntegerArray(_) | DoubleArray(_) | StringArray(_))
+                if v.is_empty_array() =>
+            {
+                Some(like.empty_like())
+            }
+            _ => None,
+        }
+    }
+
+    fn is_empty_array(&self) -> bool {
+        match self {
+            Self::BoolArray(a) => a.is_empty(),
+            Self::IntegerArray(a) => a.is_empty(),
+            Self::DoubleArray(a) => a.is_empty(),
+            Self::StringArray(a) => a.is_empty(),
+            _ => false,
+        }
+    }
+
+    fn empty_like(&self) -> Self {
+        match self {
+            Self::BoolArray(_) => Self::BoolArray(vec![]),
+            Self::IntegerArray(_) => Self::IntegerArray(vec![]),
+            Self::DoubleArray(_) => Self::DoubleArray(vec![]),
+            _ => Self::StringArray(vec![]),
+        }
+    }
+}
+
+impl fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Bool(v) => write!(f, "{v}"),
+            Self::Integer(v) => write!(f, "{v}"),
+            Self::Double(v) => write!(f, "{v}"),
+            Self::String(v) => write!(f, "{v:?}"),
+            Self::BoolArray(v) => write!(f, "{v:?}"),
+            Self::IntegerArray(v) => write!(f, "{v:?}"),
+            Self::DoubleArray(v) => write!(f, "{v:?}"),
+            Self::StringArray(v) => write!(f, "{v:?}"),
+        }
+    }
+}
+
+impl From<ParamValue> for WireValue {
+    fn from(value: ParamValue) -> Self {
+        match value {
+            ParamValue::Bool(v) => Self::Boolean(v),
+            ParamValue::Integer(v) => Self::Integer(v),
+            ParamValue::Double(v) => Self::Double(v),
+            ParamValue::String(v) => Self::String(v),
+            ParamValue::BoolArray(v) => Self::BooleanArray(v),
+            ParamValue::IntegerArray(v) => Self::IntegerArray(v),
+            ParamValue::DoubleArray(v) => Self::DoubleArray(v),
+            ParamValue::StringArray(v) => Self::StringArray(v),
+        }
+    }
+}
+
+impl TryFrom<WireValue> for ParamValue {
+    type Error = String;
+
+    fn try_from(value: WireValue) -> Result<Self, String> {
+        Ok(match value {
+            WireValue::Boolean(v) => Self::Bool(v),
+            WireValue::Integer(v) => Self::Integer(v),
+            WireValue::Double(v) => Self::Double(v),
+            WireValue::String(v) => Self::String(v),
+            WireValue::BooleanArray(v) => Self::BoolArray(v),
+            WireValue::IntegerArray(v) => Self::IntegerArray(v),
+            WireValue::DoubleArray(v) => Self::DoubleArray(v),
+            WireValue::StringArray(v) => Self::StringArray(v),
+            other => return Err(format!("{other:?} is not a type cdpm parameters use")),
+        })
+    }
+}
+
+/// Inclusive numeric bounds of a parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Range {
+    /// For integers.
+    Integer {
+        /// Smallest allowed.
+        min: i64,
+        /// Largest allowed.
+        max: i64,
+    },
+    /// For doubles (and each element of a double array).
+    Double {
+        /// Smallest allowed.
+        min: f64,
+        /// Largest allowed.
+        max: f64,
+    },
+}
+
+/// One declared parameter: its default, what it means, its bounds, whether it may change live.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamSpec {
+    /// Name (`.`-separated tokens).
+    pub name: &'static str,
+    /// Default value; it also fixes the type.
+    pub default: ParamValue,
+    /// What it means, with units.
+    pub description: &'static str,
+    /// Bounds, if any.
+    pub range: Option<Range>,
+    /// Allowed strings, for a string parameter that is a choice.
+    pub choices: &'static [&'static str],
+    /// Whether it may change while the node runs (through the parameter services).
+    pub live: bool,
+}
+
+impl ParamSpec {
+    /// A parameter with no bounds, fixed at start.
+    pub fn new(name: &'static str, default: ParamValue, description: &'static str) -> Self {
+        Self {
+            name,
+            default,
+            description,
+            range: None,
+            choices: &[],
+            live: false,
+        }
+    }
+
+    /// Adds inclusive bounds for a double.
+    pub fn double_range(self, min: f64, max: f64) -> Self {
+        Self {
+            range: Some(Range::Double { min, max }),
+            ..self
+        }
+    }
+
+    /// Adds inclusive bounds for an integer.
+    pub fn integer_range(self, min: i64, max: i64) -> Self {
+        Self {
+            range: Some(Range::Integer { min, max }),
+            ..self
+        }
+    }
+
+    /// Limits a string to these values.
+    pub fn choices(self, choices: &'static [&'static str]) -> Self {
+        Self { choices, ..self }
+    }
+
+    /// Allows live changes.
+    pub fn live(self) -> Self {
+        Self { live: true, ..self }
+    }
+
+    /// `value` as this parameter's type, within its bounds.
+    pub fn check(&self, value: ParamValue) -> Result<ParamValue, String> {
+        let found = value.type_name();
+        let value = value
+            .coerce_to(&self.default)
+            .ok_or_else(|| format!("expected {}, got {found}", self.default.type_name()))?;
+        match (&value, self.range) {
+            (ParamValue::Integer(v), Some(Range::Integer { min, max }))
+                if !(min..=max).contains(v) =>
+            {
+                return Err(format!("{v} is outside [{min}, {max}]"));
+            }
+            (ParamValue::Double(v), Some(Range::Double { min, max })) => {
+                check_double(*v, min, max)?
+            }
+            (ParamValue::DoubleArray(vs), Some(Range::Double { min, max })) => {
+                vs.iter().try_for_each(|v| check_double(*v, min, max))?;
+            }
+            (ParamValue::Double(v), None) if !v.is_finite() => {
+                return Err(format!("{v} is not a finite number"));
+            }
+            _ => {}
+        }
+        if let ParamValue::String(s) = &value
+            && !self.choices.is_empty()
+            && !self.choices.contains(&s.as_str())
+        {
+            return Err(format!("{s:?} is not one of {}", self.choices.join(", ")));
+        }
+        Ok(value)
+    }
+}
+
+fn check_double(v: f64, min: f64, max: f64) -> Result<(), String> {
+    // NaN fails this test too.
+    if v >= min && v <= max {
+        Ok(())
+    } else {
+        Err(format!("{v} is outside [{min}, {max}]"))
+    }
+}
+
+/// A parameter that cannot be used, with the reason and the source of the value.
+#[derive(Debug, Error, PartialEq)]
+pub enum ParamError {
+    /// The params file cannot be read or is not ROS 2 params YAML.
+    #[error("params file {file}: {reason}")]
+    File {
+        /// The file.
+        file: String,
+        /// Why.
+        reason: String,
+    },
+    /// A name the node does not declare.
+    #[error("{origin}: unknown parameter '{name}' for node {node} (it has: {known})")]
+    Unknown {
+        /// Where the value came from.
+        origin: String,
+        /// The name.
+        name: String,
+        /// Node.
+        node: String,
+        /// The declared names.
+        known: String,
+    },
+    /// A value of the wrong type or out of range.
+    #[error("{origin}: parameter '{name}': {reason}")]
+    Invalid {
+        /// Where the value came from (`params file F`, `-p`, `parameter service`).
+        origin: String,
+        /// The name.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// The resolved parameter values of one node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parameters {
+    specs: Vec<ParamSpec>,
+    values: BTreeMap<&'static str, ParamValue>,
+    use_sim_time: bool,
+}
+
+/// `use_sim_time` is on every ROS 2 node; ros2-client declares it, we read it.
+pub const USE_SIM_TIME: &str = "use_sim_time";
+
+impl Parameters {
+    /// The declared defaults.
+    pub fn defaults(specs: Vec<ParamSpec>) -> Self {
+        let values = specs.iter().map(|s| (s.name, s.default.clone())).collect();
+        Self {
+            specs,
+            values,
+            use_sim_time: false,
+        }
+    }
+
+    /// The declared parameters.
+    pub fn specs(&self) -> &[ParamSpec] {
+        &self.specs
+    }
+
+    /// Whether the node runs on `/clock`.
+    pub fn use_sim_time(&self) -> bool {
+        self.use_sim_time
+    }
+
+    /// Every value, `use_sim_time` included, as ros2-client declares them.
+    pub fn wire_values(&self) -> Vec<(String, WireValue)> {
+        let mut values: Vec<(String, WireValue)> = self
+            .values
+            .iter()
+            .map(|(name, v)| (name.to_string(), v.clone().into()))
+            .collect();
+        values.push((
+            USE_SIM_TIME.to_owned(),
+            WireValue::Boolean(self.use_sim_time),
+        ));
+        values
+    }
+
+    /// Sets `name` from `source`, checking name, type and bounds.
+    pub fn set(
+        &mut self,
+        source: &str,
+        node: &str,
+        name: &str,
+        value: ParamValue,
+    ) -> Result<(), ParamError> {
+        if name == USE_SIM_TIME {
+            return match value {
+                ParamValue::Bool(on) => {
+                    self.use_sim_time = on;
+                    Ok(())
+                }
+                other => Err(ParamError::Invalid {
+                    origin: source.to_owned(),
+                    name: name.to_owned(),
+                    reason: format!("expected bool, got {}", other.type_name()),
+                }),
+            };
+        }
+        let Some(spec) = self.specs.iter().find(|s| s.name == name) else {
+            let known: Vec<&str> = self.specs.iter().map(|s| s.name).collect();
+            return Err(ParamError::Unknown {
+                origin: source.to_owned(),
+                name: name.to_owned(),
+                node: node.to_owned(),
+                known: known.join(", "),
+            });
+        };
+        let value = spec.check(value).map_err(|reason| ParamError::Invalid {
+            origin: source.to_owned(),
+            name: name.to_owned(),
+            reason,
+        })?;
+        self.values.insert(spec.name, value);
+        Ok(())
+    }
+
+    /// Whether `name` may change while the node runs.
+    pub fn is_live(&self, name: &str) -> bool {
+        name == USE_SIM_TIME || self.specs.iter().any(|s| s.name == name && s.live)
+    }
+
+    fn get(&self, name: &str) -> Result<&ParamValue, ParamError> {
+        self.values.get(name).ok_or_else(|| ParamError::Invalid {
+            origin: "code".to_owned(),
+            name: name.to_owned(),
+            reason: "read but never declared".to_owned(),
+        })
+    }
+
+    fn wrong_type(&self, name: &str, wanted: &str) -> ParamError {
+        ParamError::Invalid {
+            origin: "code".to_owned(),
+            name: name.to_owned(),
+            reason: format!("read as {wanted} but declared otherwise"),
+        }
+    }
+
+    /// A double parameter.
+    pub fn double(&self, name: &str) -> Result<f64, ParamError> {
+        match self.get(name)? {
+            ParamValue::Double(v) => Ok(*v),
+            _ => Err(self.wrong_type(name, "double")),
+        }
+    }
+
+    /// An integer parameter.
+    pub fn integer(&self, name: &str) -> Result<i64, ParamError> {
+        match self.get(name)? {
+            ParamValue::Integer(v) => Ok(*v),
+            _ => Err(self.wrong_type(name, "integer")),
+        }
+    }
+
+    /// A bool parameter.
+    pub fn bool(&self, name: &str) -> Result<bool, ParamError> {
+        match self.get(name)? {
+            ParamValue::Bool(v) => Ok(*v),
+            _ => Err(self.wrong_type(name, "bool")),
+        }
+    }
+
+    /// A string parameter.
+    pub fn string(&self, name: &str) -> Result<String, ParamError> {
+        match self.get(name)? {
+            ParamValue::String(v) => Ok(v.clone()),
+            _ => Err(self.wrong_type(name, "string")),
+        }
+    }
+
+    /// A string array parameter.
+    pub fn strings(&self, name: &str) -> Result<Vec<String>, ParamError> {
+        match self.get(name)? {
+            ParamValue::StringArray(v) => Ok(v.clone()),
+            _ => Err(self.wrong_type(name, "string array")),
+        }
+    }
+
+    /// A double array parameter.
+    pub fn doubles(&self, name: &str) -> Result<Vec<f64>, ParamError> {
+        match self.get(name)? {
+            ParamValue::DoubleArray(v) => Ok(v.clone()),
+            _ => Err(self.wrong_type(name, "double array")),
+        }
+    }
+}
+
+/// A node's configuration: one typed struct whose defaults are the declared parameters.
+pub trait NodeConfig: Default + Clone + Send + Sync + 'static {
+    /// The parameters, with `self`'s fields as their defaults.
+    fn declare(&self) -> Vec<ParamSpec>;
+
+    /// The config from resolved values; checks what single-parameter bounds cannot
+    /// (relations between parameters), naming the parameter at fault.
+    fn from_parameters(parameters: &Parameters) -> Result<Self, ParamError>;
+}
+
+/// Resolves a node's parameters: defaults, then params files, then `-p`, in order.
+///
+/// `node_fqn` is the node's fully qualified name (`/cdpm/plant`), matched against the params
+/// files' node keys; `-p` and files scoped to another node are skipped.
+pub fn resolve<C: NodeConfig>(
+    node_fqn: &str,
+    args: &RosArgs,
+) -> Result<(C, Parameters), ParamError> {
+    let mut parameters = Parameters::defaults(C::default().declare());
+    let base_name = node_fqn.rsplit('/').next().unwrap_or(node_fqn);
+    for file in &args.params_files {
+        let source = format!("params file {}", file.display());
+        for (name, value) in read_params_file(file, node_fqn)? {
+            parameters.set(&source, node_fqn, &name, value)?;
+        }
+    }
+    for Scoped {
+        node,
+        rule: (name, value),
+    } in &args.params
+    {
+        if node.as_deref().is_none_or(|n| n == base_name) {
+            parameters.set("-p", node_fqn, name, value.clone())?;
+        }
+    }
+    let config = C::from_parameters(&parameters)?;
+    Ok((config, parameters))
+}
+
+/// The parameters a ROS 2 params file gives the node `node_fqn`, in file order.
+///
+/// The file is a mapping from node names to `ros__parameters:` mappings. A node key is a fully
+/// qualified name (`/cdpm/plant`), a base name (`plant`, read as `/plant`), or a pattern where
+/// `*` matches one name token and `**` any number (`/**`, `/**/plant`, `/cdpm/*`). Nested
+/// mappings are flattened with `.`.
+pub fn read_params_file(
+    file: &Path,
+    node_fqn: &str,
+) -> Result<Vec<(String, ParamValue)>, ParamError> {
+    let error = |reason: String| ParamError::File {
+        file: file.display().to_string(),
+        reason,
+    };
+    let text = std::fs::read_to_string(file).map_err(|e| error(e.to_string()))?;
+    let yaml: Yaml = serde_norway::from_str(&text).map_err(|e| error(e.to_string()))?;
+    let Yaml::Mapping(nodes) = yaml else {
+        return Err(error(
+            "expected a mapping from node names to ros__parameters".to_owned(),
+        ));
+    };
+    let mut found = Vec::new();
+    for (key, body) in &nodes {
+        let key = key
+            .as_str()
+            .ok_or_else(|| error(format!("node key {key:?} is not a string")))?;
+        let Yaml::Mapping(body) = body else {
+            return Err(error(format!(
+                "{key}: expected a mapping with ros__parameters"
+            )));
+        };
+        let mut parameters = None;
+        for (field, value) in body {
+            match field.as_str() {
+                Some("ros__parameters") => parameters = Some(value),
+                _ => {
+                    return Err(error(format!(
+                        "{key}: unexpected key {field:?} (only ros__parameters)"
+                    )));
+                }
+            }
+        }
+        let Some(parameters) = parameters else {
+            return Err(error(format!("{key}: no ros__parameters")));
+        };
+        if node_pattern_matches(key, node_fqn) {
+            flatten(parameters, "", &mut found)
+                .map_err(|reason| error(format!("{key}: {reason}")))?;
+        }
+    }
+    Ok(found)
+}
+
+fn flatten(yaml: &Yaml, prefix: &str, out: &mut Vec<(String, ParamValue)>) -> Result<(), String> {
+    let Yaml::Mapping(map) = yaml else {
+        return Err("ros__parameters must be a mapping".to_owned());
+    };
+    for (key, value) in map {
+        let key = key
+            .as_str()
+            .ok_or_else(|| format!("parameter key {key:?} is not a string"))?;
+        let name = if prefix.is_empty() {
+            key.to_owned()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        crate::args::check_param_name("params file", &name).map_err(|e| e.to_string())?;
+        match value {
+            Yaml::Mapping(_) => flatten(value, &name, out)?,
+            _ => {
+                let value =
+                    ParamValue::from_yaml(value).map_err(|reason| format!("{name}: {reason}"))?;
+                out.push((name, value));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether a params-file node key matches a fully qualified node name.
+pub fn node_pattern_matches(pattern: &str, node_fqn: &str) -> bool {
+    let pattern = pattern.strip_prefix('/').unwrap_or(pattern);
+    let name = node_fqn.strip_prefix('/').unwrap_or(node_fqn);
+    let pattern: Vec<&str> = pattern.split('/').collect();
+    let name: Vec<&str> = name.split('/').collect();
+    tokens_match(&pattern, &name)
+}
+
+fn tokens_match(pattern: &[&str], name: &[&str]) -> bool {
+    match pattern.split_first() {
+        None => name.is_empty(),
+        Some((&"**", rest)) => (0..=name.len()).any(|skip| tokens_match(rest, &name[skip..])),
+        Some((&token, rest)) => name.split_first().is_some_and(|(first, tail)| {
+            (token == "*" || token == *first) && tokens_match(rest, tail)
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+    use std::path::PathBuf;
+
+    #[derive(Clone, Debug, PartialEq)]
+    struct Demo {
+        rate_hz: f64,
+        mode: String,
+        retries: i64,
+        cables: Vec<String>,
+    }
+
+    impl Default for Demo {
+        fn default() -> Self {
+            Self {
+                rate_hz: 10.0,
+                mode: "lockstep".into(),
+                retries: 3,
+                cables: vec![],
+            }
+        }
+    }
+
+    impl NodeConfig for Demo {
+        fn declare(&self) -> Vec<ParamSpec> {
+            vec![
+                ParamSpec::new("rate_hz", ParamValue::Double(self.rate_hz), "tick rate, Hz")
+                    .double_range(0.1, 2000.0)
+                    .live(),
+                ParamSpec::new("mode", ParamValue::String(self.mode.clone()), "tick mode")
+                    .choices(&["lockstep", "realtime"]),
+                ParamSpec::new("io.retries", ParamValue::Integer(self.retries), "retries")
+                    .integer_range(0, 10),
+                ParamSpec::new(
+                    "cables",
+                    ParamValue::StringArray(self.cables.clone()),
+                    "cables",
+                ),
+            ]
+        }
+
+        fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
+            Ok(Self {
+                rate_hz: p.double("rate_hz")?,
+                mode: p.string("mode")?,
+                retries: p.integer("io.retries")?,
+                cables: p.strings("cables")?,
+            })
+        }
+    }
+
+    fn file(text: &str) -> tempfile::NamedTempFile {
+        let mut f = tempfile::NamedTempFile::new().unwrap();
+        f.write_all(text.as_bytes()).unwrap();
+        f
+    }
+
+    fn with_file(path: &Path, params: &[(&str, ParamValue)]) -> RosArgs {
+        RosArgs {
+            params_files: vec![PathBuf::from(path)],
+            params: params
+                .iter()
+                .map(|(n, v)| Scoped {
+                    node: None,
+                    rule: (n.to_string(), v.clone()),
+                })
+                .collect(),
+            ..RosArgs::default()
+        }
+    }
+
+    #[test]
+    fn files_then_command_line_override_defaults_in_order() {
+        let f = file(
+            "/**:\n  ros__parameters:\n    rate_hz: 50\n    use_sim_time: true\n\
+             /cdpm/demo:\n  ros__parameters:\n    mode: realtime\n    io:\n      retries: 5\n\
+             /cdpm/other:\n  ros__parameters:\n    rate_hz: 7.0\n",
+        );
+        let args = with_file(f.path(), &[("rate_hz", ParamValue::Double(100.0))]);
+        let (config, parameters) = resolve::<Demo>("/cdpm/demo", &args).unwrap();
+        assert_eq!(
+            config,
+            Demo {
+                rate_hz: 100.0,
+                mode: "realtime".into(),
+                retries: 5,
+                cables: vec![]
+            }
+        );
+        assert!(parameters.use_sim_time());
+        let (config, _) = resolve::<Demo>("/cdpm/other", &with_file(f.path(), &[])).unwrap();
+        assert_eq!(config.rate_hz, 7.0);
+    }
+
+    #[test]
+    fn node_keys_match_like_rcl() {
+        assert!(node_pattern_matches("/**", "/cdpm/plant"));
+        assert!(node_pattern_matches("/**/plant", "/cdpm/plant"));
+        assert!(node_pattern_matches("/**/plant", "/plant"));
+        assert!(node_pattern_matches("/cdpm/*", "/cdpm/plant"));
+        assert!(node_pattern_matches("plant", "/plant"));
+        assert!(!node_pattern_matches("plant", "/cdpm/plant"));
+        assert!(!node_pattern_matches("/cdpm/*", "/a/cdpm/plant"));
+        assert!(!node_pattern_matches("/cdpm/plant", "/cdpm/plant2"));
+    }
+
+    #[test]
+    fn unknown_parameter_in_a_file_is_named_with_the_file() {
+        let f = file("/**:\n  ros__parameters:\n    rate: 5.0\n");
+        let err = resolve::<Demo>("/cdpm/demo", &with_file(f.path(), &[])).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "params file {}: unknown parameter 'rate' for node /cdpm/demo \
+                 (it has: rate_hz, mode, io.retries, cables)",
+                f.path().display()
+            )
+        );
+    }
+
+    #[test]
+    fn wrong_type_out_of_range_and_bad_choice() {
+        let none = tempfile::NamedTempFile::new().unwrap();
+        let cases = [
+            (
+                "rate_hz",
+                ParamValue::String("fast".into()),
+                "expected double, got string",
+            ),
+            (
+                "rate_hz",
+                ParamValue::Double(0.0),
+                "0 is outside [0.1, 2000]",
+            ),
+            (
+                "rate_hz",
+                ParamValue::Double(f64::NAN),
+                "NaN is outside [0.1, 2000]",
+            ),
+            (
+                "io.retries",
+                ParamValue::Integer(11),
+                "11 is outside [0, 10]",
+            ),
+            (
+                "io.retries",
+                ParamValue::Double(1.0),
+                "expected integer, got double",
+            ),
+            (
+                "mode",
+                ParamValue::String("fast".into()),
+                "\"fast\" is not one of lockstep, realtime",
+            ),
+            (
+                "use_sim_time",
+                ParamValue::Integer(1),
+                "expected bool, got integer",
+            ),
+        ];
+        std::fs::write(none.path(), "{}").unwrap();
+        for (name, value, reason) in cases {
+            let err =
+                resolve::<Demo>("/demo", &with_file(none.path(), &[(name, value)])).unwrap_err();
+            assert_eq!(err.to_string(), format!("-p: parameter '{name}': {reason}"));
+        }
+    }
+
+    #[test]
+    fn integers_serve_for_doubles_and_empty_arrays_for_any_array() {
+        let mut p = Parameters::defaults(Demo::default().declare());
+        p.set("-p", "/d", "rate_hz", ParamValue::Integer(20))
+            .unwrap();
+        p.set("-p", "/d", "cables", ParamValue::IntegerArray(vec![]))
+            .unwrap();
+        assert_eq!(p.double("rate_hz").unwrap(), 20.0);
+        assert_eq!(p.strings("cables").unwrap(), Vec::<String>::new());
+        assert!(
+            p.set("-p", "/d", "cables", ParamValue::IntegerArray(vec![1]))
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn malformed_params_files_name_the_problem() {
+        let cases = [
+            (
+                "- a\n- b\n",
+                "expected a mapping from node names to ros__parameters",
+            ),
+            (
+                "/**:\n  rate_hz: 5\n",
+                "/**: unexpected key String(\"rate_hz\") (only ros__parameters)",
+            ),
+            (
+                "/**:\n  ros__parameters: 5\n",
+                "/**: ros__parameters must be a mapping",
+            ),
+            (
+                "/**:\n  ros__parameters:\n    g: [1, a]\n",
+                "/**: g: an array mixes types",
+            ),
+            (
+                "/**:\n  ros__parameters:\n    a b: 1\n",
+                "a parameter name is letters",
+            ),
+            ("/**: {ros__parameters: {a: 1}\n", "did not find expected"),
+        ];
+        for (text, expected) in cases {
+            let f = file(text);
+            let err = read_params_file(f.path(), "/demo").unwrap_err().to_string();
+            let prefix = format!("params file {}: ", f.path().display());
+            assert!(
+                err.starts_with(&prefix) && err.contains(expected),
+                "{text:?} gave {err}"
+            );
+        }
+        let err = read_params_file(Path::new("/nonexistent/p.yaml"), "/demo").unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("params file /nonexistent/p.yaml: No such file")
+        );
+    }
+
+    #[test]
+    fn values_cross_to_ros2_client_and_back() {
+        let values = [
+            ParamValue::Bool(true),
+            ParamValue::Integer(-4),
+            ParamValue::Double(2.5),
+            ParamValue::String("s".into()),
+            ParamValue::BoolArray(vec![true, false]),
+            ParamValue::IntegerArray(vec![1, 2]),
+            ParamValue::DoubleArray(vec![0.5]),
+            ParamValue::StringArray(vec!["a".into()]),
+        ];
+        for v in values {
+            assert_eq!(ParamValue::try_from(WireValue::from(v.clone())).unwrap(), v);
+        }
+    }
+}

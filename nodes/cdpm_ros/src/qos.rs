@@ -1,0 +1,106 @@
+//! QoS by purpose. Every publisher is reliable, so reliable and best-effort subscribers both
+//! match; what a subscription asks for depends on what the data is.
+
+use ros2_client::QosProfile;
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+
+/// What a topic carries, which fixes its QoS.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Purpose {
+    /// One message per tick that a lockstep run must not lose: reliable, keep-last 10.
+    Lockstep,
+    /// A sensor stream (trackers): subscriptions take the newest, best effort, keep-last 5.
+    Sensor,
+    /// State that late joiners need (`/tf_static`, the robot description): reliable,
+    /// transient-local, keep-last 1.
+    Latched,
+    /// Sim time: published reliable; subscribed best effort keep-last 1, as rclcpp's
+    /// `ClockQoS`, so a best-effort publisher elsewhere matches too.
+    Clock,
+    /// Status and events (diagnostics, tf, reconfiguration events): reliable, keep-last 100.
+    Status,
+}
+
+/// Depth of lockstep queues: enough that a slow tick does not drop the next one.
+pub const LOCKSTEP_DEPTH: usize = 10;
+
+fn profile(reliable: bool, durability: Durability, depth: usize) -> QosProfile {
+    let reliability = if reliable {
+        Reliability::Reliable {
+            when_full: WhenFull::DEFAULT,
+        }
+    } else {
+        Reliability::BestEffort
+    };
+    QosProfile::subscription_default()
+        .reliability(reliability)
+        .durability(durability)
+        .history(History::KeepLast { depth })
+}
+
+impl Purpose {
+    /// QoS of our publishers on such a topic.
+    pub fn publisher(self) -> QosProfile {
+        match self {
+            Self::Lockstep => profile(true, Durability::Volatile, LOCKSTEP_DEPTH),
+            Self::Sensor | Self::Clock => profile(true, Durability::Volatile, 5),
+            Self::Latched => profile(true, Durability::TransientLocal, 1),
+            Self::Status => profile(true, Durability::Volatile, 100),
+        }
+    }
+
+    /// QoS of our subscriptions to such a topic.
+    pub fn subscription(self) -> QosProfile {
+        match self {
+            Self::Lockstep => profile(true, Durability::Volatile, LOCKSTEP_DEPTH),
+            Self::Sensor => profile(false, Durability::Volatile, 5),
+            Self::Clock => profile(false, Durability::Volatile, 1),
+            Self::Latched => profile(true, Durability::TransientLocal, 1),
+            Self::Status => profile(true, Durability::Volatile, 100),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ALL: [Purpose; 5] = [
+        Purpose::Lockstep,
+        Purpose::Sensor,
+        Purpose::Latched,
+        Purpose::Clock,
+        Purpose::Status,
+    ];
+
+    #[test]
+    fn every_publisher_is_reliable() {
+        for purpose in ALL {
+            assert!(matches!(
+                purpose.publisher().reliability,
+                Reliability::Reliable { .. }
+            ));
+        }
+    }
+
+    #[test]
+    fn lockstep_is_reliable_and_deep_sensors_best_effort_latched_transient_local() {
+        let lockstep = Purpose::Lockstep.subscription();
+        assert!(matches!(lockstep.reliability, Reliability::Reliable { .. }));
+        assert!(matches!(lockstep.history, History::KeepLast { depth } if depth >= 10));
+        assert_eq!(
+            Purpose::Sensor.subscription().reliability,
+            Reliability::BestEffort
+        );
+        assert_eq!(
+            Purpose::Clock.subscription().reliability,
+            Reliability::BestEffort
+        );
+        for qos in [
+            Purpose::Latched.publisher(),
+            Purpose::Latched.subscription(),
+        ] {
+            assert_eq!(qos.durability, Durability::TransientLocal);
+        }
+    }
+}

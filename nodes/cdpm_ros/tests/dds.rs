@@ -1,0 +1,205 @@
+//! Nodes on the runtime over real DDS, each test inside its own network namespace (loopback
+//! only): two nodes exchange JointState, an independent peer (Cyclone DDS) reads and writes it,
+//! the LOCALHOST range advertises only 127.0.0.1, and domains keep graphs apart.
+
+mod support;
+
+use std::time::Duration;
+
+use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
+use cdpm_ros::isolation::rerun_isolated;
+use cdpm_ros::names::{JOINT_STATES, TopicSpec};
+use cdpm_ros::qos::Purpose;
+use support::{Bare, joint_state, receive, start_node};
+
+const PEER_TOPIC: TopicSpec = TopicSpec {
+    name: "peer_joint_states",
+    interface: "sensor_msgs/msg/JointState",
+    purpose: Purpose::Lockstep,
+    description: "test only: what the Cyclone DDS peer publishes",
+};
+
+fn localhost(domain_id: u16) -> DdsEnvironment {
+    DdsEnvironment {
+        domain_id,
+        range: DiscoveryRange::Localhost,
+    }
+}
+
+#[test]
+fn two_nodes_and_a_cyclone_peer_exchange_joint_states() {
+    if rerun_isolated("two_nodes_and_a_cyclone_peer_exchange_joint_states", "") {
+        return;
+    }
+    support::runtime().block_on(async {
+        let mut talker = start_node::<Bare>(localhost(17), "talker", "/cdpm");
+        let mut listener = start_node::<Bare>(localhost(17), "listener", "/cdpm");
+        let publisher = talker.publisher::<JointState>(&JOINT_STATES).unwrap();
+        let from_talker = listener.subscription::<JointState>(&JOINT_STATES).unwrap();
+        let from_peer = listener.subscription::<JointState>(&PEER_TOPIC).unwrap();
+        let peer =
+            support::cyclone_peer(17, "/cdpm/joint_states", 3, Some("/cdpm/peer_joint_states"));
+
+        // Publish until the listener and the peer have both had enough.
+        let sent: Vec<JointState> = (0..400).map(joint_state).collect();
+        let mut ours = Vec::new();
+        let mut theirs = Vec::new();
+        for message in &sent {
+            publisher.publish(message.clone()).ok();
+            ours.extend(receive(&from_talker, Duration::from_millis(50)).await);
+            theirs.extend(receive(&from_peer, Duration::from_millis(0)).await);
+            if ours.len() >= 3 && theirs.len() >= 3 && peer.lock().len() >= 3 {
+                break;
+            }
+        }
+        assert!(
+            ours.len() >= 3,
+            "listener got {} joint_states from the talker",
+            ours.len()
+        );
+        for message in &ours {
+            assert!(
+                sent.contains(message),
+                "listener got a message nobody sent: {message:?}"
+            );
+        }
+
+        let decoded = support::finish_peer(peer);
+        assert!(decoded.len() >= 3);
+        for value in decoded {
+            let message: JointState = serde_json::from_value(value).unwrap();
+            assert!(
+                sent.contains(&message),
+                "Cyclone decoded something else: {message:?}"
+            );
+        }
+
+        assert!(
+            theirs.len() >= 3,
+            "listener got {} samples from the Cyclone peer",
+            theirs.len()
+        );
+        for (i, message) in theirs.iter().enumerate() {
+            assert_eq!(message.header.frame_id, "cyclone");
+            assert_eq!(message.name, ["peer_joint"]);
+            assert_eq!(
+                message.position,
+                [f64::from(message.header.stamp.sec)],
+                "sample {i}"
+            );
+            assert_eq!(
+                (
+                    message.velocity[0],
+                    message.effort[0],
+                    message.header.stamp.nanosec
+                ),
+                (0.5, -1.0, 250)
+            );
+        }
+    });
+}
+
+#[test]
+fn localhost_range_advertises_only_loopback_locators() {
+    // A second interface with a LAN-like address, inside the namespace: SUBNET must show it, and
+    // LOCALHOST must not.
+    let veth = "ip link add v0 type veth peer name v1 && ip addr add 10.200.0.1/24 dev v0 \
+                && ip link set v0 up && ip link set v1 up";
+    if rerun_isolated("localhost_range_advertises_only_loopback_locators", veth) {
+        return;
+    }
+    support::runtime().block_on(async {
+        let localhost = support::advertised_locators(localhost(21)).await;
+        assert!(!localhost.unicast.is_empty(), "no unicast locators seen");
+        for address in &localhost.unicast {
+            assert_eq!(
+                address.to_string(),
+                "127.0.0.1",
+                "LOCALHOST advertised {localhost:?}"
+            );
+        }
+        let subnet = DdsEnvironment {
+            domain_id: 22,
+            range: DiscoveryRange::Subnet,
+        };
+        let subnet = support::advertised_locators(subnet).await;
+        assert!(
+            subnet.unicast.iter().any(|a| a.to_string() == "10.200.0.1"),
+            "SUBNET should advertise the LAN address too: {subnet:?}"
+        );
+        println!("LOCALHOST advertises {localhost:?}; SUBNET advertises {subnet:?}");
+    });
+}
+
+#[test]
+fn domain_ids_keep_graphs_apart() {
+    if rerun_isolated("domain_ids_keep_graphs_apart", "") {
+        return;
+    }
+    support::runtime().block_on(async {
+        let mut talker = start_node::<Bare>(localhost(5), "talker", "/cdpm");
+        let mut same = start_node::<Bare>(localhost(5), "same_domain", "/cdpm");
+        let mut other = start_node::<Bare>(localhost(6), "other_domain", "/cdpm");
+        let publisher = talker.publisher::<JointState>(&JOINT_STATES).unwrap();
+        let in_same = same.subscription::<JointState>(&JOINT_STATES).unwrap();
+        let in_other = other.subscription::<JointState>(&JOINT_STATES).unwrap();
+        let (mut same_count, mut other_count) = (0, 0);
+        for k in 0..100 {
+            publisher.publish(joint_state(k)).ok();
+            same_count += receive(&in_same, Duration::from_millis(50)).await.len();
+            other_count += receive(&in_other, Duration::from_millis(0)).await.len();
+            if same_count >= 5 {
+                break;
+            }
+        }
+        // Keep listening a while longer on the other domain: discovery there would take as long.
+        for _ in 0..20 {
+            other_count += receive(&in_other, Duration::from_millis(50)).await.len();
+        }
+        assert!(same_count >= 5, "the same domain got {same_count} messages");
+        assert_eq!(other_count, 0, "domain 6 heard domain 5");
+    });
+}
+
+#[test]
+fn discovery_off_keeps_other_processes_out() {
+    if rerun_isolated("discovery_off_keeps_other_processes_out", "") {
+        return;
+    }
+    support::runtime().block_on(async {
+        let off = DdsEnvironment {
+            domain_id: 9,
+            range: DiscoveryRange::Off,
+        };
+        let mut hidden = start_node::<Bare>(off, "hidden", "/cdpm");
+        let hidden_publisher = hidden.publisher::<JointState>(&JOINT_STATES).unwrap();
+        let peer = support::cyclone_peer(9, "/cdpm/joint_states", 1, None);
+        for k in 0..60 {
+            hidden_publisher.publish(joint_state(k)).ok();
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        assert_eq!(
+            peer.lock().len(),
+            0,
+            "a peer outside the process heard a node with discovery OFF"
+        );
+
+        // The control: the same peer, still running, hears a LOCALHOST node at once.
+        let mut visible = start_node::<Bare>(localhost(9), "visible", "/cdpm");
+        let visible_publisher = visible.publisher::<JointState>(&JOINT_STATES).unwrap();
+        for k in 100..400 {
+            visible_publisher.publish(joint_state(k)).ok();
+            tokio::time::sleep(Duration::from_millis(50)).await;
+            if !peer.lock().is_empty() {
+                break;
+            }
+        }
+        let heard = support::finish_peer(peer);
+        let first: JointState = serde_json::from_value(heard[0].clone()).unwrap();
+        assert!(
+            first.header.stamp.sec >= 100,
+            "the peer heard the OFF node: {first:?}"
+        );
+    });
+}
