@@ -232,8 +232,7 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<CommandLine, Args
                 let level = text
                     .rsplit_once(":=")
                     .map_or(text.as_str(), |(_, level)| level);
-                ros.log_level =
-                    Some(LogLevel::parse(level).ok_or_else(|| ArgsError::BadLogLevel(text))?);
+                ros.log_level = Some(LogLevel::parse(level).ok_or(ArgsError::BadLogLevel(text))?);
             }
             "--enable-rosout-logs" => ros.rosout_logs = true,
             "--disable-rosout-logs" => ros.rosout_logs = false,

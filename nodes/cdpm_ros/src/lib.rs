@@ -13,6 +13,7 @@ pub mod isolation;
 pub mod logging;
 pub mod names;
 pub mod node;
+pub mod param_services;
 pub mod params;
 pub mod qos;
 pub mod shutdown;

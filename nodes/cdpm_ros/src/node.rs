@@ -2,8 +2,7 @@
 //! line, typed config from parameters, topics from the table with their QoS, our clock, logging,
 //! diagnostics and the background tasks that serve them.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Duration;
 
 use cdpm_msgs::RosMessage;
@@ -12,7 +11,7 @@ use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::std_msgs::Header;
 use futures::StreamExt;
 use ros2_client::dds::{Publisher, Subscription};
-use ros2_client::{Context, NodeName, NodeOptions, ParameterValue};
+use ros2_client::{Context, NodeName, NodeOptions};
 use thiserror::Error;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
@@ -23,7 +22,8 @@ use crate::diagnostics::Diagnostics;
 use crate::discovery::{DdsEnvironment, EnvError};
 use crate::logging::NodeLog;
 use crate::names::{self, NameResolver, TopicSpec};
-use crate::params::{self, NodeConfig, ParamError, ParamValue, Parameters};
+use crate::param_services::{ParameterServices, ParameterState};
+use crate::params::{self, NodeConfig, ParamError};
 
 /// How often the diagnostics status is published when nothing changes.
 pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
@@ -117,23 +117,23 @@ impl<C: NodeConfig> RosNode<C> {
         let (config, parameters) = params::resolve::<C>(&fqn, args)?;
         let clock = RosClock::new(parameters.use_sim_time());
         let (config_tx, config_rx) = watch::channel(config);
-        let mut options = NodeOptions::new().enable_rosout(args.rosout_logs);
-        for (name, value) in parameters.wire_values() {
-            options = options.declare_parameter(&name, value);
-        }
-        let live = LiveParameters::new(fqn.clone(), parameters, config_tx, clock.clone());
-        let (validate, apply) = (live.clone(), live.clone());
-        options = options
-            .parameter_validator(Box::new(move |name, value| {
-                validate.check(name, value).map(drop)
-            }))
-            .parameter_set_action(Box::new(move |name, value| apply.apply(name, value)));
-
+        // Our own parameter services replace ros2-client's (see `param_services`).
+        let options = NodeOptions::new()
+            .enable_rosout(args.rosout_logs)
+            .start_parameter_services(false);
         let mut node = context
             .context
             .new_node(node_name, options)
             .map_err(|e| StartError::Dds(e.to_string()))?;
-        live.started.store(true, Ordering::Release);
+        let services =
+            ParameterServices::create(&mut node, &context.context.get_parameter_events_topic())
+                .map_err(StartError::Dds)?;
+        let state = Arc::new(ParameterState::new(
+            &fqn,
+            parameters,
+            config_tx,
+            clock.clone(),
+        ));
         let rosout = args.rosout_logs.then(|| node.logging_handle());
         let level = args.log_level.unwrap_or(LogLevel::Info);
         let log = NodeLog::new(&fqn, level, args.stdout_logs, rosout, clock.clone());
@@ -154,6 +154,7 @@ impl<C: NodeConfig> RosNode<C> {
                 spin_log.error(format!("ros2-client spinner stopped: {e:?}"));
             }
         }));
+        started.spawn(services.serve(state, started.log.clone()));
         started.serve_clock()?;
         started.serve_diagnostics()?;
         Ok(started)
@@ -305,74 +306,6 @@ impl<C: NodeConfig> Drop for RosNode<C> {
         for task in &self.tasks {
             task.abort();
         }
-    }
-}
-
-/// Live parameter changes through the ROS 2 parameter services: only parameters declared
-/// `live` (and `use_sim_time`) may change, each change is checked like a start-up value, and the
-/// whole config is rebuilt so relations between parameters still hold.
-#[derive(Clone)]
-struct LiveParameters<C> {
-    node: String,
-    parameters: Arc<Mutex<Parameters>>,
-    config: Arc<watch::Sender<C>>,
-    clock: RosClock,
-    /// ros2-client replays the declared values through the validator while the node is built;
-    /// those were checked already.
-    started: Arc<AtomicBool>,
-}
-
-impl<C: NodeConfig> LiveParameters<C> {
-    fn new(
-        node: String,
-        parameters: Parameters,
-        config: watch::Sender<C>,
-        clock: RosClock,
-    ) -> Self {
-        Self {
-            node,
-            parameters: Arc::new(Mutex::new(parameters)),
-            config: Arc::new(config),
-            clock,
-            started: Arc::new(AtomicBool::new(false)),
-        }
-    }
-
-    /// The parameters and config after the change, or why it is refused.
-    fn check(&self, name: &str, value: &ParameterValue) -> Result<(Parameters, C), String> {
-        let current = self
-            .parameters
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .clone();
-        if !self.started.load(Ordering::Acquire) {
-            let config = C::from_parameters(&current).map_err(|e| e.to_string())?;
-            return Ok((current, config));
-        }
-        if !current.is_live(name) {
-            return Err(format!(
-                "parameter '{name}' is fixed while {} runs; set it at start (-p or --params-file)",
-                self.node
-            ));
-        }
-        let value = ParamValue::try_from(value.clone())?;
-        let mut changed = current;
-        changed
-            .set("parameter service", &self.node, name, value)
-            .map_err(|e| e.to_string())?;
-        let config = C::from_parameters(&changed).map_err(|e| e.to_string())?;
-        Ok((changed, config))
-    }
-
-    fn apply(&self, name: &str, value: &ParameterValue) -> Result<(), String> {
-        if !self.started.load(Ordering::Acquire) {
-            return Ok(());
-        }
-        let (parameters, config) = self.check(name, value)?;
-        self.clock.set_use_sim_time(parameters.use_sim_time());
-        *self.parameters.lock().unwrap_or_else(|e| e.into_inner()) = parameters;
-        self.config.send_replace(config);
-        Ok(())
     }
 }
 

@@ -404,20 +404,6 @@ impl Parameters {
         self.use_sim_time
     }
 
-    /// Every value, `use_sim_time` included, as ros2-client declares them.
-    pub fn wire_values(&self) -> Vec<(String, WireValue)> {
-        let mut values: Vec<(String, WireValue)> = self
-            .values
-            .iter()
-            .map(|(name, v)| (name.to_string(), v.clone().into()))
-            .collect();
-        values.push((
-            USE_SIM_TIME.to_owned(),
-            WireValue::Boolean(self.use_sim_time),
-        ));
-        values
-    }
-
     /// Sets `name` from `source`, checking name, type and bounds.
     pub fn set(
         &mut self,
@@ -455,6 +441,21 @@ impl Parameters {
         })?;
         self.values.insert(spec.name, value);
         Ok(())
+    }
+
+    /// The value of `name` (`use_sim_time` included), if declared.
+    pub fn value(&self, name: &str) -> Option<ParamValue> {
+        if name == USE_SIM_TIME {
+            return Some(ParamValue::Bool(self.use_sim_time));
+        }
+        self.values.get(name).cloned()
+    }
+
+    /// Every declared name, `use_sim_time` included, sorted.
+    pub fn names(&self) -> Vec<&str> {
+        let mut names: Vec<&str> = self.values.keys().copied().chain([USE_SIM_TIME]).collect();
+        names.sort_unstable();
+        names
     }
 
     /// Whether `name` may change while the node runs.
@@ -664,18 +665,17 @@ fn tokens_match(pattern: &[&str], name: &[&str]) -> bool {
     }
 }
 
+/// A config with one parameter of each kind, for the tests of this crate.
 #[cfg(test)]
-mod tests {
+pub(crate) mod test_config {
     use super::*;
-    use std::io::Write;
-    use std::path::PathBuf;
 
     #[derive(Clone, Debug, PartialEq)]
-    struct Demo {
-        rate_hz: f64,
-        mode: String,
-        retries: i64,
-        cables: Vec<String>,
+    pub(crate) struct Demo {
+        pub rate_hz: f64,
+        pub mode: String,
+        pub retries: i64,
+        pub cables: Vec<String>,
     }
 
     impl Default for Demo {
@@ -708,14 +708,30 @@ mod tests {
         }
 
         fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
-            Ok(Self {
+            let config = Self {
                 rate_hz: p.double("rate_hz")?,
                 mode: p.string("mode")?,
                 retries: p.integer("io.retries")?,
                 cables: p.strings("cables")?,
-            })
+            };
+            if config.mode == "realtime" && config.rate_hz > 1000.0 {
+                return Err(ParamError::Invalid {
+                    origin: "config".into(),
+                    name: "rate_hz".into(),
+                    reason: format!("realtime mode runs at most 1000 Hz, not {}", config.rate_hz),
+                });
+            }
+            Ok(config)
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_config::Demo;
+    use super::*;
+    use std::io::Write;
+    use std::path::PathBuf;
 
     fn file(text: &str) -> tempfile::NamedTempFile {
         let mut f = tempfile::NamedTempFile::new().unwrap();

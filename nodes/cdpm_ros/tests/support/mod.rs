@@ -13,7 +13,7 @@ use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_ros::args::{RosArgs, Scoped};
 use cdpm_ros::discovery::DdsEnvironment;
-use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, Parameters};
+use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
 use cdpm_ros::{RosContext, RosNode};
 use ros2_client::dds::Subscription;
 use serde_json::Value;
@@ -40,11 +40,60 @@ pub fn runtime() -> tokio::runtime::Runtime {
         .unwrap()
 }
 
+/// A node with a live rate and a fixed mode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tick {
+    pub rate_hz: f64,
+    pub mode: String,
+}
+
+impl Default for Tick {
+    fn default() -> Self {
+        Self {
+            rate_hz: 10.0,
+            mode: "lockstep".into(),
+        }
+    }
+}
+
+impl NodeConfig for Tick {
+    fn declare(&self) -> Vec<ParamSpec> {
+        vec![
+            ParamSpec::new("rate_hz", ParamValue::Double(self.rate_hz), "tick rate, Hz")
+                .double_range(0.1, 2000.0)
+                .live(),
+            ParamSpec::new(
+                "mode",
+                ParamValue::String(self.mode.clone()),
+                "lockstep or realtime",
+            )
+            .choices(&["lockstep", "realtime"]),
+        ]
+    }
+
+    fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
+        Ok(Self {
+            rate_hz: p.double("rate_hz")?,
+            mode: p.string("mode")?,
+        })
+    }
+}
+
 /// A node `name` in `namespace`, on its own participant.
 pub fn start_node<C: NodeConfig>(
     environment: DdsEnvironment,
     name: &str,
     namespace: &str,
+) -> RosNode<C> {
+    start_node_with(environment, name, namespace, RosArgs::default())
+}
+
+/// The same, with more ROS arguments.
+pub fn start_node_with<C: NodeConfig>(
+    environment: DdsEnvironment,
+    name: &str,
+    namespace: &str,
+    args: RosArgs,
 ) -> RosNode<C> {
     let context = RosContext::new(environment).unwrap();
     let args = RosArgs {
@@ -52,7 +101,7 @@ pub fn start_node<C: NodeConfig>(
             node: None,
             rule: namespace.to_owned(),
         }),
-        ..RosArgs::default()
+        ..args
     };
     RosNode::start(&context, name, &args).unwrap()
 }

@@ -1,0 +1,141 @@
+//! The parameter services over DDS: another node describes, reads and sets a node's parameters
+//! with the rcl_interfaces services, as `ros2 param` does.
+
+mod support;
+
+use std::time::Duration;
+
+use cdpm_ros::args::{RosArgs, Scoped};
+use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
+use cdpm_ros::isolation::rerun_isolated;
+use cdpm_ros::params::ParamValue;
+use ros2_client::dds::{Client, ServiceMapping};
+use ros2_client::parameters::raw;
+use ros2_client::rcl_interfaces::{
+    DescribeParametersRequest, DescribeParametersResponse, GetParametersRequest,
+    GetParametersResponse, SetParametersRequest, SetParametersResponse,
+};
+use ros2_client::{Message, Name, ParameterValue as WireValue, QosProfile, ServiceTypeName};
+use support::{Bare, Tick, start_node, start_node_with};
+
+fn client<Req: Message + Clone + 'static, Resp: Message + 'static>(
+    node: &mut ros2_client::Node,
+    service: &str,
+    type_name: &str,
+) -> Client<Req, Resp> {
+    let qos = QosProfile::publisher_default();
+    node.create_client(
+        ServiceMapping::Enhanced,
+        &Name::parse(service).unwrap(),
+        &ServiceTypeName::new("rcl_interfaces", type_name),
+        qos.clone(),
+        qos,
+    )
+    .unwrap()
+}
+
+async fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
+    client: &Client<Req, Resp>,
+    node: &ros2_client::Node,
+    request: Req,
+) -> Resp {
+    tokio::time::timeout(Duration::from_secs(20), async {
+        client.wait_for_service(node).await;
+        client.async_call_service(request).await.unwrap()
+    })
+    .await
+    .expect("service answered within 20 s")
+}
+
+#[test]
+fn parameters_are_described_read_and_set_live_over_dds() {
+    if rerun_isolated("parameters_are_described_read_and_set_live_over_dds", "") {
+        return;
+    }
+    support::runtime().block_on(async {
+        let environment = DdsEnvironment {
+            domain_id: 31,
+            range: DiscoveryRange::Localhost,
+        };
+        let args = RosArgs {
+            params: vec![Scoped {
+                node: None,
+                rule: ("rate_hz".into(), ParamValue::Double(50.0)),
+            }],
+            ..RosArgs::default()
+        };
+        let ticker = start_node_with::<Tick>(environment, "ticker", "/cdpm", args);
+        let mut updates = ticker.config_updates();
+        let mut tool = start_node::<Bare>(environment, "param_tool", "/cdpm");
+        let node = tool.inner();
+        let describe: Client<DescribeParametersRequest, DescribeParametersResponse> = client(
+            node,
+            "/cdpm/ticker/describe_parameters",
+            "DescribeParameters",
+        );
+        let get: Client<GetParametersRequest, GetParametersResponse> =
+            client(node, "/cdpm/ticker/get_parameters", "GetParameters");
+        let set: Client<SetParametersRequest, SetParametersResponse> =
+            client(node, "/cdpm/ticker/set_parameters", "SetParameters");
+
+        let names = vec!["rate_hz".to_owned(), "mode".to_owned()];
+        let described = call(
+            &describe,
+            node,
+            DescribeParametersRequest {
+                names: names.clone(),
+            },
+        )
+        .await;
+        let rate = &described.values[0];
+        assert_eq!(
+            (rate.description.as_str(), rate.read_only),
+            ("tick rate, Hz", false)
+        );
+        assert_eq!(rate.floating_point_range[0].to_value, 2000.0);
+        assert!(described.values[1].read_only);
+        assert_eq!(
+            described.values[1].additional_constraints,
+            "one of: lockstep, realtime"
+        );
+
+        let values = call(&get, node, GetParametersRequest { names })
+            .await
+            .values;
+        assert_eq!(values[0].double_value, 50.0, "the -p value");
+        assert_eq!(values[1].string_value, "lockstep");
+
+        let to_wire = |name: &str, value: ParamValue| raw::Parameter {
+            name: name.to_owned(),
+            value: WireValue::from(value).into(),
+        };
+        let parameter = vec![
+            to_wire("rate_hz", ParamValue::Double(200.0)),
+            to_wire("mode", ParamValue::String("realtime".into())),
+            to_wire("rate_hz", ParamValue::Double(-1.0)),
+        ];
+        let results = call(&set, node, SetParametersRequest { parameter })
+            .await
+            .results;
+        assert!(results[0].successful, "{}", results[0].reason);
+        assert!(
+            !results[1].successful && results[1].reason.contains("fixed while /cdpm/ticker runs")
+        );
+        assert!(!results[2].successful && results[2].reason.contains("-1 is outside [0.1, 2000]"));
+
+        tokio::time::timeout(
+            Duration::from_secs(5),
+            updates.wait_for(|c| c.rate_hz == 200.0),
+        )
+        .await
+        .expect("the node saw the new rate")
+        .unwrap();
+        assert_eq!(
+            ticker.config(),
+            Tick {
+                rate_hz: 200.0,
+                mode: "lockstep".into()
+            }
+        );
+    });
+}
