@@ -1,4 +1,4 @@
-//! `std_msgs`: Header, ColorRGBA, Bool.
+//! `std_msgs`: Header, ColorRGBA, Bool, String.
 
 use serde::{Deserialize, Serialize};
 
@@ -11,7 +11,7 @@ pub struct Header {
     /// Time the data refers to (sim time under `use_sim_time`).
     pub stamp: Time,
     /// Coordinate frame (tf) the data is expressed in.
-    pub frame_id: String,
+    pub frame_id: std::string::String,
 }
 
 /// `std_msgs/msg/ColorRGBA`, each channel in `[0, 1]`.
@@ -34,13 +34,21 @@ pub struct Bool {
     pub data: bool,
 }
 
+/// `std_msgs/msg/String` (named as in ROS; `std::string::String` is the Rust one).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct String {
+    /// The text.
+    pub data: std::string::String,
+}
+
 ros_message!(Header, "std_msgs", "Header");
+ros_message!(String, "std_msgs", "String");
 ros_message!(ColorRGBA, "std_msgs", "ColorRGBA");
 ros_message!(Bool, "std_msgs", "Bool");
 
 impl Header {
     /// A header stamped `stamp` in `frame_id`.
-    pub fn new(stamp: Time, frame_id: impl Into<String>) -> Self {
+    pub fn new(stamp: Time, frame_id: impl Into<std::string::String>) -> Self {
         Self {
             stamp,
             frame_id: frame_id.into(),

@@ -97,6 +97,7 @@ fn every_message_matches_the_independent_serializer() {
         check::<std_msgs::Header>(&fixtures),
         check::<std_msgs::ColorRGBA>(&fixtures),
         check::<std_msgs::Bool>(&fixtures),
+        check::<std_msgs::String>(&fixtures),
         check::<geometry_msgs::Point>(&fixtures),
         check::<geometry_msgs::Vector3>(&fixtures),
         check::<geometry_msgs::Quaternion>(&fixtures),

@@ -107,6 +107,7 @@ SAMPLES = {
     "std_msgs/msg/Header": HEADER,
     "std_msgs/msg/ColorRGBA": color(0.125, 0.25, 0.375, 0.5),
     "std_msgs/msg/Bool": {"data": True},
+    "std_msgs/msg/String": {"data": "name: thesis_8cable\nframe_id: world\n"},
     "geometry_msgs/msg/Point": point(1.0, -2.0, 3.5),
     "geometry_msgs/msg/Vector3": point(-0.5, 0.25, 9.81),
     "geometry_msgs/msg/Quaternion": quaternion(0.1, 0.2, 0.3, 0.9),

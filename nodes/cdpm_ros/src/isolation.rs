@@ -1,7 +1,7 @@
 //! Running a test inside a private network namespace, so its DDS traffic can reach nothing but
 //! loopback: the test re-runs itself under `unshare --net` with only `lo` up.
 //!
-//! ```ignore
+//! ```text
 //! #[test]
 //! fn talks_over_dds() {
 //!     if cdpm_ros::isolation::rerun_isolated("talks_over_dds", "") {

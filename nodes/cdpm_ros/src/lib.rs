@@ -16,6 +16,8 @@ pub mod node;
 pub mod param_services;
 pub mod params;
 pub mod qos;
+pub mod run;
 pub mod shutdown;
 
 pub use node::{RosContext, RosNode, StartError};
+pub use run::run_node;

@@ -23,7 +23,7 @@ use crate::discovery::{DdsEnvironment, EnvError};
 use crate::logging::NodeLog;
 use crate::names::{self, NameResolver, TopicSpec};
 use crate::param_services::{ParameterServices, ParameterState};
-use crate::params::{self, NodeConfig, ParamError};
+use crate::params::{self, NodeConfig, ParamError, Parameters};
 
 /// How often the diagnostics status is published when nothing changes.
 pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
@@ -82,39 +82,50 @@ impl RosContext {
     }
 }
 
-/// A running node with its typed config `C`.
-pub struct RosNode<C: NodeConfig> {
-    node: ros2_client::Node,
+/// A node whose name and parameters are resolved and valid, before any DDS traffic: a bad
+/// command line or params file stops the process without touching the network.
+pub struct NodeSetup<C> {
+    node_name: NodeName,
     names: NameResolver,
-    config: watch::Receiver<C>,
-    clock: RosClock,
-    log: NodeLog,
-    diagnostics: Diagnostics,
-    tasks: Vec<JoinHandle<()>>,
+    config: C,
+    parameters: Parameters,
+    args: RosArgs,
 }
 
-fn scoped_to<'a, T>(rule: &'a Option<Scoped<T>>, node: &str) -> Option<&'a T> {
-    rule.as_ref()
-        .filter(|r| r.node.as_deref().is_none_or(|n| n == node))
-        .map(|r| &r.rule)
-}
-
-impl<C: NodeConfig> RosNode<C> {
-    /// Starts the node `default_name` (unless `-r __node:=` renames it) in the namespace of
-    /// `-r __ns:=` (default `/`), with parameters resolved and validated. Needs a tokio runtime.
-    pub fn start(
-        context: &RosContext,
-        default_name: &str,
-        args: &RosArgs,
-    ) -> Result<Self, StartError> {
+impl<C: NodeConfig> NodeSetup<C> {
+    /// Resolves the node's name, namespace, remaps and parameters.
+    pub fn resolve(default_name: &str, args: &RosArgs) -> Result<Self, StartError> {
         let base_name =
             scoped_to(&args.node_name, default_name).map_or(default_name, String::as_str);
         let namespace = scoped_to(&args.namespace, default_name).map_or("/", String::as_str);
         let node_name = NodeName::new(namespace, base_name)
             .map_err(|e| StartError::Name(format!("node {namespace}/{base_name}: {e:?}")))?;
-        let fqn = node_name.fully_qualified_name();
+        let (config, parameters) = params::resolve::<C>(&node_name.fully_qualified_name(), args)?;
+        let names = NameResolver::new(namespace, base_name, &args.remaps);
+        Ok(Self {
+            node_name,
+            names,
+            config,
+            parameters,
+            args: args.clone(),
+        })
+    }
 
-        let (config, parameters) = params::resolve::<C>(&fqn, args)?;
+    /// Fully qualified node name.
+    pub fn fully_qualified_name(&self) -> String {
+        self.node_name.fully_qualified_name()
+    }
+
+    /// Creates the node on `context` and starts its background tasks.
+    pub fn start(self, context: &RosContext) -> Result<RosNode<C>, StartError> {
+        let Self {
+            node_name,
+            names,
+            config,
+            parameters,
+            args,
+        } = self;
+        let fqn = node_name.fully_qualified_name();
         let clock = RosClock::new(parameters.use_sim_time());
         let (config_tx, config_rx) = watch::channel(config);
         // Our own parameter services replace ros2-client's (see `param_services`).
@@ -138,8 +149,7 @@ impl<C: NodeConfig> RosNode<C> {
         let level = args.log_level.unwrap_or(LogLevel::Info);
         let log = NodeLog::new(&fqn, level, args.stdout_logs, rosout, clock.clone());
         let spinner = node.spinner().map_err(|e| StartError::Dds(e.to_string()))?;
-        let names = NameResolver::new(namespace, base_name, &args.remaps);
-        let mut started = Self {
+        let mut started = RosNode {
             node,
             names,
             config: config_rx,
@@ -147,17 +157,50 @@ impl<C: NodeConfig> RosNode<C> {
             log,
             diagnostics: Diagnostics::new(&fqn),
             tasks: Vec::new(),
+            _context: context.clone(),
         };
         let spin_log = started.log.clone();
-        started.tasks.push(tokio::spawn(async move {
+        // Not among `tasks`: ros2-client stops the spinner itself when the node drops.
+        tokio::spawn(async move {
             if let Err(e) = spinner.spin().await {
                 spin_log.error(format!("ros2-client spinner stopped: {e:?}"));
             }
-        }));
+        });
         started.spawn(services.serve(state, started.log.clone()));
         started.serve_clock()?;
         started.serve_diagnostics()?;
         Ok(started)
+    }
+}
+
+/// A running node with its typed config `C`.
+pub struct RosNode<C: NodeConfig> {
+    node: ros2_client::Node,
+    names: NameResolver,
+    config: watch::Receiver<C>,
+    clock: RosClock,
+    log: NodeLog,
+    diagnostics: Diagnostics,
+    tasks: Vec<JoinHandle<()>>,
+    /// Declared last so it drops last: the participant outlives every entity of the node.
+    _context: RosContext,
+}
+
+fn scoped_to<'a, T>(rule: &'a Option<Scoped<T>>, node: &str) -> Option<&'a T> {
+    rule.as_ref()
+        .filter(|r| r.node.as_deref().is_none_or(|n| n == node))
+        .map(|r| &r.rule)
+}
+
+impl<C: NodeConfig> RosNode<C> {
+    /// Starts the node `default_name` (unless `-r __node:=` renames it) in the namespace of
+    /// `-r __ns:=` (default `/`), with parameters resolved and validated. Needs a tokio runtime.
+    pub fn start(
+        context: &RosContext,
+        default_name: &str,
+        args: &RosArgs,
+    ) -> Result<Self, StartError> {
+        NodeSetup::resolve(default_name, args)?.start(context)
     }
 
     /// Fully qualified node name, e.g. `/cdpm/cdpm_plant`.
@@ -300,16 +343,24 @@ impl<C: NodeConfig> RosNode<C> {
     }
 }
 
-impl<C: NodeConfig> Drop for RosNode<C> {
-    fn drop(&mut self) {
-        self.node.stop_spinner();
-        for task in &self.tasks {
+impl<C: NodeConfig> RosNode<C> {
+    /// Stops the background tasks and waits until they are gone, then leaves the graph: their
+    /// publishers and subscriptions close before the participant does, so peers see an orderly
+    /// exit.
+    pub async fn shutdown(mut self) {
+        for task in std::mem::take(&mut self.tasks) {
             task.abort();
+            // A cancelled task reports `Err(JoinError::Cancelled)`; nothing to do about it.
+            task.await.ok();
         }
     }
 }
 
-/// Parses `std::env::args()` into user and ROS arguments.
-pub fn process_args() -> Result<crate::args::CommandLine, crate::args::ArgsError> {
-    crate::args::parse(std::env::args().skip(1))
+impl<C: NodeConfig> Drop for RosNode<C> {
+    fn drop(&mut self) {
+        // Our tasks stop here; ros2-client stops its spinner when `node` drops.
+        for task in &self.tasks {
+            task.abort();
+        }
+    }
 }

@@ -538,6 +538,17 @@ pub trait NodeConfig: Default + Clone + Send + Sync + 'static {
     fn from_parameters(parameters: &Parameters) -> Result<Self, ParamError>;
 }
 
+/// A node without parameters of its own (it still has `use_sim_time`).
+impl NodeConfig for () {
+    fn declare(&self) -> Vec<ParamSpec> {
+        Vec::new()
+    }
+
+    fn from_parameters(_: &Parameters) -> Result<Self, ParamError> {
+        Ok(())
+    }
+}
+
 /// Resolves a node's parameters: defaults, then params files, then `-p`, in order.
 ///
 /// `node_fqn` is the node's fully qualified name (`/cdpm/plant`), matched against the params

@@ -11,7 +11,7 @@ use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
 use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::names::{JOINT_STATES, TopicSpec};
 use cdpm_ros::qos::Purpose;
-use support::{Bare, joint_state, receive, start_node};
+use support::{joint_state, receive, start_node};
 
 const PEER_TOPIC: TopicSpec = TopicSpec {
     name: "peer_joint_states",
@@ -33,8 +33,8 @@ fn two_nodes_and_a_cyclone_peer_exchange_joint_states() {
         return;
     }
     support::runtime().block_on(async {
-        let mut talker = start_node::<Bare>(localhost(17), "talker", "/cdpm");
-        let mut listener = start_node::<Bare>(localhost(17), "listener", "/cdpm");
+        let mut talker = start_node::<()>(localhost(17), "talker", "/cdpm");
+        let mut listener = start_node::<()>(localhost(17), "listener", "/cdpm");
         let publisher = talker.publisher::<JointState>(&JOINT_STATES).unwrap();
         let from_talker = listener.subscription::<JointState>(&JOINT_STATES).unwrap();
         let from_peer = listener.subscription::<JointState>(&PEER_TOPIC).unwrap();
@@ -138,9 +138,9 @@ fn domain_ids_keep_graphs_apart() {
         return;
     }
     support::runtime().block_on(async {
-        let mut talker = start_node::<Bare>(localhost(5), "talker", "/cdpm");
-        let mut same = start_node::<Bare>(localhost(5), "same_domain", "/cdpm");
-        let mut other = start_node::<Bare>(localhost(6), "other_domain", "/cdpm");
+        let mut talker = start_node::<()>(localhost(5), "talker", "/cdpm");
+        let mut same = start_node::<()>(localhost(5), "same_domain", "/cdpm");
+        let mut other = start_node::<()>(localhost(6), "other_domain", "/cdpm");
         let publisher = talker.publisher::<JointState>(&JOINT_STATES).unwrap();
         let in_same = same.subscription::<JointState>(&JOINT_STATES).unwrap();
         let in_other = other.subscription::<JointState>(&JOINT_STATES).unwrap();
@@ -172,7 +172,7 @@ fn discovery_off_keeps_other_processes_out() {
             domain_id: 9,
             range: DiscoveryRange::Off,
         };
-        let mut hidden = start_node::<Bare>(off, "hidden", "/cdpm");
+        let mut hidden = start_node::<()>(off, "hidden", "/cdpm");
         let hidden_publisher = hidden.publisher::<JointState>(&JOINT_STATES).unwrap();
         let peer = support::cyclone_peer(9, "/cdpm/joint_states", 1, None);
         for k in 0..60 {
@@ -186,7 +186,7 @@ fn discovery_off_keeps_other_processes_out() {
         );
 
         // The control: the same peer, still running, hears a LOCALHOST node at once.
-        let mut visible = start_node::<Bare>(localhost(9), "visible", "/cdpm");
+        let mut visible = start_node::<()>(localhost(9), "visible", "/cdpm");
         let visible_publisher = visible.publisher::<JointState>(&JOINT_STATES).unwrap();
         for k in 100..400 {
             visible_publisher.publish(joint_state(k)).ok();

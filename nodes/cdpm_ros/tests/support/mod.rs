@@ -18,20 +18,6 @@ use cdpm_ros::{RosContext, RosNode};
 use ros2_client::dds::Subscription;
 use serde_json::Value;
 
-/// A node with no parameters of its own.
-#[derive(Clone, Debug, Default)]
-pub struct Bare;
-
-impl NodeConfig for Bare {
-    fn declare(&self) -> Vec<ParamSpec> {
-        Vec::new()
-    }
-
-    fn from_parameters(_: &Parameters) -> Result<Self, ParamError> {
-        Ok(Self)
-    }
-}
-
 pub fn runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

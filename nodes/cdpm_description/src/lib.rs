@@ -1,0 +1,115 @@
+//! The `cdpm_description` node: tells late joiners (RViz, recorders, the other nodes) which
+//! robot runs. It publishes the robot file's text on `robot_description` and one frame per rail
+//! on `/tf_static`, both transient-local, once at start.
+
+use cdpm_core::robot::Robot;
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::geometry_msgs::{Transform, TransformStamped};
+use cdpm_msgs::std_msgs::Header;
+use cdpm_msgs::tf2_msgs::TFMessage;
+use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+/// Parameters of `cdpm_description`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DescriptionConfig {
+    /// Path of the robot file (YAML, format in the README).
+    pub robot_file: String,
+}
+
+impl NodeConfig for DescriptionConfig {
+    fn declare(&self) -> Vec<ParamSpec> {
+        vec![ParamSpec::new(
+            "robot_file",
+            ParamValue::String(self.robot_file.clone()),
+            "robot file (YAML) to publish, e.g. params/robots/thesis_8cable.yaml",
+        )]
+    }
+
+    fn from_parameters(parameters: &Parameters) -> Result<Self, ParamError> {
+        let robot_file = parameters.string("robot_file")?;
+        if robot_file.is_empty() {
+            return Err(ParamError::Invalid {
+                origin: "config".into(),
+                name: "robot_file".into(),
+                reason: "not set; give the robot YAML file with -p robot_file:=FILE".into(),
+            });
+        }
+        Ok(Self { robot_file })
+    }
+}
+
+/// Name of the frame of rail `index` (0-based), e.g. `rail_1`.
+pub fn rail_frame(index: usize) -> String {
+    format!("rail_{}", index + 1)
+}
+
+/// One static transform per rail: its foot (x, y, 0) in the robot's world frame, axes parallel
+/// to the world's (the rail runs along z).
+pub fn rail_frames(robot: &Robot, stamp: Time) -> TFMessage {
+    let transforms = robot
+        .rails
+        .iter()
+        .enumerate()
+        .map(|(index, rail)| TransformStamped {
+            header: Header::new(stamp, robot.frame_id.clone()),
+            child_frame_id: rail_frame(index),
+            transform: Transform::from(Isometry3::from_parts(
+                Translation3::new(rail.xy.x, rail.xy.y, 0.0),
+                UnitQuaternion::identity(),
+            )),
+        })
+        .collect();
+    TFMessage { transforms }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_robot_has_four_rail_frames_at_the_frame_corners() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../params/robots/thesis_8cable.yaml"
+        );
+        let robot = Robot::load(path).unwrap();
+        let tf = rail_frames(&robot, Time { sec: 1, nanosec: 2 });
+        let feet: Vec<(String, f64, f64)> = tf
+            .transforms
+            .iter()
+            .map(|t| {
+                (
+                    t.child_frame_id.clone(),
+                    t.transform.translation.x,
+                    t.transform.translation.y,
+                )
+            })
+            .collect();
+        let expected = [
+            ("rail_1", 0.0, 0.0),
+            ("rail_2", 0.0, 7.0),
+            ("rail_3", 7.0, 7.0),
+            ("rail_4", 7.0, 0.0),
+        ];
+        assert_eq!(feet.len(), 4);
+        for (got, want) in feet.iter().zip(expected) {
+            assert_eq!((got.0.as_str(), got.1, got.2), want);
+        }
+        assert!(
+            tf.transforms
+                .iter()
+                .all(|t| t.header.frame_id == "world" && t.transform.rotation.w == 1.0)
+        );
+    }
+
+    #[test]
+    fn the_robot_file_must_be_given() {
+        let parameters = Parameters::defaults(DescriptionConfig::default().declare());
+        let err = DescriptionConfig::from_parameters(&parameters).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "config: parameter 'robot_file': not set; give the robot YAML file with -p robot_file:=FILE"
+        );
+    }
+}
