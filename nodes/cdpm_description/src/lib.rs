@@ -104,6 +104,11 @@ mod tests {
     }
 
     #[test]
+    fn parameter_declarations_are_valid_ros_names_with_valid_defaults() {
+        cdpm_ros::params::check_declarations(&DescriptionConfig::default().declare()).unwrap();
+    }
+
+    #[test]
     fn the_robot_file_must_be_given() {
         let parameters = Parameters::defaults(DescriptionConfig::default().declare());
         let err = DescriptionConfig::from_parameters(&parameters).unwrap_err();

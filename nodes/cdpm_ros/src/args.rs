@@ -281,22 +281,20 @@ fn bad_name(flag: &str, text: &str, reason: &str) -> ArgsError {
     }
 }
 
-/// Parameter names: tokens of `[A-Za-z0-9_]`, not starting with a digit, joined by `.`.
-pub fn check_param_name(flag: &str, name: &str) -> Result<(), ArgsError> {
+/// Why `name` is not a parameter name, if it is not: names are tokens of `[A-Za-z0-9_]`, not
+/// starting with a digit, joined by `.`.
+pub fn param_name_error(name: &str) -> Option<&'static str> {
     let token_ok = |t: &str| {
         !t.is_empty()
             && !t.starts_with(|c: char| c.is_ascii_digit())
             && t.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
     };
-    if name.split('.').all(token_ok) {
-        Ok(())
-    } else {
-        Err(bad_name(
-            flag,
-            name,
-            "a parameter name is letters, digits and _ joined by '.'",
-        ))
-    }
+    (!name.split('.').all(token_ok))
+        .then_some("a parameter name is letters, digits and _ joined by '.'")
+}
+
+fn check_param_name(flag: &str, name: &str) -> Result<(), ArgsError> {
+    param_name_error(name).map_or(Ok(()), |reason| Err(bad_name(flag, name, reason)))
 }
 
 fn check_base_name(flag: &str, name: &str) -> Result<(), ArgsError> {

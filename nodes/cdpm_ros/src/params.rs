@@ -372,6 +372,27 @@ pub enum ParamError {
     },
 }
 
+/// Checks a node's declarations once: every name valid and unique, not `use_sim_time` (every
+/// node has it), and every default within its own bounds.
+pub fn check_declarations(specs: &[ParamSpec]) -> Result<(), ParamError> {
+    let declared = |name: &str, reason: String| ParamError::Invalid {
+        origin: "declaration".to_owned(),
+        name: name.to_owned(),
+        reason,
+    };
+    for (index, spec) in specs.iter().enumerate() {
+        if let Some(reason) = crate::args::param_name_error(spec.name) {
+            return Err(declared(spec.name, reason.to_owned()));
+        }
+        if spec.name == USE_SIM_TIME || specs[..index].iter().any(|s| s.name == spec.name) {
+            return Err(declared(spec.name, "declared twice".to_owned()));
+        }
+        spec.check(spec.default.clone())
+            .map_err(|reason| declared(spec.name, format!("default: {reason}")))?;
+    }
+    Ok(())
+}
+
 /// The resolved parameter values of one node.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameters {
@@ -557,7 +578,9 @@ pub fn resolve<C: NodeConfig>(
     node_fqn: &str,
     args: &RosArgs,
 ) -> Result<(C, Parameters), ParamError> {
-    let mut parameters = Parameters::defaults(C::default().declare());
+    let specs = C::default().declare();
+    check_declarations(&specs)?;
+    let mut parameters = Parameters::defaults(specs);
     let base_name = node_fqn.rsplit('/').next().unwrap_or(node_fqn);
     for file in &args.params_files {
         let source = format!("params file {}", file.display());
@@ -644,7 +667,9 @@ fn flatten(yaml: &Yaml, prefix: &str, out: &mut Vec<(String, ParamValue)>) -> Re
         } else {
             format!("{prefix}.{key}")
         };
-        crate::args::check_param_name("params file", &name).map_err(|e| e.to_string())?;
+        if let Some(reason) = crate::args::param_name_error(&name) {
+            return Err(format!("{name:?}: {reason}"));
+        }
         match value {
             Yaml::Mapping(_) => flatten(value, &name, out)?,
             _ => {
@@ -813,52 +838,62 @@ mod tests {
         );
     }
 
+    /// The error for `-p name:=value` on the demo node.
+    fn command_line_error(name: &str, value: ParamValue) -> String {
+        let none = file("{}");
+        resolve::<Demo>("/demo", &with_file(none.path(), &[(name, value)]))
+            .unwrap_err()
+            .to_string()
+    }
+
     #[test]
-    fn wrong_type_out_of_range_and_bad_choice() {
-        let none = tempfile::NamedTempFile::new().unwrap();
-        let cases = [
-            (
-                "rate_hz",
-                ParamValue::String("fast".into()),
-                "expected double, got string",
-            ),
-            (
-                "rate_hz",
-                ParamValue::Double(0.0),
-                "0 is outside [0.1, 2000]",
-            ),
-            (
-                "rate_hz",
-                ParamValue::Double(f64::NAN),
-                "NaN is outside [0.1, 2000]",
-            ),
-            (
-                "io.retries",
-                ParamValue::Integer(11),
-                "11 is outside [0, 10]",
-            ),
-            (
-                "io.retries",
-                ParamValue::Double(1.0),
-                "expected integer, got double",
-            ),
-            (
-                "mode",
-                ParamValue::String("fast".into()),
-                "\"fast\" is not one of lockstep, realtime",
-            ),
-            (
-                "use_sim_time",
-                ParamValue::Integer(1),
-                "expected bool, got integer",
-            ),
-        ];
-        std::fs::write(none.path(), "{}").unwrap();
-        for (name, value, reason) in cases {
-            let err =
-                resolve::<Demo>("/demo", &with_file(none.path(), &[(name, value)])).unwrap_err();
-            assert_eq!(err.to_string(), format!("-p: parameter '{name}': {reason}"));
-        }
+    fn a_value_of_the_wrong_type_is_refused() {
+        assert_eq!(
+            command_line_error("rate_hz", ParamValue::String("fast".into())),
+            "-p: parameter 'rate_hz': expected double, got string"
+        );
+        assert_eq!(
+            command_line_error("io.retries", ParamValue::Double(1.0)),
+            "-p: parameter 'io.retries': expected integer, got double"
+        );
+        assert_eq!(
+            command_line_error("use_sim_time", ParamValue::Integer(1)),
+            "-p: parameter 'use_sim_time': expected bool, got integer"
+        );
+    }
+
+    #[test]
+    fn a_value_out_of_range_is_refused() {
+        assert_eq!(
+            command_line_error("rate_hz", ParamValue::Double(0.0)),
+            "-p: parameter 'rate_hz': 0 is outside [0.1, 2000]"
+        );
+        assert_eq!(
+            command_line_error("rate_hz", ParamValue::Double(f64::NAN)),
+            "-p: parameter 'rate_hz': NaN is outside [0.1, 2000]"
+        );
+        assert_eq!(
+            command_line_error("io.retries", ParamValue::Integer(11)),
+            "-p: parameter 'io.retries': 11 is outside [0, 10]"
+        );
+    }
+
+    #[test]
+    fn a_string_outside_its_choices_is_refused() {
+        assert_eq!(
+            command_line_error("mode", ParamValue::String("fast".into())),
+            "-p: parameter 'mode': \"fast\" is not one of lockstep, realtime"
+        );
+    }
+
+    #[test]
+    fn relations_between_parameters_are_checked_by_the_config() {
+        let f = file("/**:\n  ros__parameters:\n    mode: realtime\n    rate_hz: 1500.0\n");
+        let err = resolve::<Demo>("/demo", &with_file(f.path(), &[])).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "config: parameter 'rate_hz': realtime mode runs at most 1000 Hz, not 1500"
+        );
     }
 
     #[test]
@@ -876,45 +911,100 @@ mod tests {
         );
     }
 
+    /// The error for a params file holding `text`, without the file-name prefix.
+    fn file_error(text: &str) -> String {
+        let f = file(text);
+        let err = read_params_file(f.path(), "/demo").unwrap_err().to_string();
+        let prefix = format!("params file {}: ", f.path().display());
+        err.strip_prefix(&prefix)
+            .unwrap_or_else(|| panic!("{err} lacks {prefix}"))
+            .to_owned()
+    }
+
     #[test]
-    fn malformed_params_files_name_the_problem() {
-        let cases = [
-            (
-                "- a\n- b\n",
-                "expected a mapping from node names to ros__parameters",
-            ),
-            (
-                "/**:\n  rate_hz: 5\n",
-                "/**: unexpected key String(\"rate_hz\") (only ros__parameters)",
-            ),
-            (
-                "/**:\n  ros__parameters: 5\n",
-                "/**: ros__parameters must be a mapping",
-            ),
-            (
-                "/**:\n  ros__parameters:\n    g: [1, a]\n",
-                "/**: g: an array mixes types",
-            ),
-            (
-                "/**:\n  ros__parameters:\n    a b: 1\n",
-                "a parameter name is letters",
-            ),
-            ("/**: {ros__parameters: {a: 1}\n", "did not find expected"),
-        ];
-        for (text, expected) in cases {
-            let f = file(text);
-            let err = read_params_file(f.path(), "/demo").unwrap_err().to_string();
-            let prefix = format!("params file {}: ", f.path().display());
-            assert!(
-                err.starts_with(&prefix) && err.contains(expected),
-                "{text:?} gave {err}"
-            );
-        }
+    fn a_params_file_must_map_node_names() {
+        assert_eq!(
+            file_error("- a\n- b\n"),
+            "expected a mapping from node names to ros__parameters"
+        );
+    }
+
+    #[test]
+    fn a_node_entry_holds_only_ros_parameters() {
+        assert_eq!(
+            file_error("/**:\n  rate_hz: 5\n"),
+            "/**: unexpected key String(\"rate_hz\") (only ros__parameters)"
+        );
+        assert_eq!(file_error("/**: {}\n"), "/**: no ros__parameters");
+    }
+
+    #[test]
+    fn ros_parameters_must_be_a_mapping() {
+        assert_eq!(
+            file_error("/**:\n  ros__parameters: 5\n"),
+            "/**: ros__parameters must be a mapping"
+        );
+    }
+
+    #[test]
+    fn a_value_must_be_a_ros_parameter_type() {
+        assert_eq!(
+            file_error("/**:\n  ros__parameters:\n    g: [1, a]\n"),
+            "/**: g: an array mixes types; ROS arrays hold one type"
+        );
+    }
+
+    #[test]
+    fn a_parameter_name_must_be_valid() {
+        let err = file_error("/**:\n  ros__parameters:\n    a b: 1\n");
+        assert_eq!(
+            err,
+            "/**: \"a b\": a parameter name is letters, digits and _ joined by '.'"
+        );
+    }
+
+    #[test]
+    fn yaml_syntax_errors_give_the_position() {
+        let err = file_error("/**: {ros__parameters: {a: 1}\n");
+        assert!(
+            err.contains("did not find expected") && err.contains("line 1"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_missing_file_is_named() {
         let err = read_params_file(Path::new("/nonexistent/p.yaml"), "/demo").unwrap_err();
         assert!(
             err.to_string()
                 .starts_with("params file /nonexistent/p.yaml: No such file")
         );
+    }
+
+    #[test]
+    fn declarations_are_checked_once() {
+        let bad_default =
+            ParamSpec::new("rate", ParamValue::Double(0.0), "").double_range(1.0, 2.0);
+        let twice = ParamSpec::new("a", ParamValue::Bool(true), "");
+        let reserved = ParamSpec::new(USE_SIM_TIME, ParamValue::Bool(true), "");
+        let cases = [
+            (
+                vec![bad_default],
+                "declaration: parameter 'rate': default: 0 is outside [1, 2]",
+            ),
+            (
+                vec![twice.clone(), twice],
+                "declaration: parameter 'a': declared twice",
+            ),
+            (
+                vec![reserved],
+                "declaration: parameter 'use_sim_time': declared twice",
+            ),
+        ];
+        for (specs, message) in cases {
+            assert_eq!(check_declarations(&specs).unwrap_err().to_string(), message);
+        }
+        check_declarations(&Demo::default().declare()).unwrap();
     }
 
     #[test]
