@@ -11,7 +11,7 @@ use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
 use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::names::{JOINT_STATES, TopicSpec};
 use cdpm_ros::qos::Purpose;
-use support::{joint_state, receive, start_node};
+use support::{joint_state, localhost, receive, start_node};
 
 const PEER_TOPIC: TopicSpec = TopicSpec {
     name: "peer_joint_states",
@@ -19,13 +19,6 @@ const PEER_TOPIC: TopicSpec = TopicSpec {
     purpose: Purpose::Lockstep,
     description: "test only: what the Cyclone DDS peer publishes",
 };
-
-fn localhost(domain_id: u16) -> DdsEnvironment {
-    DdsEnvironment {
-        domain_id,
-        range: DiscoveryRange::Localhost,
-    }
-}
 
 #[test]
 fn two_nodes_and_a_cyclone_peer_exchange_joint_states() {
@@ -110,13 +103,16 @@ fn localhost_range_advertises_only_loopback_locators() {
         return;
     }
     support::runtime().block_on(async {
-        let localhost = support::advertised_locators(localhost(21)).await;
-        assert!(!localhost.unicast.is_empty(), "no unicast locators seen");
-        for address in &localhost.unicast {
+        let loopback_only = support::advertised_locators(localhost(21)).await;
+        assert!(
+            !loopback_only.unicast.is_empty(),
+            "no unicast locators seen"
+        );
+        for address in &loopback_only.unicast {
             assert_eq!(
                 address.to_string(),
                 "127.0.0.1",
-                "LOCALHOST advertised {localhost:?}"
+                "LOCALHOST advertised {loopback_only:?}"
             );
         }
         let subnet = DdsEnvironment {
@@ -128,7 +124,7 @@ fn localhost_range_advertises_only_loopback_locators() {
             subnet.unicast.iter().any(|a| a.to_string() == "10.200.0.1"),
             "SUBNET should advertise the LAN address too: {subnet:?}"
         );
-        println!("LOCALHOST advertises {localhost:?}; SUBNET advertises {subnet:?}");
+        println!("LOCALHOST advertises {loopback_only:?}; SUBNET advertises {subnet:?}");
     });
 }
 

@@ -6,7 +6,6 @@ mod support;
 use std::time::Duration;
 
 use cdpm_ros::args::{RosArgs, Scoped};
-use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
 use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::params::ParamValue;
 use ros2_client::dds::{Client, ServiceMapping};
@@ -16,7 +15,7 @@ use ros2_client::rcl_interfaces::{
     GetParametersResponse, SetParametersRequest, SetParametersResponse,
 };
 use ros2_client::{Message, Name, ParameterValue as WireValue, QosProfile, ServiceTypeName};
-use support::{Tick, start_node, start_node_with};
+use support::{Tick, localhost, start_node, start_node_with};
 
 fn client<Req: Message + Clone + 'static, Resp: Message + 'static>(
     node: &mut ros2_client::Node,
@@ -53,10 +52,7 @@ fn parameters_are_described_read_and_set_live_over_dds() {
         return;
     }
     support::runtime().block_on(async {
-        let environment = DdsEnvironment {
-            domain_id: 31,
-            range: DiscoveryRange::Localhost,
-        };
+        let environment = localhost(31);
         let args = RosArgs {
             params: vec![Scoped {
                 node: None,

@@ -8,18 +8,10 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_ros::args::{Remap, RosArgs, Scoped};
-use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
 use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::names::{CLOCK, JOINT_STATES, TopicSpec};
 use cdpm_ros::params::ParamValue;
-use support::{joint_state, receive, start_node, start_node_with};
-
-fn localhost(domain_id: u16) -> DdsEnvironment {
-    DdsEnvironment {
-        domain_id,
-        range: DiscoveryRange::Localhost,
-    }
-}
+use support::{joint_state, localhost, receive, start_node, start_node_with};
 
 #[test]
 fn use_sim_time_follows_rosgraph_clock() {

@@ -18,6 +18,14 @@ use cdpm_ros::{RosContext, RosNode};
 use ros2_client::dds::Subscription;
 use serde_json::Value;
 
+/// Domain `domain_id`, discovery on loopback (the default range).
+pub fn localhost(domain_id: u16) -> DdsEnvironment {
+    DdsEnvironment {
+        domain_id,
+        range: cdpm_ros::discovery::DiscoveryRange::Localhost,
+    }
+}
+
 pub fn runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
