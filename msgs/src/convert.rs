@@ -96,6 +96,11 @@ impl TryFrom<Quaternion> for na::UnitQuaternion<f64> {
         if (norm - 1.0).abs() > UNIT_NORM_TOLERANCE {
             return Err(ConversionError::NotUnitQuaternion { norm });
         }
+        // A quaternion that is unit to rounding keeps its exact components, so a pose sent
+        // and received is bit for bit the pose computed.
+        if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
+            return Ok(na::UnitQuaternion::new_unchecked(q));
+        }
         Ok(na::UnitQuaternion::from_quaternion(q))
     }
 }
@@ -190,7 +195,7 @@ mod tests {
         fn pose_round_trips(iso in isometry()) {
             let back: na::Isometry3<f64> = Pose::from(iso).try_into().unwrap();
             prop_assert!((back.translation.vector - iso.translation.vector).norm() == 0.0);
-            prop_assert!(back.rotation.angle_to(&iso.rotation) < 1e-12);
+            prop_assert_eq!(back.rotation, iso.rotation, "bit for bit");
         }
 
         #[test]

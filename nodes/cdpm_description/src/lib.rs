@@ -4,9 +4,14 @@
 
 use cdpm_core::robot::Robot;
 use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::diagnostic_msgs::KeyValue;
 use cdpm_msgs::geometry_msgs::{Transform, TransformStamped};
+use cdpm_msgs::std_msgs;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_msgs::tf2_msgs::TFMessage;
+use cdpm_ros::RosNode;
+use cdpm_ros::diagnostics::Level;
+use cdpm_ros::names::{ROBOT_DESCRIPTION, TF_STATIC};
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
@@ -37,6 +42,43 @@ impl NodeConfig for DescriptionConfig {
         }
         Ok(Self { robot_file })
     }
+}
+
+/// Runs the node: publishes once, then serves late joiners until stopped.
+pub async fn serve(node: &mut RosNode<DescriptionConfig>) -> Result<(), String> {
+    let path = node.config().robot_file;
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("robot file {path}: {e}"))?;
+    let robot = Robot::from_yaml(&text).map_err(|e| format!("robot file {path}: {e}"))?;
+    let description = node
+        .publisher::<std_msgs::String>(&ROBOT_DESCRIPTION)
+        .map_err(|e| e.to_string())?;
+    let tf_static = node
+        .publisher::<TFMessage>(&TF_STATIC)
+        .map_err(|e| e.to_string())?;
+    description
+        .publish(std_msgs::String { data: text })
+        .map_err(|e| format!("robot_description: {e}"))?;
+    tf_static
+        .publish(rail_frames(&robot, node.clock().now()))
+        .map_err(|e| format!("/tf_static: {e}"))?;
+    node.diagnostics().update(
+        Level::Ok,
+        format!("publishing {}", robot.name),
+        vec![
+            KeyValue::new("robot_file", &path),
+            KeyValue::new("cables", robot.cable_count()),
+            KeyValue::new("rails", robot.rails.len()),
+        ],
+    );
+    node.log().info(format!(
+        "published {} ({} cables, {} rails)",
+        robot.name,
+        robot.cable_count(),
+        robot.rails.len()
+    ));
+    // Transient-local samples stay available to late joiners while the node lives.
+    std::future::pending::<()>().await;
+    Ok(())
 }
 
 /// Name of the frame of rail `index` (0-based), e.g. `rail_1`.

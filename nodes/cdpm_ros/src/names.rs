@@ -45,7 +45,7 @@ pub const POSE_CMD: TopicSpec = topic(
 pub const TARGET_POSE: TopicSpec = topic(
     "target_pose",
     "geometry_msgs/msg/PoseStamped",
-    Purpose::Lockstep,
+    Purpose::Command,
     "operator's target pose (world frame)",
 );
 /// Measured cable lengths, rates and tensions, and carriage heights.
@@ -108,7 +108,7 @@ pub const TENSIONS: TopicSpec = topic(
 pub const ESTOP: TopicSpec = topic(
     "estop",
     "std_msgs/msg/Bool",
-    Purpose::Lockstep,
+    Purpose::Command,
     "true: the plant brakes and holds",
 );
 /// The robot file, for late joiners.

@@ -60,7 +60,8 @@ impl ParamValue {
         }
     }
 
-    fn from_yaml(yaml: &Yaml) -> Result<Self, String> {
+    /// A value from parsed YAML (a params file or a launch file), or why it is not one.
+    pub fn from_yaml(yaml: &Yaml) -> Result<Self, String> {
         match yaml {
             Yaml::Bool(b) => Ok(Self::Bool(*b)),
             Yaml::Number(n) => match n.as_i64() {
@@ -168,6 +169,30 @@ impl ParamValue {
             Self::IntegerArray(_) => Self::IntegerArray(vec![]),
             Self::DoubleArray(_) => Self::DoubleArray(vec![]),
             _ => Self::StringArray(vec![]),
+        }
+    }
+}
+
+impl ParamValue {
+    /// The value as `-p name:=TEXT` text that reads back as the same value and type.
+    pub fn to_command_line(&self) -> String {
+        fn double(v: f64) -> String {
+            // `{:?}` keeps a decimal point (`10.0`), so YAML reads a double back.
+            format!("{v:?}")
+        }
+        fn quoted(s: &str) -> String {
+            format!("'{}'", s.replace('\'', "''"))
+        }
+        let list = |items: Vec<String>| format!("[{}]", items.join(","));
+        match self {
+            Self::Bool(v) => v.to_string(),
+            Self::Integer(v) => v.to_string(),
+            Self::Double(v) => double(*v),
+            Self::String(v) => quoted(v),
+            Self::BoolArray(v) => list(v.iter().map(bool::to_string).collect()),
+            Self::IntegerArray(v) => list(v.iter().map(i64::to_string).collect()),
+            Self::DoubleArray(v) => list(v.iter().map(|d| double(*d)).collect()),
+            Self::StringArray(v) => list(v.iter().map(|s| quoted(s)).collect()),
         }
     }
 }
@@ -1005,6 +1030,28 @@ mod tests {
             assert_eq!(check_declarations(&specs).unwrap_err().to_string(), message);
         }
         check_declarations(&Demo::default().declare()).unwrap();
+    }
+
+    #[test]
+    fn command_line_text_reads_back_as_the_same_value() {
+        let values = [
+            ParamValue::Bool(false),
+            ParamValue::Integer(-3),
+            ParamValue::Double(10.0),
+            ParamValue::Double(0.132),
+            ParamValue::String("7".into()),
+            ParamValue::String("it's".into()),
+            ParamValue::DoubleArray(vec![3.0, 3.5, 4.0]),
+            ParamValue::StringArray(vec!["a b".into(), "true".into()]),
+            ParamValue::IntegerArray(vec![1, 2]),
+            ParamValue::BoolArray(vec![true]),
+        ];
+        for value in values {
+            assert_eq!(
+                ParamValue::from_yaml_text(&value.to_command_line()).unwrap(),
+                value
+            );
+        }
     }
 
     #[test]

@@ -7,8 +7,13 @@ use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 /// What a topic carries, which fixes its QoS.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Purpose {
-    /// One message per tick that a lockstep run must not lose: reliable, keep-last 10.
+    /// One message per tick that a lockstep run must not lose, between our own nodes: reliable,
+    /// keep-last 10, transient-local so that a node that matches late still gets the ticks it
+    /// missed (a volatile subscriber elsewhere, such as `ros2 topic echo`, matches too).
     Lockstep,
+    /// Commands from outside the graph (an operator's target pose, the e-stop): reliable,
+    /// volatile, keep-last 10, so any reliable publisher matches.
+    Command,
     /// A sensor stream (trackers): subscriptions take the newest, best effort, keep-last 5.
     Sensor,
     /// State that late joiners need (`/tf_static`, the robot description): reliable,
@@ -42,7 +47,8 @@ impl Purpose {
     /// QoS of our publishers on such a topic.
     pub fn publisher(self) -> QosProfile {
         match self {
-            Self::Lockstep => profile(true, Durability::Volatile, LOCKSTEP_DEPTH),
+            Self::Lockstep => profile(true, Durability::TransientLocal, LOCKSTEP_DEPTH),
+            Self::Command => profile(true, Durability::Volatile, LOCKSTEP_DEPTH),
             Self::Sensor | Self::Clock => profile(true, Durability::Volatile, 5),
             Self::Latched => profile(true, Durability::TransientLocal, 1),
             Self::Status => profile(true, Durability::Volatile, 100),
@@ -52,7 +58,8 @@ impl Purpose {
     /// QoS of our subscriptions to such a topic.
     pub fn subscription(self) -> QosProfile {
         match self {
-            Self::Lockstep => profile(true, Durability::Volatile, LOCKSTEP_DEPTH),
+            Self::Lockstep => profile(true, Durability::TransientLocal, LOCKSTEP_DEPTH),
+            Self::Command => profile(true, Durability::Volatile, LOCKSTEP_DEPTH),
             Self::Sensor => profile(false, Durability::Volatile, 5),
             Self::Clock => profile(false, Durability::Volatile, 1),
             Self::Latched => profile(true, Durability::TransientLocal, 1),
@@ -65,8 +72,9 @@ impl Purpose {
 mod tests {
     use super::*;
 
-    const ALL: [Purpose; 5] = [
+    const ALL: [Purpose; 6] = [
         Purpose::Lockstep,
+        Purpose::Command,
         Purpose::Sensor,
         Purpose::Latched,
         Purpose::Clock,

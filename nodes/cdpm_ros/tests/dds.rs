@@ -16,7 +16,7 @@ use support::{joint_state, localhost, receive, start_node};
 const PEER_TOPIC: TopicSpec = TopicSpec {
     name: "peer_joint_states",
     interface: "sensor_msgs/msg/JointState",
-    purpose: Purpose::Lockstep,
+    purpose: Purpose::Command,
     description: "test only: what the Cyclone DDS peer publishes",
 };
 

@@ -1,0 +1,13 @@
+//! `cdpm_collision_monitor --ros-args -r __ns:=/cdpm -p robot_file:=FILE …` (parameters: README).
+
+use std::process::ExitCode;
+
+use cdpm_nodes::collision::{CollisionConfig, serve};
+use cdpm_ros::{RosNode, run_node};
+
+fn main() -> ExitCode {
+    run_node(
+        "cdpm_collision_monitor",
+        async |node: &mut RosNode<CollisionConfig>, _| serve(node).await,
+    )
+}

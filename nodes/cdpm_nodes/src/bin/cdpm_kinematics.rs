@@ -1,0 +1,13 @@
+//! `cdpm_kinematics --ros-args -r __ns:=/cdpm -p robot_file:=FILE …` (parameters: README).
+
+use std::process::ExitCode;
+
+use cdpm_nodes::kinematics::{KinematicsConfig, serve};
+use cdpm_ros::{RosNode, run_node};
+
+fn main() -> ExitCode {
+    run_node(
+        "cdpm_kinematics",
+        async |node: &mut RosNode<KinematicsConfig>, _| serve(node).await,
+    )
+}

@@ -1,0 +1,66 @@
+//! `cdpm_launch FILE [--compose] [--runs DIR]`
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use cdpm_nodes::launch::run::{Mode, launch};
+use clap::Parser;
+
+/// Starts the cdpm graph of a launch file, runs its scenario, records it and writes
+/// `runs/<name>/summary.json`.
+#[derive(Parser)]
+#[command(version)]
+struct Cli {
+    /// Launch file (launch_scripts/*.yaml).
+    file: PathBuf,
+    /// Run every node in this process on one DDS participant instead of one process each.
+    #[arg(long)]
+    compose: bool,
+    /// Folder that receives `<name>/summary.json`.
+    #[arg(long, default_value = "runs")]
+    runs: PathBuf,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+    {
+        Ok(runtime) => runtime,
+        Err(e) => {
+            eprintln!("cdpm_launch: cannot start the async runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let mode = if cli.compose {
+        Mode::Compose
+    } else {
+        Mode::Processes
+    };
+    match runtime.block_on(launch(&cli.file, mode, &cli.runs)) {
+        Ok(outcome) => {
+            let s = &outcome.summary;
+            println!(
+                "{} ticks; {} moves, {} held at a limit; closest pair {:.4} m ({} ticks below {} m); \
+                 tensions {:.2}–{:.2} N, {} infeasible ticks; summary: {}",
+                s.ticks,
+                s.events.len(),
+                s.at_limit.len(),
+                s.clearance.cable_cable_min_m,
+                s.clearance.ticks_below_threshold,
+                s.threshold_m,
+                s.tension.min_n,
+                s.tension.max_n,
+                s.tension.infeasible_ticks,
+                outcome.directory.join("summary.json").display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("cdpm_launch: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,13 @@
+//! `cdpm_tension --ros-args -r __ns:=/cdpm -p robot_file:=FILE …` (parameters: README).
+
+use std::process::ExitCode;
+
+use cdpm_nodes::tension::{TensionConfig, serve};
+use cdpm_ros::{RosNode, run_node};
+
+fn main() -> ExitCode {
+    run_node(
+        "cdpm_tension",
+        async |node: &mut RosNode<TensionConfig>, _| serve(node).await,
+    )
+}

@@ -1,0 +1,13 @@
+//! `cdpm_trajectory --ros-args -r __ns:=/cdpm -p robot_file:=FILE …` (parameters: README).
+
+use std::process::ExitCode;
+
+use cdpm_nodes::trajectory::{TrajectoryConfig, serve};
+use cdpm_ros::{RosNode, run_node};
+
+fn main() -> ExitCode {
+    run_node(
+        "cdpm_trajectory",
+        async |node: &mut RosNode<TrajectoryConfig>, _| serve(node).await,
+    )
+}

@@ -1,0 +1,91 @@
+//! The plant's `joint_states` layout: for each cable `<name>` (length m, rate m/s, model tension
+//! N) and then for each cable `<name>_carriage` (height m, rate m/s, effort 0). All arrays the
+//! same length.
+
+use cdpm_core::Robot;
+use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_msgs::std_msgs::Header;
+
+/// Suffix of a carriage's joint name.
+pub const CARRIAGE_SUFFIX: &str = "_carriage";
+
+/// The measured state a controller reads from `joint_states`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measured {
+    /// Cable lengths, m.
+    pub lengths: Vec<f64>,
+    /// Carriage heights, m.
+    pub heights: Vec<f64>,
+}
+
+/// Joint names in plant order.
+pub fn joint_names(robot: &Robot) -> Vec<String> {
+    let cables = robot.cables.iter().map(|c| c.name.clone());
+    let carriages = robot
+        .cables
+        .iter()
+        .map(|c| format!("{}{CARRIAGE_SUFFIX}", c.name));
+    cables.chain(carriages).collect()
+}
+
+/// A `joint_states` message from the plant's state.
+pub fn joint_state(
+    header: Header,
+    names: &[String],
+    lengths: &[f64],
+    length_rates: &[f64],
+    tensions: &[f64],
+    heights: &[f64],
+    height_rates: &[f64],
+) -> JointState {
+    JointState {
+        header,
+        name: names.to_vec(),
+        position: lengths.iter().chain(heights).copied().collect(),
+        velocity: length_rates.iter().chain(height_rates).copied().collect(),
+        effort: tensions
+            .iter()
+            .copied()
+            .chain(heights.iter().map(|_| 0.0))
+            .collect(),
+    }
+}
+
+/// Reads lengths and heights from a `joint_states` message, by name (any order, extra joints
+/// ignored), or says what is wrong with it.
+pub fn measured(robot: &Robot, message: &JointState) -> Result<Measured, String> {
+    if message.position.len() != message.name.len() {
+        return Err(format!(
+            "joint_states: {} names but {} positions",
+            message.name.len(),
+            message.position.len()
+        ));
+    }
+    let find = |name: &str| -> Result<f64, String> {
+        let index = message
+            .name
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| format!("joint_states: no joint {name}"))?;
+        let value = message.position[index];
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(format!("joint_states: joint {name} position is {value}"))
+        }
+    };
+    let lengths = robot
+        .cables
+        .iter()
+        .map(|c| find(&c.name))
+        .collect::<Result<_, _>>()?;
+    let heights = robot
+        .cables
+        .iter()
+        .map(|c| find(&format!("{}{CARRIAGE_SUFFIX}", c.name)))
+        .collect::<Result<Vec<f64>, _>>()?;
+    robot
+        .check_heights(&heights)
+        .map_err(|e| format!("joint_states: carriages: {e}"))?;
+    Ok(Measured { lengths, heights })
+}

@@ -1,0 +1,242 @@
+//! `cdpm_kinematics`: winch lengths for the commanded pose with the commanded carriages (IK),
+//! and the platform pose estimated from the plant's measured lengths (FK).
+//!
+//! A commanded pose that fails [`validation::check`](crate::validation::check) is refused with
+//! a logged reason; the last good lengths stand (at zero rate) and the refusal is counted in
+//! diagnostics.
+
+use cdpm_core::fk::{FkOptions, FkSolution, ForwardKinematics};
+use cdpm_core::tension::{Objective, TensionAllocator};
+use cdpm_core::{CableGeometry, Pose, Robot};
+use cdpm_msgs::cdpm::{RailCommand, WinchCommand};
+use cdpm_msgs::diagnostic_msgs::KeyValue;
+use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_msgs::std_msgs::Header;
+use cdpm_ros::RosNode;
+use cdpm_ros::diagnostics::Level;
+use cdpm_ros::names;
+use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, Parameters};
+use futures::StreamExt;
+
+use crate::validation::{self, Accepted};
+
+/// Winch commands from commanded poses.
+#[derive(Debug)]
+pub struct Winches {
+    geometry: CableGeometry,
+    allocator: TensionAllocator,
+    last: Option<Accepted>,
+    refused: u64,
+}
+
+/// One tick's winch command: lengths (m) and rates (m/s).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Command {
+    /// Lengths, m.
+    pub lengths: Vec<f64>,
+    /// Rates, m/s.
+    pub rates: Vec<f64>,
+    /// Why the commanded pose was refused (the last good lengths stand), if it was.
+    pub refused: Option<String>,
+}
+
+impl Winches {
+    /// For `robot`.
+    pub fn new(robot: &Robot) -> Self {
+        Self {
+            geometry: CableGeometry::new(robot),
+            allocator: TensionAllocator::new(robot, Objective::MinimumNorm),
+            last: None,
+            refused: 0,
+        }
+    }
+
+    /// The command at `t_ns` for `pose` with carriages `heights`; `None` when the very first
+    /// pose is refused (there is no good command yet).
+    pub fn tick(
+        &mut self,
+        robot: &Robot,
+        t_ns: i64,
+        pose: &Pose,
+        heights: &[f64],
+    ) -> Option<Command> {
+        let checked = validation::check(
+            robot,
+            &mut self.geometry,
+            &mut self.allocator,
+            t_ns,
+            pose,
+            heights,
+            self.last.as_ref(),
+        );
+        match checked {
+            Ok(()) => {
+                let lengths = self.geometry.lengths.clone();
+                let rates = match &self.last {
+                    Some(last) => {
+                        let dt = (t_ns - last.t_ns) as f64 / 1e9;
+                        lengths
+                            .iter()
+                            .zip(&last.lengths)
+                            .map(|(now, before)| (now - before) / dt)
+                            .collect()
+                    }
+                    None => vec![0.0; lengths.len()],
+                };
+                self.last = Some(Accepted {
+                    t_ns,
+                    lengths: lengths.clone(),
+                    heights: heights.to_vec(),
+                });
+                Some(Command {
+                    lengths,
+                    rates,
+                    refused: None,
+                })
+            }
+            Err(reason) => {
+                self.refused += 1;
+                let last = self.last.as_ref()?;
+                Some(Command {
+                    lengths: last.lengths.clone(),
+                    rates: vec![0.0; last.lengths.len()],
+                    refused: Some(reason),
+                })
+            }
+        }
+    }
+
+    /// Poses refused so far.
+    pub fn refused(&self) -> u64 {
+        self.refused
+    }
+}
+
+/// Parameters of `cdpm_kinematics`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KinematicsConfig {
+    /// Robot file.
+    pub robot_file: String,
+    /// World frame.
+    pub frame_id: String,
+}
+
+impl Default for KinematicsConfig {
+    fn default() -> Self {
+        Self {
+            robot_file: String::new(),
+            frame_id: "world".into(),
+        }
+    }
+}
+
+impl NodeConfig for KinematicsConfig {
+    fn declare(&self) -> Vec<ParamSpec> {
+        vec![
+            crate::robot_file_spec(&self.robot_file),
+            crate::frame_id_spec(&self.frame_id),
+        ]
+    }
+
+    fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
+        Ok(Self {
+            robot_file: crate::required_string(p, "robot_file")?,
+            frame_id: p.string("frame_id")?,
+        })
+    }
+}
+
+fn fk_values(solution: &FkSolution, refused: u64) -> Vec<KeyValue> {
+    vec![
+        KeyValue::new("fk_residual_m", solution.residual_norm),
+        KeyValue::new("fk_iterations", solution.iterations),
+        KeyValue::new("fk_converged", solution.converged),
+        KeyValue::new("refused_poses", refused),
+    ]
+}
+
+/// Runs the node: `winch_cmd(k)` from `pose_cmd(k)` and `rail_cmd(k)`, and `pose` from each
+/// `joint_states`.
+pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
+    let config = node.config();
+    let robot = crate::load_robot(&config.robot_file)?;
+    let log = node.log().clone();
+    let poses = node
+        .subscription::<PoseStamped>(&names::POSE_CMD)
+        .map_err(|e| e.to_string())?;
+    let rails = node
+        .subscription::<RailCommand>(&names::RAIL_CMD)
+        .map_err(|e| e.to_string())?;
+    let states = node
+        .subscription::<JointState>(&names::JOINT_STATES)
+        .map_err(|e| e.to_string())?;
+    let winch_cmd = node
+        .publisher::<WinchCommand>(&names::WINCH_CMD)
+        .map_err(|e| e.to_string())?;
+    let estimate = node
+        .publisher::<PoseStamped>(&names::POSE)
+        .map_err(|e| e.to_string())?;
+    let cable_names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
+    let mut winches = Winches::new(&robot);
+    let mut fk = ForwardKinematics::new(&robot);
+    let fk_options = FkOptions::new(&robot);
+    let mut warm_start = Pose::from_position(robot.workspace_box.center());
+    let mut commands = std::pin::pin!(crate::pairing::matched(&poses, &rails, log.clone()).fuse());
+    let mut measurements = std::pin::pin!(states.async_stream());
+    loop {
+        futures::select! {
+            tick = commands.next() => {
+                let Some((stamp, pose, rail)) = tick else { return Ok(()) };
+                let t = crate::stamp::seconds(stamp);
+                let pose = match crate::pose_from_msg(&pose.pose) {
+                    Ok(pose) => pose,
+                    Err(e) => {
+                        log.warn(format!("pose_cmd at {t} s refused: {e}"));
+                        continue;
+                    }
+                };
+                if rail.height.len() != robot.cable_count() || robot.check_heights(&rail.height).is_err() {
+                    log.warn(format!("rail_cmd at {t} s refused: not {} valid carriage heights", robot.cable_count()));
+                    continue;
+                }
+                let Some(command) = winches.tick(&robot, stamp.to_nanos(), &pose, &rail.height) else {
+                    log.warn(format!("pose_cmd at {t} s refused and no earlier command stands"));
+                    continue;
+                };
+                if let Some(reason) = &command.refused {
+                    log.warn(format!("pose_cmd at {t} s refused: {reason}; the last good lengths stand"));
+                }
+                let header = Header::new(stamp, config.frame_id.clone());
+                let message = WinchCommand { header, name: cable_names.clone(), length: command.lengths, velocity: command.rates };
+                crate::publish(&winch_cmd, "winch_cmd", message, &log);
+            }
+            measured = measurements.next() => {
+                let Some(measured) = measured else { return Ok(()) };
+                let state = match measured {
+                    Ok((state, _)) => state,
+                    Err(e) => {
+                        log.warn(format!("joint_states: dropped a sample that does not decode: {e}"));
+                        continue;
+                    }
+                };
+                let measured = match crate::joints::measured(&robot, &state) {
+                    Ok(measured) => measured,
+                    Err(e) => {
+                        log.warn(e);
+                        continue;
+                    }
+                };
+                let solution = fk.solve(&robot, &measured.lengths, &measured.heights, &warm_start, &fk_options);
+                let level = if solution.converged { Level::Ok } else { Level::Warn };
+                let message = if solution.converged { "forward kinematics converged" } else { "forward kinematics did not converge" };
+                node.diagnostics().update(level, message, fk_values(&solution, winches.refused()));
+                if solution.converged {
+                    warm_start = solution.pose;
+                }
+                let header = Header::new(state.header.stamp, config.frame_id.clone());
+                crate::publish(&estimate, "pose", PoseStamped { header, pose: crate::pose_to_msg(&solution.pose) }, &log);
+            }
+        }
+    }
+}

@@ -1,0 +1,271 @@
+//! Launch files (`launch_scripts/*.yaml`): which nodes to start, with which parameters, params
+//! files and remaps, in which namespace, and which node's clean exit ends the run.
+//!
+//! ```yaml
+//! namespace: /cdpm
+//! nodes:
+//!   - executable: cdpm_plant
+//!     params: {robot_file: params/robots/thesis_8cable.yaml, ticks: 200}
+//!   - executable: cdpm_trajectory
+//!     params: {trajectory_file: params/trajectories/circular.csv}
+//!     remaps: {target_pose: /operator/target}
+//! scenario: {ends_with: cdpm_plant, timeout_s: 120}
+//! ```
+//!
+//! YAML anchors (`&robot` / `*robot`) share a value between nodes.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use cdpm_ros::args::{Remap, RosArgs, Scoped};
+use cdpm_ros::params::ParamValue;
+use serde::Deserialize;
+
+/// The executables a launch file may start.
+pub const EXECUTABLES: &[&str] = &[
+    "cdpm_plant",
+    "cdpm_trajectory",
+    "cdpm_collision_monitor",
+    "cdpm_reconfiguration",
+    "cdpm_kinematics",
+    "cdpm_tension",
+    "cdpm_description",
+];
+
+/// A launch file.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LaunchFile {
+    /// Namespace of every node (default `/cdpm`).
+    #[serde(default = "default_namespace")]
+    pub namespace: String,
+    /// The nodes, started in this order.
+    pub nodes: Vec<NodeEntry>,
+    /// How the run ends.
+    pub scenario: Scenario,
+}
+
+fn default_namespace() -> String {
+    "/cdpm".into()
+}
+
+/// One node of a launch file.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct NodeEntry {
+    /// One of [`EXECUTABLES`].
+    pub executable: String,
+    /// Node name (default: the executable's).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Parameters, as `-p name:=value`.
+    #[serde(default)]
+    pub params: BTreeMap<String, serde_norway::Value>,
+    /// Params files, as `--params-file`.
+    #[serde(default)]
+    pub params_files: Vec<PathBuf>,
+    /// Remaps `from: to`, as `-r from:=to`.
+    #[serde(default)]
+    pub remaps: BTreeMap<String, String>,
+}
+
+/// How a run ends.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// The executable whose clean exit ends the run (the plant, after its `ticks`).
+    pub ends_with: String,
+    /// Longest run before the launcher gives up, s.
+    #[serde(default = "default_timeout")]
+    pub timeout_s: f64,
+}
+
+fn default_timeout() -> f64 {
+    600.0
+}
+
+impl LaunchFile {
+    /// Reads and checks `path`; errors name the file and the field.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("launch file {}: {e}", path.display()))?;
+        let deserializer = serde_norway::Deserializer::from_str(&text);
+        let file: Self = serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            format!(
+                "launch file {}: {}: {}",
+                path.display(),
+                e.path(),
+                e.inner()
+            )
+        })?;
+        file.check()
+            .map_err(|e| format!("launch file {}: {e}", path.display()))?;
+        Ok(file)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if self.nodes.is_empty() {
+            return Err("nodes: empty".into());
+        }
+        for (i, node) in self.nodes.iter().enumerate() {
+            if !EXECUTABLES.contains(&node.executable.as_str()) {
+                return Err(format!(
+                    "nodes[{i}].executable: unknown {:?} (one of {})",
+                    node.executable,
+                    EXECUTABLES.join(", ")
+                ));
+            }
+            for (name, value) in &node.params {
+                ParamValue::from_yaml(value)
+                    .map_err(|e| format!("nodes[{i}].params.{name}: {e}"))?;
+            }
+        }
+        if !self
+            .nodes
+            .iter()
+            .any(|n| n.executable == self.scenario.ends_with)
+        {
+            return Err(format!(
+                "scenario.ends_with: no node runs {:?}",
+                self.scenario.ends_with
+            ));
+        }
+        if !(self.scenario.timeout_s.is_finite() && self.scenario.timeout_s > 0.0) {
+            return Err(format!(
+                "scenario.timeout_s: must be > 0, got {}",
+                self.scenario.timeout_s
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl NodeEntry {
+    /// The node's name.
+    pub fn node_name(&self) -> &str {
+        self.name.as_deref().unwrap_or(&self.executable)
+    }
+
+    /// The ROS arguments this entry stands for, in `namespace`.
+    pub fn ros_args(&self, namespace: &str) -> RosArgs {
+        RosArgs {
+            params: self
+                .params
+                .iter()
+                // Checked by `LaunchFile::check`.
+                .filter_map(|(name, value)| {
+                    Some(everywhere((
+                        name.clone(),
+                        ParamValue::from_yaml(value).ok()?,
+                    )))
+                })
+                .collect(),
+            params_files: self.params_files.clone(),
+            remaps: self
+                .remaps
+                .iter()
+                .map(|(from, to)| {
+                    everywhere(Remap {
+                        from: from.clone(),
+                        to: to.clone(),
+                    })
+                })
+                .collect(),
+            namespace: Some(everywhere(namespace.to_owned())),
+            node_name: self.name.clone().map(everywhere),
+            ..RosArgs::default()
+        }
+    }
+
+    /// The same as a command line after `--ros-args`.
+    pub fn command_line(&self, namespace: &str) -> Vec<String> {
+        let args = self.ros_args(namespace);
+        let mut line = vec![
+            "--ros-args".to_owned(),
+            "-r".to_owned(),
+            format!("__ns:={namespace}"),
+        ];
+        if let Some(name) = &self.name {
+            line.extend(["-r".to_owned(), format!("__node:={name}")]);
+        }
+        for file in &args.params_files {
+            line.extend(["--params-file".to_owned(), file.display().to_string()]);
+        }
+        for Scoped {
+            rule: (name, value),
+            ..
+        } in &args.params
+        {
+            line.extend([
+                "-p".to_owned(),
+                format!("{name}:={}", value.to_command_line()),
+            ]);
+        }
+        for Scoped { rule, .. } in &args.remaps {
+            line.extend(["-r".to_owned(), format!("{}:={}", rule.from, rule.to)]);
+        }
+        line
+    }
+}
+
+/// A rule for every node.
+fn everywhere<T>(rule: T) -> Scoped<T> {
+    Scoped { node: None, rule }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<LaunchFile, String> {
+        let file = tempfile::NamedTempFile::new().unwrap();
+        std::fs::write(file.path(), text).unwrap();
+        LaunchFile::load(file.path())
+            .map_err(|e| e.replacen(&file.path().display().to_string(), "F", 1))
+    }
+
+    #[test]
+    fn command_lines_parse_back_to_the_same_arguments() {
+        let launch = parse(
+            "nodes:\n  - executable: cdpm_plant\n    name: plant2\n    params: {ticks: 200, rate_hz: 10.0, \
+             robot_file: r.yaml, initial_pose: [3.0, 3.5, 4.0, 0, 0, 0]}\n    remaps: {estop: /stop}\n\
+             scenario: {ends_with: cdpm_plant}\n",
+        )
+        .unwrap();
+        let entry = &launch.nodes[0];
+        let parsed = cdpm_ros::args::parse(entry.command_line(&launch.namespace)).unwrap();
+        assert_eq!(parsed.ros, entry.ros_args(&launch.namespace));
+        assert_eq!(parsed.ros.params.len(), 4);
+        assert_eq!(entry.node_name(), "plant2");
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let unknown_key = parse("nodes: []\nscenario: {ends_with: x}\nextra: 1\n").unwrap_err();
+        assert!(
+            unknown_key.starts_with("launch file F: .: unknown field `extra`"),
+            "{unknown_key}"
+        );
+        let bad_exe = parse("nodes:\n  - executable: cdpm_fly\nscenario: {ends_with: cdpm_fly}\n")
+            .unwrap_err();
+        assert!(
+            bad_exe.starts_with("launch file F: nodes[0].executable: unknown \"cdpm_fly\""),
+            "{bad_exe}"
+        );
+        let bad_value = parse(
+            "nodes:\n  - executable: cdpm_plant\n    params: {gains: [1, a]}\nscenario: {ends_with: cdpm_plant}\n",
+        )
+        .unwrap_err();
+        assert_eq!(
+            bad_value,
+            "launch file F: nodes[0].params.gains: an array mixes types; ROS arrays hold one type"
+        );
+        let no_end =
+            parse("nodes:\n  - executable: cdpm_plant\nscenario: {ends_with: cdpm_tension}\n")
+                .unwrap_err();
+        assert_eq!(
+            no_end,
+            "launch file F: scenario.ends_with: no node runs \"cdpm_tension\""
+        );
+    }
+}

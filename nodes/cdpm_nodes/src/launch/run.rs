@@ -1,0 +1,300 @@
+//! Running a launch file: start the nodes (as processes, or composed in this process on one
+//! participant), record, end with the scenario, take everything down, summarise.
+
+use std::path::{Path, PathBuf};
+use std::pin::Pin;
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use crate::{collision, kinematics, plant, reconfiguration, tension, trajectory};
+use cdpm_core::simulate::Summary;
+use cdpm_ros::node::NodeSetup;
+use cdpm_ros::params::NodeConfig;
+use cdpm_ros::shutdown::stop_signal;
+use cdpm_ros::{RosContext, RosNode};
+use futures::stream::FuturesUnordered;
+use futures::{FutureExt, StreamExt};
+
+use crate::launch::launch_file::{LaunchFile, NodeEntry};
+use crate::launch::recorder::{self, SharedRecording};
+use crate::launch::summary::{self, Recording};
+
+/// How long the recorder may take to receive the last tick's messages after the run ends.
+const RECORDING_GRACE: Duration = Duration::from_secs(5);
+/// How long a node may take to stop after SIGINT before it is killed.
+const STOP_GRACE: Duration = Duration::from_secs(5);
+/// How often child processes are polled.
+const POLL: Duration = Duration::from_millis(20);
+
+/// How the nodes run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// One process per node, from the binaries beside the launcher.
+    Processes,
+    /// All nodes in this process (each on its own DDS participant: RustDDS does not deliver
+    /// within one participant).
+    Compose,
+}
+
+/// What a finished run produced.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The summary (also in `summary.json`).
+    pub summary: Summary,
+    /// Where the run's files are.
+    pub directory: PathBuf,
+}
+
+type NodeFuture<'a> = Pin<Box<dyn Future<Output = (String, Result<(), String>)> + 'a>>;
+
+async fn composed<C: NodeConfig>(
+    setup: NodeSetup<C>,
+    context: RosContext,
+    name: String,
+    serve: impl AsyncFnOnce(&mut RosNode<C>) -> Result<(), String>,
+) -> (String, Result<(), String>) {
+    let mut node = match setup.start(&context) {
+        Ok(node) => node,
+        Err(e) => return (name, Err(e.to_string())),
+    };
+    let result = serve(&mut node).await;
+    node.shutdown().await;
+    (name, result)
+}
+
+fn resolved<C: NodeConfig>(entry: &NodeEntry, namespace: &str) -> Result<NodeSetup<C>, String> {
+    NodeSetup::resolve(&entry.executable, &entry.ros_args(namespace))
+        .map_err(|e| format!("{}: {e}", entry.node_name()))
+}
+
+/// The node of `entry` running in this process.
+fn compose<'a>(
+    entry: &NodeEntry,
+    namespace: &str,
+    context: &RosContext,
+) -> Result<NodeFuture<'a>, String> {
+    let (context, name) = (context.clone(), entry.node_name().to_owned());
+    Ok(match entry.executable.as_str() {
+        "cdpm_plant" => {
+            composed(resolved(entry, namespace)?, context, name, plant::serve).boxed_local()
+        }
+        "cdpm_trajectory" => composed(
+            resolved(entry, namespace)?,
+            context,
+            name,
+            trajectory::serve,
+        )
+        .boxed_local(),
+        "cdpm_collision_monitor" => {
+            composed(resolved(entry, namespace)?, context, name, collision::serve).boxed_local()
+        }
+        "cdpm_reconfiguration" => composed(
+            resolved(entry, namespace)?,
+            context,
+            name,
+            reconfiguration::serve,
+        )
+        .boxed_local(),
+        "cdpm_kinematics" => composed(
+            resolved(entry, namespace)?,
+            context,
+            name,
+            kinematics::serve,
+        )
+        .boxed_local(),
+        "cdpm_tension" => {
+            composed(resolved(entry, namespace)?, context, name, tension::serve).boxed_local()
+        }
+        "cdpm_description" => composed(
+            resolved(entry, namespace)?,
+            context,
+            name,
+            cdpm_description::serve,
+        )
+        .boxed_local(),
+        other => return Err(format!("{other}: not a cdpm node")),
+    })
+}
+
+/// A node process and its name.
+struct Process {
+    name: String,
+    executable: String,
+    child: Child,
+}
+
+fn spawn(entry: &NodeEntry, namespace: &str, binaries: &Path) -> Result<Process, String> {
+    let path = binaries.join(&entry.executable);
+    let child = Command::new(&path)
+        .args(entry.command_line(namespace))
+        .stdin(Stdio::null())
+        .spawn()
+        .map_err(|e| {
+            format!(
+                "{}: cannot start {}: {e}",
+                entry.node_name(),
+                path.display()
+            )
+        })?;
+    Ok(Process {
+        name: entry.node_name().to_owned(),
+        executable: entry.executable.clone(),
+        child,
+    })
+}
+
+/// Sends SIGINT to every process still running, waits, then kills what is left.
+fn stop(processes: &mut [Process]) {
+    for process in processes.iter_mut() {
+        if matches!(process.child.try_wait(), Ok(None)) {
+            // `kill -INT` rather than a raw signal call: no unsafe code in this crate.
+            Command::new("kill")
+                .args(["-INT", &process.child.id().to_string()])
+                .status()
+                .ok();
+        }
+    }
+    let deadline = Instant::now() + STOP_GRACE;
+    for process in processes.iter_mut() {
+        while matches!(process.child.try_wait(), Ok(None)) && Instant::now() < deadline {
+            std::thread::sleep(POLL);
+        }
+        if matches!(process.child.try_wait(), Ok(None)) {
+            process.child.kill().ok();
+            process.child.wait().ok();
+        }
+    }
+}
+
+/// The robot file the plant runs on (its `robot_file` parameter).
+fn robot_of(launch: &LaunchFile) -> Result<cdpm_core::Robot, String> {
+    let plant = launch
+        .nodes
+        .iter()
+        .find(|n| n.executable == "cdpm_plant")
+        .ok_or("the launch file has no cdpm_plant: nothing to summarise")?;
+    let path = plant
+        .params
+        .get("robot_file")
+        .and_then(|v| v.as_str())
+        .ok_or("cdpm_plant: robot_file not set")?;
+    crate::load_robot(path)
+}
+
+/// Runs `launch_path` in `mode`, writing `runs/<name>/summary.json` under `runs_root`.
+pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<Outcome, String> {
+    let launch = LaunchFile::load(launch_path)?;
+    let robot = robot_of(&launch)?;
+    let name = launch_path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("run")
+        .to_owned();
+    let directory = runs_root.join(&name);
+    std::fs::create_dir_all(&directory).map_err(|e| format!("{}: {e}", directory.display()))?;
+
+    let context = RosContext::from_process_environment().map_err(|e| e.to_string())?;
+    let recorder_args = cdpm_ros::args::RosArgs {
+        namespace: Some(cdpm_ros::args::Scoped {
+            node: None,
+            rule: launch.namespace.clone(),
+        }),
+        ..Default::default()
+    };
+    let mut recorder_node = RosNode::<()>::start(&context, "cdpm_recorder", &recorder_args)
+        .map_err(|e| e.to_string())?;
+    let recording: SharedRecording = Arc::new(Mutex::new(Recording::default()));
+    let mut recording_task =
+        std::pin::pin!(recorder::record(&mut recorder_node, recording.clone())?.fuse());
+
+    let mut processes = Vec::new();
+    let mut composed_nodes: FuturesUnordered<NodeFuture<'_>> = FuturesUnordered::new();
+    let binaries = std::env::current_exe()
+        .map_err(|e| format!("where is cdpm_launch? {e}"))?
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    for entry in &launch.nodes {
+        match mode {
+            Mode::Processes => match spawn(entry, &launch.namespace, &binaries) {
+                Ok(process) => processes.push(process),
+                Err(e) => {
+                    stop(&mut processes);
+                    return Err(e);
+                }
+            },
+            // RustDDS does not deliver between a writer and a reader of the same participant,
+            // so each composed node has its own participant (in this one process) for now.
+            Mode::Compose => {
+                let own = RosContext::from_process_environment().map_err(|e| e.to_string())?;
+                composed_nodes.push(compose(entry, &launch.namespace, &own)?);
+            }
+        }
+    }
+
+    let deadline = tokio::time::sleep(Duration::from_secs_f64(launch.scenario.timeout_s));
+    let mut deadline = std::pin::pin!(deadline);
+    let mut interrupt = std::pin::pin!(stop_signal().fuse());
+    let ended: Result<(), String> = loop {
+        // A process that ended: the scenario's end, or a failure.
+        let mut exited = None;
+        for process in &mut processes {
+            if let Ok(Some(status)) = process.child.try_wait() {
+                exited = Some((process.name.clone(), process.executable.clone(), status));
+                break;
+            }
+        }
+        if let Some((name, executable, status)) = exited {
+            processes.retain(|p| p.name != name);
+            if status.success() && executable == launch.scenario.ends_with {
+                break Ok(());
+            }
+            break Err(format!("node {name} ({executable}) exited: {status}"));
+        }
+        tokio::select! {
+            finished = composed_nodes.next(), if !composed_nodes.is_empty() => {
+                if let Some((node, result)) = finished {
+                    let is_end = launch.nodes.iter().any(|n| n.node_name() == node && n.executable == launch.scenario.ends_with);
+                    match result {
+                        Ok(()) if is_end => break Ok(()),
+                        Ok(()) => break Err(format!("node {node} stopped before the scenario ended")),
+                        Err(e) => break Err(format!("node {node} failed: {e}")),
+                    }
+                }
+            }
+            _ = &mut recording_task => break Err("the recorder stopped".into()),
+            _ = tokio::time::sleep(POLL) => {}
+            _ = &mut deadline => break Err(format!("the scenario did not end within {} s", launch.scenario.timeout_s)),
+            _ = &mut interrupt => break Err("interrupted".into()),
+        }
+    };
+
+    // Let the last tick's messages reach the recorder.
+    if ended.is_ok() {
+        let grace = Instant::now() + RECORDING_GRACE;
+        loop {
+            if recorder::complete(&recording.lock().unwrap_or_else(|e| e.into_inner()))
+                || Instant::now() > grace
+            {
+                break;
+            }
+            tokio::select! {
+                _ = &mut recording_task => break,
+                _ = tokio::time::sleep(POLL) => {}
+                _ = composed_nodes.next(), if !composed_nodes.is_empty() => {}
+            }
+        }
+    }
+    stop(&mut processes);
+    drop(composed_nodes);
+    recorder_node.shutdown().await;
+    ended?;
+
+    let recording = recording.lock().unwrap_or_else(|e| e.into_inner()).clone();
+    let summary = summary::summarize(&robot, "thesis", &recording)?;
+    let path = directory.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(Outcome { summary, directory })
+}

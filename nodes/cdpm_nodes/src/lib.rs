@@ -1,0 +1,113 @@
+//! The cdpm graph's nodes. Each module holds one node: its typed config, a pure step (no DDS,
+//! tested on its own) and `serve`, the thin DDS layer its binary (`src/bin/`) and the launcher's
+//! `--compose` mode both run.
+//!
+//! One tick (the contract that makes a run deterministic): the plant publishes `/clock` and
+//! `joint_states(k)`; the trajectory publishes `pose_cmd(k)`; the collision monitor
+//! `clearance(k)` and the reconfiguration node `rail_cmd(k)`, `events` and `motion_hold(k)` from
+//! `pose_cmd(k)` and `joint_states(k)`; the kinematics node `winch_cmd(k)` and the tension node
+//! `tensions(k)` from `pose_cmd(k)` and `rail_cmd(k)`. Every output is stamped with tick k's
+//! time and computed only from inputs stamped k, so the numbers do not depend on timing.
+
+pub mod collision;
+pub mod joints;
+pub mod kinematics;
+pub mod launch;
+pub mod pairing;
+pub mod plant;
+pub mod reconfiguration;
+pub mod stamp;
+pub mod tension;
+pub mod trajectory;
+pub mod validation;
+
+use cdpm_core::{Pose, Robot};
+use cdpm_msgs::geometry_msgs;
+use cdpm_ros::params::{ParamError, ParamSpec, ParamValue, Parameters};
+use nalgebra::Isometry3;
+
+/// The `robot_file` parameter every node has.
+pub fn robot_file_spec(value: &str) -> ParamSpec {
+    ParamSpec::new(
+        "robot_file",
+        ParamValue::String(value.to_owned()),
+        "robot file (YAML), e.g. params/robots/thesis_8cable.yaml",
+    )
+}
+
+/// The `frame_id` parameter: the world frame of every pose and point published.
+pub fn frame_id_spec(value: &str) -> ParamSpec {
+    ParamSpec::new(
+        "frame_id",
+        ParamValue::String(value.to_owned()),
+        "world frame of published poses",
+    )
+}
+
+/// A string parameter that must be set.
+pub fn required_string(parameters: &Parameters, name: &str) -> Result<String, ParamError> {
+    let value = parameters.string(name)?;
+    if value.is_empty() {
+        return Err(ParamError::Invalid {
+            origin: "config".into(),
+            name: name.into(),
+            reason: format!("not set; give it with -p {name}:=…"),
+        });
+    }
+    Ok(value)
+}
+
+/// The robot of `path`, or why not (file and field named).
+pub fn load_robot(path: &str) -> Result<Robot, String> {
+    Robot::load(path).map_err(|e| format!("robot file {path}: {e}"))
+}
+
+/// A message pose as the core's pose, or why it is not one (non-finite, not unit).
+pub fn pose_from_msg(pose: &geometry_msgs::Pose) -> Result<Pose, String> {
+    let iso = Isometry3::try_from(*pose).map_err(|e| e.to_string())?;
+    Ok(Pose {
+        position: iso.translation.vector,
+        orientation: iso.rotation,
+    })
+}
+
+/// The core's pose as a message pose.
+pub fn pose_to_msg(pose: &Pose) -> geometry_msgs::Pose {
+    geometry_msgs::Pose::from(Isometry3::from_parts(
+        pose.position.into(),
+        pose.orientation,
+    ))
+}
+
+/// `publish`, logging instead of failing: a full or unmatched queue is not a reason to stop.
+pub fn publish<M: cdpm_msgs::RosMessage>(
+    publisher: &ros2_client::dds::Publisher<M>,
+    topic: &str,
+    message: M,
+    log: &cdpm_ros::logging::NodeLog,
+) {
+    if let Err(e) = publisher.publish(message) {
+        log.warn(format!("{topic}: not published: {e}"));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn poses_cross_to_messages_and_back_bit_for_bit() {
+        let pose = Pose::from_xyz_rpy([3.5, 2.25, 4.0], [0.1, -0.2, 0.3]);
+        assert_eq!(pose_from_msg(&pose_to_msg(&pose)).unwrap(), pose);
+    }
+
+    #[test]
+    fn a_bad_message_pose_says_why() {
+        let mut message = pose_to_msg(&Pose::from_position([1.0, 1.0, 1.0].into()));
+        message.position.x = f64::NAN;
+        assert_eq!(
+            pose_from_msg(&message).unwrap_err(),
+            "position.x is not finite (NaN)"
+        );
+    }
+}

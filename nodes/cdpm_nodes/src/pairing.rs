@@ -1,0 +1,177 @@
+//! Lockstep inputs: a controller acts on tick k only when it holds every input stamped k.
+//! Each topic arrives in order (reliable, one publisher), so matching the queue heads by stamp
+//! is enough; a head older than the other side's can never be matched and is dropped.
+
+use std::collections::VecDeque;
+
+use cdpm_msgs::RosMessage;
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::{MotionHold, RailCommand, WinchCommand};
+use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_ros::logging::NodeLog;
+use futures::{Stream, StreamExt};
+use ros2_client::dds::Subscription;
+
+/// A message that belongs to one tick.
+pub trait Stamped {
+    /// The tick's time.
+    fn stamp(&self) -> Time;
+}
+
+macro_rules! stamped {
+    ($($type:ty),*) => {
+        $(impl Stamped for $type {
+            fn stamp(&self) -> Time {
+                self.header.stamp
+            }
+        })*
+    };
+}
+stamped!(
+    PoseStamped,
+    JointState,
+    RailCommand,
+    WinchCommand,
+    MotionHold
+);
+
+/// Either input of a pairing.
+enum Either<A, B> {
+    First(A),
+    Second(B),
+}
+
+/// The messages of `first` and `second` matched by stamp, in tick order. A sample that does
+/// not decode is logged and skipped; the stream ends only when both subscriptions do.
+pub fn matched<'a, A, B>(
+    first: &'a Subscription<A>,
+    second: &'a Subscription<B>,
+    log: NodeLog,
+) -> impl Stream<Item = (Time, A, B)> + 'a
+where
+    A: RosMessage + Stamped,
+    B: RosMessage + Stamped,
+{
+    let firsts = first
+        .async_stream()
+        .map(|r| r.map(|(m, _)| Either::First(m)));
+    let seconds = second
+        .async_stream()
+        .map(|r| r.map(|(m, _)| Either::Second(m)));
+    let mut pairing = Pairing::<A, B>::default();
+    futures::stream::select(firsts, seconds).filter_map(move |received| {
+        let pair = match received {
+            Ok(Either::First(m)) => pairing.push_first(m.stamp(), m),
+            Ok(Either::Second(m)) => pairing.push_second(m.stamp(), m),
+            Err(e) => {
+                log.warn(format!("dropped a sample that does not decode: {e}"));
+                None
+            }
+        };
+        std::future::ready(pair)
+    })
+}
+
+/// Most messages kept waiting per side: a side that stops cannot grow memory without bound.
+pub const MAX_WAITING: usize = 64;
+
+/// Two input streams matched by stamp.
+#[derive(Debug)]
+pub struct Pairing<A, B> {
+    first: VecDeque<(Time, A)>,
+    second: VecDeque<(Time, B)>,
+    dropped: u64,
+}
+
+impl<A, B> Default for Pairing<A, B> {
+    fn default() -> Self {
+        Self {
+            first: VecDeque::new(),
+            second: VecDeque::new(),
+            dropped: 0,
+        }
+    }
+}
+
+impl<A, B> Pairing<A, B> {
+    /// Adds a message of the first stream; returns a matched pair if one is complete.
+    pub fn push_first(&mut self, stamp: Time, message: A) -> Option<(Time, A, B)> {
+        push_bounded(&mut self.first, (stamp, message), &mut self.dropped);
+        self.matched()
+    }
+
+    /// Adds a message of the second stream; returns a matched pair if one is complete.
+    pub fn push_second(&mut self, stamp: Time, message: B) -> Option<(Time, A, B)> {
+        push_bounded(&mut self.second, (stamp, message), &mut self.dropped);
+        self.matched()
+    }
+
+    /// Messages dropped because their partner never came.
+    pub fn dropped(&self) -> u64 {
+        self.dropped
+    }
+
+    fn matched(&mut self) -> Option<(Time, A, B)> {
+        loop {
+            let (a, b) = (self.first.front()?.0, self.second.front()?.0);
+            if a == b {
+                let (stamp, first) = self.first.pop_front()?;
+                let (_, second) = self.second.pop_front()?;
+                return Some((stamp, first, second));
+            }
+            self.dropped += 1;
+            if a < b {
+                self.first.pop_front();
+            } else {
+                self.second.pop_front();
+            }
+        }
+    }
+}
+
+fn push_bounded<T>(queue: &mut VecDeque<T>, item: T, dropped: &mut u64) {
+    if queue.len() == MAX_WAITING {
+        queue.pop_front();
+        *dropped += 1;
+    }
+    queue.push_back(item);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(k: i64) -> Time {
+        Time::from_nanos(k * 100_000_000)
+    }
+
+    #[test]
+    fn pairs_by_stamp_in_either_arrival_order() {
+        let mut p = Pairing::default();
+        assert_eq!(p.push_first(t(0), "pose0"), None);
+        assert_eq!(p.push_second(t(0), "rail0"), Some((t(0), "pose0", "rail0")));
+        assert_eq!(p.push_second(t(1), "rail1"), None);
+        assert_eq!(p.push_first(t(1), "pose1"), Some((t(1), "pose1", "rail1")));
+        assert_eq!(p.dropped(), 0);
+    }
+
+    #[test]
+    fn an_input_whose_partner_never_comes_is_dropped() {
+        let mut p = Pairing::default();
+        p.push_first(t(0), 0);
+        p.push_first(t(1), 1);
+        assert_eq!(p.push_second(t(1), 10), Some((t(1), 1, 10)));
+        assert_eq!(p.dropped(), 1);
+    }
+
+    #[test]
+    fn waiting_is_bounded() {
+        let mut p: Pairing<i64, i64> = Pairing::default();
+        for k in 0..(MAX_WAITING as i64 + 5) {
+            p.push_first(t(k), k);
+        }
+        assert_eq!(p.first.len(), MAX_WAITING);
+        assert_eq!(p.dropped(), 5);
+    }
+}

@@ -1,0 +1,356 @@
+//! `cdpm_trajectory`: the commanded pose of each tick, from a trajectory file played on the
+//! run's clock, or an operator's latest `target_pose`.
+//!
+//! `motion_hold` pauses the motion by time scaling (thesis 5.3): trajectory time advances at a
+//! speed factor s ∈ [0, 1] that falls to 0 while held and returns to 1 after, changing by at most
+//! `max_speed_change_per_s` per second, so the path is always the file's and only the timing
+//! changes.
+
+use std::collections::{BTreeMap, VecDeque};
+
+use cdpm_core::Pose;
+use cdpm_core::trajectory::Trajectory;
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::MotionHold;
+use cdpm_msgs::diagnostic_msgs::KeyValue;
+use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_msgs::std_msgs::Header;
+use cdpm_ros::RosNode;
+use cdpm_ros::diagnostics::Level;
+use cdpm_ros::names;
+use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
+use futures::StreamExt;
+
+use crate::stamp;
+
+/// Plays a trajectory on trajectory time, which runs behind the clock while held.
+#[derive(Debug, Clone)]
+pub struct Player {
+    /// Sample times, ns, and poses.
+    samples: Vec<(i64, Pose)>,
+    /// Trajectory time, ns since the first sample.
+    progress_ns: i64,
+    /// Speed factor s.
+    speed: f64,
+    /// Largest change of s per second (1/s).
+    max_speed_change: f64,
+    /// Clock of the previous tick, ns.
+    last_tick_ns: Option<i64>,
+}
+
+impl Player {
+    /// A player for `trajectory`; `max_speed_change` (1/s, > 0) bounds the deceleration.
+    pub fn new(trajectory: &Trajectory, max_speed_change: f64) -> Self {
+        let samples = trajectory
+            .samples
+            .iter()
+            .map(|s| (stamp::nanos(s.t), s.pose))
+            .collect();
+        Self {
+            samples,
+            progress_ns: 0,
+            speed: 1.0,
+            max_speed_change,
+            last_tick_ns: None,
+        }
+    }
+
+    /// The commanded pose at clock `tick_ns`, with `hold` as the latest `motion_hold`.
+    pub fn tick(&mut self, tick_ns: i64, hold: bool) -> Pose {
+        if let Some(last) = self.last_tick_ns {
+            let dt_ns = (tick_ns - last).max(0);
+            let dt = dt_ns as f64 / 1e9;
+            let target = if hold { 0.0 } else { 1.0 };
+            let change = (self.max_speed_change * dt).min((target - self.speed).abs());
+            // Trajectory time advances at the mean speed over the tick.
+            let before = self.speed;
+            self.speed += change.copysign(target - self.speed);
+            let advance = if before == 1.0 && self.speed == 1.0 {
+                dt_ns // exact while unhindered: trajectory time equals the clock
+            } else {
+                (0.5 * (before + self.speed) * dt_ns as f64).round() as i64
+            };
+            self.progress_ns += advance;
+        }
+        self.last_tick_ns = Some(tick_ns);
+        self.pose_at(self.samples[0].0 + self.progress_ns)
+    }
+
+    /// Whether trajectory time has passed the last sample.
+    pub fn finished(&self) -> bool {
+        self.samples[0].0 + self.progress_ns >= self.samples[self.samples.len() - 1].0
+    }
+
+    /// The current speed factor.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// The pose at trajectory time `t_ns`: a sample exactly when on one, otherwise linear in
+    /// position and spherical-linear in orientation between the two around it; held at the ends.
+    fn pose_at(&self, t_ns: i64) -> Pose {
+        let after = self.samples.partition_point(|(t, _)| *t <= t_ns);
+        if after == 0 {
+            return self.samples[0].1;
+        }
+        let (t0, p0) = self.samples[after - 1];
+        if t0 == t_ns || after == self.samples.len() {
+            return p0;
+        }
+        let (t1, p1) = self.samples[after];
+        let fraction = (t_ns - t0) as f64 / (t1 - t0) as f64;
+        Pose {
+            position: p0.position.lerp(&p1.position, fraction),
+            orientation: p0.orientation.slerp(&p1.orientation, fraction),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    fn circular() -> Trajectory {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../params/trajectories/circular.csv"
+        );
+        Trajectory::load(path).unwrap()
+    }
+
+    #[test]
+    fn unhindered_the_player_gives_the_file_samples_bit_for_bit() {
+        let trajectory = circular();
+        let mut player = Player::new(&trajectory, 2.0);
+        for (k, sample) in trajectory.samples.iter().enumerate() {
+            let pose = player.tick(k as i64 * 100_000_000, false);
+            assert_eq!(pose, sample.pose, "tick {k}");
+        }
+        assert!(player.finished());
+    }
+
+    #[test]
+    fn a_hold_slows_to_a_stop_on_the_same_path_and_resumes() {
+        let trajectory = circular();
+        let mut player = Player::new(&trajectory, 2.0);
+        let mut previous_speed = 1.0;
+        let mut poses = Vec::new();
+        for k in 0..60_i64 {
+            let hold = (10..30).contains(&k);
+            poses.push(player.tick(k * 100_000_000, hold));
+            // Deceleration bounded: at most 2/s × 0.1 s per tick.
+            assert!((player.speed() - previous_speed).abs() <= 0.2 + 1e-12);
+            previous_speed = player.speed();
+        }
+        assert_eq!(poses[28], poses[29], "stopped while held");
+        // Every pose lies on the circle of the file (radius and centre from its samples).
+        let centre = trajectory
+            .samples
+            .iter()
+            .map(|s| s.pose.position)
+            .sum::<Vector3<f64>>()
+            / trajectory.samples.len() as f64;
+        let radius = (trajectory.samples[0].pose.position - centre).norm();
+        for pose in &poses {
+            let r = (pose.position - centre).norm();
+            assert!(
+                (r - radius).abs() < 2e-3 * radius,
+                "off the path: r = {r}, R = {radius}"
+            );
+        }
+        assert!(!player.finished());
+    }
+}
+
+/// Parameters of `cdpm_trajectory`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryConfig {
+    /// Trajectory CSV (`t,x,y,z,roll,pitch,yaw`); empty: forward `target_pose` instead.
+    pub trajectory_file: String,
+    /// Pose commanded before an operator's first `target_pose` (x, y, z m, roll, pitch, yaw rad).
+    pub initial_pose: Vec<f64>,
+    /// Largest change of the speed factor per second while holding or resuming (1/s).
+    pub max_speed_change_per_s: f64,
+    /// Wait for `motion_hold(k−1)` before commanding tick k (lockstep with a reconfiguration node).
+    pub wait_for_motion_hold: bool,
+    /// World frame.
+    pub frame_id: String,
+}
+
+impl Default for TrajectoryConfig {
+    fn default() -> Self {
+        Self {
+            trajectory_file: String::new(),
+            initial_pose: vec![3.5, 3.5, 4.0, 0.0, 0.0, 0.0],
+            max_speed_change_per_s: 2.0,
+            wait_for_motion_hold: true,
+            frame_id: "world".into(),
+        }
+    }
+}
+
+impl NodeConfig for TrajectoryConfig {
+    fn declare(&self) -> Vec<ParamSpec> {
+        vec![
+            ParamSpec::new(
+                "trajectory_file",
+                ParamValue::String(self.trajectory_file.clone()),
+                "trajectory CSV to play; empty: forward target_pose",
+            ),
+            ParamSpec::new(
+                "initial_pose",
+                ParamValue::DoubleArray(self.initial_pose.clone()),
+                "pose before the first target_pose: x, y, z (m), roll, pitch, yaw (rad)",
+            )
+            .double_range(-1e7, 1e7),
+            ParamSpec::new(
+                "max_speed_change_per_s",
+                ParamValue::Double(self.max_speed_change_per_s),
+                "bound on the time-scaling deceleration, 1/s",
+            )
+            .double_range(0.01, 1000.0)
+            .live(),
+            ParamSpec::new(
+                "wait_for_motion_hold",
+                ParamValue::Bool(self.wait_for_motion_hold),
+                "wait for motion_hold(k-1) before commanding tick k",
+            ),
+            crate::frame_id_spec(&self.frame_id),
+        ]
+    }
+
+    fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
+        let initial_pose = p.doubles("initial_pose")?;
+        if initial_pose.len() != 6 {
+            return Err(ParamError::Invalid {
+                origin: "config".into(),
+                name: "initial_pose".into(),
+                reason: format!(
+                    "needs 6 values (x, y, z, roll, pitch, yaw), got {}",
+                    initial_pose.len()
+                ),
+            });
+        }
+        Ok(Self {
+            trajectory_file: p.string("trajectory_file")?,
+            initial_pose,
+            max_speed_change_per_s: p.double("max_speed_change_per_s")?,
+            wait_for_motion_hold: p.bool("wait_for_motion_hold")?,
+            frame_id: p.string("frame_id")?,
+        })
+    }
+}
+
+/// Where commanded poses come from.
+enum Source {
+    File(Player),
+    Operator(Pose),
+}
+
+/// Runs the node: one `pose_cmd` per `joint_states` tick.
+pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
+    let config = node.config();
+    let log = node.log().clone();
+    let mut source = if config.trajectory_file.is_empty() {
+        let p = &config.initial_pose;
+        Source::Operator(Pose::from_xyz_rpy([p[0], p[1], p[2]], [p[3], p[4], p[5]]))
+    } else {
+        let trajectory = Trajectory::load(&config.trajectory_file).map_err(|e| e.to_string())?;
+        Source::File(Player::new(&trajectory, config.max_speed_change_per_s))
+    };
+    let states = node
+        .subscription::<JointState>(&names::JOINT_STATES)
+        .map_err(|e| e.to_string())?;
+    let holds = node
+        .subscription::<MotionHold>(&names::MOTION_HOLD)
+        .map_err(|e| e.to_string())?;
+    let targets = node
+        .subscription::<PoseStamped>(&names::TARGET_POSE)
+        .map_err(|e| e.to_string())?;
+    let pose_cmd = node
+        .publisher::<PoseStamped>(&names::POSE_CMD)
+        .map_err(|e| e.to_string())?;
+    let mut ticks = std::pin::pin!(states.async_stream());
+    let mut hold_stream = std::pin::pin!(holds.async_stream());
+    let mut target_stream = std::pin::pin!(targets.async_stream());
+    let mut waiting: VecDeque<Time> = VecDeque::new();
+    let mut holds_seen: BTreeMap<Time, bool> = BTreeMap::new();
+    let mut last_tick: Option<Time> = None;
+    let mut refused_targets = 0_u64;
+    loop {
+        futures::select! {
+            state = ticks.next() => match state {
+                Some(Ok((state, _))) => waiting.push_back(state.header.stamp),
+                Some(Err(e)) => log.warn(format!("joint_states: dropped a sample that does not decode: {e}")),
+                None => return Ok(()),
+            },
+            hold = hold_stream.next() => match hold {
+                Some(Ok((hold, _))) => {
+                    holds_seen.insert(hold.header.stamp, hold.hold);
+                }
+                Some(Err(e)) => log.warn(format!("motion_hold: dropped a sample that does not decode: {e}")),
+                None => return Ok(()),
+            },
+            target = target_stream.next() => match target {
+                Some(Ok((target, _))) => match (&mut source, crate::pose_from_msg(&target.pose)) {
+                    (Source::Operator(pose), Ok(new)) => *pose = new,
+                    (Source::Operator(_), Err(e)) => {
+                        refused_targets += 1;
+                        log.warn(format!("target_pose refused: {e}"));
+                    }
+                    (Source::File(_), _) => log.warn("target_pose ignored: playing a trajectory file"),
+                },
+                Some(Err(e)) => log.warn(format!("target_pose: dropped a sample that does not decode: {e}")),
+                None => return Ok(()),
+            },
+        }
+        // Command every tick whose previous tick's motion_hold is in (or not awaited).
+        while let Some(&stamp) = waiting.front() {
+            let hold = match last_tick {
+                None => false,
+                Some(previous) if !config.wait_for_motion_hold => {
+                    holds_seen.get(&previous).copied().unwrap_or(false)
+                }
+                Some(previous) => match holds_seen.get(&previous) {
+                    Some(hold) => *hold,
+                    None => break,
+                },
+            };
+            waiting.pop_front();
+            if last_tick.is_some_and(|previous| stamp <= previous) {
+                continue; // a repeated or stale tick
+            }
+            holds_seen = holds_seen.split_off(&stamp);
+            let pose = match &mut source {
+                Source::File(player) => player.tick(stamp.to_nanos(), hold),
+                Source::Operator(pose) => *pose,
+            };
+            last_tick = Some(stamp);
+            let message = PoseStamped {
+                header: Header::new(stamp, config.frame_id.clone()),
+                pose: crate::pose_to_msg(&pose),
+            };
+            crate::publish(&pose_cmd, "pose_cmd", message, &log);
+            let (message, values) = match &source {
+                Source::File(player) => (
+                    if player.finished() {
+                        "trajectory finished".to_owned()
+                    } else {
+                        format!("playing at speed {:.2}", player.speed())
+                    },
+                    vec![
+                        KeyValue::new("speed", player.speed()),
+                        KeyValue::new("held", hold),
+                    ],
+                ),
+                Source::Operator(_) => (
+                    "forwarding target_pose".to_owned(),
+                    vec![KeyValue::new("refused_targets", refused_targets)],
+                ),
+            };
+            node.diagnostics().update(Level::Ok, message, values);
+        }
+    }
+}

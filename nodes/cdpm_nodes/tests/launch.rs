@@ -1,0 +1,104 @@
+//! `cdpm_launch launch_scripts/thesis_circular.yaml` over DDS, as processes and composed: the
+//! summary computed from the recorded messages equals `cdpm simulate` on the same inputs (ticks,
+//! events and carriage heights exactly, floats within 1e-9), twice in a row each.
+
+use std::path::Path;
+use std::process::Command;
+
+use cdpm_core::Robot;
+use cdpm_core::reconfig::ThesisRuleConfig;
+use cdpm_core::simulate::simulate;
+use cdpm_core::trajectory::Trajectory;
+use cdpm_ros::isolation::rerun_isolated;
+use serde_json::Value;
+
+const LAUNCHER: &str = env!("CARGO_BIN_EXE_cdpm_launch");
+
+fn repo() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+/// The offline reference: `cdpm simulate` of the circular run at 0.132 m.
+fn offline() -> Value {
+    let robot = Robot::load(repo().join("params/robots/thesis_8cable.yaml")).unwrap();
+    let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
+    let run = simulate(
+        &robot,
+        &trajectory,
+        ThesisRuleConfig::new(0.132),
+        &robot.home_heights(),
+    );
+    serde_json::to_value(&run.summary).unwrap()
+}
+
+/// Differences between two summaries: integers, strings and list lengths exactly, floats within
+/// `tolerance`.
+fn differences(a: &Value, b: &Value, path: &str, tolerance: f64, out: &mut Vec<String>) {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for key in x.keys().chain(y.keys().filter(|k| !x.contains_key(*k))) {
+                match (x.get(key), y.get(key)) {
+                    (Some(p), Some(q)) => {
+                        differences(p, q, &format!("{path}.{key}"), tolerance, out)
+                    }
+                    _ => out.push(format!("{path}.{key}: only on one side")),
+                }
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                differences(p, q, &format!("{path}[{i}]"), tolerance, out);
+            }
+        }
+        (Value::Number(p), Value::Number(q)) if p.is_f64() || q.is_f64() => {
+            let (p, q) = (p.as_f64().unwrap(), q.as_f64().unwrap());
+            if (p - q).abs() > tolerance {
+                out.push(format!("{path}: {p} vs {q}"));
+            }
+        }
+        _ if a == b => {}
+        _ => out.push(format!("{path}: {a} vs {b}")),
+    }
+}
+
+fn run_launch(extra: &[&str], runs: &Path, domain: &str) -> Value {
+    let output = Command::new(LAUNCHER)
+        .current_dir(repo())
+        .arg("launch_scripts/thesis_circular.yaml")
+        .args(extra)
+        .arg("--runs")
+        .arg(runs)
+        .env("ROS_DOMAIN_ID", domain)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "cdpm_launch {extra:?} failed: {}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(runs.join("thesis_circular/summary.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn thesis_circular_over_dds_equals_the_offline_run() {
+    if rerun_isolated("thesis_circular_over_dds_equals_the_offline_run", "") {
+        return;
+    }
+    let reference = offline();
+    assert_eq!(reference["ticks"], 200);
+    for (mode, extra) in [("processes", &[][..]), ("compose", &["--compose"][..])] {
+        for attempt in 1..=2 {
+            let runs = tempfile::tempdir().unwrap();
+            let summary = run_launch(extra, runs.path(), "71");
+            let mut found = Vec::new();
+            differences(&reference, &summary, "", 1e-9, &mut found);
+            assert!(
+                found.is_empty(),
+                "{mode}, run {attempt}: {}",
+                found.join("\n")
+            );
+        }
+    }
+}
