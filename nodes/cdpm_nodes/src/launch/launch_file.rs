@@ -243,7 +243,7 @@ mod tests {
     fn errors_name_the_field() {
         let unknown_key = parse("nodes: []\nscenario: {ends_with: x}\nextra: 1\n").unwrap_err();
         assert!(
-            unknown_key.starts_with("launch file F: .: unknown field `extra`"),
+            unknown_key.starts_with("launch file F: extra: unknown field `extra`"),
             "{unknown_key}"
         );
         let bad_exe = parse("nodes:\n  - executable: cdpm_fly\nscenario: {ends_with: cdpm_fly}\n")
