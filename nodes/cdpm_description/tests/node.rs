@@ -10,11 +10,11 @@ use cdpm_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus};
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::RosContext;
-use cdpm_ros::RosNode;
 use cdpm_ros::args::{RosArgs, Scoped};
 use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
 use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::names::{DIAGNOSTICS, ROBOT_DESCRIPTION, TF_STATIC};
+use cdpm_ros::node::NodeSetup;
 use ros2_client::dds::Subscription;
 use ros2_client::log::Log;
 
@@ -132,7 +132,11 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
                 }),
                 ..RosArgs::default()
             };
-            let mut observer = RosNode::<()>::start(&context, "observer", &observer_args).unwrap();
+            let mut observer = NodeSetup::<()>::resolve("observer", &observer_args)
+                .unwrap()
+                .graph_events(true)
+                .start(&context)
+                .unwrap();
             let description = observer
                 .subscription::<std_msgs::String>(&ROBOT_DESCRIPTION)
                 .unwrap();

@@ -90,6 +90,7 @@ pub struct NodeSetup<C> {
     config: C,
     parameters: Parameters,
     args: RosArgs,
+    graph_events: bool,
 }
 
 impl<C: NodeConfig> NodeSetup<C> {
@@ -108,7 +109,19 @@ impl<C: NodeConfig> NodeSetup<C> {
             config,
             parameters,
             args: args.clone(),
+            graph_events: false,
         })
+    }
+
+    /// Also runs ros2-client's spinner, which tracks the graph (publisher and subscriber
+    /// counts, `wait_for_service`), for tools and tests that ask about it. Off for the cdpm
+    /// nodes: they need none of it, and the spinner puts a second reader on `/clock`, typed
+    /// builtin_interfaces/Time instead of rosgraph_msgs/Clock, that ROS 2 tools would see.
+    pub fn graph_events(self, on: bool) -> Self {
+        Self {
+            graph_events: on,
+            ..self
+        }
     }
 
     /// Fully qualified node name.
@@ -124,6 +137,7 @@ impl<C: NodeConfig> NodeSetup<C> {
             config,
             parameters,
             args,
+            graph_events,
         } = self;
         let fqn = node_name.fully_qualified_name();
         let clock = RosClock::new(parameters.use_sim_time());
@@ -148,7 +162,6 @@ impl<C: NodeConfig> NodeSetup<C> {
         let rosout = args.rosout_logs.then(|| node.logging_handle());
         let level = args.log_level.unwrap_or(LogLevel::Info);
         let log = NodeLog::new(&fqn, level, args.stdout_logs, rosout, clock.clone());
-        let spinner = node.spinner().map_err(|e| StartError::Dds(e.to_string()))?;
         let mut started = RosNode {
             node,
             names,
@@ -159,13 +172,19 @@ impl<C: NodeConfig> NodeSetup<C> {
             tasks: Vec::new(),
             _context: context.clone(),
         };
-        let spin_log = started.log.clone();
-        // Not among `tasks`: ros2-client stops the spinner itself when the node drops.
-        tokio::spawn(async move {
-            if let Err(e) = spinner.spin().await {
-                spin_log.error(format!("ros2-client spinner stopped: {e:?}"));
-            }
-        });
+        if graph_events {
+            let spinner = started
+                .node
+                .spinner()
+                .map_err(|e| StartError::Dds(e.to_string()))?;
+            let spin_log = started.log.clone();
+            // Not among `tasks`: ros2-client stops the spinner itself when the node drops.
+            tokio::spawn(async move {
+                if let Err(e) = spinner.spin().await {
+                    spin_log.error(format!("ros2-client spinner stopped: {e:?}"));
+                }
+            });
+        }
         started.spawn(services.serve(state, started.log.clone()));
         started.serve_clock()?;
         started.serve_diagnostics()?;

@@ -95,15 +95,7 @@ fn init_library_logs(verbose: bool) {
     if verbose {
         builder.filter_level(log::LevelFilter::Info);
     } else {
-        builder
-            .filter_level(log::LevelFilter::Error)
-            // ros2-client's spinner reads `/clock` as builtin_interfaces/Time, we as
-            // rosgraph_msgs/Clock (what ROS 2 publishes): RustDDS reports the two types of one
-            // topic as an error each time it discovers them.
-            .filter_module("rustdds::discovery::discovery_db", log::LevelFilter::Off)
-            // Leaving the multicast group fails on an interface without multicast (`lo`):
-            // reported at shutdown, harmless.
-            .filter_module("rustdds::network::udp_listener", log::LevelFilter::Off);
+        builder.filter_level(log::LevelFilter::Error);
     }
     builder.parse_default_env().try_init().ok();
 }

@@ -15,7 +15,7 @@ use ros2_client::rcl_interfaces::{
     GetParametersResponse, SetParametersRequest, SetParametersResponse,
 };
 use ros2_client::{Message, Name, ParameterValue as WireValue, QosProfile, ServiceTypeName};
-use support::{Tick, localhost, start_node, start_node_with};
+use support::{Tick, localhost, start_node_with};
 
 fn client<Req: Message + Clone + 'static, Resp: Message + 'static>(
     node: &mut ros2_client::Node,
@@ -62,7 +62,7 @@ fn parameters_are_described_read_and_set_live_over_dds() {
         };
         let ticker = start_node_with::<Tick>(environment, "ticker", "/cdpm", args);
         let mut updates = ticker.config_updates();
-        let mut tool = start_node::<()>(environment, "param_tool", "/cdpm");
+        let mut tool = support::start_tool_node(environment, "param_tool", "/cdpm");
         let node = tool.inner();
         let describe: Client<DescribeParametersRequest, DescribeParametersResponse> = client(
             node,

@@ -340,3 +340,20 @@ fn parse_participant_data(payload: &[u8]) -> Option<Locators> {
         at += 4 + length;
     }
 }
+
+/// A node that also tracks the graph (for `wait_for_service` and publisher counts).
+pub fn start_tool_node(environment: DdsEnvironment, name: &str, namespace: &str) -> RosNode<()> {
+    let context = RosContext::new(environment).unwrap();
+    let args = RosArgs {
+        namespace: Some(Scoped {
+            node: None,
+            rule: namespace.to_owned(),
+        }),
+        ..RosArgs::default()
+    };
+    cdpm_ros::node::NodeSetup::resolve(name, &args)
+        .unwrap()
+        .graph_events(true)
+        .start(&context)
+        .unwrap()
+}
