@@ -2,8 +2,9 @@
 """An independent DDS peer (Eclipse Cyclone DDS) for the cdpm ROS 2 tests.
 
 It speaks ROS 2's wire conventions by hand: topic `rt/<name>`, type
-`sensor_msgs::msg::dds_::JointState_`, XCDR1 (CDR v0) data. It reads JointState samples from one
-topic and prints each as a JSON line, and can publish JointState samples on another, so a test
+`sensor_msgs::msg::dds_::JointState_`, XCDR1 (CDR v0) data. It prints `{"ready": true}` once its
+reader (and writer) exist, then reads JointState samples from one topic and prints each as a
+JSON line, and can publish JointState samples on another, so a test
 sees both directions. Discovery stays on loopback (unicast to 127.0.0.1, no multicast).
 
   python3 tests/interop/cyclone_peer.py --domain 17 --read /cdpm/joint_states --count 3 \
@@ -22,7 +23,9 @@ LOOPBACK_ONLY = """<CycloneDDS><Domain id="any">
   <Discovery><Peers><Peer address="127.0.0.1"/></Peers>
     <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>
   </Discovery></Domain></CycloneDDS>"""
-os.environ.setdefault("CYCLONEDDS_URI", LOOPBACK_ONLY)
+# Ours, not the user's: a ROS 2 user's own CYCLONEDDS_URI may name interfaces that the test's
+# private network namespace does not have.
+os.environ["CYCLONEDDS_URI"] = LOOPBACK_ONLY
 
 from cyclonedds.core import Policy, Qos  # noqa: E402  (after CYCLONEDDS_URI is set)
 from cyclonedds.domain import DomainParticipant  # noqa: E402
@@ -82,6 +85,8 @@ def main():
     if args.publish:
         writer = DataWriter(participant, Topic(participant, "rt" + args.publish, JointState), qos=qos)
 
+    # The test waits for this line before it counts on the peer.
+    print(json.dumps({"ready": True}), flush=True)
     received, sent, deadline = 0, 0, time.monotonic() + args.timeout
     while received < args.count and time.monotonic() < deadline:
         for sample in reader.take(N=10):

@@ -13,6 +13,9 @@
 
 use std::process::Command;
 
+/// Longest an isolated test may run.
+pub const ISOLATED_RUN_LIMIT: std::time::Duration = std::time::Duration::from_secs(600);
+
 /// Set in the environment of the isolated run.
 const ISOLATED: &str = "CDPM_ISOLATED_NETWORK";
 
@@ -31,19 +34,23 @@ pub fn rerun_isolated(test_name: &str, setup: &str) -> bool {
         setup_commands(setup)
     );
     // As root a plain network namespace; otherwise a user namespace grants the rights to it.
-    let unshare: &[&str] = if is_root() {
-        &["--net"]
-    } else {
-        &["--net", "--map-root-user"]
-    };
-    let output = Command::new("unshare")
-        .args(unshare)
+    // A PID namespace too: when the test ends, every process it started (a node it forgot to
+    // stop after a failed assertion, say) dies with it instead of holding its output open.
+    let mut unshare = vec!["--net", "--pid", "--fork", "--kill-child"];
+    if !is_root() {
+        unshare.push("--map-root-user");
+    }
+    // A bound on the whole isolated run, so that a deadlock fails the test instead of CI.
+    let limit = ISOLATED_RUN_LIMIT.as_secs().to_string();
+    let output = Command::new("timeout")
+        .args(["--kill-after=10", &limit, "unshare"])
+        .args(&unshare)
         .args(["sh", "-c", &script])
         .arg(&exe)
         .args([test_name, "--exact", "--nocapture", "--test-threads=1"])
         .env(ISOLATED, format!("lo {setup}"))
         .output()
-        .unwrap_or_else(|e| panic!("cannot run unshare (util-linux) for an isolated network: {e}"));
+        .unwrap_or_else(|e| panic!("cannot run timeout and unshare (coreutils, util-linux): {e}"));
     let stdout = String::from_utf8_lossy(&output.stdout);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(

@@ -115,6 +115,10 @@ fn localhost_range_advertises_only_loopback_locators() {
                 "LOCALHOST advertised {loopback_only:?}"
             );
         }
+        assert!(
+            loopback_only.multicast.is_empty(),
+            "LOCALHOST advertised multicast: {loopback_only:?}"
+        );
         let subnet = DdsEnvironment {
             domain_id: 22,
             range: DiscoveryRange::Subnet,
@@ -171,6 +175,7 @@ fn discovery_off_keeps_other_processes_out() {
         let mut hidden = start_node::<()>(off, "hidden", "/cdpm");
         let hidden_publisher = hidden.publisher::<JointState>(&JOINT_STATES).unwrap();
         let peer = support::cyclone_peer(9, "/cdpm/joint_states", 1, None);
+        // The peer is up (its reader exists): 3 s is ample for loopback discovery.
         for k in 0..60 {
             hidden_publisher.publish(joint_state(k)).ok();
             tokio::time::sleep(Duration::from_millis(50)).await;
@@ -184,13 +189,18 @@ fn discovery_off_keeps_other_processes_out() {
         // The control: the same peer, still running, hears a LOCALHOST node at once.
         let mut visible = start_node::<()>(localhost(9), "visible", "/cdpm");
         let visible_publisher = visible.publisher::<JointState>(&JOINT_STATES).unwrap();
-        for k in 100..400 {
+        // Within the same 3 s window the OFF node had: so that window was long enough.
+        for k in 100..160 {
             visible_publisher.publish(joint_state(k)).ok();
             tokio::time::sleep(Duration::from_millis(50)).await;
             if !peer.lock().is_empty() {
                 break;
             }
         }
+        assert!(
+            !peer.lock().is_empty(),
+            "the peer did not hear a LOCALHOST node within 3 s either"
+        );
         let heard = support::finish_peer(peer);
         let first: JointState = serde_json::from_value(heard[0].clone()).unwrap();
         assert!(

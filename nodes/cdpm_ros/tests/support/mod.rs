@@ -134,6 +134,7 @@ pub async fn receive<M: 'static + serde::de::DeserializeOwned>(
 pub struct Peer {
     child: Child,
     lines: Arc<Mutex<Vec<Value>>>,
+    reader: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Peer {
@@ -153,8 +154,14 @@ fn interop_script(name: &str) -> String {
     format!("{}/../../tests/interop/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
+/// How long the peer may take to start (Python and Cyclone DDS on a loaded machine).
+const PEER_START_LIMIT: Duration = Duration::from_secs(60);
+
+const PEER_HINT: &str =
+    "python3 with cyclonedds is needed: pip install -r tests/interop/requirements.txt";
+
 /// Starts `tests/interop/cyclone_peer.py` reading `count` JointStates from `read` (and
-/// publishing on `publish`).
+/// publishing on `publish`), and returns once its reader exists.
 pub fn cyclone_peer(domain: u16, read: &str, count: usize, publish: Option<&str>) -> Peer {
     let mut command = Command::new("python3");
     command
@@ -173,26 +180,41 @@ pub fn cyclone_peer(domain: u16, read: &str, count: usize, publish: Option<&str>
     }
     let mut child = command
         .spawn()
-        .expect("python3 with cyclonedds is needed: pip install -r tests/scripts/requirements.txt");
+        .unwrap_or_else(|e| panic!("{PEER_HINT} ({e})"));
     let stdout = child.stdout.take().unwrap();
     let lines = Arc::new(Mutex::new(Vec::new()));
     let sink = Arc::clone(&lines);
-    std::thread::spawn(move || {
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
         for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            sink.lock()
-                .unwrap()
-                .push(serde_json::from_str(&line).expect("peer prints JSON"));
+            let value: Value = serde_json::from_str(&line).expect("peer prints JSON");
+            if value.get("ready").is_some() {
+                ready_tx.send(()).ok();
+            } else {
+                sink.lock().unwrap().push(value);
+            }
         }
     });
-    Peer { child, lines }
+    if ready_rx.recv_timeout(PEER_START_LIMIT).is_err() {
+        child.kill().ok();
+        let status = child.wait().ok();
+        panic!("the Cyclone DDS peer did not start ({status:?}): {PEER_HINT}");
+    }
+    Peer {
+        child,
+        lines,
+        reader: Some(reader),
+    }
 }
 
 /// Waits for the peer to exit successfully and returns what it decoded.
 pub fn finish_peer(mut peer: Peer) -> Vec<Value> {
     let status = peer.child.wait().unwrap();
     assert!(status.success(), "Cyclone DDS peer failed: {status}");
-    // The reader thread has seen EOF once the process is gone; give it a moment to store.
-    std::thread::sleep(Duration::from_millis(100));
+    // The reader thread ends at the end of the peer's output.
+    if let Some(reader) = peer.reader.take() {
+        reader.join().unwrap();
+    }
     peer.lock().clone()
 }
 
