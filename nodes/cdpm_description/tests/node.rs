@@ -10,7 +10,7 @@ use cdpm_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus};
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::RosContext;
-use cdpm_ros::args::{RosArgs, Scoped};
+use cdpm_ros::args::RosArgs;
 use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
 use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::names::{DIAGNOSTICS, ROBOT_DESCRIPTION, TF_STATIC};
@@ -125,13 +125,7 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
                 range: DiscoveryRange::Localhost,
             };
             let context = RosContext::new(environment).unwrap();
-            let observer_args = RosArgs {
-                namespace: Some(Scoped {
-                    node: None,
-                    rule: "/cdpm".into(),
-                }),
-                ..RosArgs::default()
-            };
+            let observer_args = RosArgs::in_namespace("/cdpm");
             let mut observer = NodeSetup::<()>::resolve("observer", &observer_args)
                 .unwrap()
                 .graph_events(true)

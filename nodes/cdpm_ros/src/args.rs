@@ -58,19 +58,26 @@ impl LogLevel {
     }
 }
 
+/// A source of parameter values: a params file, or one `-p`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamRule {
+    /// `--params-file FILE`.
+    File(PathBuf),
+    /// `-p [node:]name:=value`; the node part is a node-name pattern as in params files.
+    Value(Scoped<(String, ParamValue)>),
+}
+
 /// What the ROS part of a command line asks for.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RosArgs {
-    /// `-p` assignments, in order (later ones win).
-    pub params: Vec<Scoped<(String, ParamValue)>>,
-    /// `--params-file` files, in order (applied before every `-p`).
-    pub params_files: Vec<PathBuf>,
+    /// `--params-file` and `-p`, in command-line order: as in rcl, a later rule wins.
+    pub param_rules: Vec<ParamRule>,
     /// `-r` remaps other than `__ns` and `__node`, in order (the first match wins).
     pub remaps: Vec<Scoped<Remap>>,
-    /// `-r __ns:=/ns`.
-    pub namespace: Option<Scoped<String>>,
-    /// `-r __node:=name`.
-    pub node_name: Option<Scoped<String>>,
+    /// `-r [node:]__ns:=/ns`, in order (the first that applies wins).
+    pub namespaces: Vec<Scoped<String>>,
+    /// `-r [node:]__node:=name`, in order (the first that applies wins).
+    pub node_names: Vec<Scoped<String>>,
     /// `--log-level`.
     pub log_level: Option<LogLevel>,
     /// Publish log lines on `/rosout` (default true).
@@ -84,17 +91,55 @@ pub struct RosArgs {
 impl Default for RosArgs {
     fn default() -> Self {
         Self {
-            params: Vec::new(),
-            params_files: Vec::new(),
+            param_rules: Vec::new(),
             remaps: Vec::new(),
-            namespace: None,
-            node_name: None,
+            namespaces: Vec::new(),
+            node_names: Vec::new(),
             log_level: None,
             rosout_logs: true,
             stdout_logs: true,
             external_lib_logs: false,
         }
     }
+}
+
+impl RosArgs {
+    /// Arguments that put every node in `namespace`.
+    pub fn in_namespace(namespace: &str) -> Self {
+        Self {
+            namespaces: vec![Scoped {
+                node: None,
+                rule: namespace.to_owned(),
+            }],
+            ..Self::default()
+        }
+    }
+
+    /// These arguments and `-p name:=value` after them.
+    pub fn with_param(mut self, name: &str, value: ParamValue) -> Self {
+        self.param_rules.push(ParamRule::Value(Scoped {
+            node: None,
+            rule: (name.to_owned(), value),
+        }));
+        self
+    }
+
+    /// The namespace of the node that the code names `node`: the first `__ns` rule for it.
+    pub fn namespace_for(&self, node: &str) -> Option<&str> {
+        first_for(&self.namespaces, node)
+    }
+
+    /// The name of the node that the code names `node`: the first `__node` rule for it.
+    pub fn node_name_for(&self, node: &str) -> Option<&str> {
+        first_for(&self.node_names, node)
+    }
+}
+
+fn first_for<'a>(rules: &'a [Scoped<String>], node: &str) -> Option<&'a str> {
+    rules
+        .iter()
+        .find(|r| r.node.as_deref().is_none_or(|n| n == node))
+        .map(|r| r.rule.as_str())
 }
 
 /// A command line split into the program's own arguments and the ROS ones.
@@ -191,26 +236,28 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<CommandLine, Args
                         reason,
                     }
                 })?;
-                ros.params.push(Scoped {
+                ros.param_rules.push(ParamRule::Value(Scoped {
                     node,
                     rule: (name.to_owned(), parsed),
-                });
+                }));
             }
-            "--params-file" => ros.params_files.push(PathBuf::from(value_of(&arg)?)),
+            "--params-file" => ros
+                .param_rules
+                .push(ParamRule::File(PathBuf::from(value_of(&arg)?))),
             "-r" | "--remap" => {
                 let text = value_of(&arg)?;
                 let (node, from, to) = split_assignment(&arg, &text)?;
                 match from {
                     "__ns" => {
                         check_namespace(&arg, to)?;
-                        ros.namespace = Some(Scoped {
+                        ros.namespaces.push(Scoped {
                             node,
                             rule: to.to_owned(),
                         });
                     }
                     "__node" | "__name" => {
                         check_base_name(&arg, to)?;
-                        ros.node_name = Some(Scoped {
+                        ros.node_names.push(Scoped {
                             node,
                             rule: to.to_owned(),
                         });
@@ -340,10 +387,9 @@ mod tests {
         let line = parse_str("a --ros-args -p x:=1 -- b --ros-args -r __ns:=/cdpm").unwrap();
         assert_eq!(line.user_args, ["a", "b"]);
         assert_eq!(
-            line.ros.params[0].rule,
-            ("x".to_owned(), ParamValue::Integer(1))
+            line.ros,
+            RosArgs::in_namespace("/cdpm").with_param("x", ParamValue::Integer(1))
         );
-        assert_eq!(line.ros.namespace.unwrap().rule, "/cdpm");
     }
 
     #[test]
@@ -353,7 +399,15 @@ mod tests {
              -p g:='7' -p h:=[1,2]",
         )
         .unwrap();
-        let values: Vec<ParamValue> = line.ros.params.into_iter().map(|p| p.rule.1).collect();
+        let values: Vec<ParamValue> = line
+            .ros
+            .param_rules
+            .into_iter()
+            .filter_map(|rule| match rule {
+                ParamRule::Value(v) => Some(v.rule.1),
+                ParamRule::File(_) => None,
+            })
+            .collect();
         assert_eq!(
             values,
             [
@@ -377,7 +431,17 @@ mod tests {
         )
         .unwrap();
         let ros = line.ros;
-        assert_eq!(ros.params[0].node.as_deref(), Some("talker"));
+        let talker_rate = Scoped {
+            node: Some("talker".into()),
+            rule: ("rate_hz".into(), ParamValue::Double(2.0)),
+        };
+        assert_eq!(
+            ros.param_rules,
+            [
+                ParamRule::Value(talker_rate),
+                ParamRule::File("p.yaml".into())
+            ]
+        );
         assert_eq!(ros.remaps[0].node.as_deref(), Some("talker"));
         assert_eq!(
             ros.remaps[0].rule,
@@ -393,10 +457,20 @@ mod tests {
                 to: "js".into()
             }
         );
-        assert_eq!(ros.node_name.unwrap().rule, "plant2");
-        assert_eq!(ros.params_files, [PathBuf::from("p.yaml")]);
+        assert_eq!(ros.node_name_for("plant"), Some("plant2"));
         assert_eq!(ros.log_level, Some(LogLevel::Warn));
         assert!(!ros.rosout_logs && ros.stdout_logs);
+    }
+
+    #[test]
+    fn the_first_namespace_and_name_rule_that_applies_wins() {
+        let ros = parse_str("--ros-args -r b:__ns:=/y -r __ns:=/a -r __ns:=/b -r b:__node:=bee")
+            .unwrap()
+            .ros;
+        assert_eq!(ros.namespace_for("a"), Some("/a"));
+        assert_eq!(ros.namespace_for("b"), Some("/y"));
+        assert_eq!(ros.node_name_for("a"), None);
+        assert_eq!(ros.node_name_for("b"), Some("bee"));
     }
 
     #[test]

@@ -16,7 +16,7 @@ use thiserror::Error;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
-use crate::args::{LogLevel, RosArgs, Scoped};
+use crate::args::{LogLevel, RosArgs};
 use crate::clock::RosClock;
 use crate::diagnostics::Diagnostics;
 use crate::discovery::{DdsEnvironment, EnvError};
@@ -96,9 +96,8 @@ pub struct NodeSetup<C> {
 impl<C: NodeConfig> NodeSetup<C> {
     /// Resolves the node's name, namespace, remaps and parameters.
     pub fn resolve(default_name: &str, args: &RosArgs) -> Result<Self, StartError> {
-        let base_name =
-            scoped_to(&args.node_name, default_name).map_or(default_name, String::as_str);
-        let namespace = scoped_to(&args.namespace, default_name).map_or("/", String::as_str);
+        let base_name = args.node_name_for(default_name).unwrap_or(default_name);
+        let namespace = args.namespace_for(default_name).unwrap_or("/");
         let node_name = NodeName::new(namespace, base_name)
             .map_err(|e| StartError::Name(format!("node {namespace}/{base_name}: {e:?}")))?;
         let (config, parameters) = params::resolve::<C>(&node_name.fully_qualified_name(), args)?;
@@ -203,12 +202,6 @@ pub struct RosNode<C: NodeConfig> {
     tasks: Vec<JoinHandle<()>>,
     /// Declared last so it drops last: the participant outlives every entity of the node.
     _context: RosContext,
-}
-
-fn scoped_to<'a, T>(rule: &'a Option<Scoped<T>>, node: &str) -> Option<&'a T> {
-    rule.as_ref()
-        .filter(|r| r.node.as_deref().is_none_or(|n| n == node))
-        .map(|r| &r.rule)
 }
 
 impl<C: NodeConfig> RosNode<C> {

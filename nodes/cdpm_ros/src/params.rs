@@ -13,7 +13,7 @@ use ros2_client::ParameterValue as WireValue;
 use serde_norway::Value as Yaml;
 use thiserror::Error;
 
-use crate::args::{RosArgs, Scoped};
+use crate::args::{ParamRule, RosArgs, Scoped};
 
 /// A parameter value of one of the ROS 2 parameter types.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,6 +53,13 @@ impl ParamValue {
 
     /// Reads a value the way rcl reads `-p name:=value`: as YAML, strings as they are.
     pub fn from_yaml_text(text: &str) -> Result<Self, String> {
+        if text.trim().is_empty() {
+            return Err("no value".to_owned());
+        }
+        // rcl reads YAML 1.1 words as bools; YAML 1.2 parsers read them as strings.
+        if let Some(value) = yaml_1_1_bool(text.trim()) {
+            return Ok(Self::Bool(value));
+        }
         let yaml: Yaml = serde_norway::from_str(text).map_err(|e| e.to_string())?;
         match yaml {
             Yaml::Null => Ok(Self::String(text.to_owned())),
@@ -95,8 +102,7 @@ impl ParamValue {
             )
         } else if all(|v| matches!(v, Self::Integer(_))) {
             Self::IntegerArray(values.iter().filter_map(Self::as_i64).collect())
-        } else if all(|v| matches!(v, Self::Integer(_) | Self::Double(_))) {
-            // YAML `[1, 2.5]` is a double array in rcl too.
+        } else if all(|v| matches!(v, Self::Double(_))) {
             Self::DoubleArray(values.iter().filter_map(Self::as_f64).collect())
         } else if all(|v| matches!(v, Self::String(_))) {
             Self::StringArray(
@@ -242,6 +248,23 @@ impl TryFrom<WireValue> for ParamValue {
             WireValue::StringArray(v) => Self::StringArray(v),
             other => return Err(format!("{other:?} is not a type cdpm parameters use")),
         })
+    }
+}
+
+/// The bool an unquoted YAML 1.1 word stands for, as rcl reads it (`yes`, `On`, `n`, …).
+fn yaml_1_1_bool(word: &str) -> Option<bool> {
+    const TRUE: [&str; 11] = [
+        "y", "Y", "yes", "Yes", "YES", "on", "On", "ON", "true", "True", "TRUE",
+    ];
+    const FALSE: [&str; 11] = [
+        "n", "N", "no", "No", "NO", "off", "Off", "OFF", "false", "False", "FALSE",
+    ];
+    if TRUE.contains(&word) {
+        Some(true)
+    } else if FALSE.contains(&word) {
+        Some(false)
+    } else {
+        None
     }
 }
 
@@ -595,10 +618,11 @@ impl NodeConfig for () {
     }
 }
 
-/// Resolves a node's parameters: defaults, then params files, then `-p`, in order.
+/// Resolves a node's parameters: the defaults, then every `--params-file` and `-p` in
+/// command-line order, a later rule winning as in rcl.
 ///
 /// `node_fqn` is the node's fully qualified name (`/cdpm/plant`), matched against the params
-/// files' node keys; `-p` and files scoped to another node are skipped.
+/// files' node keys and the node part of a scoped `-p`; rules for other nodes are skipped.
 pub fn resolve<C: NodeConfig>(
     node_fqn: &str,
     args: &RosArgs,
@@ -606,20 +630,26 @@ pub fn resolve<C: NodeConfig>(
     let specs = C::default().declare();
     check_declarations(&specs)?;
     let mut parameters = Parameters::defaults(specs);
-    let base_name = node_fqn.rsplit('/').next().unwrap_or(node_fqn);
-    for file in &args.params_files {
-        let source = format!("params file {}", file.display());
-        for (name, value) in read_params_file(file, node_fqn)? {
-            parameters.set(&source, node_fqn, &name, value)?;
-        }
-    }
-    for Scoped {
-        node,
-        rule: (name, value),
-    } in &args.params
-    {
-        if node.as_deref().is_none_or(|n| n == base_name) {
-            parameters.set("-p", node_fqn, name, value.clone())?;
+    for rule in &args.param_rules {
+        match rule {
+            ParamRule::File(file) => {
+                let source = format!("params file {}", file.display());
+                for (name, value) in read_params_file(file, node_fqn)? {
+                    parameters.set(&source, node_fqn, &name, value)?;
+                }
+            }
+            // As rcl: `-p node:name:=value` names the node like a params-file key does.
+            ParamRule::Value(Scoped {
+                node,
+                rule: (name, value),
+            }) => {
+                if node
+                    .as_deref()
+                    .is_none_or(|pattern| node_pattern_matches(pattern, node_fqn))
+                {
+                    parameters.set("-p", node_fqn, name, value.clone())?;
+                }
+            }
         }
     }
     let config = C::from_parameters(&parameters)?;
@@ -652,31 +682,53 @@ pub fn read_params_file(
         let key = key
             .as_str()
             .ok_or_else(|| error(format!("node key {key:?} is not a string")))?;
-        let Yaml::Mapping(body) = body else {
-            return Err(error(format!(
-                "{key}: expected a mapping with ros__parameters"
-            )));
-        };
-        let mut parameters = None;
-        for (field, value) in body {
-            match field.as_str() {
-                Some("ros__parameters") => parameters = Some(value),
-                _ => {
-                    return Err(error(format!(
-                        "{key}: unexpected key {field:?} (only ros__parameters)"
-                    )));
-                }
-            }
-        }
-        let Some(parameters) = parameters else {
-            return Err(error(format!("{key}: no ros__parameters")));
-        };
-        if node_pattern_matches(key, node_fqn) {
-            flatten(parameters, "", &mut found)
-                .map_err(|reason| error(format!("{key}: {reason}")))?;
-        }
+        visit_node_key(key, body, node_fqn, &mut found).map_err(error)?;
     }
     Ok(found)
+}
+
+/// One node key of a params file: either `key: ros__parameters: …`, or a namespace level
+/// (`cdpm: plant: ros__parameters: …` is `/cdpm/plant`), as the rcl YAML parser allows.
+fn visit_node_key(
+    key: &str,
+    body: &Yaml,
+    node_fqn: &str,
+    found: &mut Vec<(String, ParamValue)>,
+) -> Result<(), String> {
+    let Yaml::Mapping(body) = body else {
+        return Err(format!("{key}: expected a mapping with ros__parameters"));
+    };
+    if let Some(parameters) = body.get("ros__parameters") {
+        if let Some(other) = body.keys().find(|k| k.as_str() != Some("ros__parameters")) {
+            return Err(format!(
+                "{key}: unexpected key {other:?} beside ros__parameters"
+            ));
+        }
+        if node_pattern_matches(key, node_fqn) {
+            flatten(parameters, "", found).map_err(|reason| format!("{key}: {reason}"))?;
+        }
+        return Ok(());
+    }
+    if body.is_empty() {
+        return Err(format!("{key}: no ros__parameters"));
+    }
+    for (child, child_body) in body {
+        let Some(child) = child.as_str() else {
+            return Err(format!("{key}: key {child:?} is not a string"));
+        };
+        if !matches!(child_body, Yaml::Mapping(_)) {
+            return Err(format!(
+                "{key}: unexpected key {child:?} (expected ros__parameters or a node name)"
+            ));
+        }
+        let path = format!(
+            "{}/{}",
+            key.trim_end_matches('/'),
+            child.trim_start_matches('/')
+        );
+        visit_node_key(&path, child_body, node_fqn, found)?;
+    }
+    Ok(())
 }
 
 fn flatten(yaml: &Yaml, prefix: &str, out: &mut Vec<(String, ParamValue)>) -> Result<(), String> {
@@ -800,18 +852,61 @@ mod tests {
         f
     }
 
+    /// `--params-file path` followed by `-p` for each of `params`.
     fn with_file(path: &Path, params: &[(&str, ParamValue)]) -> RosArgs {
-        RosArgs {
-            params_files: vec![PathBuf::from(path)],
-            params: params
-                .iter()
-                .map(|(n, v)| Scoped {
-                    node: None,
-                    rule: (n.to_string(), v.clone()),
-                })
-                .collect(),
+        let mut args = RosArgs {
+            param_rules: vec![ParamRule::File(PathBuf::from(path))],
             ..RosArgs::default()
+        };
+        for (name, value) in params {
+            args = args.with_param(name, value.clone());
         }
+        args
+    }
+
+    #[test]
+    fn a_later_rule_wins_whether_file_or_command_line() {
+        let f = file("/cdpm/demo:\n  ros__parameters:\n    rate_hz: 7.0\n");
+        let file_last = RosArgs::default()
+            .with_param("rate_hz", ParamValue::Double(5.0))
+            .param_rules
+            .into_iter()
+            .chain([ParamRule::File(f.path().into())])
+            .collect();
+        let args = RosArgs {
+            param_rules: file_last,
+            ..RosArgs::default()
+        };
+        assert_eq!(resolve::<Demo>("/cdpm/demo", &args).unwrap().0.rate_hz, 7.0);
+        let command_line_last = with_file(f.path(), &[("rate_hz", ParamValue::Double(5.0))]);
+        assert_eq!(
+            resolve::<Demo>("/cdpm/demo", &command_line_last)
+                .unwrap()
+                .0
+                .rate_hz,
+            5.0
+        );
+    }
+
+    #[test]
+    fn a_scoped_p_names_the_node_as_a_params_file_key_does() {
+        let scoped = |pattern: &str| RosArgs {
+            param_rules: vec![ParamRule::Value(Scoped {
+                node: Some(pattern.into()),
+                rule: ("rate_hz".into(), ParamValue::Double(42.0)),
+            })],
+            ..RosArgs::default()
+        };
+        let rate =
+            |pattern: &str, fqn: &str| resolve::<Demo>(fqn, &scoped(pattern)).unwrap().0.rate_hz;
+        assert_eq!(rate("demo", "/demo"), 42.0);
+        assert_eq!(
+            rate("demo", "/cdpm/demo"),
+            10.0,
+            "`demo` is `/demo`, as in rcl"
+        );
+        assert_eq!(rate("/cdpm/demo", "/cdpm/demo"), 42.0);
+        assert_eq!(rate("/**/demo", "/cdpm/demo"), 42.0);
     }
 
     #[test]
@@ -958,9 +1053,42 @@ mod tests {
     fn a_node_entry_holds_only_ros_parameters() {
         assert_eq!(
             file_error("/**:\n  rate_hz: 5\n"),
-            "/**: unexpected key String(\"rate_hz\") (only ros__parameters)"
+            "/**: unexpected key \"rate_hz\" (expected ros__parameters or a node name)"
         );
         assert_eq!(file_error("/**: {}\n"), "/**: no ros__parameters");
+    }
+
+    #[test]
+    fn nested_namespace_keys_name_the_node_as_rcl_reads_them() {
+        let f = file(
+            "cdpm:\n  demo:\n    ros__parameters:\n      rate_hz: 9.0\n  other:\n    ros__parameters:\n      rate_hz: 1.0\n",
+        );
+        assert_eq!(
+            read_params_file(f.path(), "/cdpm/demo").unwrap(),
+            [("rate_hz".to_owned(), ParamValue::Double(9.0))]
+        );
+        assert!(read_params_file(f.path(), "/demo").unwrap().is_empty());
+    }
+
+    #[test]
+    fn yaml_1_1_words_are_bools_mixed_numbers_and_empty_values_are_refused() {
+        assert_eq!(
+            ParamValue::from_yaml_text("yes"),
+            Ok(ParamValue::Bool(true))
+        );
+        assert_eq!(
+            ParamValue::from_yaml_text("Off"),
+            Ok(ParamValue::Bool(false))
+        );
+        assert_eq!(
+            ParamValue::from_yaml_text("'yes'"),
+            Ok(ParamValue::String("yes".into()))
+        );
+        assert_eq!(
+            ParamValue::from_yaml_text("[1, 2.5]"),
+            Err("an array mixes types; ROS arrays hold one type".into())
+        );
+        assert_eq!(ParamValue::from_yaml_text(""), Err("no value".into()));
     }
 
     #[test]

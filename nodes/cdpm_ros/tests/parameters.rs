@@ -5,7 +5,7 @@ mod support;
 
 use std::time::Duration;
 
-use cdpm_ros::args::{RosArgs, Scoped};
+use cdpm_ros::args::RosArgs;
 use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::params::ParamValue;
 use ros2_client::dds::{Client, ServiceMapping};
@@ -53,13 +53,7 @@ fn parameters_are_described_read_and_set_live_over_dds() {
     }
     support::runtime().block_on(async {
         let environment = localhost(31);
-        let args = RosArgs {
-            params: vec![Scoped {
-                node: None,
-                rule: ("rate_hz".into(), ParamValue::Double(50.0)),
-            }],
-            ..RosArgs::default()
-        };
+        let args = RosArgs::default().with_param("rate_hz", ParamValue::Double(50.0));
         let ticker = start_node_with::<Tick>(environment, "ticker", "/cdpm", args);
         let mut updates = ticker.config_updates();
         let mut tool = support::start_tool_node(environment, "param_tool", "/cdpm");

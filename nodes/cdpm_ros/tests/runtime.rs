@@ -19,13 +19,7 @@ fn use_sim_time_follows_rosgraph_clock() {
         return;
     }
     support::runtime().block_on(async {
-        let sim_args = RosArgs {
-            params: vec![Scoped {
-                node: None,
-                rule: ("use_sim_time".into(), ParamValue::Bool(true)),
-            }],
-            ..RosArgs::default()
-        };
+        let sim_args = RosArgs::default().with_param("use_sim_time", ParamValue::Bool(true));
         let mut simulator = start_node::<()>(localhost(51), "simulator", "/cdpm");
         let on_sim_time = start_node_with::<()>(localhost(51), "on_sim_time", "/cdpm", sim_args);
         let on_wall_time = start_node::<()>(localhost(51), "on_wall_time", "/cdpm");

@@ -17,7 +17,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use cdpm_ros::args::{Remap, RosArgs, Scoped};
+use cdpm_ros::args::{ParamRule, Remap, RosArgs, Scoped};
 use cdpm_ros::params::ParamValue;
 use serde::Deserialize;
 
@@ -146,35 +146,30 @@ impl NodeEntry {
         self.name.as_deref().unwrap_or(&self.executable)
     }
 
-    /// The ROS arguments this entry stands for, in `namespace`.
+    /// The ROS arguments this entry stands for, in `namespace`: params files first, then the
+    /// entry's parameters (which therefore win), then the remaps.
     pub fn ros_args(&self, namespace: &str) -> RosArgs {
-        RosArgs {
-            params: self
-                .params
-                .iter()
-                // Checked by `LaunchFile::check`.
-                .filter_map(|(name, value)| {
-                    Some(everywhere((
-                        name.clone(),
-                        ParamValue::from_yaml(value).ok()?,
-                    )))
-                })
-                .collect(),
-            params_files: self.params_files.clone(),
-            remaps: self
-                .remaps
-                .iter()
-                .map(|(from, to)| {
-                    everywhere(Remap {
-                        from: from.clone(),
-                        to: to.clone(),
-                    })
-                })
-                .collect(),
-            namespace: Some(everywhere(namespace.to_owned())),
-            node_name: self.name.clone().map(everywhere),
-            ..RosArgs::default()
+        let mut args = RosArgs::in_namespace(namespace);
+        args.param_rules
+            .extend(self.params_files.iter().cloned().map(ParamRule::File));
+        for (name, value) in &self.params {
+            // Checked by `LaunchFile::check`.
+            if let Ok(value) = ParamValue::from_yaml(value) {
+                args = args.with_param(name, value);
+            }
         }
+        args.remaps = self
+            .remaps
+            .iter()
+            .map(|(from, to)| {
+                everywhere(Remap {
+                    from: from.clone(),
+                    to: to.clone(),
+                })
+            })
+            .collect();
+        args.node_names = self.name.clone().map(everywhere).into_iter().collect();
+        args
     }
 
     /// The same as a command line after `--ros-args`.
@@ -188,18 +183,21 @@ impl NodeEntry {
         if let Some(name) = &self.name {
             line.extend(["-r".to_owned(), format!("__node:={name}")]);
         }
-        for file in &args.params_files {
-            line.extend(["--params-file".to_owned(), file.display().to_string()]);
-        }
-        for Scoped {
-            rule: (name, value),
-            ..
-        } in &args.params
-        {
-            line.extend([
-                "-p".to_owned(),
-                format!("{name}:={}", value.to_command_line()),
-            ]);
+        for rule in &args.param_rules {
+            match rule {
+                ParamRule::File(file) => {
+                    line.extend(["--params-file".to_owned(), file.display().to_string()])
+                }
+                ParamRule::Value(Scoped {
+                    rule: (name, value),
+                    ..
+                }) => {
+                    line.extend([
+                        "-p".to_owned(),
+                        format!("{name}:={}", value.to_command_line()),
+                    ]);
+                }
+            }
         }
         for Scoped { rule, .. } in &args.remaps {
             line.extend(["-r".to_owned(), format!("{}:={}", rule.from, rule.to)]);
@@ -235,7 +233,7 @@ mod tests {
         let entry = &launch.nodes[0];
         let parsed = cdpm_ros::args::parse(entry.command_line(&launch.namespace)).unwrap();
         assert_eq!(parsed.ros, entry.ros_args(&launch.namespace));
-        assert_eq!(parsed.ros.params.len(), 4);
+        assert_eq!(parsed.ros.param_rules.len(), 4);
         assert_eq!(entry.node_name(), "plant2");
     }
 

@@ -195,13 +195,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     std::fs::create_dir_all(&directory).map_err(|e| format!("{}: {e}", directory.display()))?;
 
     let context = RosContext::from_process_environment().map_err(|e| e.to_string())?;
-    let recorder_args = cdpm_ros::args::RosArgs {
-        namespace: Some(cdpm_ros::args::Scoped {
-            node: None,
-            rule: launch.namespace.clone(),
-        }),
-        ..Default::default()
-    };
+    let recorder_args = cdpm_ros::args::RosArgs::in_namespace(&launch.namespace);
     let mut recorder_node = RosNode::<()>::start(&context, "cdpm_recorder", &recorder_args)
         .map_err(|e| e.to_string())?;
     let recording: SharedRecording = Arc::new(Mutex::new(Recording::default()));

@@ -90,13 +90,14 @@ pub fn start_node_with<C: NodeConfig>(
     args: RosArgs,
 ) -> RosNode<C> {
     let context = RosContext::new(environment).unwrap();
-    let args = RosArgs {
-        namespace: Some(Scoped {
+    let mut args = args;
+    args.namespaces.insert(
+        0,
+        Scoped {
             node: None,
             rule: namespace.to_owned(),
-        }),
-        ..args
-    };
+        },
+    );
     RosNode::start(&context, name, &args).unwrap()
 }
 
@@ -366,13 +367,7 @@ fn parse_participant_data(payload: &[u8]) -> Option<Locators> {
 /// A node that also tracks the graph (for `wait_for_service` and publisher counts).
 pub fn start_tool_node(environment: DdsEnvironment, name: &str, namespace: &str) -> RosNode<()> {
     let context = RosContext::new(environment).unwrap();
-    let args = RosArgs {
-        namespace: Some(Scoped {
-            node: None,
-            rule: namespace.to_owned(),
-        }),
-        ..RosArgs::default()
-    };
+    let args = RosArgs::in_namespace(namespace);
     cdpm_ros::node::NodeSetup::resolve(name, &args)
         .unwrap()
         .graph_events(true)
