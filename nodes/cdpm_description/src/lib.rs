@@ -40,6 +40,8 @@ impl NodeConfig for DescriptionConfig {
                 reason: "not set; give the robot YAML file with -p robot_file:=FILE".into(),
             });
         }
+        // Checked here, so that a bad file stops the node before it joins the graph.
+        load_robot_param(&robot_file)?;
         Ok(Self { robot_file })
     }
 }
@@ -79,6 +81,20 @@ pub async fn serve(node: &mut RosNode<DescriptionConfig>) -> Result<(), String> 
     // Transient-local samples stay available to late joiners while the node lives.
     std::future::pending::<()>().await;
     Ok(())
+}
+
+/// The robot of the `robot_file` parameter, or an error naming the parameter, the file and the
+/// field at fault.
+pub fn load_robot_param(path: &str) -> Result<Robot, ParamError> {
+    Robot::load(path).map_err(|e| ParamError::Invalid {
+        origin: "config".into(),
+        name: "robot_file".into(),
+        // A read error names the file already; a content error names the field.
+        reason: match e {
+            cdpm_core::RobotError::Io { .. } => e.to_string(),
+            _ => format!("{path}: {e}"),
+        },
+    })
 }
 
 /// Name of the frame of rail `index` (0-based), e.g. `rail_1`.

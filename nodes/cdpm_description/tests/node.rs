@@ -284,14 +284,24 @@ fn bad_input_stops_it_with_a_message_naming_the_problem() {
         (2, "cdpm_description: ROS argument --param needs a value")
     );
 
-    let (code, message) = run_failing(&["--ros-args", "-p", "robot_file:=x.yaml"], "300");
+    let good_robot = format!("robot_file:={}", robot_file());
+    let (code, message) = run_failing(&["--ros-args", "-p", &good_robot], "300");
     assert_eq!(code, 1);
     assert_eq!(
         message,
         "cdpm_description: environment variable ROS_DOMAIN_ID=\"300\": expected an integer from 0 to 232"
     );
 
-    // A robot file with a bad value: named down to the field (the node had started).
+    let (code, message) = run_failing(&["--ros-args", "-p", "robot_file:=missing.yaml"], "41");
+    assert_eq!(code, 1);
+    assert!(
+        message.starts_with(
+            "cdpm_description: config: parameter 'robot_file': missing.yaml: No such file"
+        ),
+        "{message}"
+    );
+
+    // A robot file with a bad value: named down to the field, before the node joins the graph.
     let text = std::fs::read_to_string(robot_file()).unwrap();
     let bad = params_file(&text.replacen(
         "tension_limits: [20.0, 120.0]",
@@ -301,11 +311,11 @@ fn bad_input_stops_it_with_a_message_naming_the_problem() {
     let robot_arg = format!("robot_file:={}", bad.path().display());
     let (code, message) = run_failing(&["--ros-args", "-p", &robot_arg], "41");
     assert_eq!(code, 1);
-    assert!(
-        message.ends_with(&format!(
-            "robot file {}: cables[0].tension_limits: min 130 > max 120",
+    assert_eq!(
+        message,
+        format!(
+            "cdpm_description: config: parameter 'robot_file': {}: cables[0].tension_limits: min 130 > max 120",
             bad.path().display()
-        )),
-        "{message}"
+        )
     );
 }

@@ -100,7 +100,7 @@ impl NodeConfig for CollisionConfig {
 
     fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
         Ok(Self {
-            robot_file: crate::required_string(p, "robot_file")?,
+            robot_file: crate::robot_file_param(p)?,
             threshold_m: p.double("threshold_m")?,
             frame_id: p.string("frame_id")?,
         })

@@ -141,7 +141,7 @@ impl NodeConfig for KinematicsConfig {
 
     fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
         Ok(Self {
-            robot_file: crate::required_string(p, "robot_file")?,
+            robot_file: crate::robot_file_param(p)?,
             frame_id: p.string("frame_id")?,
         })
     }

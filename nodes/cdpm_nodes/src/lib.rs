@@ -57,6 +57,14 @@ pub fn required_string(parameters: &Parameters, name: &str) -> Result<String, Pa
     Ok(value)
 }
 
+/// The `robot_file` parameter, checked at start: set, and a valid robot file. A bad file stops
+/// the node before it joins the graph, naming the parameter, the file and the field.
+pub fn robot_file_param(parameters: &Parameters) -> Result<String, ParamError> {
+    let path = required_string(parameters, "robot_file")?;
+    cdpm_description::load_robot_param(&path)?;
+    Ok(path)
+}
+
 /// The robot of `path`, or why not (file and field named).
 pub fn load_robot(path: &str) -> Result<Robot, String> {
     Robot::load(path).map_err(|e| format!("robot file {path}: {e}"))

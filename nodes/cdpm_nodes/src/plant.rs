@@ -565,7 +565,7 @@ impl NodeConfig for PlantConfig {
             });
         }
         Ok(Self {
-            robot_file: crate::required_string(p, "robot_file")?,
+            robot_file: crate::robot_file_param(p)?,
             mode: p.string("mode")?,
             rate_hz: p.double("rate_hz")?,
             ticks: p.integer("ticks")?,

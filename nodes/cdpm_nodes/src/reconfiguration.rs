@@ -154,7 +154,7 @@ impl NodeConfig for ReconfigurationConfig {
             on_limit: OnLimit::Hold,
         };
         Ok(Self {
-            robot_file: crate::required_string(p, "robot_file")?,
+            robot_file: crate::robot_file_param(p)?,
             policy: p.string("policy")?,
             rule,
             hold_tolerance_m: p.double("hold_tolerance_m")?,

@@ -60,7 +60,7 @@ impl NodeConfig for TensionConfig {
 
     fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
         Ok(Self {
-            robot_file: crate::required_string(p, "robot_file")?,
+            robot_file: crate::robot_file_param(p)?,
             method: p.string("method")?,
             objective: p.string("objective")?,
             frame_id: p.string("frame_id")?,

@@ -226,7 +226,7 @@ mod tests {
     fn command_lines_parse_back_to_the_same_arguments() {
         let launch = parse(
             "nodes:\n  - executable: cdpm_plant\n    name: plant2\n    params: {ticks: 200, rate_hz: 10.0, \
-             robot_file: r.yaml, initial_pose: [3.0, 3.5, 4.0, 0, 0, 0]}\n    remaps: {estop: /stop}\n\
+             robot_file: r.yaml, initial_pose: [3.0, 3.5, 4.0, 0.0, 0.0, 0.0]}\n    remaps: {estop: /stop}\n\
              scenario: {ends_with: cdpm_plant}\n",
         )
         .unwrap();
