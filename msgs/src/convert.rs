@@ -82,26 +82,42 @@ impl From<na::UnitQuaternion<f64>> for Quaternion {
     }
 }
 
+/// Field names of a pose's quaternion, and of a transform's, for error messages (w, x, y, z).
+const ORIENTATION: [&str; 4] = [
+    "orientation.w",
+    "orientation.x",
+    "orientation.y",
+    "orientation.z",
+];
+const ROTATION: [&str; 4] = ["rotation.w", "rotation.x", "rotation.y", "rotation.z"];
+
+fn unit_quaternion(
+    q: Quaternion,
+    names: [&'static str; 4],
+) -> Result<na::UnitQuaternion<f64>, ConversionError> {
+    let q = na::Quaternion::new(
+        finite(names[0], q.w)?,
+        finite(names[1], q.x)?,
+        finite(names[2], q.y)?,
+        finite(names[3], q.z)?,
+    );
+    let norm = q.norm();
+    if (norm - 1.0).abs() > UNIT_NORM_TOLERANCE {
+        return Err(ConversionError::NotUnitQuaternion { norm });
+    }
+    // A quaternion that is unit to rounding keeps its exact components, so a pose sent and
+    // received is bit for bit the pose computed.
+    if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
+        return Ok(na::UnitQuaternion::new_unchecked(q));
+    }
+    Ok(na::UnitQuaternion::from_quaternion(q))
+}
+
 impl TryFrom<Quaternion> for na::UnitQuaternion<f64> {
     type Error = ConversionError;
 
     fn try_from(q: Quaternion) -> Result<Self, ConversionError> {
-        let q = na::Quaternion::new(
-            finite("orientation.w", q.w)?,
-            finite("orientation.x", q.x)?,
-            finite("orientation.y", q.y)?,
-            finite("orientation.z", q.z)?,
-        );
-        let norm = q.norm();
-        if (norm - 1.0).abs() > UNIT_NORM_TOLERANCE {
-            return Err(ConversionError::NotUnitQuaternion { norm });
-        }
-        // A quaternion that is unit to rounding keeps its exact components, so a pose sent
-        // and received is bit for bit the pose computed.
-        if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
-            return Ok(na::UnitQuaternion::new_unchecked(q));
-        }
-        Ok(na::UnitQuaternion::from_quaternion(q))
+        unit_quaternion(q, ORIENTATION)
     }
 }
 
@@ -141,16 +157,16 @@ impl TryFrom<Transform> for na::Isometry3<f64> {
     type Error = ConversionError;
 
     fn try_from(transform: Transform) -> Result<Self, ConversionError> {
-        let position = Point {
-            x: transform.translation.x,
-            y: transform.translation.y,
-            z: transform.translation.z,
-        };
-        Pose {
-            position,
-            orientation: transform.rotation,
-        }
-        .try_into()
+        let t = transform.translation;
+        let translation = na::Translation3::new(
+            finite("translation.x", t.x)?,
+            finite("translation.y", t.y)?,
+            finite("translation.z", t.z)?,
+        );
+        Ok(Self::from_parts(
+            translation,
+            unit_quaternion(transform.rotation, ROTATION)?,
+        ))
     }
 }
 
@@ -285,5 +301,14 @@ mod tests {
         };
         let err = na::Isometry3::try_from(pose).unwrap_err();
         assert_eq!(err.to_string(), "position.y is not finite (inf)");
+        let turned = Transform {
+            rotation: Quaternion {
+                z: f64::NAN,
+                ..Quaternion::default()
+            },
+            ..Transform::default()
+        };
+        let err = na::Isometry3::try_from(turned).unwrap_err();
+        assert_eq!(err.to_string(), "rotation.z is not finite (NaN)");
     }
 }

@@ -2,8 +2,9 @@
 //! file and the rail frames, reports on `/diagnostics` and `/rosout`, and leaves the graph
 //! cleanly on SIGTERM or SIGINT; bad input stops it with a message naming what was wrong.
 
-use std::io::Read;
+use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use cdpm_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus};
@@ -28,8 +29,15 @@ fn robot_file() -> String {
     )
 }
 
-fn spawn(args: &[&str], domain: &str) -> Child {
-    Command::new(BINARY)
+/// The node process, with its stderr collected as it comes.
+struct Running {
+    child: Child,
+    stderr: Arc<Mutex<String>>,
+    reader: Option<std::thread::JoinHandle<()>>,
+}
+
+fn spawn(args: &[&str], domain: &str) -> Running {
+    let mut child = Command::new(BINARY)
         .args(args)
         .env("ROS_DOMAIN_ID", domain)
         .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
@@ -37,29 +45,62 @@ fn spawn(args: &[&str], domain: &str) -> Child {
         .env_remove("RUST_LOG")
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap()
+        .unwrap();
+    let pipe = child.stderr.take().unwrap();
+    let stderr = Arc::new(Mutex::new(String::new()));
+    let sink = Arc::clone(&stderr);
+    let reader = std::thread::spawn(move || {
+        for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+            let mut text = sink.lock().unwrap();
+            text.push_str(&line);
+            text.push('\n');
+        }
+    });
+    Running {
+        child,
+        stderr,
+        reader: Some(reader),
+    }
+}
+
+impl Running {
+    /// Waits until the node has written `text` on stderr.
+    fn wait_for(&self, text: &str, limit: Duration) {
+        let deadline = Instant::now() + limit;
+        while !self.stderr.lock().unwrap().contains(text) {
+            assert!(
+                Instant::now() < deadline,
+                "no {text:?} on stderr within {limit:?}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        self.child.kill().ok();
+        self.child.wait().ok();
+    }
 }
 
 /// Waits for exit (at most `limit`) and returns the status and stderr.
-fn finish(mut child: Child, limit: Duration) -> (ExitStatus, String) {
+fn finish(mut running: Running, limit: Duration) -> (ExitStatus, String) {
     let deadline = Instant::now() + limit;
     let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
+        if let Some(status) = running.child.try_wait().unwrap() {
             break status;
         }
-        if Instant::now() > deadline {
-            child.kill().ok();
-            panic!("cdpm_description did not exit within {limit:?}");
-        }
+        assert!(
+            Instant::now() < deadline,
+            "cdpm_description did not exit within {limit:?}"
+        );
         std::thread::sleep(Duration::from_millis(20));
     };
-    let mut stderr = String::new();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
+    if let Some(reader) = running.reader.take() {
+        reader.join().unwrap();
+    }
+    let stderr = running.stderr.lock().unwrap().clone();
     (status, stderr)
 }
 
@@ -80,9 +121,9 @@ async fn collect<M: serde::de::DeserializeOwned + 'static>(
     messages
 }
 
-fn kill(child: &Child, signal: &str) {
+fn kill(running: &Running, signal: &str) {
     let status = Command::new("kill")
-        .args([signal, &child.id().to_string()])
+        .args([signal, &running.child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
@@ -119,7 +160,7 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
                 &DOMAIN.to_string(),
             );
             // The observer joins after the node has published: transient-local serves it.
-            tokio::time::sleep(Duration::from_millis(500)).await;
+            child.wait_for("published thesis_8cable", Duration::from_secs(30));
             let environment = DdsEnvironment {
                 domain_id: DOMAIN,
                 range: DiscoveryRange::Localhost,

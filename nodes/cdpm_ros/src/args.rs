@@ -78,8 +78,11 @@ pub struct RosArgs {
     pub namespaces: Vec<Scoped<String>>,
     /// `-r [node:]__node:=name`, in order (the first that applies wins).
     pub node_names: Vec<Scoped<String>>,
-    /// `--log-level`.
+    /// `--log-level LEVEL`: every logger's level.
     pub log_level: Option<LogLevel>,
+    /// `--log-level LOGGER:=LEVEL`: one logger's level (a node's logger is its name with `.`
+    /// for `/`, e.g. `cdpm.cdpm_plant`); later rules win.
+    pub logger_levels: Vec<(String, LogLevel)>,
     /// Publish log lines on `/rosout` (default true).
     pub rosout_logs: bool,
     /// Write log lines to stderr (default true).
@@ -96,6 +99,7 @@ impl Default for RosArgs {
             namespaces: Vec::new(),
             node_names: Vec::new(),
             log_level: None,
+            logger_levels: Vec::new(),
             rosout_logs: true,
             stdout_logs: true,
             external_lib_logs: false,
@@ -104,6 +108,16 @@ impl Default for RosArgs {
 }
 
 impl RosArgs {
+    /// The level of logger `logger`: its own `--log-level logger:=…`, else `--log-level …`.
+    pub fn log_level_for(&self, logger: &str) -> Option<LogLevel> {
+        self.logger_levels
+            .iter()
+            .rev()
+            .find(|(name, _)| name == logger)
+            .map(|(_, level)| *level)
+            .or(self.log_level)
+    }
+
     /// Arguments that put every node in `namespace`.
     pub fn in_namespace(namespace: &str) -> Self {
         Self {
@@ -276,10 +290,16 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<CommandLine, Args
             "--log-level" => {
                 let text = value_of(&arg)?;
                 // `logger:=level` sets one logger; our nodes have one, so the level applies.
-                let level = text
-                    .rsplit_once(":=")
-                    .map_or(text.as_str(), |(_, level)| level);
-                ros.log_level = Some(LogLevel::parse(level).ok_or(ArgsError::BadLogLevel(text))?);
+                let (logger, level) = match text.split_once(":=") {
+                    Some((logger, level)) => (Some(logger.to_owned()), level),
+                    None => (None, text.as_str()),
+                };
+                let level =
+                    LogLevel::parse(level).ok_or_else(|| ArgsError::BadLogLevel(text.clone()))?;
+                match logger {
+                    Some(logger) => ros.logger_levels.push((logger, level)),
+                    None => ros.log_level = Some(level),
+                }
             }
             "--enable-rosout-logs" => ros.rosout_logs = true,
             "--disable-rosout-logs" => ros.rosout_logs = false,
@@ -344,10 +364,28 @@ fn check_param_name(flag: &str, name: &str) -> Result<(), ArgsError> {
     param_name_error(name).map_or(Ok(()), |reason| Err(bad_name(flag, name, reason)))
 }
 
+/// What is wrong with a name, in words (ros2-client's own messages are Rust debug output).
+pub fn describe_name_error(error: &ros2_client::names::NameError) -> String {
+    use ros2_client::names::NameError;
+    match error {
+        NameError::Empty => "a name must not be empty".to_owned(),
+        NameError::BadChar(c) => {
+            format!("{c:?} is not allowed (letters, digits and _, not starting with a digit)")
+        }
+        NameError::BadSlash(..) => "a '/' is out of place (no doubled or trailing '/')".to_owned(),
+    }
+}
+
 fn check_base_name(flag: &str, name: &str) -> Result<(), ArgsError> {
     ros2_client::NodeName::new("/", name)
         .map(|_| ())
-        .map_err(|e| bad_name(flag, name, &format!("not a valid node name: {e:?}")))
+        .map_err(|e| {
+            bad_name(
+                flag,
+                name,
+                &format!("not a valid node name: {}", describe_name_error(&e)),
+            )
+        })
 }
 
 fn check_namespace(flag: &str, namespace: &str) -> Result<(), ArgsError> {
@@ -360,14 +398,24 @@ fn check_namespace(flag: &str, namespace: &str) -> Result<(), ArgsError> {
     }
     ros2_client::NodeName::new(namespace, "n")
         .map(|_| ())
-        .map_err(|e| bad_name(flag, namespace, &format!("not a valid namespace: {e:?}")))
+        .map_err(|e| {
+            bad_name(
+                flag,
+                namespace,
+                &format!("not a valid namespace: {}", describe_name_error(&e)),
+            )
+        })
 }
 
 fn check_topic_name(flag: &str, name: &str) -> Result<(), ArgsError> {
     let name = name.strip_prefix("~/").unwrap_or(name);
-    ros2_client::Name::parse(name)
-        .map(|_| ())
-        .map_err(|e| bad_name(flag, name, &format!("not a valid topic name: {e:?}")))
+    ros2_client::Name::parse(name).map(|_| ()).map_err(|e| {
+        bad_name(
+            flag,
+            name,
+            &format!("not a valid topic name: {}", describe_name_error(&e)),
+        )
+    })
 }
 
 #[cfg(test)]
@@ -513,6 +561,29 @@ mod tests {
         assert!(error("--ros-args -r __ns:=cdpm").contains("must be absolute"));
         assert!(error("--ros-args -r __node:=my-node").contains("not a valid node name"));
         assert!(error("--ros-args -r a:=b//c").contains("not a valid topic name"));
+    }
+
+    #[test]
+    fn a_logger_level_applies_to_that_logger_only() {
+        let ros = parse_str(
+            "--ros-args --log-level warn --log-level cdpm.plant:=debug --log-level rcl:=error",
+        )
+        .unwrap()
+        .ros;
+        assert_eq!(ros.log_level_for("cdpm.plant"), Some(LogLevel::Debug));
+        assert_eq!(ros.log_level_for("cdpm.tension"), Some(LogLevel::Warn));
+    }
+
+    #[test]
+    fn name_errors_say_what_is_wrong_in_words() {
+        assert_eq!(
+            error("--ros-args -r __ns:=/cdpm/"),
+            "ROS argument -r \"/cdpm/\": not a valid namespace: a '/' is out of place (no doubled or trailing '/')"
+        );
+        assert_eq!(
+            error("--ros-args -r __node:=1x"),
+            "ROS argument -r \"1x\": not a valid node name: '1' is not allowed (letters, digits and _, not starting with a digit)"
+        );
     }
 
     #[test]

@@ -49,8 +49,11 @@ impl NodeLog {
         }
     }
 
-    /// Logs at `level` if the node's level lets it through.
+    /// Logs at `level` if the node's level lets it through; `/rosout` gets the caller's file
+    /// and line.
+    #[track_caller]
     pub fn log(&self, level: LogLevel, message: impl Display) {
+        let caller = std::panic::Location::caller();
         if level < self.level {
             return;
         }
@@ -78,26 +81,38 @@ impl NodeLog {
                 LogLevel::Fatal => RosoutLevel::Fatal,
             };
             let stamp = ros2_client::builtin_interfaces::Time::from_nanos(stamp.to_nanos());
-            rosout.rosout_raw(stamp, level, &self.name, &message, file!(), "", line!());
+            rosout.rosout_raw(
+                stamp,
+                level,
+                &self.name,
+                &message,
+                caller.file(),
+                "",
+                caller.line(),
+            );
         }
     }
 
     /// Debug.
+    #[track_caller]
     pub fn debug(&self, message: impl Display) {
         self.log(LogLevel::Debug, message);
     }
 
     /// Info.
+    #[track_caller]
     pub fn info(&self, message: impl Display) {
         self.log(LogLevel::Info, message);
     }
 
     /// Warn.
+    #[track_caller]
     pub fn warn(&self, message: impl Display) {
         self.log(LogLevel::Warn, message);
     }
 
     /// Error.
+    #[track_caller]
     pub fn error(&self, message: impl Display) {
         self.log(LogLevel::Error, message);
     }

@@ -217,7 +217,12 @@ impl NameResolver {
     /// The resolved name as ros2-client's `Name`.
     pub fn resolve_name(&self, name: &str) -> Result<Name, String> {
         let resolved = self.resolve(name);
-        Name::parse(&resolved).map_err(|e| format!("topic {name} resolves to {resolved}: {e:?}"))
+        Name::parse(&resolved).map_err(|e| {
+            format!(
+                "topic {name} resolves to {resolved}: {}",
+                crate::args::describe_name_error(&e)
+            )
+        })
     }
 }
 

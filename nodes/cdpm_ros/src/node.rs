@@ -98,8 +98,12 @@ impl<C: NodeConfig> NodeSetup<C> {
     pub fn resolve(default_name: &str, args: &RosArgs) -> Result<Self, StartError> {
         let base_name = args.node_name_for(default_name).unwrap_or(default_name);
         let namespace = args.namespace_for(default_name).unwrap_or("/");
-        let node_name = NodeName::new(namespace, base_name)
-            .map_err(|e| StartError::Name(format!("node {namespace}/{base_name}: {e:?}")))?;
+        let node_name = NodeName::new(namespace, base_name).map_err(|e| {
+            StartError::Name(format!(
+                "node {namespace}/{base_name}: {}",
+                crate::args::describe_name_error(&e)
+            ))
+        })?;
         let (config, parameters) = params::resolve::<C>(&node_name.fully_qualified_name(), args)?;
         let names = NameResolver::new(namespace, base_name, &args.remaps);
         Ok(Self {
@@ -159,7 +163,8 @@ impl<C: NodeConfig> NodeSetup<C> {
             clock.clone(),
         ));
         let rosout = args.rosout_logs.then(|| node.logging_handle());
-        let level = args.log_level.unwrap_or(LogLevel::Info);
+        let logger = fqn.trim_start_matches('/').replace('/', ".");
+        let level = args.log_level_for(&logger).unwrap_or(LogLevel::Info);
         let log = NodeLog::new(&fqn, level, args.stdout_logs, rosout, clock.clone());
         let mut started = RosNode {
             node,

@@ -73,13 +73,18 @@ impl<C: NodeConfig> ParameterState<C> {
             .clone()
     }
 
-    /// Values of `names`; unknown names give NOT_SET, as in rclcpp.
+    /// Values of `names`, or none at all if one is not declared (rclcpp answers an undeclared
+    /// name with an empty response).
     pub fn get(&self, names: &[String]) -> Vec<raw::ParameterValue> {
         let current = self.current();
-        names.iter().map(|name| wire(current.value(name))).collect()
+        names
+            .iter()
+            .map(|name| current.value(name).map(|v| wire(Some(v))))
+            .collect::<Option<_>>()
+            .unwrap_or_default()
     }
 
-    /// Type codes of `names` (0 for unknown).
+    /// Type codes of `names`, or none at all if one is not declared.
     pub fn types(&self, names: &[String]) -> Vec<u8> {
         self.get(names).into_iter().map(|v| v.ptype).collect()
     }
@@ -140,10 +145,13 @@ impl<C: NodeConfig> ParameterState<C> {
         )
     }
 
-    /// Names under `prefixes` (all if empty) within `depth` levels (0: any), as rclcpp lists.
+    /// Names as rclcpp lists them: with no prefixes, those with fewer than `depth` `.`
+    /// separators (`depth` 0: all); with prefixes, each prefix itself and the names under it
+    /// whose rest, its leading `.` included, has fewer than `depth` separators.
     pub fn list(&self, prefixes: &[String], depth: u64) -> ListParametersResult {
         let current = self.current();
-        let within = |rest: &str| depth == 0 || (rest.matches('.').count() as u64) < depth;
+        let recursive = prefixes.is_empty() && depth == 0;
+        let within = |rest: &str| recursive || (rest.matches('.').count() as u64) < depth;
         let mut result = ListParametersResult {
             names: vec![],
             prefixes: vec![],
@@ -156,7 +164,7 @@ impl<C: NodeConfig> ParameterState<C> {
                     name == prefix
                         || name
                             .strip_prefix(prefix.as_str())
-                            .and_then(|rest| rest.strip_prefix('.'))
+                            .filter(|rest| rest.starts_with('.'))
                             .is_some_and(within)
                 })
             };
@@ -172,9 +180,13 @@ impl<C: NodeConfig> ParameterState<C> {
         result
     }
 
-    /// Descriptors of `names`: type, description, range, choices, read-only.
+    /// Descriptors of `names`: type, description, range, choices, read-only; none at all if
+    /// one is not declared.
     pub fn describe(&self, names: &[String]) -> Vec<raw::ParameterDescriptor> {
         let current = self.current();
+        if names.iter().any(|name| current.value(name).is_none()) {
+            return Vec::new();
+        }
         names
             .iter()
             .map(|name| {
@@ -450,7 +462,7 @@ mod tests {
     #[test]
     fn describe_reports_description_range_choices_and_read_only() {
         let (state, _) = state();
-        let names = ["rate_hz", "mode", "io.retries", "use_sim_time", "nope"].map(String::from);
+        let names = ["rate_hz", "mode", "io.retries", "use_sim_time"].map(String::from);
         let d = state.describe(&names);
         assert_eq!(
             (d[0].description.as_str(), d[0].read_only),
@@ -474,8 +486,13 @@ mod tests {
         );
         assert_eq!(d[2].r#type, raw::ParameterType::INTEGER);
         assert!(!d[3].read_only, "use_sim_time may change live");
-        assert_eq!(d[4].r#type, raw::ParameterType::NOT_SET);
-        assert_eq!(state.types(&names), [3, 4, 2, 1, 0]);
+        assert_eq!(state.types(&names), [3, 4, 2, 1]);
+        let with_unknown = ["rate_hz".to_owned(), "nope".to_owned()];
+        assert!(
+            state.describe(&with_unknown).is_empty(),
+            "as rclcpp: nothing for an undeclared name"
+        );
+        assert!(state.get(&with_unknown).is_empty() && state.types(&with_unknown).is_empty());
     }
 
     #[test]
@@ -491,6 +508,10 @@ mod tests {
             state.list(&[], 1).names,
             ["cables", "mode", "rate_hz", "use_sim_time"]
         );
-        assert_eq!(state.list(&["io".into()], 0).names, ["io.retries"]);
+        // rclcpp counts the `.` after the prefix: depth 2 reaches `io.retries`, 1 and 0 do not.
+        assert_eq!(state.list(&["io".into()], 2).names, ["io.retries"]);
+        assert!(state.list(&["io".into()], 1).names.is_empty());
+        assert!(state.list(&["io".into()], 0).names.is_empty());
+        assert_eq!(state.list(&["mode".into()], 0).names, ["mode"]);
     }
 }

@@ -17,7 +17,7 @@ pub enum Purpose {
     /// A sensor stream (trackers): subscriptions take the newest, best effort, keep-last 5.
     Sensor,
     /// State that late joiners need (`/tf_static`, the robot description): reliable,
-    /// transient-local, keep-last 1.
+    /// transient-local; publishers keep their last sample, subscriptions the last 100.
     Latched,
     /// Sim time: published reliable; subscribed best effort keep-last 1, as rclcpp's
     /// `ClockQoS`, so a best-effort publisher elsewhere matches too.
@@ -62,7 +62,8 @@ impl Purpose {
             Self::Command => profile(true, Durability::Volatile, LOCKSTEP_DEPTH),
             Self::Sensor => profile(false, Durability::Volatile, 5),
             Self::Clock => profile(false, Durability::Volatile, 1),
-            Self::Latched => profile(true, Durability::TransientLocal, 1),
+            // Deep enough for every publisher of a latched topic (tf2's static listener: 100).
+            Self::Latched => profile(true, Durability::TransientLocal, 100),
             Self::Status => profile(true, Durability::Volatile, 100),
         }
     }

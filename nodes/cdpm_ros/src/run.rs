@@ -68,11 +68,19 @@ where
             },
             signal = stop_signal() => {
                 match signal {
-                    Ok(StopSignal::Interrupt) => log.info("stopping on SIGINT"),
-                    Ok(StopSignal::Terminate) => log.info("stopping on SIGTERM"),
-                    Err(e) => log.error(format!("cannot listen for signals: {e}")),
+                    Ok(StopSignal::Interrupt) => {
+                        log.info("stopping on SIGINT");
+                        ExitCode::SUCCESS
+                    }
+                    Ok(StopSignal::Terminate) => {
+                        log.info("stopping on SIGTERM");
+                        ExitCode::SUCCESS
+                    }
+                    Err(e) => {
+                        log.error(format!("cannot listen for SIGINT/SIGTERM: {e}"));
+                        ExitCode::FAILURE
+                    }
                 }
-                ExitCode::SUCCESS
             }
         };
         // Reliable samples already written (the last log lines) get a moment to reach their
