@@ -17,15 +17,24 @@ import sys
 import time
 from dataclasses import dataclass
 
-LOOPBACK_ONLY = """<CycloneDDS><Domain id="any">
-  <General><Interfaces><NetworkInterface name="lo"/></Interfaces>
+UNICAST_ONLY = """<CycloneDDS><Domain id="any">
+  <General><Interfaces><NetworkInterface name="{interface}"/></Interfaces>
     <AllowMulticast>false</AllowMulticast></General>
-  <Discovery><Peers><Peer address="127.0.0.1"/></Peers>
+  <Discovery><Peers><Peer address="{peer}"/></Peers>
     <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>
   </Discovery></Domain></CycloneDDS>"""
-# Ours, not the user's: a ROS 2 user's own CYCLONEDDS_URI may name interfaces that the test's
-# private network namespace does not have.
-os.environ["CYCLONEDDS_URI"] = LOOPBACK_ONLY
+
+
+def configure(argv):
+    """Ours, not the user's: a ROS 2 user's own CYCLONEDDS_URI may name interfaces that the
+    test's private network namespace does not have. Unicast discovery to one peer address on one
+    interface (default: 127.0.0.1 on lo)."""
+    interface = argv[argv.index("--interface") + 1] if "--interface" in argv else "lo"
+    peer = argv[argv.index("--peer") + 1] if "--peer" in argv else "127.0.0.1"
+    os.environ["CYCLONEDDS_URI"] = UNICAST_ONLY.format(interface=interface, peer=peer)
+
+
+configure(sys.argv)
 
 from cyclonedds.core import Policy, Qos  # noqa: E402  (after CYCLONEDDS_URI is set)
 from cyclonedds.domain import DomainParticipant  # noqa: E402
@@ -74,6 +83,8 @@ def main():
     parser.add_argument("--count", type=int, default=3, help="samples to read before exiting")
     parser.add_argument("--publish", help="ROS topic name to publish JointState samples on")
     parser.add_argument("--timeout", type=float, default=30.0)
+    parser.add_argument("--interface", default="lo", help="the one interface Cyclone DDS uses")
+    parser.add_argument("--peer", default="127.0.0.1", help="the address it sends discovery to")
     args = parser.parse_args()
 
     qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)),

@@ -34,9 +34,10 @@ pub fn rerun_isolated(test_name: &str, setup: &str) -> bool {
         setup_commands(setup)
     );
     // As root a plain network namespace; otherwise a user namespace grants the rights to it.
-    // A PID namespace too: when the test ends, every process it started (a node it forgot to
-    // stop after a failed assertion, say) dies with it instead of holding its output open.
-    let mut unshare = vec!["--net", "--pid", "--fork", "--kill-child"];
+    // A PID namespace too (with its own /proc, so that PIDs mean the same inside): when the test
+    // ends, every process it started (a node it forgot to stop after a failed assertion, say)
+    // dies with it instead of holding its output open.
+    let mut unshare = vec!["--net", "--pid", "--fork", "--kill-child", "--mount-proc"];
     if !is_root() {
         unshare.push("--map-root-user");
     }

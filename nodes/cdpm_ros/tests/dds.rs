@@ -132,6 +132,55 @@ fn localhost_range_advertises_only_loopback_locators() {
     });
 }
 
+/// A second host: a network namespace behind a veth pair (10.200.0.1 here, 10.200.0.2 there),
+/// its holder's PID in `CDPM_FAR_HOST`.
+const FAR_HOST: &str = "ip link add v0 type veth peer name v1 && { unshare -n sleep 600 & } \
+    && export CDPM_FAR_HOST=$! && sleep 0.3 && ip link set v1 netns $CDPM_FAR_HOST \
+    && nsenter -t $CDPM_FAR_HOST -n sh -c 'ip link set lo up && ip addr add 10.200.0.2/24 dev v1 && ip link set v1 up' \
+    && ip addr add 10.200.0.1/24 dev v0 && ip link set v0 up";
+
+#[test]
+fn localhost_range_sends_nothing_to_another_host() {
+    if rerun_isolated("localhost_range_sends_nothing_to_another_host", FAR_HOST) {
+        return;
+    }
+    let far_host = std::env::var("CDPM_FAR_HOST").expect("set by the setup");
+    let nsenter = ["nsenter", "-t", far_host.as_str(), "-n"];
+    let peer_on_far_host = ["--interface", "v1", "--peer", "10.200.0.1"];
+    support::runtime().block_on(async {
+        // SUBNET is the control: the far peer hears it, so silence under LOCALHOST means
+        // something.
+        for (domain_id, range, heard) in [
+            (24, DiscoveryRange::Localhost, false),
+            (25, DiscoveryRange::Subnet, true),
+        ] {
+            let mut talker =
+                start_node::<()>(DdsEnvironment { domain_id, range }, "talker", "/cdpm");
+            let publisher = talker.publisher::<JointState>(&JOINT_STATES).unwrap();
+            let peer = support::cyclone_peer_in(
+                &nsenter,
+                domain_id,
+                "/cdpm/joint_states",
+                1,
+                None,
+                &peer_on_far_host,
+            );
+            for k in 0..100 {
+                publisher.publish(joint_state(k)).ok();
+                tokio::time::sleep(Duration::from_millis(50)).await;
+                if !peer.lock().is_empty() {
+                    break;
+                }
+            }
+            assert_eq!(
+                !peer.lock().is_empty(),
+                heard,
+                "{range:?}: did the far host hear the node?"
+            );
+        }
+    });
+}
+
 #[test]
 fn domain_ids_keep_graphs_apart() {
     if rerun_isolated("domain_ids_keep_graphs_apart", "") {

@@ -164,9 +164,29 @@ const PEER_HINT: &str =
 /// Starts `tests/interop/cyclone_peer.py` reading `count` JointStates from `read` (and
 /// publishing on `publish`), and returns once its reader exists.
 pub fn cyclone_peer(domain: u16, read: &str, count: usize, publish: Option<&str>) -> Peer {
-    let mut command = Command::new("python3");
+    cyclone_peer_in(&[], domain, read, count, publish, &[])
+}
+
+/// The same, started through `prefix` (such as `nsenter -t PID -n`) and with `extra`
+/// arguments for the peer.
+pub fn cyclone_peer_in(
+    prefix: &[&str],
+    domain: u16,
+    read: &str,
+    count: usize,
+    publish: Option<&str>,
+    extra: &[&str],
+) -> Peer {
+    let (program, prefix_args) = prefix
+        .split_first()
+        .map_or(("python3", &[][..]), |(p, rest)| (*p, rest));
+    let mut command = Command::new(program);
+    if !prefix.is_empty() {
+        command.args(prefix_args).arg("python3");
+    }
     command
         .arg(interop_script("cyclone_peer.py"))
+        .args(extra)
         .args([
             "--domain",
             &domain.to_string(),
