@@ -240,3 +240,67 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn thesis() -> Robot {
+        Robot::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../params/robots/thesis_8cable.yaml"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn lengths_are_the_ik_and_a_refused_pose_leaves_the_last_good_lengths() {
+        let robot = thesis();
+        let heights = robot.home_heights();
+        let mut winches = Winches::new(&robot);
+        let first = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        let command = winches.tick(&robot, 0, &first, &heights).unwrap();
+        assert_eq!(
+            command.lengths,
+            CableGeometry::compute(&robot, &first, &heights).lengths
+        );
+        assert!(command.rates.iter().all(|r| *r == 0.0) && command.refused.is_none());
+
+        let second = Pose::from_xyz_rpy([3.55, 3.5, 4.0], [0.0; 3]);
+        let command = winches
+            .tick(&robot, 100_000_000, &second, &heights)
+            .unwrap();
+        let expected = CableGeometry::compute(&robot, &second, &heights).lengths;
+        assert_eq!(command.lengths, expected);
+        let before = CableGeometry::compute(&robot, &first, &heights).lengths;
+        for ((rate, now), was) in command.rates.iter().zip(&expected).zip(&before) {
+            assert!((rate - (now - was) / 0.1).abs() < 1e-12);
+        }
+
+        let nan = Pose::from_xyz_rpy([f64::NAN, 3.5, 4.0], [0.0; 3]);
+        let refused = winches.tick(&robot, 200_000_000, &nan, &heights).unwrap();
+        assert_eq!(refused.lengths, expected, "the last good lengths stand");
+        assert!(refused.rates.iter().all(|r| *r == 0.0));
+        assert!(refused.refused.unwrap().starts_with("pose is not finite"));
+        assert_eq!(winches.refused(), 1);
+        // The robot keeps serving: the next good pose is accepted, checked against the last good one.
+        assert!(
+            winches
+                .tick(&robot, 300_000_000, &second, &heights)
+                .unwrap()
+                .refused
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn a_first_pose_refused_gives_no_command() {
+        let robot = thesis();
+        let mut winches = Winches::new(&robot);
+        let outside = Pose::from_xyz_rpy([3.5, 3.5, 7.9], [0.0; 3]);
+        assert_eq!(
+            winches.tick(&robot, 0, &outside, &robot.home_heights()),
+            None
+        );
+    }
+}

@@ -287,3 +287,53 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cdpm_core::reconfig::ThesisRuleConfig;
+    use cdpm_core::simulate::simulate;
+    use cdpm_core::trajectory::Trajectory;
+
+    fn repo(path: &str) -> String {
+        format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
+    }
+
+    #[test]
+    fn ticked_with_ideal_rails_the_node_makes_the_moves_of_the_offline_run() {
+        let robot = Robot::load(repo("params/robots/thesis_8cable.yaml")).unwrap();
+        let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
+        let config = ThesisRuleConfig::new(0.132);
+        let offline = simulate(&robot, &trajectory, config, &robot.home_heights());
+        let mut node = Reconfigurator::new(&robot, config, 0.01);
+        let mut measured = robot.home_heights();
+        for (sample, record) in trajectory.samples.iter().zip(&offline.ticks) {
+            let outcome = node.tick(&robot, sample.t, &sample.pose, &measured);
+            assert_eq!(
+                outcome.setpoints,
+                record.heights.as_slice(),
+                "t = {}",
+                sample.t
+            );
+            assert_eq!(outcome.lagging, None, "ideal rails never lag");
+            // Ideal rails: the next measurement is this set-point.
+            measured = outcome.setpoints.to_vec();
+        }
+    }
+
+    #[test]
+    fn a_lagging_carriage_asks_for_a_hold() {
+        let robot = Robot::load(repo("params/robots/thesis_8cable.yaml")).unwrap();
+        let mut node = Reconfigurator::new(&robot, ThesisRuleConfig::new(0.132), 0.01);
+        let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        let home = robot.home_heights();
+        let commanded = node.tick(&robot, 0.0, &pose, &home).setpoints.to_vec();
+        // The next measurement: every carriage at its set-point but cable_3's, 4 cm short.
+        let mut lagging = commanded.clone();
+        lagging[2] -= 0.04;
+        let outcome = node.tick(&robot, 0.1, &pose, &lagging);
+        let (cable, gap) = outcome.lagging.unwrap();
+        assert_eq!(cable, 2);
+        assert!((gap - 0.04).abs() < 1e-12);
+    }
+}

@@ -92,3 +92,99 @@ pub fn check(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cdpm_core::tension::Objective;
+
+    fn thesis() -> Robot {
+        Robot::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../params/robots/thesis_8cable.yaml"
+        ))
+        .unwrap()
+    }
+
+    fn check_pose(robot: &Robot, pose: Pose, previous: Option<&Accepted>) -> Result<(), String> {
+        let mut geometry = CableGeometry::new(robot);
+        let mut allocator = TensionAllocator::new(robot, Objective::MinimumNorm);
+        check(
+            robot,
+            &mut geometry,
+            &mut allocator,
+            100_000_000,
+            &pose,
+            &robot.home_heights(),
+            previous,
+        )
+    }
+
+    #[test]
+    fn a_pose_inside_and_feasible_passes() {
+        let robot = thesis();
+        check_pose(&robot, Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]), None).unwrap();
+    }
+
+    #[test]
+    fn each_kind_of_bad_pose_is_refused_with_its_reason() {
+        let robot = thesis();
+        let nan = Pose::from_xyz_rpy([f64::NAN, 3.5, 4.0], [0.0; 3]);
+        assert!(
+            check_pose(&robot, nan, None)
+                .unwrap_err()
+                .starts_with("pose is not finite")
+        );
+        let outside = Pose::from_xyz_rpy([3.5, 3.5, 7.9], [0.0; 3]);
+        assert!(
+            check_pose(&robot, outside, None)
+                .unwrap_err()
+                .contains("outside the workspace box")
+        );
+        let turned = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0, 0.0, 0.9]);
+        assert!(
+            check_pose(&robot, turned, None)
+                .unwrap_err()
+                .starts_with("pose is not wrench-feasible")
+        );
+        // 1.5 m along x in 0.1 s: the cables change by more than 0.5 m (winch_max_speed 5 m/s).
+        let start = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
+        let before = Accepted {
+            t_ns: 0,
+            lengths: CableGeometry::compute(&robot, &start, &robot.home_heights()).lengths,
+            heights: robot.home_heights(),
+        };
+        let jump = Pose::from_xyz_rpy([4.5, 3.5, 4.0], [0.0; 3]);
+        let err = check_pose(&robot, jump, Some(&before)).unwrap_err();
+        assert!(err.contains("faster than winch_max_speed 5 m/s"), "{err}");
+    }
+
+    #[test]
+    fn a_carriage_set_point_that_jumps_is_refused() {
+        let robot = thesis();
+        let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        let mut heights = robot.home_heights();
+        let before = Accepted {
+            t_ns: 0,
+            lengths: CableGeometry::compute(&robot, &pose, &heights).lengths,
+            heights: heights.clone(),
+        };
+        heights[0] += 0.25; // 2.5 m/s against carriage_max_speed 1 m/s
+        let mut geometry = CableGeometry::new(&robot);
+        let mut allocator = TensionAllocator::new(&robot, Objective::MinimumNorm);
+        let err = check(
+            &robot,
+            &mut geometry,
+            &mut allocator,
+            100_000_000,
+            &pose,
+            &heights,
+            Some(&before),
+        )
+        .unwrap_err();
+        assert!(
+            err.starts_with("carriage cable_1 would move 0.2500 m"),
+            "{err}"
+        );
+    }
+}
