@@ -8,6 +8,7 @@
 pub mod builtin_interfaces;
 pub mod cdpm;
 pub mod convert;
+pub mod definitions;
 pub mod diagnostic_msgs;
 pub mod geometry_msgs;
 pub mod rosgraph_msgs;

@@ -1,6 +1,8 @@
 //! `cdpm_launch launch_scripts/thesis_circular.yaml` over DDS, as processes and composed: the
 //! summary computed from the recorded messages equals `cdpm simulate` on the same inputs (ticks,
-//! events and carriage heights exactly, floats within 1e-9), twice in a row each.
+//! events and carriage heights exactly, floats within 1e-9), twice in a row each; and the MCAP
+//! file decodes with the independent Python readers (`tests/interop/read_mcap.py`): one
+//! joint_states per tick, 16 joints each.
 
 use std::path::Path;
 use std::process::Command;
@@ -81,6 +83,65 @@ fn run_launch(extra: &[&str], runs: &Path, domain: &str) -> Value {
     serde_json::from_str(&text).unwrap()
 }
 
+/// What the independent MCAP readers find in `path`.
+fn read_mcap(path: &Path) -> Value {
+    let output = Command::new("python3")
+        .arg(repo().join("tests/interop/read_mcap.py"))
+        .arg(path)
+        .output()
+        .expect("python3 with mcap and mcap-ros2-support: pip install -r tests/interop/requirements.txt");
+    assert!(
+        output.status.success(),
+        "read_mcap.py failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
+fn check_mcap(path: &Path) {
+    let found = read_mcap(path);
+    assert_eq!(found["profile"], "ros2");
+    assert_eq!(found["counts"]["/cdpm/joint_states"], 200);
+    let ticks: Vec<i64> = (0..200).map(|k| k * 100_000_000).collect();
+    assert_eq!(
+        found["joint_state_stamps"],
+        serde_json::json!(ticks),
+        "one joint_states per tick, in order"
+    );
+    assert!(
+        found["joints"].as_array().unwrap().iter().all(|n| n == 16),
+        "16 joints each"
+    );
+    for topic in [
+        "/cdpm/pose_cmd",
+        "/cdpm/rail_cmd",
+        "/cdpm/winch_cmd",
+        "/cdpm/tensions",
+        "/cdpm/clearance",
+    ] {
+        assert_eq!(found["counts"][topic], 200, "{topic}");
+        assert_eq!(found["encodings"][topic][0], "ros2msg");
+        assert_eq!(found["encodings"][topic][1], "cdr");
+    }
+    assert_eq!(found["counts"]["/cdpm/events"], 32);
+    assert_eq!(
+        found["metadata"]["cdpm_source"],
+        serde_json::json!(["cdpm_version", "git_dirty", "git_revision"])
+    );
+    assert!(
+        found["metadata"]["cdpm_robot"]
+            .as_array()
+            .unwrap()
+            .contains(&Value::from("robot_file_text"))
+    );
+    assert!(
+        found["metadata"]["cdpm_run"]
+            .as_array()
+            .unwrap()
+            .contains(&Value::from("launch_file_text"))
+    );
+}
+
 #[test]
 fn thesis_circular_over_dds_equals_the_offline_run() {
     if rerun_isolated("thesis_circular_over_dds_equals_the_offline_run", "") {
@@ -92,6 +153,7 @@ fn thesis_circular_over_dds_equals_the_offline_run() {
         for attempt in 1..=2 {
             let runs = tempfile::tempdir().unwrap();
             let summary = run_launch(extra, runs.path(), "71");
+            check_mcap(&runs.path().join("thesis_circular/run.mcap"));
             let mut found = Vec::new();
             differences(&reference, &summary, "", 1e-9, &mut found);
             assert!(

@@ -245,6 +245,18 @@ mod tests {
     }
 
     #[test]
+    fn every_topic_type_has_a_definition_for_recordings() {
+        for spec in TOPICS {
+            assert!(
+                cdpm_msgs::definitions::ros2msg_schema(spec.interface).is_some(),
+                "{} ({}) has no ros2msg schema",
+                spec.name,
+                spec.interface
+            );
+        }
+    }
+
+    #[test]
     fn relative_private_and_absolute_names() {
         let r = NameResolver::new("/cdpm", "plant", &[]);
         assert_eq!(r.resolve("joint_states"), "/cdpm/joint_states");

@@ -3,6 +3,7 @@
 //! computed from the recorded messages alone.
 
 pub mod launch_file;
+pub mod mcap_file;
 pub mod recorder;
 pub mod run;
 pub mod summary;

@@ -1,6 +1,7 @@
 //! Running a launch file: start the nodes (as processes, or composed in this process on one
 //! participant), record, end with the scenario, take everything down, summarise.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::pin::Pin;
 use std::process::{Child, Command, Stdio};
@@ -17,8 +18,9 @@ use futures::stream::FuturesUnordered;
 use futures::{FutureExt, StreamExt};
 
 use crate::launch::launch_file::{LaunchFile, NodeEntry};
+use crate::launch::recorder::Recorded;
 use crate::launch::recorder::{self, SharedRecording};
-use crate::launch::summary::{self, Recording};
+use crate::launch::summary;
 
 /// How long the recorder may take to receive the last tick's messages after the run ends.
 const RECORDING_GRACE: Duration = Duration::from_secs(5);
@@ -182,7 +184,56 @@ fn robot_of(launch: &LaunchFile) -> Result<cdpm_core::Robot, String> {
     crate::load_robot(path)
 }
 
-/// Runs `launch_path` in `mode`, writing `runs/<name>/summary.json` under `runs_root`.
+/// The MCAP metadata of a run: the launch file and how it ran, the robot file, the source.
+fn run_metadata(
+    launch_path: &Path,
+    launch: &LaunchFile,
+    mode: Mode,
+) -> Vec<(&'static str, BTreeMap<String, String>)> {
+    let read =
+        |path: &Path| std::fs::read_to_string(path).unwrap_or_else(|e| format!("unreadable: {e}"));
+    let mut run = BTreeMap::new();
+    run.insert("launch_file".to_owned(), launch_path.display().to_string());
+    run.insert("launch_file_text".to_owned(), read(launch_path));
+    run.insert("mode".to_owned(), format!("{mode:?}").to_lowercase());
+    run.insert("namespace".to_owned(), launch.namespace.clone());
+    let mut robot = BTreeMap::new();
+    if let Some(path) = launch
+        .nodes
+        .iter()
+        .find_map(|n| n.params.get("robot_file").and_then(|v| v.as_str()))
+    {
+        robot.insert("robot_file".to_owned(), path.to_owned());
+        robot.insert("robot_file_text".to_owned(), read(Path::new(path)));
+    }
+    let git = |args: &[&str]| {
+        Command::new("git")
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
+    };
+    let mut source = BTreeMap::new();
+    source.insert(
+        "git_revision".to_owned(),
+        git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into()),
+    );
+    let dirty = git(&["status", "--porcelain"]).is_some_and(|s| !s.is_empty());
+    source.insert("git_dirty".to_owned(), dirty.to_string());
+    source.insert(
+        "cdpm_version".to_owned(),
+        env!("CARGO_PKG_VERSION").to_owned(),
+    );
+    vec![
+        ("cdpm_run", run),
+        ("cdpm_robot", robot),
+        ("cdpm_source", source),
+    ]
+}
+
+/// Runs `launch_path` in `mode`, writing `<name>/run.mcap` and `<name>/summary.json` under
+/// `runs_root`.
 pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<Outcome, String> {
     let launch = LaunchFile::load(launch_path)?;
     let robot = robot_of(&launch)?;
@@ -198,7 +249,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     let recorder_args = cdpm_ros::args::RosArgs::in_namespace(&launch.namespace);
     let mut recorder_node = RosNode::<()>::start(&context, "cdpm_recorder", &recorder_args)
         .map_err(|e| e.to_string())?;
-    let recording: SharedRecording = Arc::new(Mutex::new(Recording::default()));
+    let recording: SharedRecording = Arc::new(Mutex::new(Recorded::default()));
     let mut recording_task =
         std::pin::pin!(recorder::record(&mut recorder_node, recording.clone())?.fuse());
 
@@ -268,7 +319,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     if ended.is_ok() {
         let grace = Instant::now() + RECORDING_GRACE;
         loop {
-            if recorder::complete(&recording.lock().unwrap_or_else(|e| e.into_inner()))
+            if recorder::complete(&recording.lock().unwrap_or_else(|e| e.into_inner()).decoded)
                 || Instant::now() > grace
             {
                 break;
@@ -283,10 +334,13 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     stop(&mut processes);
     drop(composed_nodes);
     recorder_node.shutdown().await;
+    let recorded = recording.lock().unwrap_or_else(|e| e.into_inner()).clone();
+    // What was recorded is kept even when the run failed.
+    let metadata = run_metadata(launch_path, &launch, mode);
+    crate::launch::mcap_file::write(&directory.join("run.mcap"), &recorded.raw, &metadata)?;
     ended?;
 
-    let recording = recording.lock().unwrap_or_else(|e| e.into_inner()).clone();
-    let summary = summary::summarize(&robot, "thesis", &recording)?;
+    let summary = summary::summarize(&robot, "thesis", &recorded.decoded)?;
     let path = directory.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
