@@ -164,3 +164,45 @@ fn thesis_circular_over_dds_equals_the_offline_run() {
         }
     }
 }
+
+/// The README's main command: `launch_scripts/default.yaml` runs in real time (the 20 s
+/// trajectory takes at least 20 s of wall clock) and ends where the offline run ends.
+#[test]
+fn default_launch_runs_in_real_time_to_the_offline_heights() {
+    if rerun_isolated(
+        "default_launch_runs_in_real_time_to_the_offline_heights",
+        "",
+    ) {
+        return;
+    }
+    let runs = tempfile::tempdir().unwrap();
+    let started = std::time::Instant::now();
+    let output = Command::new(LAUNCHER)
+        .current_dir(repo())
+        .args(["launch_scripts/default.yaml", "--runs"])
+        .arg(runs.path())
+        .env("ROS_DOMAIN_ID", "72")
+        .output()
+        .unwrap();
+    let elapsed = started.elapsed();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.starts_with("200 ticks; "),
+        "the summary line: {stdout}"
+    );
+    assert!(
+        elapsed.as_secs_f64() >= 19.9,
+        "200 ticks at 10 Hz took only {elapsed:?}"
+    );
+    let text = std::fs::read_to_string(runs.path().join("default/summary.json")).unwrap();
+    let summary: Value = serde_json::from_str(&text).unwrap();
+    let reference = offline();
+    assert_eq!(summary["ticks"], 200);
+    assert_eq!(summary["tension"]["infeasible_ticks"], 0);
+    assert_eq!(summary["rails"]["final_z"], reference["rails"]["final_z"]);
+}
