@@ -206,3 +206,48 @@ fn default_launch_runs_in_real_time_to_the_offline_heights() {
     assert_eq!(summary["tension"]["infeasible_ticks"], 0);
     assert_eq!(summary["rails"]["final_z"], reference["rails"]["final_z"]);
 }
+
+/// A node killed mid-run (SIGKILL): the launcher exits non-zero naming it, and what was
+/// recorded up to then is in the MCAP file.
+#[test]
+fn a_killed_node_fails_the_run_by_name_and_the_recording_stays() {
+    if rerun_isolated(
+        "a_killed_node_fails_the_run_by_name_and_the_recording_stays",
+        "",
+    ) {
+        return;
+    }
+    let runs = tempfile::tempdir().unwrap();
+    let launcher = Command::new(LAUNCHER)
+        .current_dir(repo())
+        .args(["launch_scripts/default.yaml", "--runs"])
+        .arg(runs.path())
+        .env("ROS_DOMAIN_ID", "73")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Mid-run: the realtime run takes 20 s. This test has its own PID namespace, so the only
+    // cdpm_kinematics is ours.
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    let killed = Command::new("pkill")
+        .args(["-KILL", "-x", "cdpm_kinematics"])
+        .status()
+        .unwrap();
+    assert!(killed.success(), "cdpm_kinematics was not running");
+    let output = launcher.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "the launcher must fail");
+    assert!(
+        stderr.contains(
+            "cdpm_launch: node cdpm_kinematics (cdpm_kinematics) exited: signal: 9 (SIGKILL)"
+        ),
+        "{stderr}"
+    );
+    let found = read_mcap(&runs.path().join("default/run.mcap"));
+    let ticks = found["counts"]["/cdpm/joint_states"].as_i64().unwrap();
+    assert!(
+        (20..200).contains(&ticks),
+        "recorded up to the kill: {ticks} ticks"
+    );
+}
