@@ -110,6 +110,45 @@ mod tests {
     }
 
     #[test]
+    fn every_node_declares_valid_names_with_defaults_inside_their_bounds() {
+        use cdpm_ros::params::{NodeConfig, check_declarations};
+        let declarations = [
+            ("cdpm_plant", plant::PlantConfig::default().declare()),
+            (
+                "cdpm_trajectory",
+                trajectory::TrajectoryConfig::default().declare(),
+            ),
+            (
+                "cdpm_collision_monitor",
+                collision::CollisionConfig::default().declare(),
+            ),
+            (
+                "cdpm_reconfiguration",
+                reconfiguration::ReconfigurationConfig::default().declare(),
+            ),
+            (
+                "cdpm_kinematics",
+                kinematics::KinematicsConfig::default().declare(),
+            ),
+            ("cdpm_tension", tension::TensionConfig::default().declare()),
+        ];
+        for (node, specs) in declarations {
+            check_declarations(&specs).unwrap_or_else(|e| panic!("{node}: {e}"));
+        }
+    }
+
+    #[test]
+    fn a_node_without_its_robot_file_names_the_parameter() {
+        use cdpm_ros::params::NodeConfig;
+        let parameters = Parameters::defaults(kinematics::KinematicsConfig::default().declare());
+        let err = kinematics::KinematicsConfig::from_parameters(&parameters).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "config: parameter 'robot_file': not set; give it with -p robot_file:=…"
+        );
+    }
+
+    #[test]
     fn a_bad_message_pose_says_why() {
         let mut message = pose_to_msg(&Pose::from_position([1.0, 1.0, 1.0].into()));
         message.position.x = f64::NAN;
