@@ -51,12 +51,8 @@ pub async fn serve(node: &mut RosNode<DescriptionConfig>) -> Result<(), String> 
     let path = node.config().robot_file;
     let text = std::fs::read_to_string(&path).map_err(|e| format!("robot file {path}: {e}"))?;
     let robot = Robot::from_yaml(&text).map_err(|e| format!("robot file {path}: {e}"))?;
-    let description = node
-        .publisher::<std_msgs::String>(&ROBOT_DESCRIPTION)
-        .map_err(|e| e.to_string())?;
-    let tf_static = node
-        .publisher::<TFMessage>(&TF_STATIC)
-        .map_err(|e| e.to_string())?;
+    let description = node.publisher::<std_msgs::String>(&ROBOT_DESCRIPTION)?;
+    let tf_static = node.publisher::<TFMessage>(&TF_STATIC)?;
     description
         .publish(std_msgs::String { data: text })
         .map_err(|e| format!("robot_description: {e}"))?;

@@ -112,15 +112,9 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
-    let poses = node
-        .subscription::<PoseStamped>(&names::POSE_CMD)
-        .map_err(|e| e.to_string())?;
-    let states = node
-        .subscription::<JointState>(&names::JOINT_STATES)
-        .map_err(|e| e.to_string())?;
-    let clearance = node
-        .publisher::<Clearance>(&names::CLEARANCE)
-        .map_err(|e| e.to_string())?;
+    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let clearance = node.publisher::<Clearance>(&names::CLEARANCE)?;
     let updates = node.config_updates();
     let mut monitor = Monitor::new(&robot);
     let mut ticks = 0_u64;

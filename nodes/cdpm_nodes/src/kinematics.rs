@@ -162,21 +162,11 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
-    let poses = node
-        .subscription::<PoseStamped>(&names::POSE_CMD)
-        .map_err(|e| e.to_string())?;
-    let rails = node
-        .subscription::<RailCommand>(&names::RAIL_CMD)
-        .map_err(|e| e.to_string())?;
-    let states = node
-        .subscription::<JointState>(&names::JOINT_STATES)
-        .map_err(|e| e.to_string())?;
-    let winch_cmd = node
-        .publisher::<WinchCommand>(&names::WINCH_CMD)
-        .map_err(|e| e.to_string())?;
-    let estimate = node
-        .publisher::<PoseStamped>(&names::POSE)
-        .map_err(|e| e.to_string())?;
+    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let rails = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
+    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
+    let estimate = node.publisher::<PoseStamped>(&names::POSE)?;
     let cable_names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
     let mut winches = Winches::new(&robot);
     let mut fk = ForwardKinematics::new(&robot);

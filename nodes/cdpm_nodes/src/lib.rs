@@ -44,6 +44,29 @@ pub fn frame_id_spec(value: &str) -> ParamSpec {
     )
 }
 
+/// A pose parameter: six values x, y, z (m), roll, pitch, yaw (rad).
+pub fn pose_param(parameters: &Parameters, name: &str) -> Result<Pose, ParamError> {
+    let values = parameters.doubles(name)?;
+    match values[..] {
+        [x, y, z, roll, pitch, yaw] => Ok(Pose::from_xyz_rpy([x, y, z], [roll, pitch, yaw])),
+        _ => Err(ParamError::Invalid {
+            origin: "config".into(),
+            name: name.into(),
+            reason: format!(
+                "needs 6 values (x, y, z, roll, pitch, yaw), got {}",
+                values.len()
+            ),
+        }),
+    }
+}
+
+/// A pose as the six values of a pose parameter.
+pub fn pose_values(pose: &Pose) -> Vec<f64> {
+    let p = pose.position;
+    let [roll, pitch, yaw] = pose.rpy();
+    vec![p.x, p.y, p.z, roll, pitch, yaw]
+}
+
 /// A string parameter that must be set.
 pub fn required_string(parameters: &Parameters, name: &str) -> Result<String, ParamError> {
     let value = parameters.string(name)?;

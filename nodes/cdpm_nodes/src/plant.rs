@@ -465,7 +465,7 @@ pub struct PlantConfig {
     /// Second-order carriages: natural frequency, Hz.
     pub natural_frequency_hz: f64,
     /// Initial pose: x, y, z (m), roll, pitch, yaw (rad).
-    pub initial_pose: Vec<f64>,
+    pub initial_pose: Pose,
     /// Initial carriage heights, m (empty: the robot file's home heights).
     pub initial_heights: Vec<f64>,
 }
@@ -482,7 +482,7 @@ impl Default for PlantConfig {
             rail_model: "ideal".into(),
             damping: 0.7,
             natural_frequency_hz: 2.0,
-            initial_pose: vec![3.5, 3.5, 4.0, 0.0, 0.0, 0.0],
+            initial_pose: Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]),
             initial_heights: Vec::new(),
         }
     }
@@ -539,7 +539,7 @@ impl NodeConfig for PlantConfig {
             .double_range(0.01, 1000.0),
             ParamSpec::new(
                 "initial_pose",
-                ParamValue::DoubleArray(self.initial_pose.clone()),
+                ParamValue::DoubleArray(crate::pose_values(&self.initial_pose)),
                 "initial pose: x, y, z (m), roll, pitch, yaw (rad)",
             )
             .double_range(-1e7, 1e7),
@@ -553,17 +553,6 @@ impl NodeConfig for PlantConfig {
     }
 
     fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
-        let initial_pose = p.doubles("initial_pose")?;
-        if initial_pose.len() != 6 {
-            return Err(ParamError::Invalid {
-                origin: "config".into(),
-                name: "initial_pose".into(),
-                reason: format!(
-                    "needs 6 values (x, y, z, roll, pitch, yaw), got {}",
-                    initial_pose.len()
-                ),
-            });
-        }
         Ok(Self {
             robot_file: crate::robot_file_param(p)?,
             mode: p.string("mode")?,
@@ -574,7 +563,7 @@ impl NodeConfig for PlantConfig {
             rail_model: p.string("rail_model")?,
             damping: p.double("damping")?,
             natural_frequency_hz: p.double("natural_frequency_hz")?,
-            initial_pose,
+            initial_pose: crate::pose_param(p, "initial_pose")?,
             initial_heights: p.doubles("initial_heights")?,
         })
     }
@@ -610,7 +599,6 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     robot
         .check_heights(&heights)
         .map_err(|e| format!("initial_heights: {e}"))?;
-    let p = &config.initial_pose;
     let model = if config.rail_model == "ideal" {
         RailModel::Ideal
     } else {
@@ -619,28 +607,13 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             natural_frequency: 2.0 * std::f64::consts::PI * config.natural_frequency_hz,
         }
     };
-    let mut plant = Plant::new(
-        &robot,
-        model,
-        Pose::from_xyz_rpy([p[0], p[1], p[2]], [p[3], p[4], p[5]]),
-        &heights,
-    )
-    .map_err(|e| format!("initial_pose: {e}"))?;
-    let clock = node
-        .publisher::<Clock>(&names::CLOCK)
-        .map_err(|e| e.to_string())?;
-    let joint_states = node
-        .publisher::<JointState>(&names::JOINT_STATES)
-        .map_err(|e| e.to_string())?;
-    let winch = node
-        .subscription::<WinchCommand>(&names::WINCH_CMD)
-        .map_err(|e| e.to_string())?;
-    let rail = node
-        .subscription::<RailCommand>(&names::RAIL_CMD)
-        .map_err(|e| e.to_string())?;
-    let estop = node
-        .subscription::<Bool>(&names::ESTOP)
-        .map_err(|e| e.to_string())?;
+    let mut plant = Plant::new(&robot, model, config.initial_pose, &heights)
+        .map_err(|e| format!("initial_pose: {e}"))?;
+    let clock = node.publisher::<Clock>(&names::CLOCK)?;
+    let joint_states = node.publisher::<JointState>(&names::JOINT_STATES)?;
+    let winch = node.subscription::<WinchCommand>(&names::WINCH_CMD)?;
+    let rail = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
+    let estop = node.subscription::<Bool>(&names::ESTOP)?;
     let names_of_joints = crate::joints::joint_names(&robot);
     let lockstep = config.mode == "lockstep";
     let dt_ns = (1e9 / config.rate_hz).round() as i64;

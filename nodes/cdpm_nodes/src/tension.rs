@@ -81,15 +81,9 @@ pub async fn serve(node: &mut RosNode<TensionConfig>) -> Result<(), String> {
     let config = node.config();
     let robot: Robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
-    let poses = node
-        .subscription::<PoseStamped>(&names::POSE_CMD)
-        .map_err(|e| e.to_string())?;
-    let rails = node
-        .subscription::<RailCommand>(&names::RAIL_CMD)
-        .map_err(|e| e.to_string())?;
-    let tensions = node
-        .publisher::<CableTensions>(&names::TENSIONS)
-        .map_err(|e| e.to_string())?;
+    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let rails = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
+    let tensions = node.publisher::<CableTensions>(&names::TENSIONS)?;
     let updates = node.config_updates();
     let objective = if config.objective == "centered" {
         Objective::Centered

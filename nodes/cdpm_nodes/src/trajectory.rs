@@ -170,7 +170,7 @@ pub struct TrajectoryConfig {
     /// Trajectory CSV (`t,x,y,z,roll,pitch,yaw`); empty: forward `target_pose` instead.
     pub trajectory_file: String,
     /// Pose commanded before an operator's first `target_pose` (x, y, z m, roll, pitch, yaw rad).
-    pub initial_pose: Vec<f64>,
+    pub initial_pose: Pose,
     /// Largest change of the speed factor per second while holding or resuming (1/s).
     pub max_speed_change_per_s: f64,
     /// Wait for `motion_hold(k−1)` before commanding tick k (lockstep with a reconfiguration node).
@@ -183,7 +183,7 @@ impl Default for TrajectoryConfig {
     fn default() -> Self {
         Self {
             trajectory_file: String::new(),
-            initial_pose: vec![3.5, 3.5, 4.0, 0.0, 0.0, 0.0],
+            initial_pose: Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]),
             max_speed_change_per_s: 2.0,
             wait_for_motion_hold: true,
             frame_id: "world".into(),
@@ -201,7 +201,7 @@ impl NodeConfig for TrajectoryConfig {
             ),
             ParamSpec::new(
                 "initial_pose",
-                ParamValue::DoubleArray(self.initial_pose.clone()),
+                ParamValue::DoubleArray(crate::pose_values(&self.initial_pose)),
                 "pose before the first target_pose: x, y, z (m), roll, pitch, yaw (rad)",
             )
             .double_range(-1e7, 1e7),
@@ -222,20 +222,9 @@ impl NodeConfig for TrajectoryConfig {
     }
 
     fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
-        let initial_pose = p.doubles("initial_pose")?;
-        if initial_pose.len() != 6 {
-            return Err(ParamError::Invalid {
-                origin: "config".into(),
-                name: "initial_pose".into(),
-                reason: format!(
-                    "needs 6 values (x, y, z, roll, pitch, yaw), got {}",
-                    initial_pose.len()
-                ),
-            });
-        }
         Ok(Self {
             trajectory_file: p.string("trajectory_file")?,
-            initial_pose,
+            initial_pose: crate::pose_param(p, "initial_pose")?,
             max_speed_change_per_s: p.double("max_speed_change_per_s")?,
             wait_for_motion_hold: p.bool("wait_for_motion_hold")?,
             frame_id: p.string("frame_id")?,
@@ -254,24 +243,15 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let config = node.config();
     let log = node.log().clone();
     let mut source = if config.trajectory_file.is_empty() {
-        let p = &config.initial_pose;
-        Source::Operator(Pose::from_xyz_rpy([p[0], p[1], p[2]], [p[3], p[4], p[5]]))
+        Source::Operator(config.initial_pose)
     } else {
         let trajectory = Trajectory::load(&config.trajectory_file).map_err(|e| e.to_string())?;
         Source::File(Player::new(&trajectory, config.max_speed_change_per_s))
     };
-    let states = node
-        .subscription::<JointState>(&names::JOINT_STATES)
-        .map_err(|e| e.to_string())?;
-    let holds = node
-        .subscription::<MotionHold>(&names::MOTION_HOLD)
-        .map_err(|e| e.to_string())?;
-    let targets = node
-        .subscription::<PoseStamped>(&names::TARGET_POSE)
-        .map_err(|e| e.to_string())?;
-    let pose_cmd = node
-        .publisher::<PoseStamped>(&names::POSE_CMD)
-        .map_err(|e| e.to_string())?;
+    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let holds = node.subscription::<MotionHold>(&names::MOTION_HOLD)?;
+    let targets = node.subscription::<PoseStamped>(&names::TARGET_POSE)?;
+    let pose_cmd = node.publisher::<PoseStamped>(&names::POSE_CMD)?;
     let mut ticks = std::pin::pin!(states.async_stream());
     let mut hold_stream = std::pin::pin!(holds.async_stream());
     let mut target_stream = std::pin::pin!(targets.async_stream());

@@ -45,6 +45,13 @@ pub enum StartError {
     Dds(String),
 }
 
+/// Node bodies report failures as text; a start error converts with `?`.
+impl From<StartError> for String {
+    fn from(error: StartError) -> Self {
+        error.to_string()
+    }
+}
+
 /// One DDS participant, shared by every node of a process.
 #[derive(Clone)]
 pub struct RosContext {

@@ -66,7 +66,7 @@ fn keep<'a, M: RosMessage>(
     store: Option<fn(&mut Recording, M)>,
     log: NodeLog,
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
-    let subscription = node.subscription::<M>(spec).map_err(|e| e.to_string())?;
+    let subscription = node.subscription::<M>(spec)?;
     let topic = node.resolve(spec.name);
     Ok(async move {
         let mut stream = std::pin::pin!(subscription.async_stream());
