@@ -73,7 +73,7 @@ pub const RAIL_CMD: TopicSpec = topic(
 pub const EVENTS: TopicSpec = topic(
     "events",
     "cdpm_msgs/msg/ReconfigurationEvent",
-    Purpose::Status,
+    Purpose::Lockstep,
     "one message per reconfiguration decision",
 );
 /// Trajectory pause requests.

@@ -7,9 +7,10 @@ use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 /// What a topic carries, which fixes its QoS.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Purpose {
-    /// One message per tick that a lockstep run must not lose, between our own nodes: reliable,
-    /// keep-last 10, transient-local so that a node that matches late still gets the ticks it
-    /// missed (a volatile subscriber elsewhere, such as `ros2 topic echo`, matches too).
+    /// Messages of a run that must not be lost, between our own nodes (per-tick commands and
+    /// states, reconfiguration events): reliable, keep-last [`LOCKSTEP_DEPTH`], transient-local
+    /// so that a node that matches late still gets what it missed (a volatile subscriber
+    /// elsewhere, such as `ros2 topic echo`, matches too).
     Lockstep,
     /// Commands from outside the graph (an operator's target pose, the e-stop): reliable,
     /// volatile, keep-last 10, so any reliable publisher matches.
@@ -26,8 +27,13 @@ pub enum Purpose {
     Status,
 }
 
-/// Depth of lockstep queues: enough that a slow tick does not drop the next one.
-pub const LOCKSTEP_DEPTH: usize = 10;
+/// Depth of lockstep queues, transient-local: a node or recorder that matches late (discovery
+/// on a loaded machine can take seconds, longer than a lockstep run) still gets the ticks it
+/// missed, up to 100 s at 10 Hz.
+pub const LOCKSTEP_DEPTH: usize = 1000;
+
+/// Depth of command queues (an operator's targets, the e-stop).
+pub const COMMAND_DEPTH: usize = 10;
 
 fn profile(reliable: bool, durability: Durability, depth: usize) -> QosProfile {
     let reliability = if reliable {
@@ -48,7 +54,7 @@ impl Purpose {
     pub fn publisher(self) -> QosProfile {
         match self {
             Self::Lockstep => profile(true, Durability::TransientLocal, LOCKSTEP_DEPTH),
-            Self::Command => profile(true, Durability::Volatile, LOCKSTEP_DEPTH),
+            Self::Command => profile(true, Durability::Volatile, COMMAND_DEPTH),
             Self::Sensor | Self::Clock => profile(true, Durability::Volatile, 5),
             Self::Latched => profile(true, Durability::TransientLocal, 1),
             Self::Status => profile(true, Durability::Volatile, 100),
@@ -59,7 +65,7 @@ impl Purpose {
     pub fn subscription(self) -> QosProfile {
         match self {
             Self::Lockstep => profile(true, Durability::TransientLocal, LOCKSTEP_DEPTH),
-            Self::Command => profile(true, Durability::Volatile, LOCKSTEP_DEPTH),
+            Self::Command => profile(true, Durability::Volatile, COMMAND_DEPTH),
             Self::Sensor => profile(false, Durability::Volatile, 5),
             Self::Clock => profile(false, Durability::Volatile, 1),
             // Deep enough for every publisher of a latched topic (tf2's static listener: 100).
