@@ -234,14 +234,7 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn thesis() -> Robot {
-        Robot::load(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../params/robots/thesis_8cable.yaml"
-        ))
-        .unwrap()
-    }
+    use crate::test_files::thesis;
 
     #[test]
     fn lengths_are_the_ik_and_a_refused_pose_leaves_the_last_good_lengths() {

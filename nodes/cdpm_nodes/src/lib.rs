@@ -122,6 +122,22 @@ pub fn publish<M: cdpm_msgs::RosMessage>(
     }
 }
 
+/// Files of the repository the unit tests read.
+#[cfg(test)]
+pub(crate) mod test_files {
+    use cdpm_core::Robot;
+
+    /// `path` from the repository root.
+    pub fn repo(path: &str) -> String {
+        format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
+    }
+
+    /// The thesis robot (Tables 2 and 4).
+    pub fn thesis() -> Robot {
+        Robot::load(repo("params/robots/thesis_8cable.yaml")).unwrap()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

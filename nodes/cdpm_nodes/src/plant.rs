@@ -324,14 +324,7 @@ pub fn carriage_dynamics(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn thesis() -> Robot {
-        Robot::load(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../params/robots/thesis_8cable.yaml"
-        ))
-        .unwrap()
-    }
+    use crate::test_files::thesis;
 
     fn start() -> Pose {
         Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3])

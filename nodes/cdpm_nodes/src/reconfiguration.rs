@@ -281,17 +281,14 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_files::{repo, thesis};
     use cdpm_core::reconfig::ThesisRuleConfig;
     use cdpm_core::simulate::simulate;
     use cdpm_core::trajectory::Trajectory;
 
-    fn repo(path: &str) -> String {
-        format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
-    }
-
     #[test]
     fn ticked_with_ideal_rails_the_node_makes_the_moves_of_the_offline_run() {
-        let robot = Robot::load(repo("params/robots/thesis_8cable.yaml")).unwrap();
+        let robot = thesis();
         let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
         let config = ThesisRuleConfig::new(0.132);
         let offline = simulate(&robot, &trajectory, config, &robot.home_heights());
@@ -313,7 +310,7 @@ mod tests {
 
     #[test]
     fn a_lagging_carriage_asks_for_a_hold() {
-        let robot = Robot::load(repo("params/robots/thesis_8cable.yaml")).unwrap();
+        let robot = thesis();
         let mut node = Reconfigurator::new(&robot, ThesisRuleConfig::new(0.132), 0.01);
         let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
         let home = robot.home_heights();

@@ -113,11 +113,7 @@ mod tests {
     use nalgebra::Vector3;
 
     fn circular() -> Trajectory {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../params/trajectories/circular.csv"
-        );
-        Trajectory::load(path).unwrap()
+        Trajectory::load(crate::test_files::repo("params/trajectories/circular.csv")).unwrap()
     }
 
     #[test]

@@ -96,15 +96,8 @@ pub fn check(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_files::thesis;
     use cdpm_core::tension::Objective;
-
-    fn thesis() -> Robot {
-        Robot::load(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../params/robots/thesis_8cable.yaml"
-        ))
-        .unwrap()
-    }
 
     fn check_pose(robot: &Robot, pose: Pose, previous: Option<&Accepted>) -> Result<(), String> {
         let mut geometry = CableGeometry::new(robot);
