@@ -50,24 +50,28 @@ pub struct Outcome {
 
 type NodeFuture<'a> = Pin<Box<dyn Future<Output = (String, Result<(), String>)> + 'a>>;
 
-async fn composed<C: NodeConfig>(
-    setup: NodeSetup<C>,
-    context: RosContext,
-    name: String,
-    serve: impl AsyncFnOnce(&mut RosNode<C>) -> Result<(), String>,
-) -> (String, Result<(), String>) {
-    let mut node = match setup.start(&context) {
-        Ok(node) => node,
-        Err(e) => return (name, Err(e.to_string())),
-    };
-    let result = serve(&mut node).await;
-    node.shutdown().await;
-    (name, result)
-}
-
-fn resolved<C: NodeConfig>(entry: &NodeEntry, namespace: &str) -> Result<NodeSetup<C>, String> {
-    NodeSetup::resolve(&entry.executable, &entry.ros_args(namespace))
-        .map_err(|e| format!("{}: {e}", entry.node_name()))
+/// The node of `entry` with config `C`, resolved now (a bad parameter fails the launch before
+/// anything runs) and started when the returned future is first polled.
+fn composed<'a, C: NodeConfig>(
+    entry: &NodeEntry,
+    namespace: &str,
+    context: &RosContext,
+    serve: impl AsyncFnOnce(&mut RosNode<C>) -> Result<(), String> + 'a,
+) -> Result<NodeFuture<'a>, String> {
+    let name = entry.node_name().to_owned();
+    let setup = NodeSetup::<C>::resolve(&entry.executable, &entry.ros_args(namespace))
+        .map_err(|e| format!("{name}: {e}"))?;
+    let context = context.clone();
+    Ok(async move {
+        let mut node = match setup.start(&context) {
+            Ok(node) => node,
+            Err(e) => return (name, Err(e.to_string())),
+        };
+        let result = serve(&mut node).await;
+        node.shutdown().await;
+        (name, result)
+    }
+    .boxed_local())
 }
 
 /// The node of `entry` running in this process.
@@ -76,47 +80,16 @@ fn compose<'a>(
     namespace: &str,
     context: &RosContext,
 ) -> Result<NodeFuture<'a>, String> {
-    let (context, name) = (context.clone(), entry.node_name().to_owned());
-    Ok(match entry.executable.as_str() {
-        "cdpm_plant" => {
-            composed(resolved(entry, namespace)?, context, name, plant::serve).boxed_local()
-        }
-        "cdpm_trajectory" => composed(
-            resolved(entry, namespace)?,
-            context,
-            name,
-            trajectory::serve,
-        )
-        .boxed_local(),
-        "cdpm_collision_monitor" => {
-            composed(resolved(entry, namespace)?, context, name, collision::serve).boxed_local()
-        }
-        "cdpm_reconfiguration" => composed(
-            resolved(entry, namespace)?,
-            context,
-            name,
-            reconfiguration::serve,
-        )
-        .boxed_local(),
-        "cdpm_kinematics" => composed(
-            resolved(entry, namespace)?,
-            context,
-            name,
-            kinematics::serve,
-        )
-        .boxed_local(),
-        "cdpm_tension" => {
-            composed(resolved(entry, namespace)?, context, name, tension::serve).boxed_local()
-        }
-        "cdpm_description" => composed(
-            resolved(entry, namespace)?,
-            context,
-            name,
-            cdpm_description::serve,
-        )
-        .boxed_local(),
-        other => return Err(format!("{other}: not a cdpm node")),
-    })
+    match entry.executable.as_str() {
+        "cdpm_plant" => composed(entry, namespace, context, plant::serve),
+        "cdpm_trajectory" => composed(entry, namespace, context, trajectory::serve),
+        "cdpm_collision_monitor" => composed(entry, namespace, context, collision::serve),
+        "cdpm_reconfiguration" => composed(entry, namespace, context, reconfiguration::serve),
+        "cdpm_kinematics" => composed(entry, namespace, context, kinematics::serve),
+        "cdpm_tension" => composed(entry, namespace, context, tension::serve),
+        "cdpm_description" => composed(entry, namespace, context, cdpm_description::serve),
+        other => Err(format!("{other}: not a cdpm node")),
+    }
 }
 
 /// A node process and its name.
