@@ -185,12 +185,15 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
                 .create_subscription(&rosout_topic, None)
                 .unwrap();
 
-            let texts = collect(&description, Duration::from_secs(15), |m| !m.is_empty()).await;
+            let texts = collect(description.dds(), Duration::from_secs(15), |m| {
+                !m.is_empty()
+            })
+            .await;
             assert_eq!(
                 texts.first().map(|m| m.data.as_str()),
                 Some(expected_text.as_str())
             );
-            let frames = collect(&tf_static, Duration::from_secs(5), |m| !m.is_empty()).await;
+            let frames = collect(tf_static.dds(), Duration::from_secs(5), |m| !m.is_empty()).await;
             let names: Vec<&str> = frames[0]
                 .transforms
                 .iter()
@@ -198,7 +201,7 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
                 .collect();
             assert_eq!(names, ["rail_1", "rail_2", "rail_3", "rail_4"]);
             let mine = |s: &DiagnosticStatus| s.name == "cdpm/cdpm_description";
-            let statuses = collect(&diagnostics, Duration::from_secs(5), |m| {
+            let statuses = collect(diagnostics.dds(), Duration::from_secs(5), |m| {
                 m.iter()
                     .flat_map(|a| &a.status)
                     .any(|s| mine(s) && s.message.starts_with("publishing"))
@@ -222,7 +225,7 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
                 "{status:?}"
             );
 
-            assert_eq!(description.get_publisher_count(observer.inner()), 1);
+            assert_eq!(description.dds().get_publisher_count(observer.inner()), 1);
             kill(&child, signal);
             let logs = collect(&rosout, Duration::from_secs(5), |m| {
                 m.iter().any(|l| l.get_msg() == said)
@@ -250,7 +253,7 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
             // An orderly leave: the observer stops counting the publisher at once, not after a
             // lease of many seconds.
             let left = Instant::now();
-            while description.get_publisher_count(observer.inner()) > 0 {
+            while description.dds().get_publisher_count(observer.inner()) > 0 {
                 assert!(
                     left.elapsed() < Duration::from_secs(3),
                     "the node did not leave the graph"

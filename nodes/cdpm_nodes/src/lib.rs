@@ -112,7 +112,7 @@ pub fn pose_to_msg(pose: &Pose) -> geometry_msgs::Pose {
 
 /// `publish`, logging instead of failing: a full or unmatched queue is not a reason to stop.
 pub fn publish<M: cdpm_msgs::RosMessage>(
-    publisher: &ros2_client::dds::Publisher<M>,
+    publisher: &cdpm_ros::Publisher<M>,
     topic: &str,
     message: M,
     log: &cdpm_ros::logging::NodeLog,

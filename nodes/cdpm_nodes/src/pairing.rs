@@ -9,9 +9,9 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{MotionHold, RailCommand, WinchCommand};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_ros::Subscription;
 use cdpm_ros::logging::NodeLog;
 use futures::{Stream, StreamExt};
-use ros2_client::dds::Subscription;
 
 /// A message that belongs to one tick.
 pub trait Stamped {

@@ -10,6 +10,7 @@ pub mod clock;
 pub mod diagnostics;
 pub mod discovery;
 pub mod isolation;
+pub mod local;
 pub mod logging;
 pub mod names;
 pub mod node;
@@ -19,5 +20,6 @@ pub mod qos;
 pub mod run;
 pub mod shutdown;
 
+pub use local::{Publisher, Subscription};
 pub use node::{RosContext, RosNode, StartError};
 pub use run::run_node;

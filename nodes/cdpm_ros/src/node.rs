@@ -10,7 +10,7 @@ use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::std_msgs::Header;
 use futures::StreamExt;
-use ros2_client::dds::{Publisher, Subscription};
+use ros2_client::dds::rustdds::RTPSEntity;
 use ros2_client::{Context, NodeName, NodeOptions};
 use thiserror::Error;
 use tokio::sync::watch;
@@ -20,6 +20,7 @@ use crate::args::{LogLevel, RosArgs};
 use crate::clock::RosClock;
 use crate::diagnostics::Diagnostics;
 use crate::discovery::{DdsEnvironment, EnvError};
+use crate::local::{LocalBus, Publisher, Subscription};
 use crate::logging::NodeLog;
 use crate::names::{self, NameResolver, TopicSpec};
 use crate::param_services::{ParameterServices, ParameterState};
@@ -52,11 +53,15 @@ impl From<StartError> for String {
     }
 }
 
-/// One DDS participant, shared by every node of a process.
+/// One DDS participant, shared by every node of a process; its nodes also hear each other
+/// (see [`local`](crate::local)).
 #[derive(Clone)]
 pub struct RosContext {
     context: Context,
     environment: DdsEnvironment,
+    bus: Arc<LocalBus>,
+    /// The GUID prefix of the participant's entities.
+    participant: [u8; 12],
 }
 
 impl RosContext {
@@ -70,11 +75,16 @@ impl RosContext {
         let participant = environment
             .participant()
             .map_err(|e| StartError::Dds(e.to_string()))?;
+        let guid: ros2_client::Gid = RTPSEntity::guid(&participant).into();
+        let mut prefix = [0; 12];
+        prefix.copy_from_slice(&guid.as_bytes()[..12]);
         let context = Context::from_domain_participant(participant)
             .map_err(|e| StartError::Dds(e.to_string()))?;
         Ok(Self {
             context,
             environment,
+            bus: Arc::default(),
+            participant: prefix,
         })
     }
 
@@ -181,7 +191,7 @@ impl<C: NodeConfig> NodeSetup<C> {
             log,
             diagnostics: Diagnostics::new(&fqn),
             tasks: Vec::new(),
-            _context: context.clone(),
+            context: context.clone(),
         };
         if graph_events {
             let spinner = started
@@ -213,7 +223,7 @@ pub struct RosNode<C: NodeConfig> {
     diagnostics: Diagnostics,
     tasks: Vec<JoinHandle<()>>,
     /// Declared last so it drops last: the participant outlives every entity of the node.
-    _context: RosContext,
+    context: RosContext,
 }
 
 impl<C: NodeConfig> RosNode<C> {
@@ -271,7 +281,7 @@ impl<C: NodeConfig> RosNode<C> {
         &mut self,
         spec: &TopicSpec,
         qos: ros2_client::QosProfile,
-    ) -> Result<ros2_client::dds::rustdds::Topic, StartError> {
+    ) -> Result<(ros2_client::dds::rustdds::Topic, String), StartError> {
         if spec.interface != M::interface_name() {
             return Err(StartError::Name(format!(
                 "topic {} carries {}, not {}",
@@ -284,9 +294,11 @@ impl<C: NodeConfig> RosNode<C> {
             .names
             .resolve_name(spec.name)
             .map_err(StartError::Name)?;
-        self.node
+        let topic = self
+            .node
             .create_topic(&name, M::type_name(), &qos)
-            .map_err(|e| StartError::Dds(format!("topic {}: {e}", spec.name)))
+            .map_err(|e| StartError::Dds(format!("topic {}: {e}", spec.name)))?;
+        Ok((topic, name.to_string()))
     }
 
     /// A publisher on `spec`'s topic with its purpose's QoS.
@@ -295,10 +307,12 @@ impl<C: NodeConfig> RosNode<C> {
         spec: &TopicSpec,
     ) -> Result<Publisher<M>, StartError> {
         let qos = spec.purpose.publisher();
-        let topic = self.topic::<M>(spec, qos.clone())?;
-        self.node
+        let (topic, name) = self.topic::<M>(spec, qos.clone())?;
+        let dds = self
+            .node
             .create_publisher(&topic, Some(qos))
-            .map_err(|e| StartError::Dds(format!("publisher on {}: {e}", spec.name)))
+            .map_err(|e| StartError::Dds(format!("publisher on {}: {e}", spec.name)))?;
+        Publisher::new(dds, &self.context.bus, &name, spec.purpose).map_err(StartError::Name)
     }
 
     /// A subscription to `spec`'s topic with its purpose's QoS.
@@ -307,10 +321,19 @@ impl<C: NodeConfig> RosNode<C> {
         spec: &TopicSpec,
     ) -> Result<Subscription<M>, StartError> {
         let qos = spec.purpose.subscription();
-        let topic = self.topic::<M>(spec, qos.clone())?;
-        self.node
+        let (topic, name) = self.topic::<M>(spec, qos.clone())?;
+        let dds = self
+            .node
             .create_subscription(&topic, Some(qos))
-            .map_err(|e| StartError::Dds(format!("subscription to {}: {e}", spec.name)))
+            .map_err(|e| StartError::Dds(format!("subscription to {}: {e}", spec.name)))?;
+        Subscription::new(
+            dds,
+            &self.context.bus,
+            &name,
+            spec.purpose,
+            self.context.participant,
+        )
+        .map_err(StartError::Name)
     }
 
     /// The underlying ros2-client node, for what this crate does not wrap.

@@ -61,6 +61,16 @@ impl Purpose {
         }
     }
 
+    /// How many of each publisher's samples a subscription that joins late still gets: the
+    /// publisher's history on a transient-local topic, none on a volatile one.
+    pub fn kept_for_late_joiners(self) -> usize {
+        match self {
+            Self::Lockstep => LOCKSTEP_DEPTH,
+            Self::Latched => 1,
+            Self::Command | Self::Sensor | Self::Clock | Self::Status => 0,
+        }
+    }
+
     /// QoS of our subscriptions to such a topic.
     pub fn subscription(self) -> QosProfile {
         match self {

@@ -7,11 +7,13 @@ mod support;
 use std::time::Duration;
 
 use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_ros::RosContext;
+use cdpm_ros::args::RosArgs;
 use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
 use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::names::{JOINT_STATES, TopicSpec};
 use cdpm_ros::qos::Purpose;
-use support::{joint_state, localhost, receive, start_node};
+use support::{joint_state, localhost, receive, start_node, start_node_on};
 
 const PEER_TOPIC: TopicSpec = TopicSpec {
     name: "peer_joint_states",
@@ -90,6 +92,63 @@ fn two_nodes_and_a_cyclone_peer_exchange_joint_states() {
                 (0.5, -1.0, 250)
             );
         }
+    });
+}
+
+/// Nodes of one process on one participant (`cdpm_launch --compose`): RustDDS delivers nothing
+/// between them, so they go through the process; a late subscriber on a transient-local topic
+/// still gets what came before, each sample arrives once, and the graph outside (a Cyclone DDS
+/// peer) hears them and is heard.
+#[test]
+fn nodes_sharing_a_participant_hear_each_other_once_and_the_graph_hears_them() {
+    if rerun_isolated(
+        "nodes_sharing_a_participant_hear_each_other_once_and_the_graph_hears_them",
+        "",
+    ) {
+        return;
+    }
+    support::runtime().block_on(async {
+        let context = RosContext::new(localhost(23)).unwrap();
+        let mut talker = start_node_on::<()>(&context, "talker", "/cdpm", RosArgs::default());
+        let mut listener = start_node_on::<()>(&context, "listener", "/cdpm", RosArgs::default());
+        let publisher = talker.publisher::<JointState>(&JOINT_STATES).unwrap();
+        let sent: Vec<JointState> = (0..10).map(joint_state).collect();
+        for message in &sent[..5] {
+            publisher.publish(message.clone()).unwrap();
+        }
+        // Joins after five samples: lockstep topics are transient-local.
+        let from_talker = listener.subscription::<JointState>(&JOINT_STATES).unwrap();
+        let from_peer = listener.subscription::<JointState>(&PEER_TOPIC).unwrap();
+        let peer = support::cyclone_peer(
+            23,
+            "/cdpm/joint_states",
+            20,
+            Some("/cdpm/peer_joint_states"),
+        );
+        for message in &sent[5..] {
+            publisher.publish(message.clone()).unwrap();
+        }
+        let mut theirs = Vec::new();
+        for k in 10..400 {
+            publisher.publish(joint_state(k)).unwrap();
+            theirs.extend(receive(&from_peer, Duration::from_millis(50)).await);
+            // The peer publishes until it has read its 20.
+            if theirs.len() >= 3 && peer.lock().len() >= 20 {
+                break;
+            }
+        }
+        let ours = receive(&from_talker, Duration::from_millis(500)).await;
+        let expected: Vec<JointState> = (0..ours.len() as i32).map(joint_state).collect();
+        assert!(ours.len() >= 10, "the listener got {} samples", ours.len());
+        assert_eq!(ours, expected, "every sample once, in order");
+        assert!(
+            theirs.len() >= 3,
+            "the listener got {} from the peer",
+            theirs.len()
+        );
+        assert!(theirs.iter().all(|m| m.header.frame_id == "cyclone"));
+        let decoded = support::finish_peer(peer);
+        assert_eq!(decoded.len(), 20);
     });
 }
 

@@ -34,8 +34,7 @@ const POLL: Duration = Duration::from_millis(20);
 pub enum Mode {
     /// One process per node, from the binaries beside the launcher.
     Processes,
-    /// All nodes in this process (each on its own DDS participant: RustDDS does not deliver
-    /// within one participant).
+    /// All nodes in this process, on the launcher's one DDS participant.
     Compose,
 }
 
@@ -242,12 +241,9 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
                     return Err(e);
                 }
             },
-            // RustDDS does not deliver between a writer and a reader of the same participant,
-            // so each composed node has its own participant (in this one process) for now.
-            Mode::Compose => {
-                let own = RosContext::from_process_environment().map_err(|e| e.to_string())?;
-                composed_nodes.push(compose(entry, &launch.namespace, &own)?);
-            }
+            // The nodes and the recorder share the launcher's participant; they hear each other
+            // in the process and the rest of the graph over DDS.
+            Mode::Compose => composed_nodes.push(compose(entry, &launch.namespace, &context)?),
         }
     }
 

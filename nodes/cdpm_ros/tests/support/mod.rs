@@ -11,11 +11,11 @@ use std::time::{Duration, Instant};
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
+use cdpm_ros::Subscription;
 use cdpm_ros::args::{RosArgs, Scoped};
 use cdpm_ros::discovery::DdsEnvironment;
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
 use cdpm_ros::{RosContext, RosNode};
-use ros2_client::dds::Subscription;
 use serde_json::Value;
 
 /// Domain `domain_id`, discovery on loopback (the default range).
@@ -89,7 +89,21 @@ pub fn start_node_with<C: NodeConfig>(
     namespace: &str,
     args: RosArgs,
 ) -> RosNode<C> {
-    let context = RosContext::new(environment).unwrap();
+    start_node_on(
+        &RosContext::new(environment).unwrap(),
+        name,
+        namespace,
+        args,
+    )
+}
+
+/// A node `name` in `namespace` on `context`, a participant other nodes may share.
+pub fn start_node_on<C: NodeConfig>(
+    context: &RosContext,
+    name: &str,
+    namespace: &str,
+    args: RosArgs,
+) -> RosNode<C> {
     let mut args = args;
     args.namespaces.insert(
         0,
@@ -98,7 +112,7 @@ pub fn start_node_with<C: NodeConfig>(
             rule: namespace.to_owned(),
         },
     );
-    RosNode::start(&context, name, &args).unwrap()
+    RosNode::start(context, name, &args).unwrap()
 }
 
 /// A distinct JointState for each `k`.
@@ -119,7 +133,7 @@ pub fn joint_state(k: i32) -> JointState {
 }
 
 /// Everything that arrived within `wait`.
-pub async fn receive<M: 'static + serde::de::DeserializeOwned>(
+pub async fn receive<M: cdpm_msgs::RosMessage>(
     subscription: &Subscription<M>,
     wait: Duration,
 ) -> Vec<M> {
