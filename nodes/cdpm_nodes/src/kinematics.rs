@@ -2,8 +2,8 @@
 //! and the platform pose estimated from the plant's measured lengths (FK).
 //!
 //! A commanded pose that fails [`validation::check`](crate::validation::check) is refused with
-//! a logged reason; the last good lengths stand (at zero rate) and the refusal is counted in
-//! diagnostics.
+//! a logged reason and counted in diagnostics; the platform stays at the last good pose (its
+//! lengths with this tick's carriages, or, if that fails the checks too, the last lengths).
 
 use cdpm_core::fk::{FkOptions, FkSolution, ForwardKinematics};
 use cdpm_core::tension::{Objective, TensionAllocator};
@@ -27,7 +27,19 @@ pub struct Winches {
     geometry: CableGeometry,
     allocator: TensionAllocator,
     last: Option<Accepted>,
+    /// The last pose that passed the checks.
+    last_pose: Option<Pose>,
     refused: u64,
+}
+
+/// Rates from `last` to `lengths` at `t_ns` (m/s).
+fn rates_since(last: &Accepted, t_ns: i64, lengths: &[f64]) -> Vec<f64> {
+    let dt = (t_ns - last.t_ns) as f64 / 1e9;
+    lengths
+        .iter()
+        .zip(&last.lengths)
+        .map(|(now, before)| (now - before) / dt)
+        .collect()
 }
 
 /// One tick's winch command: lengths (m) and rates (m/s).
@@ -37,7 +49,7 @@ pub struct Command {
     pub lengths: Vec<f64>,
     /// Rates, m/s.
     pub rates: Vec<f64>,
-    /// Why the commanded pose was refused (the last good lengths stand), if it was.
+    /// Why the commanded pose was refused (the platform stays at the last good pose), if it was.
     pub refused: Option<String>,
 }
 
@@ -48,6 +60,7 @@ impl Winches {
             geometry: CableGeometry::new(robot),
             allocator: TensionAllocator::new(robot, Objective::MinimumNorm),
             last: None,
+            last_pose: None,
             refused: 0,
         }
     }
@@ -74,16 +87,10 @@ impl Winches {
             Ok(()) => {
                 let lengths = self.geometry.lengths.clone();
                 let rates = match &self.last {
-                    Some(last) => {
-                        let dt = (t_ns - last.t_ns) as f64 / 1e9;
-                        lengths
-                            .iter()
-                            .zip(&last.lengths)
-                            .map(|(now, before)| (now - before) / dt)
-                            .collect()
-                    }
+                    Some(last) => rates_since(last, t_ns, &lengths),
                     None => vec![0.0; lengths.len()],
                 };
+                self.last_pose = Some(*pose);
                 self.last = Some(Accepted {
                     t_ns,
                     lengths: lengths.clone(),
@@ -97,12 +104,41 @@ impl Winches {
             }
             Err(reason) => {
                 self.refused += 1;
-                let last = self.last.as_ref()?;
-                Some(Command {
-                    lengths: last.lengths.clone(),
-                    rates: vec![0.0; last.lengths.len()],
-                    refused: Some(reason),
-                })
+                let (last, last_pose) = (self.last.as_ref()?, self.last_pose?);
+                // The platform stays at the last good pose, with this tick's carriages (they may
+                // move meanwhile): the lengths for that, if they pass the same checks.
+                let stand = validation::check(
+                    robot,
+                    &mut self.geometry,
+                    &mut self.allocator,
+                    t_ns,
+                    &last_pose,
+                    heights,
+                    Some(last),
+                );
+                let (lengths, stood_heights, refused) = match stand {
+                    Ok(()) => (self.geometry.lengths.clone(), heights.to_vec(), reason),
+                    Err(also) => (
+                        last.lengths.clone(),
+                        last.heights.clone(),
+                        format!(
+                            "{reason}; the last good pose with these carriages fails too \
+                             ({also}), so the last lengths stand"
+                        ),
+                    ),
+                };
+                let command = Command {
+                    rates: rates_since(last, t_ns, &lengths),
+                    lengths,
+                    refused: Some(refused),
+                };
+                // Commanded now: the next pose must be reachable from it within one tick.
+                self.last = Some(Accepted {
+                    t_ns,
+                    lengths: command.lengths.clone(),
+                    heights: stood_heights,
+                });
+                Some(command)
             }
         }
     }
@@ -195,7 +231,7 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
                     continue;
                 };
                 if let Some(reason) = &command.refused {
-                    log.warn(format!("pose_cmd at {t} s refused: {reason}; the last good lengths stand"));
+                    log.warn(format!("pose_cmd at {t} s refused: {reason}; the platform stays at the last good pose"));
                 }
                 let header = Header::new(stamp, config.frame_id.clone());
                 let message = WinchCommand { header, name: cable_names.clone(), length: command.lengths, velocity: command.rates };
@@ -273,6 +309,24 @@ mod tests {
                 .unwrap()
                 .refused
                 .is_none()
+        );
+
+        // A jump the winches make in two ticks but not in one (5 m/s, 0.1 s ticks) stays
+        // refused after a refused tick: the stood lengths were commanded again at that tick.
+        let far = Pose::from_xyz_rpy([3.55 + 1.0, 3.5, 4.0], [0.0; 3]);
+        assert!(
+            winches
+                .tick(&robot, 400_000_000, &nan, &heights)
+                .unwrap()
+                .refused
+                .is_some()
+        );
+        let jump = winches.tick(&robot, 500_000_000, &far, &heights).unwrap();
+        assert!(
+            jump.refused
+                .as_deref()
+                .is_some_and(|r| r.contains("faster than winch_max_speed")),
+            "{jump:?}"
         );
     }
 

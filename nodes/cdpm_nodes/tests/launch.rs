@@ -207,8 +207,9 @@ fn default_launch_runs_in_real_time_to_the_offline_heights() {
     assert_eq!(summary["rails"]["final_z"], reference["rails"]["final_z"]);
 }
 
-/// A node killed mid-run (SIGKILL): the launcher exits non-zero naming it, and what was
-/// recorded up to then is in the MCAP file.
+/// A node killed mid-run (SIGKILL): the plant holds within `command_timeout_s` (0.5 s) of the
+/// last winch command, the launcher exits non-zero naming the node, and what was recorded, the
+/// hold included, is in the MCAP file.
 #[test]
 fn a_killed_node_fails_the_run_by_name_and_the_recording_stays() {
     if rerun_isolated(
@@ -249,5 +250,305 @@ fn a_killed_node_fails_the_run_by_name_and_the_recording_stays() {
     assert!(
         (20..200).contains(&ticks),
         "recorded up to the kill: {ticks} ticks"
+    );
+    // The plant's own account (its /diagnostics): the tick at which it started holding.
+    let last_command_tick = found["winch_cmd_stamps"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .as_i64()
+        .unwrap()
+        / 100_000_000;
+    let first_hold_tick = found["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| {
+            s[0] == "cdpm/cdpm_plant"
+                && s[2]
+                    .as_str()
+                    .unwrap()
+                    .starts_with("holding: the last winch command is")
+        })
+        .map(|s| s[3]["tick"].as_str().unwrap().parse::<i64>().unwrap())
+        .unwrap_or_else(|| panic!("the plant never held: {:?}", found["diagnostics"]));
+    // Ticks come no faster than every 0.1 s: 0.5 s is 5 ticks, one more for the tick that finds
+    // the command too old, one for a command received late in its tick, one for the
+    // diagnostics snapshot taken a tick later.
+    assert!(
+        first_hold_tick > last_command_tick && first_hold_tick <= last_command_tick + 8,
+        "last winch_cmd at tick {last_command_tick}, first hold at tick {first_hold_tick}"
+    );
+}
+
+/// A good operator target: position and orientation as x, y, z, qx, qy, qz, qw.
+type Target = [f64; 7];
+
+fn pose_of(target: &Target) -> cdpm_core::Pose {
+    let [x, y, z, qx, qy, qz, qw] = *target;
+    cdpm_core::Pose {
+        position: nalgebra::Vector3::new(x, y, z),
+        orientation: nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            qw, qx, qy, qz,
+        )),
+    }
+}
+
+fn floats(value: &Value) -> Vec<f64> {
+    value
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+fn stamp_ns(message: &Value) -> i64 {
+    let stamp = &message["header"]["stamp"];
+    stamp["sec"].as_i64().unwrap() * 1_000_000_000 + stamp["nanosec"].as_i64().unwrap()
+}
+
+fn target_of(pose_cmd: &Value) -> Target {
+    let (p, q) = (
+        &pose_cmd["pose"]["position"],
+        &pose_cmd["pose"]["orientation"],
+    );
+    [
+        &p["x"], &p["y"], &p["z"], &q["x"], &q["y"], &q["z"], &q["w"],
+    ]
+    .map(|v| v.as_f64().unwrap())
+}
+
+/// `launch_scripts/operator.yaml` with an independent operator on the graph
+/// (`tests/interop/cyclone_operator.py`, Cyclone DDS): it reads joint_states and the commands
+/// during the run, and its target poses drive the platform: every winch command is the IK of
+/// its pose with the commanded carriages (to 1e-9). A NaN, an out-of-box and a too-fast target
+/// are refused with the reason on /rosout while the nodes keep serving; the e-stop holds the
+/// plant and releasing it lets the platform go on to the next target.
+#[test]
+fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled() {
+    if rerun_isolated(
+        "an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled",
+        "",
+    ) {
+        return;
+    }
+    let robot = Robot::load(repo().join("params/robots/thesis_8cable.yaml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    // The operator's file, for 150 ticks (15 s at 10 Hz) instead of until Ctrl-C.
+    let text = std::fs::read_to_string(repo().join("launch_scripts/operator.yaml")).unwrap();
+    let text = text
+        .replace("ticks: 0", "ticks: 150")
+        .replace("timeout_s: 0", "timeout_s: 120");
+    std::fs::write(dir.path().join("operator.yaml"), text).unwrap();
+    let yaw = |angle: f64| [0.0, 0.0, (angle / 2.0).sin(), (angle / 2.0).cos()];
+    let a1: Target = [3.02, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let [_, _, qz, qw] = yaw(0.02);
+    let a2: Target = [3.04, 3.52, 4.02, 0.0, 0.0, qz, qw];
+    let a3: Target = [3.06, 3.52, 4.02, 0.0, 0.0, qz, qw];
+    let a4: Target = [3.1, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let json = |t: &Target| format!("{t:?}");
+    let plan = format!(
+        r#"[{{"after_s": 0.0, "target": {}}},
+            {{"after_s": 1.0, "target": {}}},
+            {{"after_s": 2.0, "target": [NaN, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0]}},
+            {{"after_s": 2.5, "target": [3.04, 3.52, 7.9, 0.0, 0.0, 0.0, 1.0]}},
+            {{"after_s": 3.0, "target": [4.04, 3.52, 4.02, 0.0, 0.0, {qz}, {qw}]}},
+            {{"after_s": 3.5, "target": {}}},
+            {{"after_s": 4.5, "estop": true}},
+            {{"after_s": 5.0, "target": {}}},
+            {{"after_s": 6.5, "estop": false}}]"#,
+        json(&a1),
+        json(&a2),
+        json(&a3),
+        json(&a4)
+    );
+    std::fs::write(dir.path().join("plan.json"), plan).unwrap();
+
+    let launcher = Command::new(LAUNCHER)
+        .current_dir(repo())
+        .arg(dir.path().join("operator.yaml"))
+        .arg("--runs")
+        .arg(dir.path())
+        .env("ROS_DOMAIN_ID", "74")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let operator = Command::new("python3")
+        .arg(repo().join("tests/interop/cyclone_operator.py"))
+        .args([
+            "--domain",
+            "74",
+            "--until-stamp-ns",
+            "14500000000",
+            "--plan",
+        ])
+        .arg(dir.path().join("plan.json"))
+        .output()
+        .expect("python3 with cyclonedds: pip install -r tests/interop/requirements.txt");
+    let launched = launcher.wait_with_output().unwrap();
+    assert!(
+        operator.status.success(),
+        "the operator failed: {}",
+        String::from_utf8_lossy(&operator.stderr)
+    );
+    assert!(
+        launched.status.success(),
+        "the nodes kept serving to the end: {}",
+        String::from_utf8_lossy(&launched.stderr)
+    );
+
+    let lines: Vec<Value> = String::from_utf8_lossy(&operator.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let on = |topic: &str| -> Vec<&Value> {
+        lines
+            .iter()
+            .filter(|l| l["topic"] == topic)
+            .map(|l| &l["message"])
+            .collect()
+    };
+    let by_stamp = |topic: &str| -> std::collections::BTreeMap<i64, &Value> {
+        on(topic).into_iter().map(|m| (stamp_ns(m), m)).collect()
+    };
+    let joint_states = by_stamp("joint_states");
+    assert!(
+        joint_states.len() >= 60,
+        "the operator read {} joint_states",
+        joint_states.len()
+    );
+    assert!(
+        joint_states
+            .values()
+            .all(|m| m["name"].as_array().unwrap().len() == 16)
+    );
+    let (poses, rails, winches) = (
+        by_stamp("pose_cmd"),
+        by_stamp("rail_cmd"),
+        by_stamp("winch_cmd"),
+    );
+
+    // Every winch command for a good target is its IK with that tick's carriages; a refused
+    // target leaves the last good lengths.
+    let good = [a1, a2, a3, a4];
+    let mut driven = [0; 4];
+    let mut last_good: Option<usize> = None;
+    let mut stood = 0;
+    for (stamp, winch) in &winches {
+        let lengths = floats(&winch["length"]);
+        let (Some(pose), Some(rail)) = (poses.get(stamp), rails.get(stamp)) else {
+            continue;
+        };
+        let commanded = target_of(pose);
+        let found = good
+            .iter()
+            .position(|g| g.iter().zip(&commanded).all(|(a, b)| (a - b).abs() < 1e-12));
+        // A refused target (out of the box, too fast) keeps the platform at the last good one,
+        // with this tick's carriages.
+        let Some(i) = found.or(last_good) else {
+            continue;
+        };
+        let ik =
+            cdpm_core::CableGeometry::compute(&robot, &pose_of(&good[i]), &floats(&rail["height"]))
+                .lengths;
+        let error = ik
+            .iter()
+            .zip(&lengths)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            error <= 1e-9,
+            "tick at {stamp} ns, commanded {commanded:?}: winch lengths off the IK of target {} by \
+             {error:e} m",
+            i + 1
+        );
+        if found.is_some() {
+            driven[i] += 1;
+            last_good = found;
+        } else {
+            stood += 1;
+        }
+    }
+    assert!(stood >= 5, "{stood} ticks checked with a refused target");
+    assert!(
+        driven.iter().all(|n| *n > 0),
+        "winch commands per good target: {driven:?}"
+    );
+
+    let logs: Vec<(String, String)> = on("/rosout")
+        .iter()
+        .map(|l| {
+            (
+                l["name"].as_str().unwrap().to_owned(),
+                l["msg"].as_str().unwrap().to_owned(),
+            )
+        })
+        .collect();
+    let logged = |node: &str, text: &str| {
+        logs.iter()
+            .any(|(n, m)| n.ends_with(node) && m.contains(text))
+    };
+    assert!(
+        logged(
+            "cdpm_trajectory",
+            "target_pose refused: position.x is not finite"
+        ),
+        "{logs:?}"
+    );
+    assert!(
+        logged("cdpm_kinematics", "is outside the workspace box"),
+        "{logs:?}"
+    );
+    assert!(
+        logged("cdpm_kinematics", "faster than winch_max_speed"),
+        "{logs:?}"
+    );
+
+    // The e-stop: every tick the plant says it held, nothing moved.
+    let held: Vec<i64> = logs
+        .iter()
+        .filter(|(n, m)| n.ends_with("cdpm_plant") && m.ends_with("holding: estop"))
+        .map(|(_, m)| {
+            m.trim_start_matches("tick ")
+                .split(':')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap()
+        })
+        .collect();
+    assert!(
+        held.len() >= 15,
+        "held for {} ticks of the 2 s e-stop",
+        held.len()
+    );
+    for tick in &held {
+        let (before, after) = (
+            joint_states.get(&(tick * 100_000_000)),
+            joint_states.get(&((tick + 1) * 100_000_000)),
+        );
+        if let (Some(before), Some(after)) = (before, after) {
+            assert_eq!(
+                before["position"], after["position"],
+                "moved during the e-stop at tick {tick}"
+            );
+        }
+    }
+    // Released, the platform went on to the last target: the final lengths are its IK.
+    let (_, last) = joint_states.last_key_value().unwrap();
+    let measured = floats(&last["position"]);
+    let (measured, heights) = measured.split_at(8);
+    let ik = cdpm_core::CableGeometry::compute(&robot, &pose_of(&a4), heights).lengths;
+    let error = ik
+        .iter()
+        .zip(measured)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        error <= 1e-9,
+        "the platform did not reach the last target: {error:e} m"
     );
 }

@@ -56,7 +56,13 @@ fn main() -> ExitCode {
                 s.tension.infeasible_ticks,
                 outcome.directory.join("summary.json").display()
             );
-            ExitCode::SUCCESS
+            if outcome.interrupted {
+                eprintln!("cdpm_launch: interrupted; the summary covers the ticks run until then");
+                // 128 + SIGINT, as a shell reports an interrupted command.
+                ExitCode::from(130)
+            } else {
+                ExitCode::SUCCESS
+            }
         }
         Err(e) => {
             eprintln!("cdpm_launch: {e}");

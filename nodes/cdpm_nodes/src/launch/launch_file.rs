@@ -75,13 +75,21 @@ pub struct NodeEntry {
 pub struct Scenario {
     /// The executable whose clean exit ends the run (the plant, after its `ticks`).
     pub ends_with: String,
-    /// Longest run before the launcher gives up, s.
+    /// Longest run before the launcher gives up, s (0: no limit, until Ctrl-C).
     #[serde(default = "default_timeout")]
     pub timeout_s: f64,
+    /// After a node fails, how long the others keep running and being recorded, s: the
+    /// recording then shows how the graph reacted (the plant holding).
+    #[serde(default = "default_after_failure")]
+    pub after_failure_s: f64,
 }
 
 fn default_timeout() -> f64 {
     600.0
+}
+
+fn default_after_failure() -> f64 {
+    1.0
 }
 
 impl LaunchFile {
@@ -130,11 +138,13 @@ impl LaunchFile {
                 self.scenario.ends_with
             ));
         }
-        if !(self.scenario.timeout_s.is_finite() && self.scenario.timeout_s > 0.0) {
-            return Err(format!(
-                "scenario.timeout_s: must be > 0, got {}",
-                self.scenario.timeout_s
-            ));
+        for (field, value) in [
+            ("timeout_s", self.scenario.timeout_s),
+            ("after_failure_s", self.scenario.after_failure_s),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!("scenario.{field}: must be ≥ 0, got {value}"));
+            }
         }
         Ok(())
     }

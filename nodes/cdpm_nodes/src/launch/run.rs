@@ -34,7 +34,7 @@ const POLL: Duration = Duration::from_millis(20);
 pub enum Mode {
     /// One process per node, from the binaries beside the launcher.
     Processes,
-    /// All nodes in this process, on the launcher's one DDS participant.
+    /// All nodes in this process, on one DDS participant.
     Compose,
 }
 
@@ -45,6 +45,19 @@ pub struct Outcome {
     pub summary: Summary,
     /// Where the run's files are.
     pub directory: PathBuf,
+    /// Whether Ctrl-C ended it (the summary covers what ran until then).
+    pub interrupted: bool,
+}
+
+/// Why the run ended.
+#[derive(Debug, PartialEq)]
+enum Ending {
+    /// The scenario's node finished.
+    Scenario,
+    /// A node failed, or the recorder, or the time limit passed.
+    Failed(String),
+    /// SIGINT or SIGTERM.
+    Interrupted,
 }
 
 type NodeFuture<'a> = Pin<Box<dyn Future<Output = (String, Result<(), String>)> + 'a>>;
@@ -241,16 +254,20 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
                     return Err(e);
                 }
             },
-            // The nodes and the recorder share the launcher's participant; they hear each other
-            // in the process and the rest of the graph over DDS.
+            // The nodes and the recorder share the launcher's participant: the recorder hears
+            // every tick through the process, from the first (a lockstep run can be over before
+            // discovery between two participants is done), and the graph outside over DDS.
             Mode::Compose => composed_nodes.push(compose(entry, &launch.namespace, &context)?),
         }
     }
 
-    let deadline = tokio::time::sleep(Duration::from_secs_f64(launch.scenario.timeout_s));
-    let mut deadline = std::pin::pin!(deadline);
+    let deadline = match launch.scenario.timeout_s {
+        0.0 => futures::future::pending().left_future(),
+        limit => tokio::time::sleep(Duration::from_secs_f64(limit)).right_future(),
+    };
+    let mut deadline = std::pin::pin!(deadline.fuse());
     let mut interrupt = std::pin::pin!(stop_signal().fuse());
-    let ended: Result<(), String> = loop {
+    let ending = loop {
         // A process that ended: the scenario's end, or a failure.
         let mut exited = None;
         for process in &mut processes {
@@ -262,42 +279,56 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         if let Some((name, executable, status)) = exited {
             processes.retain(|p| p.name != name);
             if status.success() && executable == launch.scenario.ends_with {
-                break Ok(());
+                break Ending::Scenario;
             }
-            break Err(format!("node {name} ({executable}) exited: {status}"));
+            break Ending::Failed(format!("node {name} ({executable}) exited: {status}"));
         }
         tokio::select! {
             finished = composed_nodes.next(), if !composed_nodes.is_empty() => {
                 if let Some((node, result)) = finished {
                     let is_end = launch.nodes.iter().any(|n| n.node_name() == node && n.executable == launch.scenario.ends_with);
                     match result {
-                        Ok(()) if is_end => break Ok(()),
-                        Ok(()) => break Err(format!("node {node} stopped before the scenario ended")),
-                        Err(e) => break Err(format!("node {node} failed: {e}")),
+                        Ok(()) if is_end => break Ending::Scenario,
+                        Ok(()) => break Ending::Failed(format!("node {node} stopped before the scenario ended")),
+                        Err(e) => break Ending::Failed(format!("node {node} failed: {e}")),
                     }
                 }
             }
-            _ = &mut recording_task => break Err("the recorder stopped".into()),
+            _ = &mut recording_task => break Ending::Failed("the recorder stopped".into()),
             _ = tokio::time::sleep(POLL) => {}
-            _ = &mut deadline => break Err(format!("the scenario did not end within {} s", launch.scenario.timeout_s)),
-            _ = &mut interrupt => break Err("interrupted".into()),
+            _ = &mut deadline => break Ending::Failed(format!("the scenario did not end within {} s", launch.scenario.timeout_s)),
+            _ = &mut interrupt => break Ending::Interrupted,
         }
     };
 
-    // Let the last tick's messages reach the recorder.
-    if ended.is_ok() {
-        let grace = Instant::now() + RECORDING_GRACE;
-        loop {
-            if recorder::complete(&recording.lock().unwrap_or_else(|e| e.into_inner()).decoded)
-                || Instant::now() > grace
-            {
-                break;
-            }
-            tokio::select! {
-                _ = &mut recording_task => break,
-                _ = tokio::time::sleep(POLL) => {}
-                _ = composed_nodes.next(), if !composed_nodes.is_empty() => {}
-            }
+    // Keep recording a while: after the end, until the last tick's messages are in; after a
+    // failure, so the recording shows how the rest of the graph reacted.
+    let (linger, until_complete) = match &ending {
+        Ending::Scenario => (RECORDING_GRACE, true),
+        Ending::Failed(failure) => {
+            eprintln!(
+                "cdpm_launch: {failure}; recording {} s more, then stopping the graph",
+                launch.scenario.after_failure_s
+            );
+            (
+                Duration::from_secs_f64(launch.scenario.after_failure_s),
+                false,
+            )
+        }
+        Ending::Interrupted => (Duration::ZERO, false),
+    };
+    let linger_until = Instant::now() + linger;
+    while Instant::now() < linger_until {
+        if until_complete
+            && recorder::complete(&recording.lock().unwrap_or_else(|e| e.into_inner()).decoded)
+        {
+            break;
+        }
+        tokio::select! {
+            _ = &mut recording_task => break,
+            _ = &mut interrupt => break,
+            _ = tokio::time::sleep(POLL) => {}
+            _ = composed_nodes.next(), if !composed_nodes.is_empty() => {}
         }
     }
     stop(&mut processes);
@@ -307,11 +338,17 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     // What was recorded is kept even when the run failed.
     let metadata = run_metadata(launch_path, &launch, mode);
     crate::launch::mcap_file::write(&directory.join("run.mcap"), &recorded.raw, &metadata)?;
-    ended?;
+    if let Ending::Failed(failure) = ending {
+        return Err(failure);
+    }
 
     let summary = summary::summarize(&robot, "thesis", &recorded.decoded)?;
     let path = directory.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(Outcome { summary, directory })
+    Ok(Outcome {
+        summary,
+        directory,
+        interrupted: ending == Ending::Interrupted,
+    })
 }

@@ -1,0 +1,178 @@
+#!/usr/bin/env python3
+"""An operator on the graph, as an independent DDS peer (Eclipse Cyclone DDS): it streams target
+poses (geometry_msgs/PoseStamped on `target_pose`) and the e-stop (std_msgs/Bool on `estop`)
+from a plan, and reads what the graph does: joint_states, pose_cmd, rail_cmd, winch_cmd (our
+cdpm_msgs/WinchCommand, from our .msg definition) and /rosout. Every sample read is printed as a
+JSON line `{"topic": ..., "message": ...}`; each plan step as `{"step": i, ...}` when it starts.
+
+The plan is a JSON list of steps, each `{"after_s": t, "target": [x, y, z, qx, qy, qz, qw]}` or
+`{"after_s": t, "estop": true}`, with t counted from the first joint_states read; the current
+target and e-stop are re-sent every 0.1 s, as an operator's device streams them.
+
+  python3 tests/interop/cyclone_operator.py --domain 74 --namespace /cdpm --plan plan.json \
+      --until-stamp-ns 9000000000
+"""
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+# Discovery on loopback only, and the ROS 2 header and JointState types.
+from cyclone_peer import Header, JointState, Time, as_dict
+
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.types import float64, sequence, uint8, uint32
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+
+
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64
+    y: float64
+    z: float64
+    w: float64
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point
+    orientation: Quaternion
+
+
+@dataclass
+class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    header: Header
+    pose: Pose
+
+
+@dataclass
+class Bool(IdlStruct, typename="std_msgs::msg::dds_::Bool_"):
+    data: bool
+
+
+@dataclass
+class WinchCommand(IdlStruct, typename="cdpm_msgs::msg::dds_::WinchCommand_"):
+    header: Header
+    name: sequence[str]
+    length: sequence[float64]
+    velocity: sequence[float64]
+
+
+@dataclass
+class RailCommand(IdlStruct, typename="cdpm_msgs::msg::dds_::RailCommand_"):
+    header: Header
+    name: sequence[str]
+    height: sequence[float64]
+
+
+@dataclass
+class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
+    stamp: Time
+    level: uint8
+    name: str
+    msg: str
+    file: str
+    function: str
+    line: uint32
+
+
+def stamp_ns(header):
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
+def plain(value):
+    """JSON for the types above (NaN as the string "NaN": strict JSON has no NaN)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if hasattr(value, "__dataclass_fields__"):
+        return {name: plain(getattr(value, name)) for name in value.__dataclass_fields__}
+    return value
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--domain", type=int, default=0)
+    parser.add_argument("--namespace", default="/cdpm")
+    parser.add_argument("--plan", required=True, help="JSON file with the steps")
+    parser.add_argument("--until-stamp-ns", type=int, required=True,
+                        help="exit after a joint_states stamped at or past this")
+    parser.add_argument("--timeout", type=float, default=120.0)
+    parser.add_argument("--interface", default="lo")
+    parser.add_argument("--peer", default="127.0.0.1")
+    args = parser.parse_args()
+    with open(args.plan) as f:
+        plan = json.load(f)
+
+    reliable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1000),
+                   Policy.DataRepresentation(use_cdrv0_representation=True))
+    participant = DomainParticipant(args.domain)
+
+    def topic(name, kind):
+        full = name if name.startswith("/") else f"{args.namespace}/{name}"
+        return Topic(participant, "rt" + full, kind)
+
+    readers = {name: DataReader(participant, topic(name, kind), qos=reliable) for name, kind in [
+        ("joint_states", JointState), ("pose_cmd", PoseStamped), ("rail_cmd", RailCommand),
+        ("winch_cmd", WinchCommand), ("/rosout", Log)]}
+    targets = DataWriter(participant, topic("target_pose", PoseStamped), qos=reliable)
+    estop = DataWriter(participant, topic("estop", Bool), qos=reliable)
+    print(json.dumps({"ready": True}), flush=True)
+
+    started = None
+    step, target, stopped = -1, None, False
+    last_sent = 0.0
+    deadline = time.monotonic() + args.timeout
+    done = False
+    while not done and time.monotonic() < deadline:
+        for name, reader in readers.items():
+            for sample in reader.take(N=100):
+                if name == "joint_states":
+                    print(json.dumps({"topic": name, "message": as_dict(sample)}), flush=True)
+                    started = started or time.monotonic()
+                    done = done or stamp_ns(sample.header) >= args.until_stamp_ns
+                else:
+                    print(json.dumps({"topic": name, "message": plain(sample)}), flush=True)
+        now = time.monotonic()
+        while started is not None and step + 1 < len(plan) and now - started >= plan[step + 1]["after_s"]:
+            step += 1
+            if "target" in plan[step]:
+                target = plan[step]["target"]
+            if "estop" in plan[step]:
+                stopped = plan[step]["estop"]
+            print(json.dumps({"step": step, "at_s": now - started}), flush=True)
+            last_sent = 0.0
+        if started is not None and now - last_sent >= 0.1:
+            last_sent = now
+            if target is not None:
+                x, y, z, qx, qy, qz, qw = target
+                targets.write(PoseStamped(
+                    header=Header(stamp=Time(sec=0, nanosec=0), frame_id="world"),
+                    pose=Pose(position=Point(x=x, y=y, z=z),
+                              orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))))
+            if step >= 0:
+                estop.write(Bool(data=stopped))
+        time.sleep(0.01)
+    if not done:
+        print(f"cyclone operator: no joint_states stamped {args.until_stamp_ns} ns within "
+              f"{args.timeout} s", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
