@@ -552,3 +552,153 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
         "the platform did not reach the last target: {error:e} m"
     );
 }
+
+/// `launch_scripts/<name>.yaml` with `edit` applied, written to `dir`.
+fn edited_launch_file(
+    dir: &Path,
+    name: &str,
+    edit: impl Fn(String) -> String,
+) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(repo().join(format!("launch_scripts/{name}.yaml"))).unwrap();
+    let path = dir.join(format!("{name}.yaml"));
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+fn launcher_for(file: &Path, runs: &Path, domain: &str) -> Command {
+    let mut command = Command::new(LAUNCHER);
+    command
+        .current_dir(repo())
+        .arg(file)
+        .arg("--runs")
+        .arg(runs)
+        .env("ROS_DOMAIN_ID", domain)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    command
+}
+
+/// Ctrl-C on the launcher of an open-ended run (`operator.yaml`: until Ctrl-C): it sends SIGINT
+/// to every node, each stops cleanly, nothing is left running, and the run's MCAP and summary
+/// are written; the exit code is 130, as for an interrupted command.
+#[test]
+fn ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run() {
+    if rerun_isolated(
+        "ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run",
+        "",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "operator", |text| text);
+    let child = launcher_for(&file, dir.path(), "75").spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    let interrupted = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(interrupted.success());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    for node in [
+        "cdpm_plant",
+        "cdpm_trajectory",
+        "cdpm_collision_monitor",
+        "cdpm_reconfiguration",
+        "cdpm_kinematics",
+        "cdpm_tension",
+        "cdpm_description",
+    ] {
+        assert!(
+            stderr.contains(&format!("[cdpm.{node}]: stopping on SIGINT")),
+            "{node} was not stopped by SIGINT: {stderr}"
+        );
+        let left = Command::new("pgrep").args(["-x", node]).status().unwrap();
+        assert!(!left.success(), "{node} is still running");
+    }
+    assert!(stderr.contains("cdpm_launch: interrupted"), "{stderr}");
+    let found = read_mcap(&dir.path().join("operator/run.mcap"));
+    let ticks = found["counts"]["/cdpm/joint_states"].as_i64().unwrap();
+    assert!(ticks >= 10, "{ticks} ticks recorded in 4 s at 10 Hz");
+    let summary: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("operator/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(summary["ticks"], ticks);
+}
+
+/// Lockstep without a node the plant waits for (no `cdpm_kinematics`, so no `winch_cmd`): the
+/// plant aborts after `lockstep_timeout_s`, naming the topic and the tick, and the launcher
+/// fails naming the plant.
+#[test]
+fn a_lockstep_run_missing_a_command_aborts_naming_the_topic() {
+    if rerun_isolated(
+        "a_lockstep_run_missing_a_command_aborts_naming_the_topic",
+        "",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "thesis_circular", |text| {
+        text.replace(
+            "  - executable: cdpm_kinematics\n    params: {robot_file: *robot}\n",
+            "",
+        )
+        .replace(
+            "      mode: lockstep\n",
+            "      mode: lockstep\n      lockstep_timeout_s: 1.0\n",
+        )
+    });
+    let output = launcher_for(&file, dir.path(), "76").output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(
+        stderr.contains("lockstep: no winch_cmd for tick 0 (t = 0 s) within 1 s; aborting the run"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("cdpm_launch: node cdpm_plant (cdpm_plant) exited: exit status: 1"),
+        "{stderr}"
+    );
+}
+
+/// A params file with a bad value stops the node before it touches DDS, naming the parameter
+/// and the file, as a process and composed; the launcher fails naming the node.
+#[test]
+fn a_bad_params_file_stops_the_node_naming_the_field() {
+    if rerun_isolated("a_bad_params_file_stops_the_node_naming_the_field", "") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let params = dir.path().join("plant.yaml");
+    std::fs::write(&params, "/**:\n  ros__parameters:\n    rate_hz: fast\n").unwrap();
+    let file = edited_launch_file(dir.path(), "thesis_circular", |text| {
+        text.replace(
+            "  - executable: cdpm_plant\n",
+            &format!(
+                "  - executable: cdpm_plant\n    params_files: [{}]\n",
+                params.display()
+            ),
+        )
+    });
+    for extra in [&[][..], &["--compose"][..]] {
+        let output = launcher_for(&file, dir.path(), "77")
+            .args(extra)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{extra:?}");
+        assert!(
+            stderr.contains(&format!(
+                "{}: parameter 'rate_hz': expected double, got string",
+                params.display()
+            )),
+            "{extra:?}: {stderr}"
+        );
+        assert!(
+            stderr.contains("cdpm_launch: ") && stderr.contains("cdpm_plant"),
+            "{stderr}"
+        );
+    }
+}
