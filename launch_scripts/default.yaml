@@ -1,16 +1,17 @@
-# The circular trajectory in real time: ticks at 10 Hz on the wall clock, so the 20 s trajectory
-# takes 20 s, the thesis rule at 0.132 m (the predictive rule is a later issue).
-# Carriages are ideal for now: with `rail_model: second_order` the winch lengths, computed for
-# the carriages' set-points, do not fit the lagging carriages and the plant holds (issue 5).
+# The circular trajectory in real time, as on hardware: ticks at 10 Hz on the wall clock, so the
+# 20 s trajectory takes 20 s; the carriages are second-order drives with the robot file's
+# dynamics and limits, and the kinematics and tension nodes predict where they will be each tick
+# (the winch lengths fit the carriages the plant will have). The thesis rule at 0.132 m (the
+# predictive rule is a later issue).
 namespace: /cdpm
 nodes:
   - executable: cdpm_plant
     params:
       robot_file: &robot params/robots/thesis_8cable.yaml
       mode: realtime
-      rate_hz: 10.0
+      rate_hz: &rate 10.0
       ticks: 200
-      rail_model: ideal
+      rail_model: &rails second_order
       command_timeout_s: 0.5
       initial_pose: [3.0, 3.5, 4.0, 0.0, 0.0, 0.0]
   - executable: cdpm_trajectory
@@ -21,9 +22,9 @@ nodes:
   - executable: cdpm_reconfiguration
     params: {robot_file: *robot, policy: thesis, threshold_m: 0.132, dq_m: 0.1, decision_period_s: 0.1}
   - executable: cdpm_kinematics
-    params: {robot_file: *robot}
+    params: {robot_file: *robot, rail_model: *rails, rate_hz: *rate}
   - executable: cdpm_tension
-    params: {robot_file: *robot}
+    params: {robot_file: *robot, rail_model: *rails, rate_hz: *rate}
   - executable: cdpm_description
     params: {robot_file: *robot}
 scenario:

@@ -11,6 +11,10 @@ actuators:
   carriage_max_speed: 1.0
   carriage_max_accel: 10.0
   carriage_min_gap: 0.1
+  # The carriage drives as second-order systems (the plant's `rail_model: second_order`, and the
+  # controllers' prediction of where the carriages will be): assumed values, the thesis gives none.
+  carriage_damping: 0.7
+  carriage_natural_frequency_hz: 2.0
 cables:
   - name: cable_1
     rail_xy: [0.0, 0.0]

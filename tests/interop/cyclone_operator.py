@@ -27,7 +27,7 @@ from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.types import float64, sequence, uint8, uint32
 from cyclonedds.pub import DataWriter
-from cyclonedds.sub import DataReader
+from cyclonedds.sub import DataReader, InvalidSample
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
@@ -142,6 +142,8 @@ def main():
     while not done and time.monotonic() < deadline:
         for name, reader in readers.items():
             for sample in reader.take(N=100):
+                if isinstance(sample, InvalidSample):
+                    continue  # a writer left: no data
                 if name == "joint_states":
                     print(json.dumps({"topic": name, "message": as_dict(sample)}), flush=True)
                     started = started or time.monotonic()

@@ -41,7 +41,7 @@ from cyclonedds.domain import DomainParticipant  # noqa: E402
 from cyclonedds.idl import IdlStruct  # noqa: E402
 from cyclonedds.idl.types import float64, int32, sequence, uint32  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
-from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.sub import DataReader, InvalidSample  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
 
@@ -101,6 +101,8 @@ def main():
     received, sent, deadline = 0, 0, time.monotonic() + args.timeout
     while received < args.count and time.monotonic() < deadline:
         for sample in reader.take(N=10):
+            if isinstance(sample, InvalidSample):
+                continue  # a writer left: no data
             print(json.dumps(as_dict(sample)), flush=True)
             received += 1
         if writer is not None:

@@ -105,6 +105,10 @@ pub struct Actuators {
     pub carriage_max_accel: f64,
     /// Smallest distance between two carriages on one rail (m).
     pub carriage_min_gap: f64,
+    /// Damping ratio of a carriage drive following its set-point (second-order model).
+    pub carriage_damping: f64,
+    /// Natural frequency of a carriage drive (second-order model), Hz.
+    pub carriage_natural_frequency_hz: f64,
 }
 
 impl Default for Actuators {
@@ -114,6 +118,8 @@ impl Default for Actuators {
             carriage_max_speed: 1.0,
             carriage_max_accel: 10.0,
             carriage_min_gap: 0.1,
+            carriage_damping: 0.7,
+            carriage_natural_frequency_hz: 2.0,
         }
     }
 }
@@ -211,6 +217,10 @@ struct ActuatorsFile {
     carriage_max_accel: f64,
     #[serde(default = "defaults::carriage_min_gap")]
     carriage_min_gap: f64,
+    #[serde(default = "defaults::carriage_damping")]
+    carriage_damping: f64,
+    #[serde(default = "defaults::carriage_natural_frequency_hz")]
+    carriage_natural_frequency_hz: f64,
 }
 
 impl Default for ActuatorsFile {
@@ -221,6 +231,8 @@ impl Default for ActuatorsFile {
             carriage_max_speed: a.carriage_max_speed,
             carriage_max_accel: a.carriage_max_accel,
             carriage_min_gap: a.carriage_min_gap,
+            carriage_damping: a.carriage_damping,
+            carriage_natural_frequency_hz: a.carriage_natural_frequency_hz,
         }
     }
 }
@@ -238,6 +250,12 @@ mod defaults {
     }
     pub fn carriage_min_gap() -> f64 {
         Actuators::default().carriage_min_gap
+    }
+    pub fn carriage_damping() -> f64 {
+        Actuators::default().carriage_damping
+    }
+    pub fn carriage_natural_frequency_hz() -> f64 {
+        Actuators::default().carriage_natural_frequency_hz
     }
 }
 
@@ -358,6 +376,11 @@ impl Robot {
             winch_max_speed: positive("actuators.winch_max_speed", a.winch_max_speed)?,
             carriage_max_speed: positive("actuators.carriage_max_speed", a.carriage_max_speed)?,
             carriage_max_accel: positive("actuators.carriage_max_accel", a.carriage_max_accel)?,
+            carriage_damping: positive("actuators.carriage_damping", a.carriage_damping)?,
+            carriage_natural_frequency_hz: positive(
+                "actuators.carriage_natural_frequency_hz",
+                a.carriage_natural_frequency_hz,
+            )?,
             carriage_min_gap: {
                 finite("actuators.carriage_min_gap", &[a.carriage_min_gap])?;
                 if a.carriage_min_gap < 0.0 {

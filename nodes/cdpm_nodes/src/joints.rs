@@ -16,6 +16,8 @@ pub struct Measured {
     pub lengths: Vec<f64>,
     /// Carriage heights, m.
     pub heights: Vec<f64>,
+    /// Carriage rates, m/s (zero where the message has no velocities, as ROS allows).
+    pub height_rates: Vec<f64>,
 }
 
 /// Joint names in plant order.
@@ -61,31 +63,54 @@ pub fn measured(robot: &Robot, message: &JointState) -> Result<Measured, String>
             message.position.len()
         ));
     }
-    let find = |name: &str| -> Result<f64, String> {
-        let index = message
+    if !message.velocity.is_empty() && message.velocity.len() != message.name.len() {
+        return Err(format!(
+            "joint_states: {} names but {} velocities",
+            message.name.len(),
+            message.velocity.len()
+        ));
+    }
+    let index_of = |name: &str| -> Result<usize, String> {
+        message
             .name
             .iter()
             .position(|n| n == name)
-            .ok_or_else(|| format!("joint_states: no joint {name}"))?;
-        let value = message.position[index];
+            .ok_or_else(|| format!("joint_states: no joint {name}"))
+    };
+    let finite = |name: &str, field: &str, value: f64| {
         if value.is_finite() {
             Ok(value)
         } else {
-            Err(format!("joint_states: joint {name} position is {value}"))
+            Err(format!("joint_states: joint {name} {field} is {value}"))
         }
     };
+    let position = |name: &str| finite(name, "position", message.position[index_of(name)?]);
+    let rate = |name: &str| match message.velocity.is_empty() {
+        true => Ok(0.0),
+        false => finite(name, "velocity", message.velocity[index_of(name)?]),
+    };
+    let carriage = |c: &cdpm_core::Cable| format!("{}{CARRIAGE_SUFFIX}", c.name);
     let lengths = robot
         .cables
         .iter()
-        .map(|c| find(&c.name))
+        .map(|c| position(&c.name))
         .collect::<Result<_, _>>()?;
     let heights = robot
         .cables
         .iter()
-        .map(|c| find(&format!("{}{CARRIAGE_SUFFIX}", c.name)))
+        .map(|c| position(&carriage(c)))
         .collect::<Result<Vec<f64>, _>>()?;
+    let height_rates = robot
+        .cables
+        .iter()
+        .map(|c| rate(&carriage(c)))
+        .collect::<Result<_, _>>()?;
     robot
         .check_heights(&heights)
         .map_err(|e| format!("joint_states: carriages: {e}"))?;
-    Ok(Measured { lengths, heights })
+    Ok(Measured {
+        lengths,
+        heights,
+        height_rates,
+    })
 }

@@ -1,5 +1,7 @@
-//! `cdpm_kinematics`: winch lengths for the commanded pose with the commanded carriages (IK),
-//! and the platform pose estimated from the plant's measured lengths (FK).
+//! `cdpm_kinematics`: winch lengths for the commanded pose with the carriages where they will
+//! be once the tick's rail command is applied (IK; with `rail_model: second_order` predicted
+//! from the measured carriages with the robot file's drive dynamics), and the platform pose
+//! estimated from the plant's measured lengths (FK).
 //!
 //! A commanded pose that fails [`validation::check`](crate::validation::check) is refused with
 //! a logged reason and counted in diagnostics; the platform stays at the last good pose (its
@@ -19,6 +21,7 @@ use cdpm_ros::names;
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, Parameters};
 use futures::StreamExt;
 
+use crate::rails::{CarriagePrediction, RailModel};
 use crate::validation::{self, Accepted};
 
 /// Winch commands from commanded poses.
@@ -156,6 +159,10 @@ pub struct KinematicsConfig {
     pub robot_file: String,
     /// World frame.
     pub frame_id: String,
+    /// How the plant's carriages follow their set-points (`ideal` or `second_order`).
+    pub rail_model: String,
+    /// The plant's tick rate, Hz.
+    pub rate_hz: f64,
 }
 
 impl Default for KinematicsConfig {
@@ -163,6 +170,8 @@ impl Default for KinematicsConfig {
         Self {
             robot_file: String::new(),
             frame_id: "world".into(),
+            rail_model: "ideal".into(),
+            rate_hz: 10.0,
         }
     }
 }
@@ -172,6 +181,8 @@ impl NodeConfig for KinematicsConfig {
         vec![
             crate::robot_file_spec(&self.robot_file),
             crate::frame_id_spec(&self.frame_id),
+            crate::rail_model_spec(&self.rail_model, PREDICTED_CARRIAGES),
+            crate::rate_hz_spec(self.rate_hz, PLANT_RATE),
         ]
     }
 
@@ -179,9 +190,18 @@ impl NodeConfig for KinematicsConfig {
         Ok(Self {
             robot_file: crate::robot_file_param(p)?,
             frame_id: p.string("frame_id")?,
+            rail_model: p.string("rail_model")?,
+            rate_hz: p.double("rate_hz")?,
         })
     }
 }
+
+/// What `rail_model` means to a controller.
+pub const PREDICTED_CARRIAGES: &str =
+    "the plant's carriages, predicted one tick ahead from joint_states: ideal or second_order";
+
+/// What `rate_hz` means to a controller.
+pub const PLANT_RATE: &str = "the plant's tick rate, Hz (the carriage prediction's horizon)";
 
 fn fk_values(solution: &FkSolution, refused: u64) -> Vec<KeyValue> {
     vec![
@@ -192,7 +212,7 @@ fn fk_values(solution: &FkSolution, refused: u64) -> Vec<KeyValue> {
     ]
 }
 
-/// Runs the node: `winch_cmd(k)` from `pose_cmd(k)` and `rail_cmd(k)`, and `pose` from each
+/// Runs the node: `winch_cmd(k)` from `pose_cmd(k)`, `rail_cmd(k)` and `joint_states(k)`, and `pose` from each
 /// `joint_states`.
 pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let config = node.config();
@@ -200,7 +220,11 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let log = node.log().clone();
     let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let rails = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
+    // Twice: once matched with each tick's commands, once for the pose estimate of every state.
+    let tick_states = node.subscription::<JointState>(&names::JOINT_STATES)?;
     let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let prediction =
+        CarriagePrediction::new(RailModel::named(&config.rail_model, &robot), config.rate_hz);
     let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
     let estimate = node.publisher::<PoseStamped>(&names::POSE)?;
     let cable_names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
@@ -208,12 +232,13 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let mut fk = ForwardKinematics::new(&robot);
     let fk_options = FkOptions::new(&robot);
     let mut warm_start = Pose::from_position(robot.workspace_box.center());
-    let mut commands = std::pin::pin!(crate::pairing::matched(&poses, &rails, log.clone()).fuse());
+    let mut commands =
+        std::pin::pin!(crate::pairing::matched3(&poses, &rails, &tick_states, log.clone()).fuse());
     let mut measurements = std::pin::pin!(states.async_stream());
     loop {
         futures::select! {
             tick = commands.next() => {
-                let Some((stamp, pose, rail)) = tick else { return Ok(()) };
+                let Some((stamp, pose, rail, state)) = tick else { return Ok(()) };
                 let t = crate::stamp::seconds(stamp);
                 let pose = match crate::pose_from_msg(&pose.pose) {
                     Ok(pose) => pose,
@@ -226,7 +251,15 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
                     log.warn(format!("rail_cmd at {t} s refused: not {} valid carriage heights", robot.cable_count()));
                     continue;
                 }
-                let Some(command) = winches.tick(&robot, stamp.to_nanos(), &pose, &rail.height) else {
+                let measured = match crate::joints::measured(&robot, &state) {
+                    Ok(measured) => measured,
+                    Err(e) => {
+                        log.warn(format!("tick at {t} s skipped: {e}"));
+                        continue;
+                    }
+                };
+                let heights = prediction.after(&robot, &measured, &rail.height);
+                let Some(command) = winches.tick(&robot, stamp.to_nanos(), &pose, &heights) else {
                     log.warn(format!("pose_cmd at {t} s refused and no earlier command stands"));
                     continue;
                 };

@@ -15,6 +15,7 @@ pub mod kinematics;
 pub mod launch;
 pub mod pairing;
 pub mod plant;
+pub mod rails;
 pub mod reconfiguration;
 pub mod stamp;
 pub mod tension;
@@ -42,6 +43,21 @@ pub fn frame_id_spec(value: &str) -> ParamSpec {
         ParamValue::String(value.to_owned()),
         "world frame of published poses",
     )
+}
+
+/// The `rail_model` parameter: how carriages follow their set-points ([`rails::RailModel`]).
+pub fn rail_model_spec(value: &str, description: &'static str) -> ParamSpec {
+    ParamSpec::new(
+        "rail_model",
+        ParamValue::String(value.to_owned()),
+        description,
+    )
+    .choices(&rails::RAIL_MODELS)
+}
+
+/// The `rate_hz` parameter: the plant's tick rate.
+pub fn rate_hz_spec(value: f64, description: &'static str) -> ParamSpec {
+    ParamSpec::new("rate_hz", ParamValue::Double(value), description).double_range(0.1, 10_000.0)
 }
 
 /// A pose parameter: six values x, y, z (m), roll, pitch, yaw (rad).

@@ -42,6 +42,39 @@ enum Either<A, B> {
     Second(B),
 }
 
+/// The decoded samples of `subscription` with their stamps; a sample that does not decode is
+/// logged and skipped.
+fn stamped<'a, M: RosMessage + Stamped>(
+    subscription: &'a Subscription<M>,
+    log: NodeLog,
+) -> impl Stream<Item = (Time, M)> + 'a {
+    subscription.async_stream().filter_map(move |received| {
+        std::future::ready(match received {
+            Ok((message, _)) => Some((message.stamp(), message)),
+            Err(e) => {
+                log.warn(format!("dropped a sample that does not decode: {e}"));
+                None
+            }
+        })
+    })
+}
+
+/// Two stamped streams matched by stamp, in tick order; ends when both do.
+fn pair<'a, A: 'a, B: 'a>(
+    first: impl Stream<Item = (Time, A)> + 'a,
+    second: impl Stream<Item = (Time, B)> + 'a,
+) -> impl Stream<Item = (Time, A, B)> + 'a {
+    let mut pairing = Pairing::<A, B>::default();
+    let firsts = first.map(Either::First);
+    let seconds = second.map(Either::Second);
+    futures::stream::select(firsts, seconds).filter_map(move |received| {
+        std::future::ready(match received {
+            Either::First((stamp, m)) => pairing.push_first(stamp, m),
+            Either::Second((stamp, m)) => pairing.push_second(stamp, m),
+        })
+    })
+}
+
 /// The messages of `first` and `second` matched by stamp, in tick order. A sample that does
 /// not decode is logged and skipped; the stream ends only when both subscriptions do.
 pub fn matched<'a, A, B>(
@@ -53,24 +86,23 @@ where
     A: RosMessage + Stamped,
     B: RosMessage + Stamped,
 {
-    let firsts = first
-        .async_stream()
-        .map(|r| r.map(|(m, _)| Either::First(m)));
-    let seconds = second
-        .async_stream()
-        .map(|r| r.map(|(m, _)| Either::Second(m)));
-    let mut pairing = Pairing::<A, B>::default();
-    futures::stream::select(firsts, seconds).filter_map(move |received| {
-        let pair = match received {
-            Ok(Either::First(m)) => pairing.push_first(m.stamp(), m),
-            Ok(Either::Second(m)) => pairing.push_second(m.stamp(), m),
-            Err(e) => {
-                log.warn(format!("dropped a sample that does not decode: {e}"));
-                None
-            }
-        };
-        std::future::ready(pair)
-    })
+    pair(stamped(first, log.clone()), stamped(second, log))
+}
+
+/// The same for three subscriptions.
+pub fn matched3<'a, A, B, C>(
+    first: &'a Subscription<A>,
+    second: &'a Subscription<B>,
+    third: &'a Subscription<C>,
+    log: NodeLog,
+) -> impl Stream<Item = (Time, A, B, C)> + 'a
+where
+    A: RosMessage + Stamped,
+    B: RosMessage + Stamped,
+    C: RosMessage + Stamped,
+{
+    let pairs = matched(first, second, log.clone()).map(|(stamp, a, b)| (stamp, (a, b)));
+    pair(pairs, stamped(third, log)).map(|(stamp, (a, b), c)| (stamp, a, b, c))
 }
 
 /// Most messages kept waiting per side: a side that stops cannot grow memory without bound.

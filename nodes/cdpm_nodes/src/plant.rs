@@ -21,6 +21,8 @@ use cdpm_ros::RosNode;
 use cdpm_ros::diagnostics::Level;
 use cdpm_ros::names;
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
+
+use crate::rails::RailModel;
 use futures::StreamExt;
 
 /// Largest forward-kinematics residual of a state the plant accepts (m). Commanded lengths fit
@@ -34,23 +36,6 @@ const WINCH_SPEED_SLACK: f64 = 1e-9;
 /// Shrinking steps when a move is faster than the winches allow; each lands within 0.1 % of
 /// the limit, so two or three suffice.
 const SPEED_LIMIT_ITERATIONS: usize = 8;
-
-/// Integration step of the carriage dynamics (s).
-const CARRIAGE_SUBSTEP_S: f64 = 1e-3;
-
-/// How carriages follow their set-points.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum RailModel {
-    /// At the set-point at the next tick.
-    Ideal,
-    /// `z'' = ωn²(u − z) − 2ζωn z'`, with the robot's speed and acceleration limits.
-    SecondOrder {
-        /// Damping ratio ζ.
-        damping: f64,
-        /// Natural frequency ωn (rad/s).
-        natural_frequency: f64,
-    },
-}
 
 /// The plant's state.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,6 +89,16 @@ impl std::fmt::Display for Hold {
             }
         }
     }
+}
+
+/// What the carriages do during a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Carriages<'a> {
+    /// Follow these set-points (m), as the rail model says.
+    Follow(&'a [f64]),
+    /// Stop where they are: the winch lengths applied were not computed for where the
+    /// set-points would take them.
+    Brake,
 }
 
 /// The simulated robot.
@@ -167,27 +162,23 @@ impl Plant {
         self.state.height_rates.fill(0.0);
     }
 
-    /// Advances `dt` s towards winch `lengths` and carriage `setpoints`, or holds and says why.
+    /// Advances `dt` s towards winch `lengths` with the carriages doing `carriages`, or holds
+    /// and says why.
     ///
     /// The commanded lengths must fit a pose (their forward kinematics). When reaching it would
     /// take a winch past `winch_max_speed`, the platform moves along the straight line towards
     /// it as far as the fastest winch allows, so the cables stay consistent with a pose.
-    pub fn step(&mut self, dt: f64, lengths: &[f64], setpoints: &[f64]) -> Result<(), Hold> {
+    pub fn step(&mut self, dt: f64, lengths: &[f64], carriages: Carriages<'_>) -> Result<(), Hold> {
         let robot = &self.robot;
-        let (heights, height_rates) = match self.model {
-            RailModel::Ideal => (setpoints.to_vec(), self.ideal_rates(setpoints, dt)),
-            RailModel::SecondOrder {
-                damping,
-                natural_frequency,
-            } => carriage_dynamics(
+        let (heights, height_rates) = match carriages {
+            Carriages::Follow(setpoints) => self.model.advance(
                 robot,
                 &self.state.heights,
                 &self.state.height_rates,
                 setpoints,
                 dt,
-                damping,
-                natural_frequency,
             ),
+            Carriages::Brake => (self.state.heights.clone(), vec![0.0; robot.cable_count()]),
         };
         let target = self
             .fk
@@ -254,71 +245,6 @@ impl Plant {
         };
         Ok(())
     }
-
-    fn ideal_rates(&self, setpoints: &[f64], dt: f64) -> Vec<f64> {
-        setpoints
-            .iter()
-            .zip(&self.state.heights)
-            .map(|(a, b)| (a - b) / dt)
-            .collect()
-    }
-}
-
-/// Carriages after `dt` s of following `setpoints` as second-order systems
-/// (`z'' = ωn²(u − z) − 2ζωn z'`), integrated in 1 ms steps (semi-implicit Euler) within the
-/// robot's speed, acceleration and z limits, with order and gap kept on each shared rail.
-/// Returns heights and rates.
-pub fn carriage_dynamics(
-    robot: &Robot,
-    heights: &[f64],
-    rates: &[f64],
-    setpoints: &[f64],
-    dt: f64,
-    damping: f64,
-    omega: f64,
-) -> (Vec<f64>, Vec<f64>) {
-    let (v_max, a_max) = (
-        robot.actuators.carriage_max_speed,
-        robot.actuators.carriage_max_accel,
-    );
-    let mut z = heights.to_vec();
-    let mut v = rates.to_vec();
-    let substeps = (dt / CARRIAGE_SUBSTEP_S).ceil().max(1.0) as usize;
-    let h = dt / substeps as f64;
-    for _ in 0..substeps {
-        for i in 0..z.len() {
-            let limits = robot.cables[i].z_limits;
-            let accel = (omega * omega * (setpoints[i] - z[i]) - 2.0 * damping * omega * v[i])
-                .clamp(-a_max, a_max);
-            v[i] = (v[i] + accel * h).clamp(-v_max, v_max);
-            z[i] += v[i] * h;
-            if z[i] <= limits.min || z[i] >= limits.max {
-                z[i] = z[i].clamp(limits.min, limits.max);
-                v[i] = 0.0;
-            }
-        }
-        for rail in &robot.rails {
-            for pair in rail.cables.windows(2) {
-                let (lower, upper) = (pair[0], pair[1]);
-                let gap = robot.actuators.carriage_min_gap;
-                if z[upper] - z[lower] < gap {
-                    // The carriages meet: they stop against each other, centred where they met.
-                    let middle = 0.5 * (z[upper] + z[lower]);
-                    z[lower] = middle - 0.5 * gap;
-                    z[upper] = middle + 0.5 * gap;
-                    v[lower] = v[lower].min(0.0);
-                    v[upper] = v[upper].max(0.0);
-                    // Against an end stop, both are pushed back inside.
-                    let below = robot.cables[lower].z_limits.min - z[lower];
-                    let above = z[upper] - robot.cables[upper].z_limits.max;
-                    let shift = below.max(0.0) - above.max(0.0);
-                    z[lower] += shift;
-                    z[upper] += shift;
-                }
-            }
-        }
-    }
-    (z, v)
 }
 
 #[cfg(test)]
@@ -339,7 +265,9 @@ mod tests {
         let mut heights = robot.home_heights();
         heights[0] = 7.6;
         let lengths = CableGeometry::compute(&robot, &target, &heights).lengths;
-        plant.step(0.1, &lengths, &heights).unwrap();
+        plant
+            .step(0.1, &lengths, Carriages::Follow(&heights))
+            .unwrap();
         assert_eq!(plant.state().lengths, lengths);
         assert_eq!(plant.state().heights, heights);
         assert!((plant.state().pose.position - target.position).norm() < 1e-9);
@@ -360,7 +288,9 @@ mod tests {
         let before = plant.state().lengths.clone();
         let far = Pose::from_xyz_rpy([4.5, 3.5, 4.0], [0.0; 3]);
         let lengths = CableGeometry::compute(&robot, &far, &robot.home_heights()).lengths;
-        plant.step(0.1, &lengths, &robot.home_heights()).unwrap();
+        plant
+            .step(0.1, &lengths, Carriages::Follow(&robot.home_heights()))
+            .unwrap();
         let fastest = plant
             .state()
             .lengths
@@ -381,38 +311,67 @@ mod tests {
         );
     }
 
+    /// Second-order carriages lag their set-points; lengths computed for the carriages the
+    /// controllers predict (the same model from the measured state) keep the platform on its
+    /// path exactly, where lengths for the set-points would not.
     #[test]
-    fn second_order_carriages_settle_within_limits_and_keep_their_gap() {
+    fn predicted_carriages_keep_the_platform_on_its_path_while_the_carriages_lag() {
+        use crate::joints::Measured;
+        use crate::rails::CarriagePrediction;
         let robot = thesis();
-        let omega = 2.0 * std::f64::consts::PI * 2.0;
-        let (mut z, mut v) = (robot.home_heights(), vec![0.0; 8]);
+        let model = RailModel::named("second_order", &robot);
+        let prediction = CarriagePrediction::new(model, 10.0);
+        let mut plant = Plant::new(&robot, model, start(), &robot.home_heights()).unwrap();
         let mut setpoints = robot.home_heights();
-        setpoints[0] = 8.0; // cable_1 up 0.5 m
-        let mut peak_speed: f64 = 0.0;
-        let mut overshoot: f64 = 0.0;
-        for _ in 0..40 {
-            (z, v) = carriage_dynamics(&robot, &z, &v, &setpoints, 0.1, 0.7, omega);
-            peak_speed = peak_speed.max(v[0].abs());
-            overshoot = overshoot.max(z[0] - 8.0);
-            robot.check_heights(&z).unwrap();
-        }
-        assert!((z[0] - 8.0).abs() < 1e-3, "settled: {}", z[0]);
-        assert!(peak_speed <= robot.actuators.carriage_max_speed + 1e-12);
-        // ζ = 0.7 overshoots by about 4.6 % of the step.
-        assert!(
-            overshoot > 0.0 && overshoot < 0.06 * 0.5,
-            "overshoot {overshoot}"
-        );
-        // Drive cable_2's carriage (below cable_1's on the same rail) into cable_1's.
-        setpoints[1] = 9.5;
-        for _ in 0..40 {
-            (z, v) = carriage_dynamics(&robot, &z, &v, &setpoints, 0.1, 0.7, omega);
-            assert!(
-                z[0] - z[1] >= robot.actuators.carriage_min_gap - 1e-9,
-                "gap kept: {z:?}"
+        setpoints[0] += 0.3; // cable_1's carriage up 0.3 m: it takes several ticks
+        let mut largest_lag: f64 = 0.0;
+        for k in 1..=20 {
+            let pose = Pose::from_xyz_rpy([3.5 + 0.01 * f64::from(k), 3.5, 4.0], [0.0; 3]);
+            let state = plant.state();
+            let measured = Measured {
+                lengths: state.lengths.clone(),
+                heights: state.heights.clone(),
+                height_rates: state.height_rates.clone(),
+            };
+            let heights = prediction.after(&robot, &measured, &setpoints);
+            let lengths = CableGeometry::compute(&robot, &pose, &heights).lengths;
+            plant
+                .step(0.1, &lengths, Carriages::Follow(&setpoints))
+                .unwrap();
+            assert_eq!(
+                plant.state().heights,
+                heights,
+                "tick {k}: the prediction is the plant's"
             );
-            robot.check_heights(&z).unwrap();
+            let deviation = (plant.state().pose.position - pose.position).norm();
+            assert!(deviation < 1e-9, "tick {k}: {deviation} m off the path");
+            largest_lag = largest_lag.max(setpoints[0] - heights[0]);
         }
+        assert!(
+            largest_lag > 0.05,
+            "the carriage lagged by {largest_lag} m at most"
+        );
+
+        // The control: lengths for the set-points do not fit the lagging carriage.
+        let mut plant = Plant::new(&robot, model, start(), &robot.home_heights()).unwrap();
+        let pose = Pose::from_xyz_rpy([3.51, 3.5, 4.0], [0.0; 3]);
+        let lengths = CableGeometry::compute(&robot, &pose, &setpoints).lengths;
+        let outcome = plant.step(0.1, &lengths, Carriages::Follow(&setpoints));
+        let off = (plant.state().pose.position - pose.position).norm();
+        assert!(outcome.is_err() || off > 1e-3, "{outcome:?}, {off} m");
+    }
+
+    /// A late tick in realtime: the carriages brake where they are.
+    #[test]
+    fn braked_carriages_stay_where_they_are() {
+        let robot = thesis();
+        let model = RailModel::named("second_order", &robot);
+        let mut plant = Plant::new(&robot, model, start(), &robot.home_heights()).unwrap();
+        let lengths = plant.state().lengths.clone();
+        plant.step(0.1, &lengths, Carriages::Brake).unwrap();
+        assert_eq!(plant.state().heights, robot.home_heights());
+        assert!(plant.state().height_rates.iter().all(|r| *r == 0.0));
+        assert_eq!(plant.state().lengths, lengths);
     }
 
     #[test]
@@ -425,7 +384,7 @@ mod tests {
         let turned = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0, 0.0, 0.9]);
         let lengths = CableGeometry::compute(&robot, &turned, &robot.home_heights()).lengths;
         let hold = plant
-            .step(0.1, &lengths, &robot.home_heights())
+            .step(0.1, &lengths, Carriages::Follow(&robot.home_heights()))
             .unwrap_err();
         assert!(
             matches!(hold, Hold::Infeasible | Hold::FkDiverged { .. }),
@@ -453,10 +412,6 @@ pub struct PlantConfig {
     pub command_timeout_s: f64,
     /// `ideal` or `second_order`.
     pub rail_model: String,
-    /// Second-order carriages: damping ratio.
-    pub damping: f64,
-    /// Second-order carriages: natural frequency, Hz.
-    pub natural_frequency_hz: f64,
     /// Initial pose: x, y, z (m), roll, pitch, yaw (rad).
     pub initial_pose: Pose,
     /// Initial carriage heights, m (empty: the robot file's home heights).
@@ -473,8 +428,6 @@ impl Default for PlantConfig {
             lockstep_timeout_s: 10.0,
             command_timeout_s: 0.5,
             rail_model: "ideal".into(),
-            damping: 0.7,
-            natural_frequency_hz: 2.0,
             initial_pose: Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]),
             initial_heights: Vec::new(),
         }
@@ -491,8 +444,7 @@ impl NodeConfig for PlantConfig {
                 "lockstep: wait for each tick's commands; realtime: wall-clock ticks",
             )
             .choices(&["lockstep", "realtime"]),
-            ParamSpec::new("rate_hz", ParamValue::Double(self.rate_hz), "tick rate, Hz")
-                .double_range(0.1, 10_000.0),
+            crate::rate_hz_spec(self.rate_hz, "tick rate, Hz"),
             ParamSpec::new(
                 "ticks",
                 ParamValue::Integer(self.ticks),
@@ -512,24 +464,10 @@ impl NodeConfig for PlantConfig {
             )
             .double_range(0.001, 3600.0)
             .live(),
-            ParamSpec::new(
-                "rail_model",
-                ParamValue::String(self.rail_model.clone()),
-                "ideal carriages, or second-order with the robot's limits",
-            )
-            .choices(&["ideal", "second_order"]),
-            ParamSpec::new(
-                "damping",
-                ParamValue::Double(self.damping),
-                "second-order carriages: damping ratio",
-            )
-            .double_range(0.01, 10.0),
-            ParamSpec::new(
-                "natural_frequency_hz",
-                ParamValue::Double(self.natural_frequency_hz),
-                "second-order carriages: natural frequency, Hz",
-            )
-            .double_range(0.01, 1000.0),
+            crate::rail_model_spec(
+                &self.rail_model,
+                "ideal carriages, or second-order drives with the robot file's dynamics and limits",
+            ),
             ParamSpec::new(
                 "initial_pose",
                 ParamValue::DoubleArray(crate::pose_values(&self.initial_pose)),
@@ -554,19 +492,21 @@ impl NodeConfig for PlantConfig {
             lockstep_timeout_s: p.double("lockstep_timeout_s")?,
             command_timeout_s: p.double("command_timeout_s")?,
             rail_model: p.string("rail_model")?,
-            damping: p.double("damping")?,
-            natural_frequency_hz: p.double("natural_frequency_hz")?,
             initial_pose: crate::pose_param(p, "initial_pose")?,
             initial_heights: p.doubles("initial_heights")?,
         })
     }
 }
 
+/// Rail commands kept to find the one of a winch command's tick.
+const RAIL_COMMANDS_KEPT: usize = 16;
+
 /// The latest commands the plant has received.
 #[derive(Default)]
 struct Inputs {
     winch: Option<(WinchCommand, std::time::Instant)>,
-    rail: Option<RailCommand>,
+    /// The latest rail commands, oldest first.
+    rails: std::collections::VecDeque<RailCommand>,
     estop: bool,
 }
 
@@ -575,7 +515,23 @@ impl Inputs {
         self.winch
             .as_ref()
             .is_some_and(|(w, _)| w.header.stamp == stamp)
-            && self.rail.as_ref().is_some_and(|r| r.header.stamp == stamp)
+            && self.rails.iter().any(|r| r.header.stamp == stamp)
+    }
+
+    fn add_rail(&mut self, command: RailCommand) {
+        if self.rails.len() == RAIL_COMMANDS_KEPT {
+            self.rails.pop_front();
+        }
+        self.rails.push_back(command);
+    }
+
+    /// The rail command of the winch command's tick: the lengths were computed for where it
+    /// takes the carriages.
+    fn rail_for(&self, winch: &WinchCommand) -> Option<&RailCommand> {
+        self.rails
+            .iter()
+            .rev()
+            .find(|r| r.header.stamp == winch.header.stamp)
     }
 }
 
@@ -592,14 +548,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     robot
         .check_heights(&heights)
         .map_err(|e| format!("initial_heights: {e}"))?;
-    let model = if config.rail_model == "ideal" {
-        RailModel::Ideal
-    } else {
-        RailModel::SecondOrder {
-            damping: config.damping,
-            natural_frequency: 2.0 * std::f64::consts::PI * config.natural_frequency_hz,
-        }
-    };
+    let model = RailModel::named(&config.rail_model, &robot);
     let mut plant = Plant::new(&robot, model, config.initial_pose, &heights)
         .map_err(|e| format!("initial_pose: {e}"))?;
     let clock = node.publisher::<Clock>(&names::CLOCK)?;
@@ -609,7 +558,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let estop = node.subscription::<Bool>(&names::ESTOP)?;
     let names_of_joints = crate::joints::joint_names(&robot);
     let lockstep = config.mode == "lockstep";
-    let dt_ns = (1e9 / config.rate_hz).round() as i64;
+    let dt_ns = crate::stamp::tick_nanos(config.rate_hz);
     let dt = dt_ns as f64 / 1e9;
     let updates = node.config_updates();
     let mut inputs = Inputs::default();
@@ -652,7 +601,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                     None => return Err("winch_cmd subscription ended".into()),
                 },
                 received = rail_stream.next() => match received {
-                    Some(Ok((command, _))) => inputs.rail = Some(command),
+                    Some(Ok((command, _))) => inputs.add_rail(command),
                     Some(Err(e)) => log.warn(format!("rail_cmd: dropped a sample that does not decode: {e}")),
                     None => return Err("rail_cmd subscription ended".into()),
                 },
@@ -665,7 +614,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                 _ = &mut deadline, if lockstep => {
                     let missing: Vec<&str> = [
                         ("winch_cmd", inputs.winch.as_ref().is_some_and(|(w, _)| w.header.stamp == stamp)),
-                        ("rail_cmd", inputs.rail.as_ref().is_some_and(|r| r.header.stamp == stamp)),
+                        ("rail_cmd", inputs.rails.iter().any(|r| r.header.stamp == stamp)),
                     ]
                     .into_iter()
                     .filter(|(_, ok)| !ok)
@@ -685,20 +634,25 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             misses += 1;
         }
         let command_timeout = updates.borrow().command_timeout_s;
-        let outcome = match (&inputs.winch, &inputs.rail) {
+        let outcome = match &inputs.winch {
             _ if inputs.estop => Err(Hold::Estop),
-            (Some((_, received)), _)
+            Some((_, received))
                 if !lockstep && received.elapsed().as_secs_f64() > command_timeout =>
             {
                 Err(Hold::StaleCommand {
                     age_s: received.elapsed().as_secs_f64(),
                 })
             }
-            (Some((w, _)), Some(r))
-                if w.length.len() == robot.cable_count()
-                    && r.height.len() == robot.cable_count() =>
-            {
-                plant.step(dt, &w.length, &r.height)
+            Some((w, _)) if w.length.len() == robot.cable_count() => {
+                // Realtime, a late tick: the latest lengths, and carriages that stop rather than
+                // move on from where those lengths were computed for.
+                let carriages = match inputs.rail_for(w) {
+                    Some(r) if w.header.stamp == stamp && r.height.len() == robot.cable_count() => {
+                        Carriages::Follow(&r.height)
+                    }
+                    _ => Carriages::Brake,
+                };
+                plant.step(dt, &w.length, carriages)
             }
             _ => {
                 // No usable commands yet (realtime start): stand still.

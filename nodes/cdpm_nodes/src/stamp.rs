@@ -13,6 +13,11 @@ pub fn seconds(stamp: Time) -> f64 {
     stamp.to_nanos() as f64 / 1e9
 }
 
+/// The tick period at `rate_hz`, whole nanoseconds: tick k is at `k` times it.
+pub fn tick_nanos(rate_hz: f64) -> i64 {
+    (1e9 / rate_hz).round() as i64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

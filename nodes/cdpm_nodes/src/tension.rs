@@ -1,4 +1,5 @@
-//! `cdpm_tension`: the tension allocation for the commanded pose and carriages, margin
+//! `cdpm_tension`: the tension allocation for the commanded pose with the carriages where they
+//! will be after the tick's rail command (as `cdpm_kinematics` predicts them), margin
 //! included (thesis 3.3; the fast exact method for 8 cables, clarabel otherwise).
 
 use cdpm_core::tension::{Method, Objective, TensionAllocator};
@@ -6,12 +7,15 @@ use cdpm_core::{CableGeometry, Robot};
 use cdpm_msgs::cdpm::{CableTensions, RailCommand};
 use cdpm_msgs::diagnostic_msgs::KeyValue;
 use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_ros::RosNode;
 use cdpm_ros::diagnostics::Level;
 use cdpm_ros::names;
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
 use futures::StreamExt;
+
+use crate::rails::{CarriagePrediction, RailModel};
 
 /// Parameters of `cdpm_tension`.
 #[derive(Clone, Debug, PartialEq)]
@@ -24,6 +28,10 @@ pub struct TensionConfig {
     pub objective: String,
     /// World frame.
     pub frame_id: String,
+    /// How the plant's carriages follow their set-points (`ideal` or `second_order`).
+    pub rail_model: String,
+    /// The plant's tick rate, Hz.
+    pub rate_hz: f64,
 }
 
 impl Default for TensionConfig {
@@ -33,6 +41,8 @@ impl Default for TensionConfig {
             method: "fast".into(),
             objective: "min_norm".into(),
             frame_id: "world".into(),
+            rail_model: "ideal".into(),
+            rate_hz: 10.0,
         }
     }
 }
@@ -55,6 +65,8 @@ impl NodeConfig for TensionConfig {
             )
             .choices(&["min_norm", "centered"]),
             crate::frame_id_spec(&self.frame_id),
+            crate::rail_model_spec(&self.rail_model, crate::kinematics::PREDICTED_CARRIAGES),
+            crate::rate_hz_spec(self.rate_hz, crate::kinematics::PLANT_RATE),
         ]
     }
 
@@ -64,6 +76,8 @@ impl NodeConfig for TensionConfig {
             method: p.string("method")?,
             objective: p.string("objective")?,
             frame_id: p.string("frame_id")?,
+            rail_model: p.string("rail_model")?,
+            rate_hz: p.double("rate_hz")?,
         })
     }
 }
@@ -83,6 +97,9 @@ pub async fn serve(node: &mut RosNode<TensionConfig>) -> Result<(), String> {
     let log = node.log().clone();
     let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let rails = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
+    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let prediction =
+        CarriagePrediction::new(RailModel::named(&config.rail_model, &robot), config.rate_hz);
     let tensions = node.publisher::<CableTensions>(&names::TENSIONS)?;
     let updates = node.config_updates();
     let objective = if config.objective == "centered" {
@@ -94,8 +111,13 @@ pub async fn serve(node: &mut RosNode<TensionConfig>) -> Result<(), String> {
     let mut geometry = CableGeometry::new(&robot);
     let cable_names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
     let mut infeasible = 0_u64;
-    let mut ticks_stream = std::pin::pin!(crate::pairing::matched(&poses, &rails, log.clone()));
-    while let Some((stamp, pose, rail)) = ticks_stream.next().await {
+    let mut ticks_stream = std::pin::pin!(crate::pairing::matched3(
+        &poses,
+        &rails,
+        &states,
+        log.clone()
+    ));
+    while let Some((stamp, pose, rail, state)) = ticks_stream.next().await {
         let t = crate::stamp::seconds(stamp);
         let pose = match crate::pose_from_msg(&pose.pose) {
             Ok(pose) => pose,
@@ -108,7 +130,18 @@ pub async fn serve(node: &mut RosNode<TensionConfig>) -> Result<(), String> {
             log.warn(format!("rail_cmd at {t} s dropped: {e}"));
             continue;
         }
-        geometry.update(&robot, &pose, &rail.height);
+        let measured = match crate::joints::measured(&robot, &state) {
+            Ok(measured) => measured,
+            Err(e) => {
+                log.warn(format!("tick at {t} s skipped: {e}"));
+                continue;
+            }
+        };
+        geometry.update(
+            &robot,
+            &pose,
+            &prediction.after(&robot, &measured, &rail.height),
+        );
         let chosen = method(&updates.borrow().method);
         let allocation = allocator.solve(&geometry.structure, chosen);
         infeasible += u64::from(!allocation.feasible);

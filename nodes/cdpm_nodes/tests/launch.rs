@@ -166,7 +166,9 @@ fn thesis_circular_over_dds_equals_the_offline_run() {
 }
 
 /// The README's main command: `launch_scripts/default.yaml` runs in real time (the 20 s
-/// trajectory takes at least 20 s of wall clock) and ends where the offline run ends.
+/// trajectory takes at least 20 s of wall clock) with second-order carriages, and the platform
+/// still follows the commanded trajectory exactly: the winch lengths fit the carriages the plant
+/// has, the plant never holds, and every tick is wrench-feasible.
 #[test]
 fn default_launch_runs_in_real_time_to_the_offline_heights() {
     if rerun_isolated(
@@ -201,10 +203,81 @@ fn default_launch_runs_in_real_time_to_the_offline_heights() {
     );
     let text = std::fs::read_to_string(runs.path().join("default/summary.json")).unwrap();
     let summary: Value = serde_json::from_str(&text).unwrap();
-    let reference = offline();
     assert_eq!(summary["ticks"], 200);
     assert_eq!(summary["tension"]["infeasible_ticks"], 0);
-    assert_eq!(summary["rails"]["final_z"], reference["rails"]["final_z"]);
+    // The thesis rule reacts after the fact, and lagging carriages a little later still.
+    let closest = summary["clearance"]["cable_cable_min_m"].as_f64().unwrap();
+    assert!(closest >= 0.13, "cables came within {closest} m");
+    let plant = last_plant_status(&runs.path().join("default/run.mcap"));
+    assert_eq!(plant["holds"], "0", "the plant held: {plant}");
+    // A tick whose commands come late (this machine runs other tests beside it) leaves the
+    // platform one tick behind; without one, it is on the path exactly.
+    let deviation = summary["trajectory"]["max_deviation_m"].as_f64().unwrap();
+    if plant["missed_ticks"] == "0" {
+        assert!(
+            deviation <= 1e-9,
+            "the platform left the trajectory by {deviation} m"
+        );
+    }
+}
+
+/// The plant's last `/diagnostics` values in a run's MCAP file.
+fn last_plant_status(mcap: &Path) -> Value {
+    let found = read_mcap(mcap);
+    found["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .rfind(|s| s[0] == "cdpm/cdpm_plant")
+        .map(|s| s[3].clone())
+        .expect("no plant diagnostics recorded")
+}
+
+/// Second-order carriages over DDS in lockstep (`thesis_circular.yaml` with
+/// `rail_model: second_order` for the plant, kinematics and tension): the carriages lag their
+/// set-points, yet the platform follows the commanded trajectory to 1e-9 m at every tick and the
+/// plant never holds, because the winch lengths are computed for the predicted carriages.
+#[test]
+fn second_order_carriages_in_lockstep_keep_the_platform_on_its_path() {
+    if rerun_isolated(
+        "second_order_carriages_in_lockstep_keep_the_platform_on_its_path",
+        "",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "thesis_circular", |text| {
+        let predicted = "params: {robot_file: *robot, rail_model: *rails}";
+        text.replace("rail_model: ideal", "rail_model: &rails second_order")
+            .replace(
+                "cdpm_kinematics\n    params: {robot_file: *robot}",
+                &format!("cdpm_kinematics\n    {predicted}"),
+            )
+            .replace(
+                "cdpm_tension\n    params: {robot_file: *robot}",
+                &format!("cdpm_tension\n    {predicted}"),
+            )
+    });
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert_eq!(text.matches("rail_model: *rails").count(), 2, "{text}");
+    let output = launcher_for(&file, dir.path(), "78").output().unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(dir.path().join("thesis_circular/summary.json")).unwrap();
+    let summary: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(summary["ticks"], 200);
+    assert_eq!(summary["tension"]["infeasible_ticks"], 0);
+    let deviation = summary["trajectory"]["max_deviation_m"].as_f64().unwrap();
+    assert!(
+        deviation <= 1e-9,
+        "the platform left the trajectory by {deviation} m"
+    );
+    // (A hold would have left the platform behind its commands, so there was none.)
+    // The carriages did lag: the clearance history differs from the ideal run's.
+    assert_ne!(summary["clearance"], offline()["clearance"]);
 }
 
 /// A node killed mid-run (SIGKILL): the plant holds within `command_timeout_s` (0.5 s) of the

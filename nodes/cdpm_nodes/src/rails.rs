@@ -1,0 +1,229 @@
+//! How carriages follow their set-points: ideally (at the set-point by the next tick) or as
+//! second-order drives with the robot's speed, acceleration and z limits, kept in order with the
+//! minimum gap on a shared rail (thesis 4.3). The plant moves its carriages with this model; the
+//! kinematics and tension nodes use the same model to predict where the carriages will be at
+//! the next tick, so that the winch lengths fit the carriages the plant will actually have.
+
+use cdpm_core::Robot;
+
+use crate::joints::Measured;
+
+/// Integration step of the carriage dynamics (s).
+const CARRIAGE_SUBSTEP_S: f64 = 1e-3;
+
+/// The `rail_model` parameter's choices.
+pub const RAIL_MODELS: [&str; 2] = ["ideal", "second_order"];
+
+/// How carriages follow their set-points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RailModel {
+    /// At the set-point at the next tick.
+    Ideal,
+    /// `z'' = ωn²(u − z) − 2ζωn z'`, with the robot's speed and acceleration limits.
+    SecondOrder {
+        /// Damping ratio ζ.
+        damping: f64,
+        /// Natural frequency ωn (rad/s).
+        natural_frequency: f64,
+    },
+}
+
+impl RailModel {
+    /// The model `name` (one of [`RAIL_MODELS`]); second-order drives have the robot's damping
+    /// and natural frequency.
+    pub fn named(name: &str, robot: &Robot) -> Self {
+        match name {
+            "second_order" => Self::SecondOrder {
+                damping: robot.actuators.carriage_damping,
+                natural_frequency: 2.0
+                    * std::f64::consts::PI
+                    * robot.actuators.carriage_natural_frequency_hz,
+            },
+            _ => Self::Ideal,
+        }
+    }
+
+    /// Carriages after `dt` s following `setpoints`, from `heights` moving at `rates`: heights
+    /// and rates.
+    pub fn advance(
+        &self,
+        robot: &Robot,
+        heights: &[f64],
+        rates: &[f64],
+        setpoints: &[f64],
+        dt: f64,
+    ) -> (Vec<f64>, Vec<f64>) {
+        match *self {
+            Self::Ideal => {
+                let rates = setpoints
+                    .iter()
+                    .zip(heights)
+                    .map(|(a, b)| (a - b) / dt)
+                    .collect();
+                (setpoints.to_vec(), rates)
+            }
+            Self::SecondOrder {
+                damping,
+                natural_frequency,
+            } => carriage_dynamics(
+                robot,
+                heights,
+                rates,
+                setpoints,
+                dt,
+                damping,
+                natural_frequency,
+            ),
+        }
+    }
+}
+
+/// Where a controller expects the carriages one tick after a measured state: the plant's own
+/// model of the drives (the robot file's), over the plant's tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CarriagePrediction {
+    model: RailModel,
+    dt: f64,
+}
+
+impl CarriagePrediction {
+    /// For carriages that follow `model`, ticking at `rate_hz`.
+    pub fn new(model: RailModel, rate_hz: f64) -> Self {
+        Self {
+            model,
+            dt: crate::stamp::tick_nanos(rate_hz) as f64 / 1e9,
+        }
+    }
+
+    /// The carriage heights one tick after `measured`, following `setpoints`.
+    pub fn after(&self, robot: &Robot, measured: &Measured, setpoints: &[f64]) -> Vec<f64> {
+        self.model
+            .advance(
+                robot,
+                &measured.heights,
+                &measured.height_rates,
+                setpoints,
+                self.dt,
+            )
+            .0
+    }
+}
+
+/// Carriages after `dt` s of following `setpoints` as second-order systems
+/// (`z'' = ωn²(u − z) − 2ζωn z'`), integrated in 1 ms steps (semi-implicit Euler) within the
+/// robot's speed, acceleration and z limits, with order and gap kept on each shared rail.
+/// Returns heights and rates.
+pub fn carriage_dynamics(
+    robot: &Robot,
+    heights: &[f64],
+    rates: &[f64],
+    setpoints: &[f64],
+    dt: f64,
+    damping: f64,
+    omega: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let (v_max, a_max) = (
+        robot.actuators.carriage_max_speed,
+        robot.actuators.carriage_max_accel,
+    );
+    let mut z = heights.to_vec();
+    let mut v = rates.to_vec();
+    let substeps = (dt / CARRIAGE_SUBSTEP_S).ceil().max(1.0) as usize;
+    let h = dt / substeps as f64;
+    for _ in 0..substeps {
+        for i in 0..z.len() {
+            let limits = robot.cables[i].z_limits;
+            let accel = (omega * omega * (setpoints[i] - z[i]) - 2.0 * damping * omega * v[i])
+                .clamp(-a_max, a_max);
+            v[i] = (v[i] + accel * h).clamp(-v_max, v_max);
+            z[i] += v[i] * h;
+            if z[i] <= limits.min || z[i] >= limits.max {
+                z[i] = z[i].clamp(limits.min, limits.max);
+                v[i] = 0.0;
+            }
+        }
+        for rail in &robot.rails {
+            for pair in rail.cables.windows(2) {
+                let (lower, upper) = (pair[0], pair[1]);
+                let gap = robot.actuators.carriage_min_gap;
+                if z[upper] - z[lower] < gap {
+                    // The carriages meet: they stop against each other, centred where they met.
+                    let middle = 0.5 * (z[upper] + z[lower]);
+                    z[lower] = middle - 0.5 * gap;
+                    z[upper] = middle + 0.5 * gap;
+                    v[lower] = v[lower].min(0.0);
+                    v[upper] = v[upper].max(0.0);
+                    // Against an end stop, both are pushed back inside.
+                    let below = robot.cables[lower].z_limits.min - z[lower];
+                    let above = z[upper] - robot.cables[upper].z_limits.max;
+                    let shift = below.max(0.0) - above.max(0.0);
+                    z[lower] += shift;
+                    z[upper] += shift;
+                }
+            }
+        }
+    }
+    (z, v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_files::thesis;
+
+    #[test]
+    fn second_order_carriages_settle_within_limits_and_keep_their_gap() {
+        let robot = thesis();
+        let omega = 2.0 * std::f64::consts::PI * 2.0;
+        let (mut z, mut v) = (robot.home_heights(), vec![0.0; 8]);
+        let mut setpoints = robot.home_heights();
+        setpoints[0] = 8.0; // cable_1 up 0.5 m
+        let mut peak_speed: f64 = 0.0;
+        let mut overshoot: f64 = 0.0;
+        for _ in 0..40 {
+            (z, v) = carriage_dynamics(&robot, &z, &v, &setpoints, 0.1, 0.7, omega);
+            peak_speed = peak_speed.max(v[0].abs());
+            overshoot = overshoot.max(z[0] - 8.0);
+            robot.check_heights(&z).unwrap();
+        }
+        assert!((z[0] - 8.0).abs() < 1e-3, "settled: {}", z[0]);
+        assert!(peak_speed <= robot.actuators.carriage_max_speed + 1e-12);
+        // ζ = 0.7 overshoots by about 4.6 % of the step.
+        assert!(
+            overshoot > 0.0 && overshoot < 0.06 * 0.5,
+            "overshoot {overshoot}"
+        );
+        // Drive cable_2's carriage (below cable_1's on the same rail) into cable_1's.
+        setpoints[1] = 9.5;
+        for _ in 0..40 {
+            (z, v) = carriage_dynamics(&robot, &z, &v, &setpoints, 0.1, 0.7, omega);
+            assert!(
+                z[0] - z[1] >= robot.actuators.carriage_min_gap - 1e-9,
+                "gap kept: {z:?}"
+            );
+            robot.check_heights(&z).unwrap();
+        }
+    }
+
+    #[test]
+    fn the_named_models_carry_the_robot_files_dynamics() {
+        let robot = thesis();
+        assert_eq!(RailModel::named("ideal", &robot), RailModel::Ideal);
+        let RailModel::SecondOrder {
+            damping,
+            natural_frequency,
+        } = RailModel::named("second_order", &robot)
+        else {
+            panic!("not second order");
+        };
+        assert_eq!(damping, 0.7);
+        assert!((natural_frequency - 4.0 * std::f64::consts::PI).abs() < 1e-12);
+        // Ideal: at the set-point, at the rate that takes it there in one tick.
+        let mut setpoints = robot.home_heights();
+        setpoints[0] -= 0.1;
+        let (z, v) =
+            RailModel::Ideal.advance(&robot, &robot.home_heights(), &[0.0; 8], &setpoints, 0.1);
+        assert_eq!(z, setpoints);
+        assert!((v[0] + 1.0).abs() < 1e-9 && v[1..].iter().all(|r| *r == 0.0));
+    }
+}
