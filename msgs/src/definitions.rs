@@ -43,6 +43,13 @@ const DEFINITIONS: &[Definition] = &[
         uses: &[TIME],
     },
     Definition {
+        interface: "rcl_interfaces/msg/Log",
+        text: "uint8 DEBUG=10\nuint8 INFO=20\nuint8 WARN=30\nuint8 ERROR=40\nuint8 FATAL=50\n\
+               builtin_interfaces/Time stamp\nuint8 level\nstring name\nstring msg\nstring file\n\
+               string function\nuint32 line\n",
+        uses: &[TIME],
+    },
+    Definition {
         interface: "std_msgs/msg/Bool",
         text: "bool data\n",
         uses: &[],

@@ -9,8 +9,8 @@ use std::collections::BTreeSet;
 
 use byteorder::LittleEndian;
 use cdpm_msgs::{
-    RosMessage, builtin_interfaces, cdpm, diagnostic_msgs, geometry_msgs, rosgraph_msgs,
-    sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
+    RosMessage, builtin_interfaces, cdpm, diagnostic_msgs, geometry_msgs, rcl_interfaces,
+    rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
 };
 use serde_json::Value;
 
@@ -117,6 +117,7 @@ fn every_message_matches_the_independent_serializer() {
         check::<visualization_msgs::MeshFile>(&fixtures),
         check::<tf2_msgs::TFMessage>(&fixtures),
         check::<rosgraph_msgs::Clock>(&fixtures),
+        check::<rcl_interfaces::Log>(&fixtures),
         check::<diagnostic_msgs::DiagnosticArray>(&fixtures),
         check::<diagnostic_msgs::DiagnosticStatus>(&fixtures),
         check::<diagnostic_msgs::KeyValue>(&fixtures),

@@ -2,7 +2,8 @@
 """Reads a run's MCAP file with the independent `mcap` and `mcap-ros2-support` readers, decoding
 every message from the schemas the file itself carries, and prints what it found as JSON:
 message counts per topic, the joint count of every joint_states message, each joint_states and
-winch_cmd stamp, every /diagnostics status (name, level, message, values), the schema encodings and the metadata records.
+winch_cmd stamp, every /diagnostics status (name, level, message, values), every /rosout line
+(logger, text), the schema encodings and the metadata records.
 
   python3 tests/interop/read_mcap.py runs/thesis_circular/run.mcap
 """
@@ -24,6 +25,7 @@ def main(path):
     stamps = []
     winch_stamps = []
     statuses = []
+    rosout = []
     encodings = {}
     with open(path, "rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
@@ -37,6 +39,8 @@ def main(path):
                 stamps.append(nanos(decoded.header.stamp))
             elif channel.topic.endswith("/winch_cmd"):
                 winch_stamps.append(nanos(decoded.header.stamp))
+            elif channel.topic == "/rosout":
+                rosout.append([decoded.name, decoded.msg])
             elif channel.topic == "/diagnostics":
                 for status in decoded.status:
                     values = {kv.key: kv.value for kv in status.values}
@@ -44,7 +48,7 @@ def main(path):
         metadata = {record.name: sorted(record.metadata) for record in reader.iter_metadata()}
     print(json.dumps({"profile": header_profile, "counts": counts, "joints": joints,
                       "joint_state_stamps": stamps, "winch_cmd_stamps": winch_stamps,
-                      "diagnostics": statuses, "encodings": encodings, "metadata": metadata}))
+                      "diagnostics": statuses, "rosout": rosout, "encodings": encodings, "metadata": metadata}))
 
 
 if __name__ == "__main__":

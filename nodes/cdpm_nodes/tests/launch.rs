@@ -124,6 +124,18 @@ fn check_mcap(path: &Path) {
         assert_eq!(found["encodings"][topic][1], "cdr");
     }
     assert_eq!(found["counts"]["/cdpm/events"], 32);
+    assert_eq!(found["encodings"]["/rosout"][0], "ros2msg");
+    assert!(
+        found["rosout"]
+            .as_array()
+            .unwrap()
+            .contains(&serde_json::json!([
+                "cdpm.cdpm_plant",
+                "ran 200 ticks; done"
+            ])),
+        "the plant's last log line is recorded: {}",
+        found["rosout"]
+    );
     assert_eq!(
         found["metadata"]["cdpm_source"],
         serde_json::json!(["cdpm_version", "git_dirty", "git_revision"])

@@ -2,11 +2,11 @@
 
 use std::fmt::Display;
 
-use ros2_client::dds::{NodeLoggingHandle, RosoutRaw};
-use ros2_client::ros2::LogLevel as RosoutLevel;
+use cdpm_msgs::rcl_interfaces::Log;
 
 use crate::args::LogLevel;
 use crate::clock::RosClock;
+use crate::local::Publisher;
 
 /// A node's logger; cheap to clone into tasks.
 #[derive(Clone)]
@@ -15,7 +15,7 @@ pub struct NodeLog {
     name: String,
     level: LogLevel,
     stderr: bool,
-    rosout: Option<std::sync::Arc<NodeLoggingHandle>>,
+    rosout: Option<std::sync::Arc<Publisher<Log>>>,
     clock: RosClock,
 }
 
@@ -34,7 +34,7 @@ impl NodeLog {
         fully_qualified_name: &str,
         level: LogLevel,
         stderr: bool,
-        rosout: Option<NodeLoggingHandle>,
+        rosout: Option<Publisher<Log>>,
         clock: RosClock,
     ) -> Self {
         let name = fully_qualified_name
@@ -74,22 +74,24 @@ impl NodeLog {
         }
         if let Some(rosout) = &self.rosout {
             let level = match level {
-                LogLevel::Debug => RosoutLevel::Debug,
-                LogLevel::Info => RosoutLevel::Info,
-                LogLevel::Warn => RosoutLevel::Warn,
-                LogLevel::Error => RosoutLevel::Error,
-                LogLevel::Fatal => RosoutLevel::Fatal,
+                LogLevel::Debug => Log::DEBUG,
+                LogLevel::Info => Log::INFO,
+                LogLevel::Warn => Log::WARN,
+                LogLevel::Error => Log::ERROR,
+                LogLevel::Fatal => Log::FATAL,
             };
-            let stamp = ros2_client::builtin_interfaces::Time::from_nanos(stamp.to_nanos());
-            rosout.rosout_raw(
-                stamp,
-                level,
-                &self.name,
-                &message,
-                caller.file(),
-                "",
-                caller.line(),
-            );
+            // A line that cannot go out is still on stderr; nothing else to do with it.
+            rosout
+                .publish(Log {
+                    stamp,
+                    level,
+                    name: self.name.clone(),
+                    msg: message,
+                    file: caller.file().to_owned(),
+                    function: String::new(),
+                    line: caller.line(),
+                })
+                .ok();
         }
     }
 

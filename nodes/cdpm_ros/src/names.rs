@@ -147,6 +147,14 @@ pub const DIAGNOSTICS: TopicSpec = topic(
     "per node: OK/WARN/ERROR with key values",
 );
 
+/// Every node's log lines.
+pub const ROSOUT: TopicSpec = topic(
+    "/rosout",
+    "rcl_interfaces/msg/Log",
+    Purpose::Log,
+    "log lines of every node (also on stderr), transient-local",
+);
+
 /// Every topic of the graph.
 pub const TOPICS: &[TopicSpec] = &[
     POSE_CMD,
@@ -165,10 +173,11 @@ pub const TOPICS: &[TopicSpec] = &[
     TF,
     TF_STATIC,
     DIAGNOSTICS,
+    ROSOUT,
 ];
 
 /// The ROS-wide topics, the only absolute names in the table.
-pub const GLOBAL_TOPICS: &[&str] = &["/clock", "/tf", "/tf_static", "/diagnostics"];
+pub const GLOBAL_TOPICS: &[&str] = &["/clock", "/tf", "/tf_static", "/diagnostics", "/rosout"];
 
 /// Resolves names for one node: namespace, private names and remaps.
 #[derive(Clone, Debug)]

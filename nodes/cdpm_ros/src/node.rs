@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use cdpm_msgs::RosMessage;
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
+use cdpm_msgs::rcl_interfaces::Log;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::std_msgs::Header;
 use futures::StreamExt;
@@ -162,9 +163,10 @@ impl<C: NodeConfig> NodeSetup<C> {
         let fqn = node_name.fully_qualified_name();
         let clock = RosClock::new(parameters.use_sim_time());
         let (config_tx, config_rx) = watch::channel(config);
-        // Our own parameter services replace ros2-client's (see `param_services`).
+        // Our own parameter services and rosout publisher replace ros2-client's (see
+        // `param_services`; ours also reaches the other nodes of the process).
         let options = NodeOptions::new()
-            .enable_rosout(args.rosout_logs)
+            .enable_rosout(false)
             .start_parameter_services(false);
         let mut node = context
             .context
@@ -179,20 +181,23 @@ impl<C: NodeConfig> NodeSetup<C> {
             config_tx,
             clock.clone(),
         ));
-        let rosout = args.rosout_logs.then(|| node.logging_handle());
         let logger = fqn.trim_start_matches('/').replace('/', ".");
         let level = args.log_level_for(&logger).unwrap_or(LogLevel::Info);
-        let log = NodeLog::new(&fqn, level, args.stdout_logs, rosout, clock.clone());
+        let log = NodeLog::new(&fqn, level, args.stdout_logs, None, clock.clone());
         let mut started = RosNode {
             node,
             names,
             config: config_rx,
-            clock,
+            clock: clock.clone(),
             log,
             diagnostics: Diagnostics::new(&fqn),
             tasks: Vec::new(),
             context: context.clone(),
         };
+        if args.rosout_logs {
+            let rosout = started.publisher::<Log>(&names::ROSOUT)?;
+            started.log = NodeLog::new(&fqn, level, args.stdout_logs, Some(rosout), clock);
+        }
         if graph_events {
             let spinner = started
                 .node

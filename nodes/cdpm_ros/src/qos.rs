@@ -25,12 +25,18 @@ pub enum Purpose {
     Clock,
     /// Status and events (diagnostics, tf, reconfiguration events): reliable, keep-last 100.
     Status,
+    /// Log lines on `/rosout`: reliable, transient-local, keep-last 1000, rcl's rosout QoS, so
+    /// a console or recorder that joins late still gets the last lines.
+    Log,
 }
 
 /// Depth of lockstep queues, transient-local: a node or recorder that matches late (discovery
 /// on a loaded machine can take seconds, longer than a lockstep run) still gets the ticks it
 /// missed, up to 100 s at 10 Hz.
 pub const LOCKSTEP_DEPTH: usize = 1000;
+
+/// Depth of `/rosout` history, as rcl's.
+pub const LOG_DEPTH: usize = 1000;
 
 /// Depth of command queues (an operator's targets, the e-stop).
 pub const COMMAND_DEPTH: usize = 10;
@@ -58,6 +64,7 @@ impl Purpose {
             Self::Sensor | Self::Clock => profile(true, Durability::Volatile, 5),
             Self::Latched => profile(true, Durability::TransientLocal, 1),
             Self::Status => profile(true, Durability::Volatile, 100),
+            Self::Log => profile(true, Durability::TransientLocal, LOG_DEPTH),
         }
     }
 
@@ -66,6 +73,7 @@ impl Purpose {
     pub fn kept_for_late_joiners(self) -> usize {
         match self {
             Self::Lockstep => LOCKSTEP_DEPTH,
+            Self::Log => LOG_DEPTH,
             Self::Latched => 1,
             Self::Command | Self::Sensor | Self::Clock | Self::Status => 0,
         }
@@ -81,6 +89,7 @@ impl Purpose {
             // Deep enough for every publisher of a latched topic (tf2's static listener: 100).
             Self::Latched => profile(true, Durability::TransientLocal, 100),
             Self::Status => profile(true, Durability::Volatile, 100),
+            Self::Log => profile(true, Durability::TransientLocal, LOG_DEPTH),
         }
     }
 }
@@ -89,13 +98,14 @@ impl Purpose {
 mod tests {
     use super::*;
 
-    const ALL: [Purpose; 6] = [
+    const ALL: [Purpose; 7] = [
         Purpose::Lockstep,
         Purpose::Command,
         Purpose::Sensor,
         Purpose::Latched,
         Purpose::Clock,
         Purpose::Status,
+        Purpose::Log,
     ];
 
     #[test]

@@ -12,6 +12,7 @@ use cdpm_msgs::cdpm::{
 };
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
 use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::rcl_interfaces::Log;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs;
@@ -165,6 +166,7 @@ pub fn record(
         keep::<TFMessage>(node, &names::TF, r(), None, l())?,
         keep::<TFMessage>(node, &names::TF_STATIC, r(), None, l())?,
         keep::<DiagnosticArray>(node, &names::DIAGNOSTICS, r(), None, l())?,
+        keep::<Log>(node, &names::ROSOUT, r(), None, l())?,
     ];
     Ok(futures::future::join_all(tasks).map(drop))
 }
