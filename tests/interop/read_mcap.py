@@ -1,9 +1,13 @@
 #!/usr/bin/env python3
 """Reads a run's MCAP file with the independent `mcap` and `mcap-ros2-support` readers, decoding
 every message from the schemas the file itself carries, and prints what it found as JSON:
-message counts per topic, the joint count of every joint_states message, each joint_states and
-winch_cmd stamp, every /diagnostics status (name, level, message, values), every /rosout line
-(logger, text), the schema encodings and the metadata records.
+whether the file is complete (summary and footer written), message counts per topic, the joint
+count of every joint_states message, each joint_states and winch_cmd stamp, every /diagnostics
+status (name, level, message, values), every /rosout line (logger, text), the schema encodings
+and the metadata records.
+
+A file that a killed writer left without its summary and footer is read record by record up to
+the cut.
 
   python3 tests/interop/read_mcap.py runs/thesis_circular/run.mcap
 """
@@ -11,12 +15,45 @@ import json
 import sys
 from collections import Counter
 
-from mcap.reader import make_reader
+from mcap.exceptions import McapError
+from mcap.reader import NonSeekingReader, make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 
 def nanos(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def read(path):
+    """(profile, messages, metadata, complete)."""
+    try:
+        with open(path, "rb") as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            messages = list(reader.iter_decoded_messages())
+            metadata = {record.name: sorted(record.metadata) for record in reader.iter_metadata()}
+            return reader.get_header().profile, messages, metadata, True
+    except McapError:
+        pass  # no summary or footer: read it as a stream
+    # A non-seeking reader answers one query: one pass each for the header, the messages and the
+    # metadata.
+    messages, metadata = [], {}
+    with open(path, "rb") as stream:
+        profile = NonSeekingReader(stream).get_header().profile
+    with open(path, "rb") as stream:
+        reader = NonSeekingReader(stream, decoder_factories=[DecoderFactory()])
+        try:
+            # In file order: sorting by time would read to the end first, and the end is cut.
+            for record in reader.iter_decoded_messages(log_time_order=False):
+                messages.append(record)
+        except McapError:
+            pass  # the cut: a record written only in part
+    with open(path, "rb") as stream:
+        try:
+            for record in NonSeekingReader(stream).iter_metadata():
+                metadata[record.name] = sorted(record.metadata)
+        except McapError:
+            pass
+    return profile, messages, metadata, False
 
 
 def main(path):
@@ -27,28 +64,26 @@ def main(path):
     statuses = []
     rosout = []
     encodings = {}
-    with open(path, "rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        header_profile = reader.get_header().profile
-        for schema, channel, message, decoded in reader.iter_decoded_messages():
-            counts[channel.topic] += 1
-            encodings[channel.topic] = [schema.encoding, channel.message_encoding, schema.name]
-            if channel.topic.endswith("/joint_states"):
-                joints.append(len(decoded.name))
-                assert len(decoded.position) == len(decoded.velocity) == len(decoded.effort) == len(decoded.name)
-                stamps.append(nanos(decoded.header.stamp))
-            elif channel.topic.endswith("/winch_cmd"):
-                winch_stamps.append(nanos(decoded.header.stamp))
-            elif channel.topic == "/rosout":
-                rosout.append([decoded.name, decoded.msg])
-            elif channel.topic == "/diagnostics":
-                for status in decoded.status:
-                    values = {kv.key: kv.value for kv in status.values}
-                    statuses.append([status.name, status.level, status.message, values])
-        metadata = {record.name: sorted(record.metadata) for record in reader.iter_metadata()}
-    print(json.dumps({"profile": header_profile, "counts": counts, "joints": joints,
+    profile, messages, metadata, complete = read(path)
+    for schema, channel, message, decoded in messages:
+        counts[channel.topic] += 1
+        encodings[channel.topic] = [schema.encoding, channel.message_encoding, schema.name]
+        if channel.topic.endswith("/joint_states"):
+            joints.append(len(decoded.name))
+            assert len(decoded.position) == len(decoded.velocity) == len(decoded.effort) == len(decoded.name)
+            stamps.append(nanos(decoded.header.stamp))
+        elif channel.topic.endswith("/winch_cmd"):
+            winch_stamps.append(nanos(decoded.header.stamp))
+        elif channel.topic == "/rosout":
+            rosout.append([decoded.name, decoded.msg])
+        elif channel.topic == "/diagnostics":
+            for status in decoded.status:
+                values = {kv.key: kv.value for kv in status.values}
+                statuses.append([status.name, status.level, status.message, values])
+    print(json.dumps({"profile": profile, "complete": complete, "counts": counts, "joints": joints,
                       "joint_state_stamps": stamps, "winch_cmd_stamps": winch_stamps,
-                      "diagnostics": statuses, "rosout": rosout, "encodings": encodings, "metadata": metadata}))
+                      "diagnostics": statuses, "rosout": rosout, "encodings": encodings,
+                      "metadata": metadata}))
 
 
 if __name__ == "__main__":

@@ -182,9 +182,9 @@ fn thesis_circular_over_dds_equals_the_offline_run() {
 /// still follows the commanded trajectory exactly: the winch lengths fit the carriages the plant
 /// has, the plant never holds, and every tick is wrench-feasible.
 #[test]
-fn default_launch_runs_in_real_time_to_the_offline_heights() {
+fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     if rerun_isolated(
-        "default_launch_runs_in_real_time_to_the_offline_heights",
+        "default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics",
         "",
     ) {
         return;
@@ -786,4 +786,52 @@ fn a_bad_params_file_stops_the_node_naming_the_field() {
             "{stderr}"
         );
     }
+}
+
+/// The launcher SIGKILLed mid-run: the MCAP file, written as the run goes and flushed every
+/// second, has no summary or footer, but reads record by record (the independent reader's
+/// streaming mode): the metadata and every tick up to about a second before the kill, in order.
+#[test]
+fn a_killed_launcher_leaves_a_readable_recording() {
+    if rerun_isolated("a_killed_launcher_leaves_a_readable_recording", "") {
+        return;
+    }
+    let runs = tempfile::tempdir().unwrap();
+    // No pipes: the nodes, which outlive their killed launcher, would hold them open.
+    let mut launcher = launcher_for(
+        &repo().join("launch_scripts/default.yaml"),
+        runs.path(),
+        "79",
+    )
+    .stdout(std::process::Stdio::null())
+    .stderr(std::process::Stdio::null())
+    .spawn()
+    .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(6));
+    launcher.kill().unwrap();
+    launcher.wait().unwrap();
+    // This test's PID namespace holds only our nodes.
+    Command::new("pkill")
+        .args(["-INT", "cdpm_"])
+        .status()
+        .unwrap();
+    let found = read_mcap(&runs.path().join("default/run.mcap"));
+    assert_eq!(found["complete"], false, "a killed writer wrote no footer");
+    assert_eq!(found["profile"], "ros2");
+    let stamps: Vec<i64> = found["joint_state_stamps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_i64().unwrap())
+        .collect();
+    // 6 s at 10 Hz, less the start-up and the last unflushed second.
+    assert!(stamps.len() >= 30, "{} ticks kept", stamps.len());
+    let expected: Vec<i64> = (0..stamps.len() as i64).map(|k| k * 100_000_000).collect();
+    assert_eq!(stamps, expected, "every tick up to the cut, in order");
+    assert!(
+        found["metadata"]["cdpm_run"]
+            .as_array()
+            .unwrap()
+            .contains(&Value::from("launch_file_text"))
+    );
 }

@@ -1,7 +1,7 @@
 //! The launcher's recorder: a node subscribed to every topic of the graph. It keeps each
 //! message as CDR (for the MCAP file) and, for the topics the summary needs, decoded.
 
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use byteorder::LittleEndian;
@@ -41,17 +41,8 @@ pub struct RawMessage {
     pub cdr: Vec<u8>,
 }
 
-/// What the recorder has: every message as CDR, and the summary's topics decoded.
-#[derive(Debug, Clone, Default)]
-pub struct Recorded {
-    /// Every message, in arrival order.
-    pub raw: Vec<RawMessage>,
-    /// The decoded topics the summary reads.
-    pub decoded: Recording,
-}
-
-/// The shared recording.
-pub type SharedRecording = Arc<Mutex<Recorded>>;
+/// The decoded topics the summary reads, shared with the launcher.
+pub type SharedRecording = Arc<Mutex<Recording>>;
 
 fn now_ns() -> u64 {
     SystemTime::now()
@@ -59,13 +50,22 @@ fn now_ns() -> u64 {
         .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
+/// Where recorded messages go.
+#[derive(Clone)]
+struct Sinks {
+    /// The decoded messages the summary reads.
+    recording: SharedRecording,
+    /// Every message, as CDR, to the MCAP file.
+    file: mpsc::Sender<RawMessage>,
+    log: NodeLog,
+}
+
 /// Records `spec`'s topic; `store` keeps the decoded message too.
 fn keep<'a, M: RosMessage>(
     node: &mut RosNode<()>,
     spec: &'static TopicSpec,
-    recording: SharedRecording,
+    sinks: Sinks,
     store: Option<fn(&mut Recording, M)>,
-    log: NodeLog,
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
     let subscription = node.subscription::<M>(spec)?;
     let topic = node.resolve(spec.name);
@@ -75,7 +75,7 @@ fn keep<'a, M: RosMessage>(
             let message = match received {
                 Ok((message, _)) => message,
                 Err(e) => {
-                    log.warn(format!(
+                    sinks.log.warn(format!(
                         "{topic}: a sample that does not decode was not recorded: {e}"
                     ));
                     continue;
@@ -85,88 +85,72 @@ fn keep<'a, M: RosMessage>(
             let cdr = match cdr_encoding::to_vec::<M, LittleEndian>(&message) {
                 Ok(body) => CDR_LE.iter().copied().chain(body).collect(),
                 Err(e) => {
-                    log.warn(format!("{topic}: not recorded: {e}"));
+                    sinks.log.warn(format!("{topic}: not recorded: {e}"));
                     continue;
                 }
             };
-            let mut recorded = recording.lock().unwrap_or_else(|e| e.into_inner());
-            recorded.raw.push(RawMessage {
+            let raw = RawMessage {
                 topic: topic.clone(),
                 interface: M::interface_name(),
                 received_ns: now_ns(),
                 cdr,
-            });
+            };
+            if sinks.file.send(raw).is_err() {
+                // The file is closed: the run is over.
+                return;
+            }
             if let Some(store) = store {
-                store(&mut recorded.decoded, message);
+                store(
+                    &mut sinks.recording.lock().unwrap_or_else(|e| e.into_inner()),
+                    message,
+                );
             }
         }
     }
     .boxed_local())
 }
 
-/// Subscribes `node` to every topic of the graph; the returned future keeps recording into
-/// `recording` until dropped.
+/// Subscribes `node` to every topic of the graph; the returned future keeps recording, every
+/// message to `file` and the summary's topics into `recording`, until dropped.
 pub fn record(
     node: &mut RosNode<()>,
     recording: SharedRecording,
+    file: mpsc::Sender<RawMessage>,
 ) -> Result<impl Future<Output = ()> + use<>, String> {
-    let log = node.log().clone();
-    let r = || recording.clone();
-    let l = || log.clone();
+    let sinks = Sinks {
+        recording,
+        file,
+        log: node.log().clone(),
+    };
+    let r = || sinks.clone();
     let tasks = vec![
         keep::<JointState>(
             node,
             &names::JOINT_STATES,
             r(),
             Some(|r, m| r.joint_states.push(m)),
-            l(),
         )?,
-        keep::<PoseStamped>(
-            node,
-            &names::POSE_CMD,
-            r(),
-            Some(|r, m| r.pose_cmd.push(m)),
-            l(),
-        )?,
-        keep::<PoseStamped>(node, &names::POSE, r(), Some(|r, m| r.pose.push(m)), l())?,
+        keep::<PoseStamped>(node, &names::POSE_CMD, r(), Some(|r, m| r.pose_cmd.push(m)))?,
+        keep::<PoseStamped>(node, &names::POSE, r(), Some(|r, m| r.pose.push(m)))?,
         keep::<Clearance>(
             node,
             &names::CLEARANCE,
             r(),
             Some(|r, m| r.clearance.push(m)),
-            l(),
         )?,
-        keep::<RailCommand>(
-            node,
-            &names::RAIL_CMD,
-            r(),
-            Some(|r, m| r.rail_cmd.push(m)),
-            l(),
-        )?,
-        keep::<ReconfigurationEvent>(
-            node,
-            &names::EVENTS,
-            r(),
-            Some(|r, m| r.events.push(m)),
-            l(),
-        )?,
-        keep::<CableTensions>(
-            node,
-            &names::TENSIONS,
-            r(),
-            Some(|r, m| r.tensions.push(m)),
-            l(),
-        )?,
-        keep::<PoseStamped>(node, &names::TARGET_POSE, r(), None, l())?,
-        keep::<MotionHold>(node, &names::MOTION_HOLD, r(), None, l())?,
-        keep::<WinchCommand>(node, &names::WINCH_CMD, r(), None, l())?,
-        keep::<std_msgs::Bool>(node, &names::ESTOP, r(), None, l())?,
-        keep::<std_msgs::String>(node, &names::ROBOT_DESCRIPTION, r(), None, l())?,
-        keep::<Clock>(node, &names::CLOCK, r(), None, l())?,
-        keep::<TFMessage>(node, &names::TF, r(), None, l())?,
-        keep::<TFMessage>(node, &names::TF_STATIC, r(), None, l())?,
-        keep::<DiagnosticArray>(node, &names::DIAGNOSTICS, r(), None, l())?,
-        keep::<Log>(node, &names::ROSOUT, r(), None, l())?,
+        keep::<RailCommand>(node, &names::RAIL_CMD, r(), Some(|r, m| r.rail_cmd.push(m)))?,
+        keep::<ReconfigurationEvent>(node, &names::EVENTS, r(), Some(|r, m| r.events.push(m)))?,
+        keep::<CableTensions>(node, &names::TENSIONS, r(), Some(|r, m| r.tensions.push(m)))?,
+        keep::<PoseStamped>(node, &names::TARGET_POSE, r(), None)?,
+        keep::<MotionHold>(node, &names::MOTION_HOLD, r(), None)?,
+        keep::<WinchCommand>(node, &names::WINCH_CMD, r(), None)?,
+        keep::<std_msgs::Bool>(node, &names::ESTOP, r(), None)?,
+        keep::<std_msgs::String>(node, &names::ROBOT_DESCRIPTION, r(), None)?,
+        keep::<Clock>(node, &names::CLOCK, r(), None)?,
+        keep::<TFMessage>(node, &names::TF, r(), None)?,
+        keep::<TFMessage>(node, &names::TF_STATIC, r(), None)?,
+        keep::<DiagnosticArray>(node, &names::DIAGNOSTICS, r(), None)?,
+        keep::<Log>(node, &names::ROSOUT, r(), None)?,
     ];
     Ok(futures::future::join_all(tasks).map(drop))
 }

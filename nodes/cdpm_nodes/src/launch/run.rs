@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::pin::Pin;
 use std::process::{Child, Command, Stdio};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::{collision, kinematics, plant, reconfiguration, tension, trajectory};
@@ -18,7 +18,7 @@ use futures::stream::FuturesUnordered;
 use futures::{FutureExt, StreamExt};
 
 use crate::launch::launch_file::{LaunchFile, NodeEntry};
-use crate::launch::recorder::Recorded;
+use crate::launch::mcap_file::{McapFile, Metadata};
 use crate::launch::recorder::{self, SharedRecording};
 use crate::launch::summary;
 
@@ -170,11 +170,7 @@ fn robot_of(launch: &LaunchFile) -> Result<cdpm_core::Robot, String> {
 }
 
 /// The MCAP metadata of a run: the launch file and how it ran, the robot file, the source.
-fn run_metadata(
-    launch_path: &Path,
-    launch: &LaunchFile,
-    mode: Mode,
-) -> Vec<(&'static str, BTreeMap<String, String>)> {
+fn run_metadata(launch_path: &Path, launch: &LaunchFile, mode: Mode) -> Metadata {
     let read =
         |path: &Path| std::fs::read_to_string(path).unwrap_or_else(|e| format!("unreadable: {e}"));
     let mut run = BTreeMap::new();
@@ -234,9 +230,15 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     let recorder_args = cdpm_ros::args::RosArgs::in_namespace(&launch.namespace);
     let mut recorder_node = RosNode::<()>::start(&context, "cdpm_recorder", &recorder_args)
         .map_err(|e| e.to_string())?;
-    let recording: SharedRecording = Arc::new(Mutex::new(Recorded::default()));
+    // Written as the run goes: what was recorded survives a failed or killed launcher.
+    let mcap = McapFile::create(
+        &directory.join("run.mcap"),
+        &run_metadata(launch_path, &launch, mode),
+    )?;
+    let recording: SharedRecording = Arc::default();
+    // Boxed, so that dropping it closes its senders to the file.
     let mut recording_task =
-        std::pin::pin!(recorder::record(&mut recorder_node, recording.clone())?.fuse());
+        Box::pin(recorder::record(&mut recorder_node, recording.clone(), mcap.sender())?.fuse());
 
     let mut processes = Vec::new();
     let mut composed_nodes: FuturesUnordered<NodeFuture<'_>> = FuturesUnordered::new();
@@ -320,7 +322,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     let linger_until = Instant::now() + linger;
     while Instant::now() < linger_until {
         if until_complete
-            && recorder::complete(&recording.lock().unwrap_or_else(|e| e.into_inner()).decoded)
+            && recorder::complete(&recording.lock().unwrap_or_else(|e| e.into_inner()))
         {
             break;
         }
@@ -334,15 +336,15 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     stop(&mut processes);
     drop(composed_nodes);
     recorder_node.shutdown().await;
+    // The recording task is gone with the node's subscriptions; the file can close.
+    drop(recording_task);
+    mcap.finish()?;
     let recorded = recording.lock().unwrap_or_else(|e| e.into_inner()).clone();
-    // What was recorded is kept even when the run failed.
-    let metadata = run_metadata(launch_path, &launch, mode);
-    crate::launch::mcap_file::write(&directory.join("run.mcap"), &recorded.raw, &metadata)?;
     if let Ending::Failed(failure) = ending {
         return Err(failure);
     }
 
-    let summary = summary::summarize(&robot, "thesis", &recorded.decoded)?;
+    let summary = summary::summarize(&robot, "thesis", &recorded)?;
     let path = directory.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
