@@ -835,3 +835,95 @@ fn a_killed_launcher_leaves_a_readable_recording() {
             .contains(&Value::from("launch_file_text"))
     );
 }
+
+/// ROS 2's default middleware on the other side: a C++ peer on eProsima Fast DDS
+/// (`tests/interop/fastdds/`: types from IDL written for the ROS 2 names, built by `build.sh`
+/// against the Debian packages) publishes a target pose and reads joint_states and our
+/// `cdpm_msgs/CableTensions` during an `operator.yaml` run. The platform reaches its target (the
+/// lengths it reads are the IK of its pose, to 1e-9), and every allocation it decodes is
+/// feasible, one tension per cable within the robot's limits.
+#[test]
+fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
+    if rerun_isolated(
+        "a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions",
+        "",
+    ) {
+        return;
+    }
+    let built = Command::new(repo().join("tests/interop/fastdds/build.sh"))
+        .status()
+        .expect("bash");
+    assert!(
+        built.success(),
+        "the Fast DDS peer did not build: apt-get install fastdds-tools libfastrtps-dev fastddsgen g++"
+    );
+    let robot = Robot::load(repo().join("params/robots/thesis_8cable.yaml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "operator", |text| {
+        text.replace("ticks: 0", "ticks: 100")
+            .replace("timeout_s: 0", "timeout_s: 120")
+    });
+    let launcher = launcher_for(&file, dir.path(), "80").spawn().unwrap();
+    let target: Target = [3.05, 3.48, 4.02, 0.0, 0.0, 0.0, 1.0];
+    let peer = Command::new(repo().join("target/fastdds_peer/fastdds_peer"))
+        .args(["--domain", "80", "--joint-states", "40", "--tensions", "30"])
+        .args(["--target", &target.map(|v| v.to_string()).join(",")])
+        .output()
+        .unwrap();
+    let launched = launcher.wait_with_output().unwrap();
+    assert!(
+        peer.status.success(),
+        "{}",
+        String::from_utf8_lossy(&peer.stderr)
+    );
+    assert!(
+        launched.status.success(),
+        "{}",
+        String::from_utf8_lossy(&launched.stderr)
+    );
+    let lines: Vec<Value> = String::from_utf8_lossy(&peer.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .filter(|l: &Value| l.get("topic").is_some())
+        .collect();
+    let states: Vec<&Value> = lines
+        .iter()
+        .filter(|l| l["topic"] == "joint_states")
+        .collect();
+    let tensions: Vec<&Value> = lines.iter().filter(|l| l["topic"] == "tensions").collect();
+    assert!(states.len() >= 40 && tensions.len() >= 30);
+    assert!(
+        states
+            .iter()
+            .all(|s| s["name"].as_array().unwrap().len() == 16)
+    );
+    let last = floats(&states.last().unwrap()["position"]);
+    let (lengths, heights) = last.split_at(8);
+    let ik = cdpm_core::CableGeometry::compute(&robot, &pose_of(&target), heights).lengths;
+    let error = ik
+        .iter()
+        .zip(lengths)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        error <= 1e-9,
+        "the platform is {error:e} m (in length) off the peer's target"
+    );
+    let names: Vec<Value> = robot
+        .cables
+        .iter()
+        .map(|c| Value::from(c.name.clone()))
+        .collect();
+    for allocation in tensions {
+        assert_eq!(allocation["feasible"], true, "{allocation}");
+        assert_eq!(allocation["name"].as_array().unwrap(), &names);
+        for (t, cable) in floats(&allocation["tension"]).iter().zip(&robot.cables) {
+            let limits = cable.tension_limits;
+            assert!(
+                (limits.min - 1e-9..=limits.max + 1e-9).contains(t),
+                "{} at {t} N",
+                cable.name
+            );
+        }
+    }
+}
