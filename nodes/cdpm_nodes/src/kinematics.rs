@@ -10,16 +10,21 @@
 use cdpm_core::fk::{FkOptions, FkSolution, ForwardKinematics};
 use cdpm_core::tension::{Objective, TensionAllocator};
 use cdpm_core::{CableGeometry, Pose, Robot};
-use cdpm_msgs::cdpm::{RailCommand, WinchCommand};
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, WinchCommand};
 use cdpm_msgs::diagnostic_msgs::KeyValue;
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_ros::RosNode;
+use cdpm_ros::Subscription;
 use cdpm_ros::diagnostics::Level;
+use cdpm_ros::logging::NodeLog;
 use cdpm_ros::names;
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, Parameters};
-use futures::StreamExt;
+use futures::{Stream, StreamExt};
+
+use crate::pairing;
 
 use crate::rails::{CarriagePrediction, RailModel};
 use crate::validation::{self, Accepted};
@@ -212,7 +217,30 @@ fn fk_values(solution: &FkSolution, refused: u64) -> Vec<KeyValue> {
     ]
 }
 
-/// Runs the node: `winch_cmd(k)` from `pose_cmd(k)`, `rail_cmd(k)` and `joint_states(k)`, and `pose` from each
+/// A tick's commands and state, matched with the verdicts that gate them.
+fn tick_inputs<'a>(
+    poses: &'a Subscription<PoseStamped>,
+    rails: &'a Subscription<RailCommand>,
+    states: &'a Subscription<JointState>,
+    clearances: &'a Subscription<Clearance>,
+    allocations: &'a Subscription<CableTensions>,
+    log: &NodeLog,
+) -> impl Stream<
+    Item = (
+        Time,
+        (PoseStamped, RailCommand, JointState),
+        (Clearance, CableTensions),
+    ),
+> + 'a {
+    let commands = pairing::matched3(poses, rails, states, log.clone())
+        .map(|(stamp, pose, rail, state)| (stamp, (pose, rail, state)));
+    let verdicts = pairing::matched(clearances, allocations, log.clone())
+        .map(|(stamp, clearance, allocation)| (stamp, (clearance, allocation)));
+    pairing::pair(commands, verdicts)
+}
+
+/// Runs the node: `winch_cmd(k)` from `pose_cmd(k)`, `rail_cmd(k)` and `joint_states(k)`, once
+/// `clearance(k)` and `tensions(k)` are in too, and `pose` from each
 /// `joint_states`.
 pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let config = node.config();
@@ -223,6 +251,10 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     // Twice: once matched with each tick's commands, once for the pose estimate of every state.
     let tick_states = node.subscription::<JointState>(&names::JOINT_STATES)?;
     let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    // The interlock: no winch command for a tick without the collision monitor's and the
+    // tension allocation's output for it, so the plant holds when either of them is gone.
+    let clearances = node.subscription::<Clearance>(&names::CLEARANCE)?;
+    let allocations = node.subscription::<CableTensions>(&names::TENSIONS)?;
     let prediction =
         CarriagePrediction::new(RailModel::named(&config.rail_model, &robot), config.rate_hz);
     let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
@@ -232,13 +264,22 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let mut fk = ForwardKinematics::new(&robot);
     let fk_options = FkOptions::new(&robot);
     let mut warm_start = Pose::from_position(robot.workspace_box.center());
-    let mut commands =
-        std::pin::pin!(crate::pairing::matched3(&poses, &rails, &tick_states, log.clone()).fuse());
+    let mut commands = std::pin::pin!(
+        tick_inputs(
+            &poses,
+            &rails,
+            &tick_states,
+            &clearances,
+            &allocations,
+            &log
+        )
+        .fuse()
+    );
     let mut measurements = std::pin::pin!(states.async_stream());
     loop {
         futures::select! {
             tick = commands.next() => {
-                let Some((stamp, pose, rail, state)) = tick else { return Ok(()) };
+                let Some((stamp, (pose, rail, state), _verdicts)) = tick else { return Ok(()) };
                 let t = crate::stamp::seconds(stamp);
                 let pose = match crate::pose_from_msg(&pose.pose) {
                     Ok(pose) => pose,

@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 
 use cdpm_msgs::RosMessage;
 use cdpm_msgs::builtin_interfaces::Time;
-use cdpm_msgs::cdpm::{MotionHold, RailCommand, WinchCommand};
+use cdpm_msgs::cdpm::{CableTensions, Clearance, MotionHold, RailCommand, WinchCommand};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_ros::Subscription;
@@ -33,7 +33,9 @@ stamped!(
     JointState,
     RailCommand,
     WinchCommand,
-    MotionHold
+    MotionHold,
+    Clearance,
+    CableTensions
 );
 
 /// Either input of a pairing.
@@ -60,7 +62,7 @@ fn stamped<'a, M: RosMessage + Stamped>(
 }
 
 /// Two stamped streams matched by stamp, in tick order; ends when both do.
-fn pair<'a, A: 'a, B: 'a>(
+pub fn pair<'a, A: 'a, B: 'a>(
     first: impl Stream<Item = (Time, A)> + 'a,
     second: impl Stream<Item = (Time, B)> + 'a,
 ) -> impl Stream<Item = (Time, A, B)> + 'a {

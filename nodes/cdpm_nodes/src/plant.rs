@@ -518,11 +518,36 @@ impl Inputs {
             && self.rails.iter().any(|r| r.header.stamp == stamp)
     }
 
-    fn add_rail(&mut self, command: RailCommand) {
+    fn add_rail(&mut self, command: RailCommand, cables: usize) -> Result<(), String> {
+        if command.height.len() != cables {
+            return Err(format!(
+                "{} heights for {cables} cables",
+                command.height.len()
+            ));
+        }
         if self.rails.len() == RAIL_COMMANDS_KEPT {
             self.rails.pop_front();
         }
         self.rails.push_back(command);
+        Ok(())
+    }
+
+    /// Keeps `command` if it is the newest and says whether it did: one older than the last
+    /// (a restarted node replaying its history, a reordered sample) is left out.
+    fn add_winch(&mut self, command: WinchCommand, cables: usize) -> Result<bool, String> {
+        if command.length.len() != cables {
+            return Err(format!(
+                "{} lengths for {cables} cables",
+                command.length.len()
+            ));
+        }
+        if let Some((newest, _)) = &self.winch
+            && command.header.stamp < newest.header.stamp
+        {
+            return Ok(false);
+        }
+        self.winch = Some((command, std::time::Instant::now()));
+        Ok(true)
     }
 
     /// The rail command of the winch command's tick: the lengths were computed for where it
@@ -567,7 +592,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let mut estop_stream = std::pin::pin!(estop.async_stream());
     let mut pacer = tokio::time::interval(std::time::Duration::from_nanos(dt_ns as u64));
     pacer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-    let (mut holds, mut misses) = (0_u64, 0_u64);
+    let (mut holds, mut misses, mut old_commands) = (0_u64, 0_u64, 0_u64);
     let mut k: i64 = 0;
     loop {
         let stamp = Time::from_nanos(k * dt_ns);
@@ -596,12 +621,18 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             }
             tokio::select! {
                 received = winch_stream.next() => match received {
-                    Some(Ok((command, _))) => inputs.winch = Some((command, std::time::Instant::now())),
+                    Some(Ok((command, _))) => match inputs.add_winch(command, robot.cable_count()) {
+                        Ok(true) => {}
+                        Ok(false) => old_commands += 1,
+                        Err(e) => log.warn(format!("winch_cmd dropped: {e}")),
+                    },
                     Some(Err(e)) => log.warn(format!("winch_cmd: dropped a sample that does not decode: {e}")),
                     None => return Err("winch_cmd subscription ended".into()),
                 },
                 received = rail_stream.next() => match received {
-                    Some(Ok((command, _))) => inputs.add_rail(command),
+                    Some(Ok((command, _))) => if let Err(e) = inputs.add_rail(command, robot.cable_count()) {
+                        log.warn(format!("rail_cmd dropped: {e}"));
+                    },
                     Some(Err(e)) => log.warn(format!("rail_cmd: dropped a sample that does not decode: {e}")),
                     None => return Err("rail_cmd subscription ended".into()),
                 },
@@ -636,26 +667,25 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         let command_timeout = updates.borrow().command_timeout_s;
         let outcome = match &inputs.winch {
             _ if inputs.estop => Err(Hold::Estop),
-            Some((_, received))
-                if !lockstep && received.elapsed().as_secs_f64() > command_timeout =>
-            {
-                Err(Hold::StaleCommand {
-                    age_s: received.elapsed().as_secs_f64(),
-                })
+            Some((command, received)) => {
+                // Old by the wall clock, or by its stamp (a restarted node replaying history).
+                let age_s = received.elapsed().as_secs_f64().max(
+                    crate::stamp::seconds(stamp) - crate::stamp::seconds(command.header.stamp),
+                );
+                if !lockstep && age_s > command_timeout {
+                    Err(Hold::StaleCommand { age_s })
+                } else {
+                    // Realtime, a late tick: the latest lengths, and carriages that stop rather
+                    // than move on from where those lengths were computed for.
+                    let carriages = match inputs.rail_for(command) {
+                        Some(r) if command.header.stamp == stamp => Carriages::Follow(&r.height),
+                        _ => Carriages::Brake,
+                    };
+                    plant.step(dt, &command.length, carriages)
+                }
             }
-            Some((w, _)) if w.length.len() == robot.cable_count() => {
-                // Realtime, a late tick: the latest lengths, and carriages that stop rather than
-                // move on from where those lengths were computed for.
-                let carriages = match inputs.rail_for(w) {
-                    Some(r) if w.header.stamp == stamp && r.height.len() == robot.cable_count() => {
-                        Carriages::Follow(&r.height)
-                    }
-                    _ => Carriages::Brake,
-                };
-                plant.step(dt, &w.length, carriages)
-            }
-            _ => {
-                // No usable commands yet (realtime start): stand still.
+            None => {
+                // No command yet (realtime start): stand still.
                 plant.hold();
                 Ok(())
             }
@@ -678,6 +708,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                 KeyValue::new("tick", k),
                 KeyValue::new("holds", holds),
                 KeyValue::new("missed_ticks", misses),
+                KeyValue::new("old_winch_commands_ignored", old_commands),
             ],
         );
         k += 1;

@@ -292,60 +292,27 @@ fn second_order_carriages_in_lockstep_keep_the_platform_on_its_path() {
     assert_ne!(summary["clearance"], offline()["clearance"]);
 }
 
-/// A node killed mid-run (SIGKILL): the plant holds within `command_timeout_s` (0.5 s) of the
-/// last winch command, the launcher exits non-zero naming the node, and what was recorded, the
-/// hold included, is in the MCAP file.
-#[test]
-fn a_killed_node_fails_the_run_by_name_and_the_recording_stays() {
-    if rerun_isolated(
-        "a_killed_node_fails_the_run_by_name_and_the_recording_stays",
-        "",
-    ) {
-        return;
-    }
-    let runs = tempfile::tempdir().unwrap();
-    let launcher = Command::new(LAUNCHER)
-        .current_dir(repo())
-        .args(["launch_scripts/default.yaml", "--runs"])
-        .arg(runs.path())
-        .env("ROS_DOMAIN_ID", "73")
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Mid-run: the realtime run takes 20 s. This test has its own PID namespace, so the only
-    // cdpm_kinematics is ours.
-    std::thread::sleep(std::time::Duration::from_secs(4));
+/// Runs `file`, SIGKILLs `node` 3 s in (this test's PID namespace holds only our nodes), and
+/// returns the launcher's outcome and what the independent reader finds in the MCAP file.
+fn kill_mid_run(file: &Path, runs: &Path, node: &str) -> (std::process::Output, Value) {
+    let launcher = launcher_for(file, runs, "73").spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    // By command line: process names are cut to 15 characters.
+    let pattern = format!("/{node} --ros-args");
     let killed = Command::new("pkill")
-        .args(["-KILL", "-x", "cdpm_kinematics"])
+        .args(["-KILL", "-f", &pattern])
         .status()
         .unwrap();
-    assert!(killed.success(), "cdpm_kinematics was not running");
+    assert!(killed.success(), "{node} was not running");
     let output = launcher.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(!output.status.success(), "the launcher must fail");
-    assert!(
-        stderr.contains(
-            "cdpm_launch: node cdpm_kinematics (cdpm_kinematics) exited: signal: 9 (SIGKILL)"
-        ),
-        "{stderr}"
-    );
-    let found = read_mcap(&runs.path().join("default/run.mcap"));
-    let ticks = found["counts"]["/cdpm/joint_states"].as_i64().unwrap();
-    assert!(
-        (20..200).contains(&ticks),
-        "recorded up to the kill: {ticks} ticks"
-    );
-    // The plant's own account (its /diagnostics): the tick at which it started holding.
-    let last_command_tick = found["winch_cmd_stamps"]
-        .as_array()
-        .unwrap()
-        .last()
-        .unwrap()
-        .as_i64()
-        .unwrap()
-        / 100_000_000;
-    let first_hold_tick = found["diagnostics"]
+    let name = file.file_stem().unwrap().to_str().unwrap();
+    let found = read_mcap(&runs.join(format!("{name}/run.mcap")));
+    (output, found)
+}
+
+/// The first tick at which the plant's diagnostics say it holds on a stale command.
+fn first_stale_hold(found: &Value) -> Option<i64> {
+    found["diagnostics"]
         .as_array()
         .unwrap()
         .iter()
@@ -356,15 +323,111 @@ fn a_killed_node_fails_the_run_by_name_and_the_recording_stays() {
                     .unwrap()
                     .starts_with("holding: the last winch command is")
         })
-        .map(|s| s[3]["tick"].as_str().unwrap().parse::<i64>().unwrap())
-        .unwrap_or_else(|| panic!("the plant never held: {:?}", found["diagnostics"]));
-    // Ticks come no faster than every 0.1 s: 0.5 s is 5 ticks, one more for the tick that finds
-    // the command too old, one for a command received late in its tick, one for the
-    // diagnostics snapshot taken a tick later.
+        .map(|s| s[3]["tick"].as_str().unwrap().parse().unwrap())
+}
+
+/// Every node killed in turn mid-run (SIGKILL) in `default.yaml`: the launcher exits non-zero
+/// naming it and the MCAP file keeps the run up to then; for every node on the way to the
+/// winches (the kinematics node waits for the collision monitor's and the tension allocation's
+/// output of each tick), the plant holds within `command_timeout_s` (0.5 s) of the last winch
+/// command, and the hold is in the recording.
+#[test]
+fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
+    if rerun_isolated("every_node_killed_in_turn_is_named_and_the_plant_holds", "") {
+        return;
+    }
+    let file = repo().join("launch_scripts/default.yaml");
+    for node in [
+        "cdpm_trajectory",
+        "cdpm_collision_monitor",
+        "cdpm_reconfiguration",
+        "cdpm_kinematics",
+        "cdpm_tension",
+        "cdpm_description",
+        "cdpm_plant",
+    ] {
+        let runs = tempfile::tempdir().unwrap();
+        let (output, found) = kill_mid_run(&file, runs.path(), node);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{node}: the launcher must fail");
+        assert!(
+            stderr.contains(&format!(
+                "cdpm_launch: node {node} ({node}) exited: signal: 9 (SIGKILL)"
+            )),
+            "{node}: {stderr}"
+        );
+        let ticks = found["counts"]["/cdpm/joint_states"].as_i64().unwrap();
+        assert!((20..200).contains(&ticks), "{node}: {ticks} ticks recorded");
+        if matches!(node, "cdpm_description" | "cdpm_plant") {
+            continue; // not on the way to the winches, or the plant itself
+        }
+        let last_command_tick = found["winch_cmd_stamps"]
+            .as_array()
+            .unwrap()
+            .last()
+            .unwrap()
+            .as_i64()
+            .unwrap()
+            / 100_000_000;
+        let first_hold_tick = first_stale_hold(&found)
+            .unwrap_or_else(|| panic!("{node}: the plant never held: {}", found["diagnostics"]));
+        // Ticks come no faster than every 0.1 s: 0.5 s is 5 ticks, one more for the tick that
+        // finds the command too old, one for a command received late in its tick, one for the
+        // diagnostics snapshot taken a tick later.
+        assert!(
+            first_hold_tick > last_command_tick && first_hold_tick <= last_command_tick + 8,
+            "{node}: last winch_cmd at tick {last_command_tick}, first hold at tick {first_hold_tick}"
+        );
+    }
+}
+
+/// `respawn: true` on the kinematics node: killed mid-run, the plant holds, the launcher
+/// restarts the node, the plant moves again and the realtime run ends normally. The restarted
+/// node's replay of its history (transient-local) does not move the plant: older commands are
+/// ignored.
+#[test]
+fn a_respawned_node_lets_a_realtime_run_resume() {
+    if rerun_isolated("a_respawned_node_lets_a_realtime_run_resume", "") {
+        return;
+    }
+    let runs = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(runs.path(), "default", |text| {
+        text.replace(
+            "  - executable: cdpm_kinematics\n",
+            "  - executable: cdpm_kinematics\n    respawn: true\n    respawn_delay_s: 0.5\n",
+        )
+    });
+    let (output, found) = kill_mid_run(&file, runs.path(), "cdpm_kinematics");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
     assert!(
-        first_hold_tick > last_command_tick && first_hold_tick <= last_command_tick + 8,
-        "last winch_cmd at tick {last_command_tick}, first hold at tick {first_hold_tick}"
+        stderr.contains(
+            "cdpm_launch: node cdpm_kinematics (cdpm_kinematics) exited: signal: 9 (SIGKILL); \
+             restarting it in 0.5 s"
+        ),
+        "{stderr}"
     );
+    assert_eq!(found["counts"]["/cdpm/joint_states"], 200);
+    assert!(first_stale_hold(&found).is_some(), "the plant did not hold");
+    let last_command = found["winch_cmd_stamps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_i64)
+        .max()
+        .unwrap();
+    assert!(
+        last_command >= 19_000_000_000,
+        "winch commands stopped at {last_command} ns"
+    );
+    let plant = last_plant_status(&runs.path().join("default/run.mcap"));
+    assert_ne!(plant["holds"], "0", "{plant}");
+    let statuses = found["diagnostics"].as_array().unwrap();
+    let last = statuses
+        .iter()
+        .rfind(|s| s[0] == "cdpm/cdpm_plant")
+        .unwrap();
+    assert_eq!(last[1], 0, "the plant ends moving, not holding: {last}");
 }
 
 /// A good operator target: position and orientation as x, y, z, qx, qy, qz, qw.

@@ -67,6 +67,17 @@ pub struct NodeEntry {
     /// Remaps `from: to`, as `-r from:=to`.
     #[serde(default)]
     pub remaps: BTreeMap<String, String>,
+    /// Restart the node when it exits before the scenario ends (as processes), as ROS 2
+    /// launch's `respawn`.
+    #[serde(default)]
+    pub respawn: bool,
+    /// How long to wait before restarting it, s.
+    #[serde(default = "default_respawn_delay")]
+    pub respawn_delay_s: f64,
+}
+
+fn default_respawn_delay() -> f64 {
+    1.0
 }
 
 /// How a run ends.
@@ -144,6 +155,15 @@ impl LaunchFile {
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(format!("scenario.{field}: must be ≥ 0, got {value}"));
+            }
+        }
+        for node in &self.nodes {
+            let delay = node.respawn_delay_s;
+            if !(delay.is_finite() && delay >= 0.0) {
+                return Err(format!(
+                    "nodes: {}: respawn_delay_s: must be ≥ 0, got {delay}",
+                    node.node_name()
+                ));
             }
         }
         Ok(())

@@ -269,6 +269,8 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     };
     let mut deadline = std::pin::pin!(deadline.fuse());
     let mut interrupt = std::pin::pin!(stop_signal().fuse());
+    // Respawning nodes waiting to be started again: when, and which.
+    let mut restarts: Vec<(Instant, &NodeEntry)> = Vec::new();
     let ending = loop {
         // A process that ended: the scenario's end, or a failure.
         let mut exited = None;
@@ -283,7 +285,25 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
             if status.success() && executable == launch.scenario.ends_with {
                 break Ending::Scenario;
             }
-            break Ending::Failed(format!("node {name} ({executable}) exited: {status}"));
+            let failure = format!("node {name} ({executable}) exited: {status}");
+            match launch.nodes.iter().find(|n| n.node_name() == name) {
+                Some(entry) if entry.respawn => {
+                    eprintln!(
+                        "cdpm_launch: {failure}; restarting it in {} s",
+                        entry.respawn_delay_s
+                    );
+                    let due = Instant::now() + Duration::from_secs_f64(entry.respawn_delay_s);
+                    restarts.push((due, entry));
+                }
+                _ => break Ending::Failed(failure),
+            }
+        }
+        if let Some(position) = restarts.iter().position(|(due, _)| Instant::now() >= *due) {
+            let (_, entry) = restarts.swap_remove(position);
+            match spawn(entry, &launch.namespace, &binaries) {
+                Ok(process) => processes.push(process),
+                Err(e) => break Ending::Failed(e),
+            }
         }
         tokio::select! {
             finished = composed_nodes.next(), if !composed_nodes.is_empty() => {
