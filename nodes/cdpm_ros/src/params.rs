@@ -666,12 +666,24 @@ pub fn read_params_file(
     file: &Path,
     node_fqn: &str,
 ) -> Result<Vec<(String, ParamValue)>, ParamError> {
-    let error = |reason: String| ParamError::File {
+    let text = std::fs::read_to_string(file).map_err(|e| ParamError::File {
         file: file.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    read_params_text(&text, &file.display().to_string(), node_fqn)
+}
+
+/// The same for the text of a params file named `file` (in errors).
+pub fn read_params_text(
+    text: &str,
+    file: &str,
+    node_fqn: &str,
+) -> Result<Vec<(String, ParamValue)>, ParamError> {
+    let error = |reason: String| ParamError::File {
+        file: file.to_owned(),
         reason,
     };
-    let text = std::fs::read_to_string(file).map_err(|e| error(e.to_string()))?;
-    let yaml: Yaml = serde_norway::from_str(&text).map_err(|e| error(e.to_string()))?;
+    let yaml: Yaml = serde_norway::from_str(text).map_err(|e| error(e.to_string()))?;
     let Yaml::Mapping(nodes) = yaml else {
         return Err(error(
             "expected a mapping from node names to ros__parameters".to_owned(),

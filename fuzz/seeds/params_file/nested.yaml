@@ -1,0 +1,6 @@
+cdpm:
+  cdpm_plant:
+    ros__parameters:
+      ticks: 200
+      rail_model: ideal
+      flags: [true, false]
