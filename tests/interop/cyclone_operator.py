@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """An operator on the graph, as an independent DDS peer (Eclipse Cyclone DDS): it streams target
 poses (geometry_msgs/PoseStamped on `target_pose`) and the e-stop (std_msgs/Bool on `estop`)
-from a plan, and reads what the graph does: joint_states, pose_cmd, rail_cmd, winch_cmd (our
-cdpm_msgs/WinchCommand, from our .msg definition) and /rosout. Every sample read is printed as a
+from a plan, and reads what the graph does: joint_states, pose_cmd, rail_cmd, our cdpm_msgs
+WinchCommand and CableTensions (from our .msg definitions) and /rosout. Every sample read is printed as a
 JSON line `{"topic": ..., "message": ...}`; each plan step as `{"step": i, ...}` when it starts.
 
 The plan is a JSON list of steps, each `{"after_s": t, "target": [x, y, z, qx, qy, qz, qw]}` or
@@ -80,6 +80,16 @@ class RailCommand(IdlStruct, typename="cdpm_msgs::msg::dds_::RailCommand_"):
 
 
 @dataclass
+class CableTensions(IdlStruct, typename="cdpm_msgs::msg::dds_::CableTensions_"):
+    header: Header
+    name: sequence[str]
+    tension: sequence[float64]
+    feasible: bool
+    margin: float64
+    method: str
+
+
+@dataclass
 class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
     stamp: Time
     level: uint8
@@ -129,7 +139,7 @@ def main():
 
     readers = {name: DataReader(participant, topic(name, kind), qos=reliable) for name, kind in [
         ("joint_states", JointState), ("pose_cmd", PoseStamped), ("rail_cmd", RailCommand),
-        ("winch_cmd", WinchCommand), ("/rosout", Log)]}
+        ("winch_cmd", WinchCommand), ("tensions", CableTensions), ("/rosout", Log)]}
     targets = DataWriter(participant, topic("target_pose", PoseStamped), qos=reliable)
     estop = DataWriter(participant, topic("estop", Bool), qos=reliable)
     print(json.dumps({"ready": True}), flush=True)

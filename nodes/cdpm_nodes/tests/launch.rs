@@ -621,6 +621,25 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
         }
     }
     assert!(stood >= 5, "{stood} ticks checked with a refused target");
+    // Our CableTensions, decoded by Cyclone DDS: one per cable, feasible wherever the target
+    // was a good one.
+    let allocations = by_stamp("tensions");
+    assert!(
+        allocations.len() >= 60,
+        "{} tensions read",
+        allocations.len()
+    );
+    for (stamp, allocation) in &allocations {
+        assert_eq!(allocation["tension"].as_array().unwrap().len(), 8);
+        let good_target = poses.get(stamp).is_some_and(|pose| {
+            let commanded = target_of(pose);
+            good.iter()
+                .any(|g| g.iter().zip(&commanded).all(|(a, b)| (a - b).abs() < 1e-12))
+        });
+        if good_target {
+            assert_eq!(allocation["feasible"], true, "at {stamp} ns: {allocation}");
+        }
+    }
     assert!(
         driven.iter().all(|n| *n > 0),
         "winch commands per good target: {driven:?}"
