@@ -11,6 +11,7 @@ use cdpm_core::Robot;
 use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_core::simulate::simulate;
 use cdpm_core::trajectory::Trajectory;
+use cdpm_nodes::launch::launch_file::EXECUTABLES;
 use cdpm_ros::isolation::rerun_isolated;
 use serde_json::Value;
 
@@ -430,6 +431,29 @@ fn a_respawned_node_lets_a_realtime_run_resume() {
     assert_eq!(last[1], 0, "the plant ends moving, not holding: {last}");
 }
 
+/// Runs `peer` beside the started `launcher` and returns the JSON lines it printed: both must
+/// succeed (the nodes kept serving to the end of the scenario).
+fn peer_lines(launcher: std::process::Child, peer: &mut Command) -> Vec<Value> {
+    let peer = peer.output().expect(
+        "the peer: pip install -r tests/interop/requirements.txt, or build.sh for Fast DDS",
+    );
+    let launched = launcher.wait_with_output().unwrap();
+    assert!(
+        peer.status.success(),
+        "the peer failed: {}",
+        String::from_utf8_lossy(&peer.stderr)
+    );
+    assert!(
+        launched.status.success(),
+        "the launcher failed: {}",
+        String::from_utf8_lossy(&launched.stderr)
+    );
+    String::from_utf8_lossy(&peer.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 /// A good operator target: position and orientation as x, y, z, qx, qy, qz, qw.
 type Target = [f64; 7];
 
@@ -524,7 +548,8 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let operator = Command::new("python3")
+    let mut operator = Command::new("python3");
+    operator
         .arg(repo().join("tests/interop/cyclone_operator.py"))
         .args([
             "--domain",
@@ -533,25 +558,8 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
             "14500000000",
             "--plan",
         ])
-        .arg(dir.path().join("plan.json"))
-        .output()
-        .expect("python3 with cyclonedds: pip install -r tests/interop/requirements.txt");
-    let launched = launcher.wait_with_output().unwrap();
-    assert!(
-        operator.status.success(),
-        "the operator failed: {}",
-        String::from_utf8_lossy(&operator.stderr)
-    );
-    assert!(
-        launched.status.success(),
-        "the nodes kept serving to the end: {}",
-        String::from_utf8_lossy(&launched.stderr)
-    );
-
-    let lines: Vec<Value> = String::from_utf8_lossy(&operator.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+        .arg(dir.path().join("plan.json"));
+    let lines = peer_lines(launcher, &mut operator);
     let on = |topic: &str| -> Vec<&Value> {
         lines
             .iter()
@@ -768,15 +776,7 @@ fn ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run() {
     let output = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(130), "{stderr}");
-    for node in [
-        "cdpm_plant",
-        "cdpm_trajectory",
-        "cdpm_collision_monitor",
-        "cdpm_reconfiguration",
-        "cdpm_kinematics",
-        "cdpm_tension",
-        "cdpm_description",
-    ] {
+    for node in EXECUTABLES {
         assert!(
             stderr.contains(&format!("[cdpm.{node}]: stopping on SIGINT")),
             "{node} was not stopped by SIGINT: {stderr}"
@@ -947,27 +947,10 @@ fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
     });
     let launcher = launcher_for(&file, dir.path(), "80").spawn().unwrap();
     let target: Target = [3.05, 3.48, 4.02, 0.0, 0.0, 0.0, 1.0];
-    let peer = Command::new(repo().join("target/fastdds_peer/fastdds_peer"))
-        .args(["--domain", "80", "--joint-states", "40", "--tensions", "30"])
-        .args(["--target", &target.map(|v| v.to_string()).join(",")])
-        .output()
-        .unwrap();
-    let launched = launcher.wait_with_output().unwrap();
-    assert!(
-        peer.status.success(),
-        "{}",
-        String::from_utf8_lossy(&peer.stderr)
-    );
-    assert!(
-        launched.status.success(),
-        "{}",
-        String::from_utf8_lossy(&launched.stderr)
-    );
-    let lines: Vec<Value> = String::from_utf8_lossy(&peer.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .filter(|l: &Value| l.get("topic").is_some())
-        .collect();
+    let mut peer = Command::new(repo().join("target/fastdds_peer/fastdds_peer"));
+    peer.args(["--domain", "80", "--joint-states", "40", "--tensions", "30"])
+        .args(["--target", &target.map(|v| v.to_string()).join(",")]);
+    let lines = peer_lines(launcher, &mut peer);
     let states: Vec<&Value> = lines
         .iter()
         .filter(|l| l["topic"] == "joint_states")
