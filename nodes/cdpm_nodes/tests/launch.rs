@@ -338,15 +338,7 @@ fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
         return;
     }
     let file = repo().join("launch_scripts/default.yaml");
-    for node in [
-        "cdpm_trajectory",
-        "cdpm_collision_monitor",
-        "cdpm_reconfiguration",
-        "cdpm_kinematics",
-        "cdpm_tension",
-        "cdpm_description",
-        "cdpm_plant",
-    ] {
+    for &node in EXECUTABLES {
         let runs = tempfile::tempdir().unwrap();
         let (output, found) = kill_mid_run(&file, runs.path(), node);
         let stderr = String::from_utf8_lossy(&output.stderr);
