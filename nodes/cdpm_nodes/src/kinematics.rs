@@ -113,6 +113,14 @@ impl Winches {
             Err(reason) => {
                 self.refused += 1;
                 let (last, last_pose) = (self.last.as_ref()?, self.last_pose?);
+                if t_ns <= last.t_ns {
+                    // A repeated or earlier stamp: the last command stands as it is.
+                    return Some(Command {
+                        lengths: last.lengths.clone(),
+                        rates: vec![0.0; last.lengths.len()],
+                        refused: Some(reason),
+                    });
+                }
                 // The platform stays at the last good pose, with this tick's carriages (they may
                 // move meanwhile): the lengths for that, if they pass the same checks.
                 let stand = validation::check(
@@ -402,6 +410,24 @@ mod tests {
                 .is_some_and(|r| r.contains("faster than winch_max_speed")),
             "{jump:?}"
         );
+    }
+
+    #[test]
+    fn a_repeated_stamp_is_refused_with_finite_rates_and_the_clock_kept() {
+        let robot = thesis();
+        let heights = robot.home_heights();
+        let mut winches = Winches::new(&robot);
+        let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        let first = winches.tick(&robot, 100_000_000, &pose, &heights).unwrap();
+        for t_ns in [100_000_000, 50_000_000] {
+            let again = winches.tick(&robot, t_ns, &pose, &heights).unwrap();
+            assert!(again.refused.is_some());
+            assert_eq!(again.lengths, first.lengths);
+            assert!(again.rates.iter().all(|r| *r == 0.0), "{:?}", again.rates);
+        }
+        // The next tick is checked against 0.1 s, not the earlier stamp.
+        let next = winches.tick(&robot, 200_000_000, &pose, &heights).unwrap();
+        assert!(next.refused.is_none() && next.rates.iter().all(|r| r.is_finite()));
     }
 
     #[test]

@@ -533,12 +533,26 @@ impl Inputs {
     }
 
     /// Keeps `command` if it is the newest and says whether it did: one older than the last
-    /// (a restarted node replaying its history, a reordered sample) is left out.
-    fn add_winch(&mut self, command: WinchCommand, cables: usize) -> Result<bool, String> {
+    /// (a restarted node replaying its history, a reordered sample) is left out, and one
+    /// stamped after the current tick `now` (no tick's, so nothing could ever replace it) is
+    /// refused.
+    fn add_winch(
+        &mut self,
+        command: WinchCommand,
+        cables: usize,
+        now: Time,
+    ) -> Result<bool, String> {
         if command.length.len() != cables {
             return Err(format!(
                 "{} lengths for {cables} cables",
                 command.length.len()
+            ));
+        }
+        if command.header.stamp > now {
+            return Err(format!(
+                "stamped {} s, after the current tick ({} s)",
+                crate::stamp::seconds(command.header.stamp),
+                crate::stamp::seconds(now)
             ));
         }
         if let Some((newest, _)) = &self.winch
@@ -590,9 +604,13 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let mut winch_stream = std::pin::pin!(winch.async_stream());
     let mut rail_stream = std::pin::pin!(rail.async_stream());
     let mut estop_stream = std::pin::pin!(estop.async_stream());
-    let mut pacer = tokio::time::interval(std::time::Duration::from_nanos(dt_ns as u64));
+    // The first tick after one period, not at once: tick 0 lasts as long as any other.
+    let period = std::time::Duration::from_nanos(dt_ns as u64);
+    let mut pacer = tokio::time::interval_at(tokio::time::Instant::now() + period, period);
     pacer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let (mut holds, mut misses, mut old_commands) = (0_u64, 0_u64, 0_u64);
+    // The stamp of the winch command last applied.
+    let mut last_applied: Option<Time> = None;
     let mut k: i64 = 0;
     loop {
         let stamp = Time::from_nanos(k * dt_ns);
@@ -621,7 +639,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             }
             tokio::select! {
                 received = winch_stream.next() => match received {
-                    Some(Ok((command, _))) => match inputs.add_winch(command, robot.cable_count()) {
+                    Some(Ok((command, _))) => match inputs.add_winch(command, robot.cable_count(), stamp) {
                         Ok(true) => {}
                         Ok(false) => old_commands += 1,
                         Err(e) => log.warn(format!("winch_cmd dropped: {e}")),
@@ -675,12 +693,15 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                 if !lockstep && age_s > command_timeout {
                     Err(Hold::StaleCommand { age_s })
                 } else {
-                    // Realtime, a late tick: the latest lengths, and carriages that stop rather
-                    // than move on from where those lengths were computed for.
+                    // A command applied for the first time follows its tick's rail command, even
+                    // late; applied again (realtime, no newer one came), its carriages stop
+                    // rather than move on past where its lengths were computed for.
+                    let fresh = last_applied < Some(command.header.stamp);
                     let carriages = match inputs.rail_for(command) {
-                        Some(r) if command.header.stamp == stamp => Carriages::Follow(&r.height),
+                        Some(r) if fresh => Carriages::Follow(&r.height),
                         _ => Carriages::Brake,
                     };
+                    last_applied = Some(command.header.stamp);
                     plant.step(dt, &command.length, carriages)
                 }
             }
@@ -694,9 +715,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             Ok(()) => (Level::Ok, format!("tick {k}")),
             Err(hold) => {
                 holds += 1;
-                if inputs.estop {
-                    plant.hold();
-                }
+                plant.hold();
                 log.warn(format!("tick {k}: {hold}"));
                 (Level::Error, hold.to_string())
             }

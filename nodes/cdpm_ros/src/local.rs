@@ -119,6 +119,15 @@ impl<M: RosMessage> Publisher<M> {
     }
 }
 
+impl<M: RosMessage> Drop for Publisher<M> {
+    fn drop(&mut self) {
+        // As a DDS writer's history goes with it, late joiners get nothing more from this one.
+        lock(&self.local)
+            .history
+            .retain(|(gid, _)| *gid != self.gid);
+    }
+}
+
 /// A subscription: samples from this process's publishers and, over DDS, from everyone else.
 pub struct Subscription<M: RosMessage> {
     dds: ros2_client::dds::Subscription<M>,

@@ -157,7 +157,14 @@ impl LaunchFile {
                 return Err(format!("scenario.{field}: must be ≥ 0, got {value}"));
             }
         }
+        let mut names = std::collections::BTreeSet::new();
         for node in &self.nodes {
+            if !names.insert(node.node_name()) {
+                return Err(format!(
+                    "nodes: two nodes are named {}: give one a `name`",
+                    node.node_name()
+                ));
+            }
             let delay = node.respawn_delay_s;
             if !(delay.is_finite() && delay >= 0.0) {
                 return Err(format!(

@@ -143,7 +143,12 @@ pub fn record(
         keep::<CableTensions>(node, &names::TENSIONS, r(), Some(|r, m| r.tensions.push(m)))?,
         keep::<PoseStamped>(node, &names::TARGET_POSE, r(), None)?,
         keep::<MotionHold>(node, &names::MOTION_HOLD, r(), None)?,
-        keep::<WinchCommand>(node, &names::WINCH_CMD, r(), None)?,
+        keep::<WinchCommand>(
+            node,
+            &names::WINCH_CMD,
+            r(),
+            Some(|r, m| r.winch_cmd.push(m)),
+        )?,
         keep::<std_msgs::Bool>(node, &names::ESTOP, r(), None)?,
         keep::<std_msgs::String>(node, &names::ROBOT_DESCRIPTION, r(), None)?,
         keep::<Clock>(node, &names::CLOCK, r(), None)?,
@@ -165,4 +170,5 @@ pub fn complete(recording: &Recording) -> bool {
         && reached(recording.clearance.last().map(|m| m.header.stamp))
         && reached(recording.rail_cmd.last().map(|m| m.header.stamp))
         && reached(recording.tensions.last().map(|m| m.header.stamp))
+        && reached(recording.winch_cmd.last().map(|m| m.header.stamp))
 }

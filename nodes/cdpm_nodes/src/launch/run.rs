@@ -131,8 +131,9 @@ fn spawn(entry: &NodeEntry, namespace: &str, binaries: &Path) -> Result<Process,
     })
 }
 
-/// Sends SIGINT to every process still running, waits, then kills what is left.
-fn stop(processes: &mut [Process]) {
+/// Sends SIGINT to every process still running, waits, then kills what is left; says which
+/// nodes did not stop cleanly (killed after [`STOP_GRACE`], or a failing exit).
+fn stop(processes: &mut [Process]) -> Result<(), String> {
     for process in processes.iter_mut() {
         if matches!(process.child.try_wait(), Ok(None)) {
             // `kill -INT` rather than a raw signal call: no unsafe code in this crate.
@@ -143,14 +144,29 @@ fn stop(processes: &mut [Process]) {
         }
     }
     let deadline = Instant::now() + STOP_GRACE;
+    let mut unclean = Vec::new();
     for process in processes.iter_mut() {
         while matches!(process.child.try_wait(), Ok(None)) && Instant::now() < deadline {
             std::thread::sleep(POLL);
         }
-        if matches!(process.child.try_wait(), Ok(None)) {
-            process.child.kill().ok();
-            process.child.wait().ok();
+        match process.child.try_wait() {
+            Ok(Some(status)) if status.success() => {}
+            Ok(Some(status)) => unclean.push(format!("node {} exited: {status}", process.name)),
+            _ => {
+                process.child.kill().ok();
+                process.child.wait().ok();
+                unclean.push(format!(
+                    "node {} did not stop within {} s of SIGINT: killed",
+                    process.name,
+                    STOP_GRACE.as_secs()
+                ));
+            }
         }
+    }
+    if unclean.is_empty() {
+        Ok(())
+    } else {
+        Err(unclean.join("; "))
     }
 }
 
@@ -252,7 +268,9 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
             Mode::Processes => match spawn(entry, &launch.namespace, &binaries) {
                 Ok(process) => processes.push(process),
                 Err(e) => {
-                    stop(&mut processes);
+                    if let Err(unclean) = stop(&mut processes) {
+                        eprintln!("cdpm_launch: {unclean}");
+                    }
                     return Err(e);
                 }
             },
@@ -353,7 +371,19 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
             _ = composed_nodes.next(), if !composed_nodes.is_empty() => {}
         }
     }
-    stop(&mut processes);
+    // The nodes' last messages (their goodbye log lines) are still recorded while they stop.
+    let mut stopping = std::pin::pin!(tokio::task::spawn_blocking(move || stop(&mut processes)));
+    loop {
+        tokio::select! {
+            stopped = &mut stopping => {
+                if let Ok(Err(e)) = stopped {
+                    eprintln!("cdpm_launch: {e}");
+                }
+                break;
+            }
+            _ = &mut recording_task => {}
+        }
+    }
     drop(composed_nodes);
     recorder_node.shutdown().await;
     // The recording task is gone with the node's subscriptions; the file can close.

@@ -6,7 +6,8 @@ use cdpm_core::Robot;
 use cdpm_core::simulate::{
     ClearanceSummary, Event, RailsSummary, Summary, TensionSummary, TrajectorySummary,
 };
-use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, ReconfigurationEvent};
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, ReconfigurationEvent, WinchCommand};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 
@@ -27,6 +28,8 @@ pub struct Recording {
     pub events: Vec<ReconfigurationEvent>,
     /// `tensions`.
     pub tensions: Vec<CableTensions>,
+    /// `winch_cmd` (not summarised: the recorder waits for the last one).
+    pub winch_cmd: Vec<WinchCommand>,
 }
 
 fn index_of(robot: &Robot, name: &str) -> Result<usize, String> {
@@ -52,12 +55,48 @@ fn event(robot: &Robot, message: &ReconfigurationEvent) -> Result<Event, String>
     })
 }
 
+impl Recording {
+    /// Each topic in tick order with one message per stamp (one per event): a node restarted
+    /// mid-run republishes its outputs for the ticks in its transient-local history, and those
+    /// repeats are left out.
+    fn by_tick(&self) -> Self {
+        fn once<M: crate::pairing::Stamped + Clone>(messages: &[M]) -> Vec<M> {
+            let mut seen = std::collections::BTreeSet::new();
+            let mut kept: Vec<M> = messages
+                .iter()
+                .filter(|m| seen.insert(m.stamp()))
+                .cloned()
+                .collect();
+            kept.sort_by_key(|m| m.stamp());
+            kept
+        }
+        let mut events: Vec<ReconfigurationEvent> = Vec::new();
+        for event in &self.events {
+            if !events.contains(event) {
+                events.push(event.clone());
+            }
+        }
+        events.sort_by_key(|e| e.header.stamp);
+        Self {
+            joint_states: once(&self.joint_states),
+            pose_cmd: once(&self.pose_cmd),
+            pose: once(&self.pose),
+            clearance: once(&self.clearance),
+            rail_cmd: once(&self.rail_cmd),
+            events,
+            tensions: once(&self.tensions),
+            winch_cmd: once(&self.winch_cmd),
+        }
+    }
+}
+
 /// The summary of `recording` on `robot` under policy `policy`.
 pub fn summarize(
     robot: &Robot,
     policy: &'static str,
     recording: &Recording,
 ) -> Result<Summary, String> {
+    let recording = &recording.by_tick();
     let ticks = recording.joint_states.len();
     let first = recording
         .joint_states
@@ -142,7 +181,14 @@ pub fn summarize(
     }
     // How far the platform the plant reached at tick k+1 is from the pose commanded at tick k.
     let mut max_deviation: f64 = 0.0;
-    for (commanded, reached) in recording.pose_cmd.iter().zip(recording.pose.iter().skip(1)) {
+    let reached_at: std::collections::BTreeMap<_, _> =
+        recording.pose.iter().map(|p| (p.header.stamp, p)).collect();
+    let dt_ns = stamp::nanos(dt);
+    for commanded in &recording.pose_cmd {
+        let next = Time::from_nanos(commanded.header.stamp.to_nanos() + dt_ns);
+        let Some(reached) = reached_at.get(&next) else {
+            continue;
+        };
         let c = &commanded.pose.position;
         let r = &reached.pose.position;
         let gap = ((c.x - r.x).powi(2) + (c.y - r.y).powi(2) + (c.z - r.z).powi(2)).sqrt();
