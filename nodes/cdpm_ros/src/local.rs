@@ -112,11 +112,6 @@ impl<M: RosMessage> Publisher<M> {
         }
         self.dds.publish(message)
     }
-
-    /// The DDS writer's GUID.
-    pub fn guid(&self) -> ros2_client::dds::rustdds::GUID {
-        self.dds.guid()
-    }
 }
 
 impl<M: RosMessage> Drop for Publisher<M> {
