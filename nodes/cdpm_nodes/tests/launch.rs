@@ -21,9 +21,14 @@ fn repo() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
+/// The robot of every launch file.
+fn thesis_robot() -> Robot {
+    Robot::load(repo().join("params/robots/thesis_8cable.yaml")).unwrap()
+}
+
 /// The offline reference: `cdpm simulate` of the circular run at 0.132 m.
 fn offline() -> Value {
-    let robot = Robot::load(repo().join("params/robots/thesis_8cable.yaml")).unwrap();
+    let robot = thesis_robot();
     let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
     let run = simulate(
         &robot,
@@ -65,15 +70,14 @@ fn differences(a: &Value, b: &Value, path: &str, tolerance: f64, out: &mut Vec<S
 }
 
 fn run_launch(extra: &[&str], runs: &Path, domain: &str) -> Value {
-    let output = Command::new(LAUNCHER)
-        .current_dir(repo())
-        .arg("launch_scripts/thesis_circular.yaml")
-        .args(extra)
-        .arg("--runs")
-        .arg(runs)
-        .env("ROS_DOMAIN_ID", domain)
-        .output()
-        .unwrap();
+    let output = launcher_for(
+        &repo().join("launch_scripts/thesis_circular.yaml"),
+        runs,
+        domain,
+    )
+    .args(extra)
+    .output()
+    .unwrap();
     assert!(
         output.status.success(),
         "cdpm_launch {extra:?} failed: {}\n{}",
@@ -193,13 +197,13 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     }
     let runs = tempfile::tempdir().unwrap();
     let started = std::time::Instant::now();
-    let output = Command::new(LAUNCHER)
-        .current_dir(repo())
-        .args(["launch_scripts/default.yaml", "--runs"])
-        .arg(runs.path())
-        .env("ROS_DOMAIN_ID", "72")
-        .output()
-        .unwrap();
+    let output = launcher_for(
+        &repo().join("launch_scripts/default.yaml"),
+        runs.path(),
+        "72",
+    )
+    .output()
+    .unwrap();
     let elapsed = started.elapsed();
     assert!(
         output.status.success(),
@@ -482,6 +486,16 @@ fn pose_of(target: &Target) -> cdpm_core::Pose {
     }
 }
 
+/// How far `lengths` are from the IK of `target` with carriages at `heights` (largest gap, m).
+fn ik_error(robot: &Robot, target: &Target, heights: &[f64], lengths: &[f64]) -> f64 {
+    cdpm_core::CableGeometry::compute(robot, &pose_of(target), heights)
+        .lengths
+        .iter()
+        .zip(lengths)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+}
+
 fn floats(value: &Value) -> Vec<f64> {
     value
         .as_array()
@@ -521,14 +535,13 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
     ) {
         return;
     }
-    let robot = Robot::load(repo().join("params/robots/thesis_8cable.yaml")).unwrap();
+    let robot = thesis_robot();
     let dir = tempfile::tempdir().unwrap();
     // The operator's file, for 150 ticks (15 s at 10 Hz) instead of until Ctrl-C.
-    let text = std::fs::read_to_string(repo().join("launch_scripts/operator.yaml")).unwrap();
-    let text = text
-        .replace("ticks: 0", "ticks: 150")
-        .replace("timeout_s: 0", "timeout_s: 120");
-    std::fs::write(dir.path().join("operator.yaml"), text).unwrap();
+    let file = edited_launch_file(dir.path(), "operator", |text| {
+        text.replace("ticks: 0", "ticks: 150")
+            .replace("timeout_s: 0", "timeout_s: 120")
+    });
     let yaw = |angle: f64| [0.0, 0.0, (angle / 2.0).sin(), (angle / 2.0).cos()];
     let a1: Target = [3.02, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
     let [_, _, qz, qw] = yaw(0.02);
@@ -553,16 +566,7 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
     );
     std::fs::write(dir.path().join("plan.json"), plan).unwrap();
 
-    let launcher = Command::new(LAUNCHER)
-        .current_dir(repo())
-        .arg(dir.path().join("operator.yaml"))
-        .arg("--runs")
-        .arg(dir.path())
-        .env("ROS_DOMAIN_ID", "74")
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let launcher = launcher_for(&file, dir.path(), "74").spawn().unwrap();
     let mut operator = Command::new("python3");
     operator
         .arg(repo().join("tests/interop/cyclone_operator.py"))
@@ -622,14 +626,7 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
         let Some(i) = found.or(last_good) else {
             continue;
         };
-        let ik =
-            cdpm_core::CableGeometry::compute(&robot, &pose_of(&good[i]), &floats(&rail["height"]))
-                .lengths;
-        let error = ik
-            .iter()
-            .zip(&lengths)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let error = ik_error(&robot, &good[i], &floats(&rail["height"]), &lengths);
         assert!(
             error <= 1e-9,
             "tick at {stamp} ns, commanded {commanded:?}: winch lengths off the IK of target {} by \
@@ -731,12 +728,7 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
     let (_, last) = joint_states.last_key_value().unwrap();
     let measured = floats(&last["position"]);
     let (measured, heights) = measured.split_at(8);
-    let ik = cdpm_core::CableGeometry::compute(&robot, &pose_of(&a4), heights).lengths;
-    let error = ik
-        .iter()
-        .zip(measured)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let error = ik_error(&robot, &a4, heights, measured);
     assert!(
         error <= 1e-9,
         "the platform did not reach the last target: {error:e} m"
@@ -962,7 +954,7 @@ fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
         built.success(),
         "the Fast DDS peer did not build: apt-get install fastdds-tools libfastrtps-dev fastddsgen g++"
     );
-    let robot = Robot::load(repo().join("params/robots/thesis_8cable.yaml")).unwrap();
+    let robot = thesis_robot();
     let dir = tempfile::tempdir().unwrap();
     let file = edited_launch_file(dir.path(), "operator", |text| {
         text.replace("ticks: 0", "ticks: 100")
@@ -987,12 +979,7 @@ fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
     );
     let last = floats(&states.last().unwrap()["position"]);
     let (lengths, heights) = last.split_at(8);
-    let ik = cdpm_core::CableGeometry::compute(&robot, &pose_of(&target), heights).lengths;
-    let error = ik
-        .iter()
-        .zip(lengths)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let error = ik_error(&robot, &target, heights, lengths);
     assert!(
         error <= 1e-9,
         "the platform is {error:e} m (in length) off the peer's target"
