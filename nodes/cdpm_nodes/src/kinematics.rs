@@ -296,18 +296,13 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
                         continue;
                     }
                 };
-                if rail.height.len() != robot.cable_count() || robot.check_heights(&rail.height).is_err() {
-                    log.warn(format!("rail_cmd at {t} s refused: not {} valid carriage heights", robot.cable_count()));
-                    continue;
-                }
-                let measured = match crate::joints::measured(&robot, &state) {
-                    Ok(measured) => measured,
+                let heights = match prediction.for_tick(&robot, &rail, &state) {
+                    Ok(heights) => heights,
                     Err(e) => {
                         log.warn(format!("tick at {t} s skipped: {e}"));
                         continue;
                     }
                 };
-                let heights = prediction.after(&robot, &measured, &rail.height);
                 let Some(command) = winches.tick(&robot, stamp.to_nanos(), &pose, &heights) else {
                     log.warn(format!("pose_cmd at {t} s refused and no earlier command stands"));
                     continue;

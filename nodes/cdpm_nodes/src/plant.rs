@@ -511,11 +511,24 @@ struct Inputs {
 }
 
 impl Inputs {
+    /// For each command topic, whether its command of tick `stamp` is in.
+    fn arrived(&self, stamp: Time) -> [(&'static str, bool); 2] {
+        [
+            (
+                "winch_cmd",
+                self.winch
+                    .as_ref()
+                    .is_some_and(|(w, _)| w.header.stamp == stamp),
+            ),
+            (
+                "rail_cmd",
+                self.rails.iter().any(|r| r.header.stamp == stamp),
+            ),
+        ]
+    }
+
     fn ready_for(&self, stamp: Time) -> bool {
-        self.winch
-            .as_ref()
-            .is_some_and(|(w, _)| w.header.stamp == stamp)
-            && self.rails.iter().any(|r| r.header.stamp == stamp)
+        self.arrived(stamp).iter().all(|(_, arrived)| *arrived)
     }
 
     fn add_rail(&mut self, command: RailCommand, cables: usize) -> Result<(), String> {
@@ -661,14 +674,12 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                 },
                 _ = pacer.tick(), if !lockstep => break,
                 _ = &mut deadline, if lockstep => {
-                    let missing: Vec<&str> = [
-                        ("winch_cmd", inputs.winch.as_ref().is_some_and(|(w, _)| w.header.stamp == stamp)),
-                        ("rail_cmd", inputs.rails.iter().any(|r| r.header.stamp == stamp)),
-                    ]
-                    .into_iter()
-                    .filter(|(_, ok)| !ok)
-                    .map(|(topic, _)| topic)
-                    .collect();
+                    let missing: Vec<&str> = inputs
+                        .arrived(stamp)
+                        .into_iter()
+                        .filter(|(_, arrived)| !arrived)
+                        .map(|(topic, _)| topic)
+                        .collect();
                     return Err(format!(
                         "lockstep: no {} for tick {k} (t = {} s) within {} s; aborting the run",
                         missing.join(" or "),

@@ -6,6 +6,9 @@
 
 use cdpm_core::Robot;
 
+use cdpm_msgs::cdpm::RailCommand;
+use cdpm_msgs::sensor_msgs::JointState;
+
 use crate::joints::Measured;
 
 /// Integration step of the carriage dynamics (s).
@@ -93,6 +96,21 @@ impl CarriagePrediction {
             model,
             dt: crate::stamp::tick_nanos(rate_hz) as f64 / 1e9,
         }
+    }
+
+    /// The carriage heights after tick `rail`, from the state of the same tick, or why the
+    /// tick's inputs cannot be used.
+    pub fn for_tick(
+        &self,
+        robot: &Robot,
+        rail: &RailCommand,
+        state: &JointState,
+    ) -> Result<Vec<f64>, String> {
+        robot
+            .check_heights(&rail.height)
+            .map_err(|e| format!("rail_cmd: {e}"))?;
+        let measured = crate::joints::measured(robot, state)?;
+        Ok(self.after(robot, &measured, &rail.height))
     }
 
     /// The carriage heights one tick after `measured`, following `setpoints`.

@@ -126,22 +126,14 @@ pub async fn serve(node: &mut RosNode<TensionConfig>) -> Result<(), String> {
                 continue;
             }
         };
-        if let Err(e) = robot.check_heights(&rail.height) {
-            log.warn(format!("rail_cmd at {t} s dropped: {e}"));
-            continue;
-        }
-        let measured = match crate::joints::measured(&robot, &state) {
-            Ok(measured) => measured,
+        let heights = match prediction.for_tick(&robot, &rail, &state) {
+            Ok(heights) => heights,
             Err(e) => {
                 log.warn(format!("tick at {t} s skipped: {e}"));
                 continue;
             }
         };
-        geometry.update(
-            &robot,
-            &pose,
-            &prediction.after(&robot, &measured, &rail.height),
-        );
+        geometry.update(&robot, &pose, &heights);
         let chosen = method(&updates.borrow().method);
         let allocation = allocator.solve(&geometry.structure, chosen);
         infeasible += u64::from(!allocation.feasible);
