@@ -5,9 +5,12 @@ from a plan, and reads what the graph does: joint_states, pose_cmd, rail_cmd, ou
 WinchCommand and CableTensions (from our .msg definitions) and /rosout. Every sample read is printed as a
 JSON line `{"topic": ..., "message": ...}`; each plan step as `{"step": i, ...}` when it starts.
 
-The plan is a JSON list of steps, each `{"after_s": t, "target": [x, y, z, qx, qy, qz, qw]}` or
+The plan is a JSON list of steps, each `{"after_s": t, "target": [x, y, z, qx, qy, qz, qw]}`
+(optionally with `"velocity": [vx, vy, vz]`, m/s: the target then moves on from there) or
 `{"after_s": t, "estop": true}`, with t counted from the first joint_states read; the current
-target and e-stop are re-sent every 0.1 s, as an operator's device streams them.
+target and e-stop are re-sent every `--period` s, as an operator's device streams them. Targets
+are unstamped, or with `--stamp` stamped with the newest joint_states stamp read (the graph's
+clock); with `--log-sent` each target written is printed as `{"sent": {"stamp_ns", "target"}}`.
 
   python3 tests/interop/cyclone_operator.py --domain 74 --namespace /cdpm --plan plan.json \
       --until-stamp-ns 9000000000
@@ -125,6 +128,10 @@ def main():
     parser.add_argument("--timeout", type=float, default=120.0)
     parser.add_argument("--interface", default="lo")
     parser.add_argument("--peer", default="127.0.0.1")
+    parser.add_argument("--target-topic", default="target_pose")
+    parser.add_argument("--period", type=float, default=0.1)
+    parser.add_argument("--stamp", action="store_true")
+    parser.add_argument("--log-sent", action="store_true")
     args = parser.parse_args()
     with open(args.plan) as f:
         plan = json.load(f)
@@ -140,12 +147,13 @@ def main():
     readers = {name: DataReader(participant, topic(name, kind), qos=reliable) for name, kind in [
         ("joint_states", JointState), ("pose_cmd", PoseStamped), ("rail_cmd", RailCommand),
         ("winch_cmd", WinchCommand), ("tensions", CableTensions), ("/rosout", Log)]}
-    targets = DataWriter(participant, topic("target_pose", PoseStamped), qos=reliable)
+    targets = DataWriter(participant, topic(args.target_topic, PoseStamped), qos=reliable)
     estop = DataWriter(participant, topic("estop", Bool), qos=reliable)
     print(json.dumps({"ready": True}), flush=True)
 
     started = None
-    step, target, stopped = -1, None, False
+    newest_stamp = Time(sec=0, nanosec=0)
+    step, target, stopped, velocity, moving_since = -1, None, False, None, 0.0
     last_sent = 0.0
     deadline = time.monotonic() + args.timeout
     done = False
@@ -157,6 +165,8 @@ def main():
                 if name == "joint_states":
                     print(json.dumps({"topic": name, "message": as_dict(sample)}), flush=True)
                     started = started or time.monotonic()
+                    if stamp_ns(sample.header) > stamp_ns(Header(stamp=newest_stamp, frame_id="")):
+                        newest_stamp = sample.header.stamp
                     done = done or stamp_ns(sample.header) >= args.until_stamp_ns
                 else:
                     print(json.dumps({"topic": name, "message": plain(sample)}), flush=True)
@@ -165,18 +175,25 @@ def main():
             step += 1
             if "target" in plan[step]:
                 target = plan[step]["target"]
+                velocity, moving_since = plan[step].get("velocity"), now
             if "estop" in plan[step]:
                 stopped = plan[step]["estop"]
             print(json.dumps({"step": step, "at_s": now - started}), flush=True)
             last_sent = 0.0
-        if started is not None and now - last_sent >= 0.1:
+        if started is not None and now - last_sent >= args.period:
             last_sent = now
             if target is not None:
                 x, y, z, qx, qy, qz, qw = target
+                if velocity is not None:
+                    x, y, z = (c + v * (now - moving_since) for c, v in zip((x, y, z), velocity))
+                stamp = newest_stamp if args.stamp else Time(sec=0, nanosec=0)
                 targets.write(PoseStamped(
-                    header=Header(stamp=Time(sec=0, nanosec=0), frame_id="world"),
+                    header=Header(stamp=stamp, frame_id="world"),
                     pose=Pose(position=Point(x=x, y=y, z=z),
                               orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))))
+                if args.log_sent:
+                    print(json.dumps({"sent": {"stamp_ns": stamp.sec * 1_000_000_000 + stamp.nanosec,
+                                               "target": [x, y, z, qx, qy, qz, qw]}}), flush=True)
             if step >= 0:
                 estop.write(Bool(data=stopped))
         time.sleep(0.01)

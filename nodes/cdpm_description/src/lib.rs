@@ -53,6 +53,7 @@ pub async fn serve(node: &mut RosNode<DescriptionConfig>) -> Result<(), String> 
     let robot = Robot::from_yaml(&text).map_err(|e| format!("robot file {path}: {e}"))?;
     let description = node.publisher::<std_msgs::String>(&ROBOT_DESCRIPTION)?;
     let tf_static = node.publisher::<TFMessage>(&TF_STATIC)?;
+    node.publishers_ready().await?;
     description
         .publish(std_msgs::String { data: text })
         .map_err(|e| format!("robot_description: {e}"))?;

@@ -112,9 +112,10 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
+    let clearance = node.publisher::<Clearance>(&names::CLEARANCE)?;
+    node.publishers_ready().await?;
     let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
-    let clearance = node.publisher::<Clearance>(&names::CLEARANCE)?;
     let updates = node.config_updates();
     let mut monitor = Monitor::new(&robot);
     let mut ticks = 0_u64;

@@ -254,6 +254,9 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
+    let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
+    let estimate = node.publisher::<PoseStamped>(&names::POSE)?;
+    node.publishers_ready().await?;
     let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let rails = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
     // Twice: once matched with each tick's commands, once for the pose estimate of every state.
@@ -265,8 +268,6 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let allocations = node.subscription::<CableTensions>(&names::TENSIONS)?;
     let prediction =
         CarriagePrediction::new(RailModel::named(&config.rail_model, &robot), config.rate_hz);
-    let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
-    let estimate = node.publisher::<PoseStamped>(&names::POSE)?;
     let cable_names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
     let mut winches = Winches::new(&robot);
     let mut fk = ForwardKinematics::new(&robot);

@@ -107,8 +107,10 @@ where
     pair(pairs, stamped(third, log)).map(|(stamp, (a, b), c)| (stamp, a, b, c))
 }
 
-/// Most messages kept waiting per side: a side that stops cannot grow memory without bound.
-pub const MAX_WAITING: usize = 64;
+/// Most messages kept waiting per side, as many as a lockstep subscription's DDS history: a
+/// side that stops cannot grow memory without bound, and a side that lags (a node matched late,
+/// a loaded machine at 1 kHz) loses nothing DDS would have kept.
+pub const MAX_WAITING: usize = cdpm_ros::qos::LOCKSTEP_DEPTH;
 
 /// Two input streams matched by stamp.
 #[derive(Debug)]

@@ -587,6 +587,50 @@ impl Inputs {
     }
 }
 
+/// Realtime ticks from a thread of its own: tokio's timers round to whole milliseconds, too
+/// coarse at 1 kHz, where `thread::sleep` keeps to tens of microseconds. The first tick comes
+/// after one period, so tick 0 lasts as long as any other; a late tick delays the next ones.
+/// In lockstep there is none and no tick ever ends.
+struct Pacer {
+    ticks: Option<tokio::sync::mpsc::Receiver<()>>,
+}
+
+impl Pacer {
+    fn start(period: std::time::Duration, realtime: bool) -> Self {
+        if !realtime {
+            return Self { ticks: None };
+        }
+        let (sender, ticks) = tokio::sync::mpsc::channel(1);
+        std::thread::spawn(move || {
+            let mut next = std::time::Instant::now() + period;
+            loop {
+                std::thread::sleep(next.saturating_duration_since(std::time::Instant::now()));
+                match sender.try_send(()) {
+                    Err(tokio::sync::mpsc::error::TrySendError::Closed(())) => return,
+                    // Full: the plant is still on the last tick; this one is merged into it.
+                    Ok(()) | Err(tokio::sync::mpsc::error::TrySendError::Full(())) => {}
+                }
+                let now = std::time::Instant::now();
+                next = if next + period < now {
+                    now + period
+                } else {
+                    next + period
+                };
+            }
+        });
+        Self { ticks: Some(ticks) }
+    }
+
+    /// The end of the current tick.
+    async fn tick(&mut self) {
+        match &mut self.ticks {
+            // The sender lives as long as this receiver.
+            Some(ticks) => drop(ticks.recv().await),
+            None => futures::future::pending().await,
+        }
+    }
+}
+
 /// Runs the plant: `/clock` and `joint_states` each tick, applying the tick's commands.
 pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let config = node.config();
@@ -605,6 +649,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         .map_err(|e| format!("initial_pose: {e}"))?;
     let clock = node.publisher::<Clock>(&names::CLOCK)?;
     let joint_states = node.publisher::<JointState>(&names::JOINT_STATES)?;
+    node.publishers_ready().await?;
     let winch = node.subscription::<WinchCommand>(&names::WINCH_CMD)?;
     let rail = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
     let estop = node.subscription::<Bool>(&names::ESTOP)?;
@@ -617,10 +662,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let mut winch_stream = std::pin::pin!(winch.async_stream());
     let mut rail_stream = std::pin::pin!(rail.async_stream());
     let mut estop_stream = std::pin::pin!(estop.async_stream());
-    // The first tick after one period, not at once: tick 0 lasts as long as any other.
-    let period = std::time::Duration::from_nanos(dt_ns as u64);
-    let mut pacer = tokio::time::interval_at(tokio::time::Instant::now() + period, period);
-    pacer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut pacer = Pacer::start(std::time::Duration::from_nanos(dt_ns as u64), !lockstep);
     let (mut holds, mut misses, mut old_commands) = (0_u64, 0_u64, 0_u64);
     // The stamp of the winch command last applied.
     let mut last_applied: Option<Time> = None;
@@ -672,7 +714,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                     Some(Err(e)) => log.warn(format!("estop: dropped a sample that does not decode: {e}")),
                     None => return Err("estop subscription ended".into()),
                 },
-                _ = pacer.tick(), if !lockstep => break,
+                _ = pacer.tick() => break,
                 _ = &mut deadline, if lockstep => {
                     let missing: Vec<&str> = inputs
                         .arrived(stamp)

@@ -185,11 +185,12 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
-    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
-    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
     let rail_cmd = node.publisher::<RailCommand>(&names::RAIL_CMD)?;
     let events = node.publisher::<ReconfigurationEvent>(&names::EVENTS)?;
     let motion_hold = node.publisher::<MotionHold>(&names::MOTION_HOLD)?;
+    node.publishers_ready().await?;
+    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
     let cable_names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
     let mut reconfigurator = Reconfigurator::new(&robot, config.rule, config.hold_tolerance_m);
     let (mut moves, mut held) = (0_u64, 0_u64);

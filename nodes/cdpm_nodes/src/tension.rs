@@ -95,12 +95,13 @@ pub async fn serve(node: &mut RosNode<TensionConfig>) -> Result<(), String> {
     let config = node.config();
     let robot: Robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
+    let tensions = node.publisher::<CableTensions>(&names::TENSIONS)?;
+    node.publishers_ready().await?;
     let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let rails = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
     let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
     let prediction =
         CarriagePrediction::new(RailModel::named(&config.rail_model, &robot), config.rate_hz);
-    let tensions = node.publisher::<CableTensions>(&names::TENSIONS)?;
     let updates = node.config_updates();
     let objective = if config.objective == "centered" {
         Objective::Centered

@@ -107,10 +107,160 @@ impl Player {
     }
 }
 
+/// An operator's `target_pose` stream, filtered: a target is commanded only while fresh, and
+/// never one older than a target already taken. Times are the graph's (tick stamps).
+///
+/// A stamped target is ordered and aged by its stamp, which must be on the graph's clock (a
+/// publisher on `/clock` with `use_sim_time`); a duplicate or one that arrives after a newer
+/// one (reordered, or replayed by a relay) is ignored. An unstamped target (stamp zero, as
+/// `ros2 topic pub` sends) ages from its arrival, and so does one stamped ahead of the graph's
+/// clock (another clock: its stamps still order it). Once the newest target is older than the
+/// timeout, the last commanded pose stands until a fresh one comes.
+#[derive(Debug, Clone)]
+pub struct OperatorTarget {
+    timeout_ns: i64,
+    /// The newest target: pose and the graph time its age counts from.
+    newest: Option<(Pose, i64)>,
+    newest_stamp: Option<Time>,
+    commanded: Pose,
+    ignored: u64,
+}
+
+/// What a tick commands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command {
+    /// The newest target, fresh.
+    Target(Pose),
+    /// No fresh target: the last commanded pose (or the initial one), with the newest target's
+    /// age in s if there is one.
+    Stand(Pose, Option<f64>),
+}
+
+impl Command {
+    /// The pose commanded.
+    pub fn pose(&self) -> Pose {
+        match *self {
+            Self::Target(pose) | Self::Stand(pose, _) => pose,
+        }
+    }
+}
+
+impl OperatorTarget {
+    /// Commands `initial` until a target comes; targets older than `timeout_s` are stale.
+    pub fn new(initial: Pose, timeout_s: f64) -> Self {
+        Self {
+            timeout_ns: stamp::nanos(timeout_s),
+            newest: None,
+            newest_stamp: None,
+            commanded: initial,
+            ignored: 0,
+        }
+    }
+
+    /// Changes the timeout (a live parameter).
+    pub fn set_timeout(&mut self, timeout_s: f64) {
+        self.timeout_ns = stamp::nanos(timeout_s);
+    }
+
+    /// Takes a target stamped `stamp` that arrived when the graph's clock was at `now` (the
+    /// newest tick seen); false if it is ignored as a duplicate or older than one taken.
+    pub fn receive(&mut self, pose: Pose, stamp: Time, now: Time) -> bool {
+        let since = if stamp == Time::default() {
+            now.to_nanos()
+        } else {
+            if self.newest_stamp.is_some_and(|newest| stamp <= newest) {
+                self.ignored += 1;
+                return false;
+            }
+            self.newest_stamp = Some(stamp);
+            // Ahead of the graph's clock: not on it, so its age counts from its arrival.
+            stamp.to_nanos().min(now.to_nanos())
+        };
+        self.newest = Some((pose, since));
+        true
+    }
+
+    /// The command of the tick stamped `tick`.
+    pub fn tick(&mut self, tick: Time) -> Command {
+        match self.newest {
+            Some((pose, since)) if tick.to_nanos() - since <= self.timeout_ns => {
+                self.commanded = pose;
+                Command::Target(pose)
+            }
+            Some((_, since)) => {
+                Command::Stand(self.commanded, Some((tick.to_nanos() - since) as f64 / 1e9))
+            }
+            None => Command::Stand(self.commanded, None),
+        }
+    }
+
+    /// Targets ignored as duplicates or out of order.
+    pub fn ignored(&self) -> u64 {
+        self.ignored
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::Vector3;
+
+    fn at(x: f64) -> Pose {
+        Pose::from_xyz_rpy([x, 3.5, 4.0], [0.0; 3])
+    }
+
+    fn ms(t: i64) -> Time {
+        Time::from_nanos(t * 1_000_000)
+    }
+
+    #[test]
+    fn a_stamped_target_is_commanded_while_fresh_then_the_pose_stands() {
+        let mut target = OperatorTarget::new(at(3.0), 0.3);
+        assert_eq!(target.tick(ms(0)), Command::Stand(at(3.0), None));
+        assert!(target.receive(at(3.1), ms(100), ms(100)));
+        assert_eq!(target.tick(ms(100)), Command::Target(at(3.1)));
+        assert_eq!(
+            target.tick(ms(400)),
+            Command::Target(at(3.1)),
+            "0.3 s old: fresh"
+        );
+        assert_eq!(target.tick(ms(500)), Command::Stand(at(3.1), Some(0.4)));
+    }
+
+    #[test]
+    fn a_target_delayed_past_the_timeout_is_never_commanded() {
+        let mut target = OperatorTarget::new(at(3.0), 0.3);
+        // Stamped at 0.1 s, it arrives at 0.6 s: it goes straight to stale.
+        assert!(target.receive(at(3.1), ms(100), ms(600)));
+        assert_eq!(target.tick(ms(600)), Command::Stand(at(3.0), Some(0.5)));
+    }
+
+    #[test]
+    fn duplicates_and_reordered_targets_are_ignored() {
+        let mut target = OperatorTarget::new(at(3.0), 0.3);
+        assert!(target.receive(at(3.2), ms(200), ms(200)));
+        assert!(!target.receive(at(3.2), ms(200), ms(200)), "duplicate");
+        assert!(
+            !target.receive(at(3.1), ms(100), ms(250)),
+            "older than one taken"
+        );
+        assert_eq!(target.tick(ms(300)), Command::Target(at(3.2)));
+        assert_eq!(target.ignored(), 2);
+    }
+
+    #[test]
+    fn unstamped_and_foreign_clock_targets_age_from_their_arrival() {
+        let mut target = OperatorTarget::new(at(3.0), 0.3);
+        assert!(target.receive(at(3.1), Time::default(), ms(1000)));
+        assert_eq!(target.tick(ms(1300)), Command::Target(at(3.1)));
+        assert_eq!(target.tick(ms(1400)), Command::Stand(at(3.1), Some(0.4)));
+        // A wall-clock stamp, far ahead of the graph's: fresh from its arrival, and ordered.
+        let wall = Time::from_nanos(1_797_000_000_000_000_000);
+        assert!(target.receive(at(3.2), wall, ms(1500)));
+        assert_eq!(target.tick(ms(1700)), Command::Target(at(3.2)));
+        assert!(!target.receive(at(3.3), Time::from_nanos(wall.to_nanos() - 1), ms(1700)));
+        assert_eq!(target.tick(ms(1900)), Command::Stand(at(3.2), Some(0.4)));
+    }
 
     fn circular() -> Trajectory {
         Trajectory::load(crate::test_files::repo("params/trajectories/circular.csv")).unwrap()
@@ -171,6 +321,11 @@ pub struct TrajectoryConfig {
     pub max_speed_change_per_s: f64,
     /// Wait for `motion_hold(k−1)` before commanding tick k (lockstep with a reconfiguration node).
     pub wait_for_motion_hold: bool,
+    /// A `motion_hold(k−1)` still missing once ticks this much later wait (s; only a realtime
+    /// plant ticks on without commands) counts as a hold, so a lost one cannot stall the run.
+    pub motion_hold_timeout_s: f64,
+    /// A `target_pose` older than this (s) is not commanded; the last pose stands.
+    pub target_timeout_s: f64,
     /// World frame.
     pub frame_id: String,
 }
@@ -182,6 +337,8 @@ impl Default for TrajectoryConfig {
             initial_pose: Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]),
             max_speed_change_per_s: 2.0,
             wait_for_motion_hold: true,
+            motion_hold_timeout_s: 0.5,
+            target_timeout_s: 0.5,
             frame_id: "world".into(),
         }
     }
@@ -213,6 +370,19 @@ impl NodeConfig for TrajectoryConfig {
                 ParamValue::Bool(self.wait_for_motion_hold),
                 "wait for motion_hold(k-1) before commanding tick k",
             ),
+            ParamSpec::new(
+                "motion_hold_timeout_s",
+                ParamValue::Double(self.motion_hold_timeout_s),
+                "a motion_hold(k-1) still missing when a tick this much later waits counts as a hold, s",
+            )
+            .double_range(0.001, 3600.0),
+            ParamSpec::new(
+                "target_timeout_s",
+                ParamValue::Double(self.target_timeout_s),
+                "a target_pose older than this (by its stamp on the graph's clock, else since it came) is not commanded, s",
+            )
+            .double_range(0.001, 3600.0)
+            .live(),
             crate::frame_id_spec(&self.frame_id),
         ]
     }
@@ -223,6 +393,8 @@ impl NodeConfig for TrajectoryConfig {
             initial_pose: crate::pose_param(p, "initial_pose")?,
             max_speed_change_per_s: p.double("max_speed_change_per_s")?,
             wait_for_motion_hold: p.bool("wait_for_motion_hold")?,
+            motion_hold_timeout_s: p.double("motion_hold_timeout_s")?,
+            target_timeout_s: p.double("target_timeout_s")?,
             frame_id: p.string("frame_id")?,
         })
     }
@@ -231,7 +403,7 @@ impl NodeConfig for TrajectoryConfig {
 /// Where commanded poses come from.
 enum Source {
     File(Player),
-    Operator(Pose),
+    Operator(OperatorTarget),
 }
 
 /// Runs the node: one `pose_cmd` per `joint_states` tick.
@@ -239,26 +411,38 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let config = node.config();
     let log = node.log().clone();
     let mut source = if config.trajectory_file.is_empty() {
-        Source::Operator(config.initial_pose)
+        Source::Operator(OperatorTarget::new(
+            config.initial_pose,
+            config.target_timeout_s,
+        ))
     } else {
         let trajectory = Trajectory::load(&config.trajectory_file).map_err(|e| e.to_string())?;
         Source::File(Player::new(&trajectory, config.max_speed_change_per_s))
     };
+    let pose_cmd = node.publisher::<PoseStamped>(&names::POSE_CMD)?;
+    node.publishers_ready().await?;
     let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
     let holds = node.subscription::<MotionHold>(&names::MOTION_HOLD)?;
     let targets = node.subscription::<PoseStamped>(&names::TARGET_POSE)?;
-    let pose_cmd = node.publisher::<PoseStamped>(&names::POSE_CMD)?;
     let mut ticks = std::pin::pin!(states.async_stream());
     let mut hold_stream = std::pin::pin!(holds.async_stream());
     let mut target_stream = std::pin::pin!(targets.async_stream());
     let mut waiting: VecDeque<Time> = VecDeque::new();
     let mut holds_seen: BTreeMap<Time, bool> = BTreeMap::new();
     let mut last_tick: Option<Time> = None;
+    let updates = node.config_updates();
+    let hold_timeout_ns = stamp::nanos(config.motion_hold_timeout_s);
+    // The newest tick seen: the graph's clock as this node knows it.
+    let mut newest_tick = Time::default();
     let mut refused_targets = 0_u64;
+    let mut stale_ticks = 0_u64;
     loop {
         futures::select! {
             state = ticks.next() => match state {
-                Some(Ok((state, _))) => waiting.push_back(state.header.stamp),
+                Some(Ok((state, _))) => {
+                    newest_tick = newest_tick.max(state.header.stamp);
+                    waiting.push_back(state.header.stamp);
+                }
                 Some(Err(e)) => log.warn(format!("joint_states: dropped a sample that does not decode: {e}")),
                 None => return Ok(()),
             },
@@ -271,7 +455,9 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
             },
             target = target_stream.next() => match target {
                 Some(Ok((target, _))) => match (&mut source, crate::pose_from_msg(&target.pose)) {
-                    (Source::Operator(pose), Ok(new)) => *pose = new,
+                    (Source::Operator(operator), Ok(pose)) => {
+                        operator.receive(pose, target.header.stamp, newest_tick);
+                    }
                     (Source::Operator(_), Err(e)) => {
                         refused_targets += 1;
                         log.warn(format!("target_pose refused: {e}"));
@@ -291,6 +477,13 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                 }
                 Some(previous) => match holds_seen.get(&previous) {
                     Some(hold) => *hold,
+                    None if newest_tick.to_nanos() - previous.to_nanos() > hold_timeout_ns => {
+                        log.warn(format!(
+                            "motion_hold for {} s never came; holding",
+                            stamp::seconds(previous)
+                        ));
+                        true
+                    }
                     None => break,
                 },
             };
@@ -299,9 +492,18 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                 continue; // a repeated or stale tick
             }
             holds_seen = holds_seen.split_off(&stamp);
+            let mut last_command = None;
             let pose = match &mut source {
                 Source::File(player) => player.tick(stamp.to_nanos(), hold),
-                Source::Operator(pose) => *pose,
+                Source::Operator(operator) => {
+                    operator.set_timeout(updates.borrow().target_timeout_s);
+                    let command = operator.tick(stamp);
+                    if let Command::Stand(_, Some(_)) = command {
+                        stale_ticks += 1;
+                    }
+                    last_command = Some(command);
+                    command.pose()
+                }
             };
             last_tick = Some(stamp);
             let message = PoseStamped {
@@ -321,12 +523,26 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                         KeyValue::new("held", hold),
                     ],
                 ),
-                Source::Operator(_) => (
-                    "forwarding target_pose".to_owned(),
-                    vec![KeyValue::new("refused_targets", refused_targets)],
+                Source::Operator(operator) => (
+                    match last_command {
+                        Some(Command::Stand(_, Some(age_s))) => {
+                            format!("target_pose {age_s:.3} s old: standing")
+                        }
+                        Some(Command::Stand(_, None)) => "no target_pose yet".to_owned(),
+                        _ => "forwarding target_pose".to_owned(),
+                    },
+                    vec![
+                        KeyValue::new("refused_targets", refused_targets),
+                        KeyValue::new("ignored_targets", operator.ignored()),
+                        KeyValue::new("stale_ticks", stale_ticks),
+                    ],
                 ),
             };
-            node.diagnostics().update(Level::Ok, message, values);
+            let level = match last_command {
+                Some(Command::Stand(_, Some(_))) => Level::Warn,
+                _ => Level::Ok,
+            };
+            node.diagnostics().update(level, message, values);
         }
     }
 }

@@ -521,6 +521,135 @@ fn target_of(pose_cmd: &Value) -> Target {
     .map(|v| v.as_f64().unwrap())
 }
 
+/// An operator's target stream over a lossy, bursty link (`tests/interop/lossy_relay.py`, a
+/// Cyclone DDS peer republishing best effort): samples dropped at random, duplicated, delayed
+/// past the trajectory node's `target_timeout_s` and, after blackouts, released in a burst newest
+/// first. The graph keeps running to the scenario's end, and a target is commanded only while
+/// fresh on the graph's clock, never after a newer one: every change of `pose_cmd` is to a target
+/// stamped at most `target_timeout_s` before the tick and newer than the one before.
+#[test]
+fn a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target() {
+    if rerun_isolated(
+        "a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target",
+        "",
+    ) {
+        return;
+    }
+    const TIMEOUT_NS: i64 = 300_000_000;
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "operator", |text| {
+        text.replace("ticks: 0", "ticks: 110")
+            .replace("timeout_s: 0", "timeout_s: 120")
+            .replace(
+                "trajectory_file: \"\"",
+                "trajectory_file: \"\"\n      target_timeout_s: 0.3",
+            )
+    });
+    assert!(
+        std::fs::read_to_string(&file)
+            .unwrap()
+            .contains("target_timeout_s: 0.3")
+    );
+    // A target moving 2 cm/s along x, re-sent every 50 ms, stamped with the graph's clock.
+    let start: Target = [3.0, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let plan =
+        format!(r#"[{{"after_s": 0.0, "target": {start:?}, "velocity": [0.02, 0.0, 0.0]}}]"#);
+    std::fs::write(dir.path().join("plan.json"), plan).unwrap();
+
+    let launcher = launcher_for(&file, dir.path(), "75").spawn().unwrap();
+    let relay = Command::new("python3")
+        .arg(repo().join("tests/interop/lossy_relay.py"))
+        .args(["--domain", "75", "--from", "/cdpm/operator_target"])
+        .args([
+            "--to",
+            "/cdpm/target_pose",
+            "--duration",
+            "16",
+            "--seed",
+            "7",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the relay: pip install -r tests/interop/requirements.txt");
+    let mut operator = Command::new("python3");
+    operator
+        .arg(repo().join("tests/interop/cyclone_operator.py"))
+        .args(["--domain", "75", "--until-stamp-ns", "10000000000"])
+        .args(["--target-topic", "operator_target", "--period", "0.05"])
+        .args(["--stamp", "--log-sent", "--plan"])
+        .arg(dir.path().join("plan.json"));
+    let lines = peer_lines(launcher, &mut operator);
+    let relayed = relay.wait_with_output().unwrap();
+    assert!(
+        relayed.status.success(),
+        "the relay failed: {}",
+        String::from_utf8_lossy(&relayed.stderr)
+    );
+    let relay_lines: Vec<Value> = String::from_utf8_lossy(&relayed.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+
+    // The link really was lossy, duplicating, reordering and late.
+    let stats = &relay_lines.last().unwrap()["stats"];
+    for fault in ["dropped", "duplicated", "reordered", "held_in_blackouts"] {
+        assert!(stats[fault].as_u64().unwrap() > 0, "no {fault}: {stats}");
+    }
+    let late = relay_lines
+        .iter()
+        .filter(|l| l["delay_s"].as_f64().is_some_and(|d| d > 0.3))
+        .count();
+    assert!(
+        late > 5,
+        "only {late} samples relayed later than the timeout"
+    );
+
+    // The stamp of each target sent, by its x (the target moves along x).
+    let sent: Vec<(i64, f64)> = lines
+        .iter()
+        .filter_map(|l| {
+            let sent = l.get("sent")?;
+            Some((sent["stamp_ns"].as_i64()?, sent["target"][0].as_f64()?))
+        })
+        .collect();
+    assert!(sent.len() > 100, "{} targets sent", sent.len());
+    let poses: std::collections::BTreeMap<i64, f64> = lines
+        .iter()
+        .filter(|l| l["topic"] == "pose_cmd")
+        .map(|l| (stamp_ns(&l["message"]), target_of(&l["message"])[0]))
+        .collect();
+    assert!(poses.len() >= 80, "{} pose_cmd read", poses.len());
+    let mut previous: Option<(f64, i64)> = None;
+    let mut changes = 0;
+    for (&tick, &x) in &poses {
+        if previous.is_some_and(|(last_x, _)| last_x == x) || (previous.is_none() && x == start[0])
+        {
+            continue; // the pose stands
+        }
+        let stamp = sent
+            .iter()
+            .filter(|(_, sent_x)| *sent_x == x)
+            .map(|(stamp, _)| *stamp)
+            .min()
+            .unwrap_or_else(|| panic!("pose_cmd at {tick} ns: x = {x} was never sent"));
+        assert!(
+            tick - stamp <= TIMEOUT_NS,
+            "pose_cmd at {tick} ns commands a target stamped {stamp} ns: older than the timeout"
+        );
+        if let Some((_, last_stamp)) = previous {
+            assert!(
+                stamp > last_stamp,
+                "pose_cmd at {tick} ns goes back to an older target"
+            );
+        }
+        previous = Some((x, stamp));
+        changes += 1;
+    }
+    // The platform kept following through the faults.
+    assert!(changes >= 30, "only {changes} fresh targets commanded");
+}
+
 /// `launch_scripts/operator.yaml` with an independent operator on the graph
 /// (`tests/interop/cyclone_operator.py`, Cyclone DDS): it reads joint_states and the commands
 /// during the run, and its target poses drive the platform: every winch command is the IK of

@@ -4,6 +4,12 @@
 //! every sample still goes out over DDS to the rest of the graph. The topic's purpose is kept:
 //! nothing is dropped, and on a transient-local topic a subscriber that joins late first gets
 //! each publisher's last samples, as many as that publisher's DDS history keeps.
+//!
+//! Order matters: RustDDS matches a new writer with the readers its own participant already
+//! has, then waits for acknowledgements those readers never send, and a reliable writer blocks
+//! for good after 8192 samples (8 s at 1 kHz). So a publisher on a topic that already has a
+//! subscription in the same participant is refused; composed nodes create their publishers
+//! first and wait for each other ([`crate::RosNode::publishers_ready`]) before subscribing.
 
 use std::any::Any;
 use std::collections::{HashMap, VecDeque};
@@ -22,6 +28,8 @@ type Delivery<M> = (M, MessageInfo);
 /// One topic's local subscribers and the history late joiners get.
 struct Channel<M> {
     subscribers: Vec<mpsc::UnboundedSender<Delivery<M>>>,
+    /// DDS readers of this participant on the topic.
+    dds_readers: usize,
     /// Per publisher, its last samples (transient-local topics only).
     history: Vec<(Gid, VecDeque<Delivery<M>>)>,
 }
@@ -45,6 +53,7 @@ impl LocalBus {
         let entry = topics.entry(topic.to_owned()).or_insert_with(|| {
             Box::new(Arc::new(Mutex::new(Channel::<M> {
                 subscribers: Vec::new(),
+                dds_readers: 0,
                 history: Vec::new(),
             })))
         });
@@ -72,10 +81,18 @@ impl<M: RosMessage> Publisher<M> {
         topic: &str,
         purpose: Purpose,
     ) -> Result<Self, String> {
+        let local = bus.channel::<M>(topic)?;
+        if lock(&local).dds_readers > 0 {
+            return Err(format!(
+                "publisher on {topic} created after a subscription to it in the same \
+                 participant: RustDDS would wait for acknowledgements that never come and block \
+                 it after 8192 samples; create publishers first"
+            ));
+        }
         let gid = dds.guid().into();
         Ok(Self {
             dds,
-            local: bus.channel(topic)?,
+            local,
             gid,
             kept: purpose.kept_for_late_joiners(),
             sequence: std::sync::atomic::AtomicI64::new(0),
@@ -88,7 +105,17 @@ impl<M: RosMessage> Publisher<M> {
             .sequence
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
             + 1;
-        let info = MessageInfo::new(None, None, sequence, self.gid, None);
+        // Stamped as RustDDS stamps what it writes, for latency measurements.
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX));
+        let info = MessageInfo::new(
+            None,
+            Some(ros2_client::ROSTime::from_nanos(now)),
+            sequence,
+            self.gid,
+            None,
+        );
         {
             let mut channel = lock(&self.local);
             channel
@@ -123,10 +150,17 @@ impl<M: RosMessage> Drop for Publisher<M> {
     }
 }
 
+impl<M: RosMessage> Drop for Subscription<M> {
+    fn drop(&mut self) {
+        lock(&self.channel).dds_readers -= 1;
+    }
+}
+
 /// A subscription: samples from this process's publishers and, over DDS, from everyone else.
 pub struct Subscription<M: RosMessage> {
     dds: ros2_client::dds::Subscription<M>,
     local: Mutex<mpsc::UnboundedReceiver<Delivery<M>>>,
+    channel: SharedChannel<M>,
     /// The first 12 bytes (the GUID prefix) of this participant's writers.
     participant: [u8; 12],
 }
@@ -148,9 +182,12 @@ impl<M: RosMessage> Subscription<M> {
             }
         }
         channel.subscribers.push(sender);
+        channel.dds_readers += 1;
+        drop(channel);
         Ok(Self {
             dds,
             local: Mutex::new(receiver),
+            channel: local,
             participant,
         })
     }

@@ -41,11 +41,13 @@ pub const POSE_CMD: TopicSpec = topic(
     Purpose::Lockstep,
     "commanded platform pose, one per tick (world frame)",
 );
-/// An operator's target pose, forwarded by the trajectory node.
+/// An operator's target pose, forwarded by the trajectory node while fresh. A stream where
+/// only the newest counts, subscribed best effort so that any publisher matches (a tracker or
+/// teleop device often publishes best effort).
 pub const TARGET_POSE: TopicSpec = topic(
     "target_pose",
     "geometry_msgs/msg/PoseStamped",
-    Purpose::Command,
+    Purpose::Sensor,
     "operator's target pose (world frame)",
 );
 /// Measured cable lengths, rates and tensions, and carriage heights.

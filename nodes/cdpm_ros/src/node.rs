@@ -63,6 +63,8 @@ pub struct RosContext {
     bus: Arc<LocalBus>,
     /// The GUID prefix of the participant's entities.
     participant: [u8; 12],
+    /// Composed nodes wait here, their publishers created, before they subscribe.
+    publishers_gate: Option<Arc<tokio::sync::Barrier>>,
 }
 
 impl RosContext {
@@ -86,7 +88,17 @@ impl RosContext {
             environment,
             bus: Arc::default(),
             participant: prefix,
+            publishers_gate: None,
         })
+    }
+
+    /// This participant for `nodes` nodes composed on it, each of which calls
+    /// [`RosNode::publishers_ready`] once its publishers exist (see [`crate::local`]).
+    pub fn composing(&self, nodes: usize) -> Self {
+        Self {
+            publishers_gate: Some(Arc::new(tokio::sync::Barrier::new(nodes))),
+            ..self.clone()
+        }
     }
 
     /// Domain and discovery range in use.
@@ -192,6 +204,7 @@ impl<C: NodeConfig> NodeSetup<C> {
             log,
             diagnostics: Diagnostics::new(&fqn),
             tasks: Vec::new(),
+            following_clock: false,
             context: context.clone(),
         };
         if args.rosout_logs {
@@ -212,7 +225,6 @@ impl<C: NodeConfig> NodeSetup<C> {
             });
         }
         started.spawn(services.serve(state, started.log.clone()));
-        started.serve_clock()?;
         started.serve_diagnostics()?;
         Ok(started)
     }
@@ -227,6 +239,8 @@ pub struct RosNode<C: NodeConfig> {
     log: NodeLog,
     diagnostics: Diagnostics,
     tasks: Vec<JoinHandle<()>>,
+    /// Whether [`Self::publishers_ready`] has run.
+    following_clock: bool,
     /// Declared last so it drops last: the participant outlives every entity of the node.
     context: RosContext,
 }
@@ -240,6 +254,20 @@ impl<C: NodeConfig> RosNode<C> {
         args: &RosArgs,
     ) -> Result<Self, StartError> {
         NodeSetup::resolve(default_name, args)?.start(context)
+    }
+
+    /// Call once this node's publishers exist, before it subscribes (see [`crate::local`] for
+    /// why): on a context [`RosContext::composing`] several nodes it waits until all of them are
+    /// that far. Then the node follows `/clock` (it may publish it itself, as the plant does).
+    pub async fn publishers_ready(&mut self) -> Result<(), StartError> {
+        if self.following_clock {
+            return Ok(());
+        }
+        if let Some(gate) = self.context.publishers_gate.take() {
+            gate.wait().await;
+        }
+        self.following_clock = true;
+        self.serve_clock()
     }
 
     /// Fully qualified node name, e.g. `/cdpm/cdpm_plant`.

@@ -12,10 +12,11 @@ pub enum Purpose {
     /// so that a node that matches late still gets what it missed (a volatile subscriber
     /// elsewhere, such as `ros2 topic echo`, matches too).
     Lockstep,
-    /// Commands from outside the graph (an operator's target pose, the e-stop): reliable,
-    /// volatile, keep-last 10, so any reliable publisher matches.
+    /// Commands from outside the graph (the e-stop): reliable, volatile, keep-last 10, so any
+    /// reliable publisher matches.
     Command,
-    /// A sensor stream (trackers): subscriptions take the newest, best effort, keep-last 5.
+    /// A stream where the newest sample counts (trackers, an operator's target pose):
+    /// subscriptions best effort, keep-last 5, so best-effort publishers match too.
     Sensor,
     /// State that late joiners need (`/tf_static`, the robot description): reliable,
     /// transient-local; publishers keep their last sample, subscriptions the last 100.
@@ -38,7 +39,7 @@ pub const LOCKSTEP_DEPTH: usize = 1000;
 /// Depth of `/rosout` history, as rcl's.
 pub const LOG_DEPTH: usize = 1000;
 
-/// Depth of command queues (an operator's targets, the e-stop).
+/// Depth of command queues (the e-stop).
 pub const COMMAND_DEPTH: usize = 10;
 
 fn profile(reliable: bool, durability: Durability, depth: usize) -> QosProfile {

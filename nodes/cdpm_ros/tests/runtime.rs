@@ -21,7 +21,10 @@ fn use_sim_time_follows_rosgraph_clock() {
     support::runtime().block_on(async {
         let sim_args = RosArgs::default().with_param("use_sim_time", ParamValue::Bool(true));
         let mut simulator = start_node::<()>(localhost(51), "simulator", "/cdpm");
-        let on_sim_time = start_node_with::<()>(localhost(51), "on_sim_time", "/cdpm", sim_args);
+        let mut on_sim_time =
+            start_node_with::<()>(localhost(51), "on_sim_time", "/cdpm", sim_args);
+        // No publishers: it follows /clock from here on.
+        on_sim_time.publishers_ready().await.unwrap();
         let on_wall_time = start_node::<()>(localhost(51), "on_wall_time", "/cdpm");
         assert_eq!(
             on_sim_time.clock().now(),

@@ -110,13 +110,15 @@ fn keep<'a, M: RosMessage>(
     .boxed_local())
 }
 
-/// Subscribes `node` to every topic of the graph; the returned future keeps recording, every
-/// message to `file` and the summary's topics into `recording`, until dropped.
-pub fn record(
+/// Subscribes `node` to every topic of the graph, once the nodes composed with it have their
+/// publishers, and records every message to `file` and the summary's topics into `recording`
+/// until dropped.
+pub async fn record(
     node: &mut RosNode<()>,
     recording: SharedRecording,
     file: mpsc::Sender<RawMessage>,
-) -> Result<impl Future<Output = ()> + use<>, String> {
+) -> Result<(), String> {
+    node.publishers_ready().await?;
     let sinks = Sinks {
         recording,
         file,
@@ -157,7 +159,8 @@ pub fn record(
         keep::<DiagnosticArray>(node, &names::DIAGNOSTICS, r(), None)?,
         keep::<Log>(node, &names::ROSOUT, r(), None)?,
     ];
-    Ok(futures::future::join_all(tasks).map(drop))
+    futures::future::join_all(tasks).await;
+    Ok(())
 }
 
 /// Whether every per-tick topic has arrived up to the last recorded `joint_states`.

@@ -243,6 +243,11 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     std::fs::create_dir_all(&directory).map_err(|e| format!("{}: {e}", directory.display()))?;
 
     let context = RosContext::from_process_environment().map_err(|e| e.to_string())?;
+    let context = match mode {
+        // The nodes and the recorder.
+        Mode::Compose => context.composing(launch.nodes.len() + 1),
+        Mode::Processes => context,
+    };
     let recorder_args = cdpm_ros::args::RosArgs::in_namespace(&launch.namespace);
     let mut recorder_node = RosNode::<()>::start(&context, "cdpm_recorder", &recorder_args)
         .map_err(|e| e.to_string())?;
@@ -254,7 +259,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     let recording: SharedRecording = Arc::default();
     // Boxed, so that dropping it closes its senders to the file.
     let mut recording_task =
-        Box::pin(recorder::record(&mut recorder_node, recording.clone(), mcap.sender())?.fuse());
+        Box::pin(recorder::record(&mut recorder_node, recording.clone(), mcap.sender()).fuse());
 
     let mut processes = Vec::new();
     let mut composed_nodes: FuturesUnordered<NodeFuture<'_>> = FuturesUnordered::new();
@@ -334,7 +339,10 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
                     }
                 }
             }
-            _ = &mut recording_task => break Ending::Failed("the recorder stopped".into()),
+            recorded = &mut recording_task => break Ending::Failed(match recorded {
+                Ok(()) => "the recorder stopped".into(),
+                Err(e) => format!("the recorder failed: {e}"),
+            }),
             _ = tokio::time::sleep(POLL) => {}
             _ = &mut deadline => break Ending::Failed(format!("the scenario did not end within {} s", launch.scenario.timeout_s)),
             _ = &mut interrupt => break Ending::Interrupted,
@@ -385,9 +393,9 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         }
     }
     drop(composed_nodes);
-    recorder_node.shutdown().await;
-    // The recording task is gone with the node's subscriptions; the file can close.
+    // With the recording task go its subscriptions and its senders to the file.
     drop(recording_task);
+    recorder_node.shutdown().await;
     mcap.finish()?;
     let recorded = recording.lock().unwrap_or_else(|e| e.into_inner()).clone();
     if let Ending::Failed(failure) = ending {
