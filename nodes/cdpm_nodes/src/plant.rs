@@ -14,6 +14,7 @@ use cdpm_core::{CableGeometry, Pose, Robot};
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{RailCommand, WinchCommand};
 use cdpm_msgs::diagnostic_msgs::KeyValue;
+use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::{Bool, Header};
@@ -577,6 +578,13 @@ impl Inputs {
         Ok(true)
     }
 
+    /// The stamp of the newest winch command.
+    fn newest_winch_stamp(&self) -> Time {
+        self.winch
+            .as_ref()
+            .map_or(Time::default(), |(w, _)| w.header.stamp)
+    }
+
     /// The rail command of the winch command's tick: the lengths were computed for where it
     /// takes the carriages.
     fn rail_for(&self, winch: &WinchCommand) -> Option<&RailCommand> {
@@ -584,6 +592,64 @@ impl Inputs {
             .iter()
             .rev()
             .find(|r| r.header.stamp == winch.header.stamp)
+    }
+}
+
+/// Pose commands whose publication times are kept to match their winch commands.
+const POSE_COMMANDS_KEPT: usize = 64;
+
+/// How long the graph takes for a tick: from its `pose_cmd` published (the DDS source
+/// timestamp) to its `winch_cmd` received here, on the host's wall clock.
+struct CommandLatency {
+    /// The latest pose commands' stamps and publication times (ns since the epoch).
+    published: std::collections::VecDeque<(Time, i64)>,
+    /// Latencies in µs.
+    histogram: hdrhistogram::Histogram<u64>,
+}
+
+fn unix_nanos() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+}
+
+impl CommandLatency {
+    fn new() -> Self {
+        Self {
+            published: std::collections::VecDeque::new(),
+            // 1 µs to 1000 s, 3 significant digits.
+            histogram: hdrhistogram::Histogram::new_with_bounds(1, 1_000_000_000, 3)
+                .expect("valid histogram bounds"),
+        }
+    }
+
+    fn pose_published(&mut self, stamp: Time, info: &ros2_client::MessageInfo) {
+        let Some(published) = info.source_timestamp() else {
+            return;
+        };
+        if self.published.len() == POSE_COMMANDS_KEPT {
+            self.published.pop_front();
+        }
+        self.published.push_back((stamp, published.to_nanos()));
+    }
+
+    fn winch_received(&mut self, stamp: Time) {
+        if let Some(&(_, published)) = self.published.iter().find(|(s, _)| *s == stamp) {
+            let micros = ((unix_nanos() - published) / 1000).max(1);
+            self.histogram.saturating_record(micros as u64);
+        }
+    }
+
+    /// p50, p99 and max in ms, once one tick was measured.
+    fn summary(&self) -> Option<[f64; 3]> {
+        (!self.histogram.is_empty()).then(|| {
+            [
+                self.histogram.value_at_quantile(0.5),
+                self.histogram.value_at_quantile(0.99),
+                self.histogram.max(),
+            ]
+            .map(|micros| micros as f64 / 1000.0)
+        })
     }
 }
 
@@ -653,6 +719,9 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let winch = node.subscription::<WinchCommand>(&names::WINCH_CMD)?;
     let rail = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
     let estop = node.subscription::<Bool>(&names::ESTOP)?;
+    // Only for the command latency in the diagnostics.
+    let pose_cmd = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let mut latency = CommandLatency::new();
     let names_of_joints = crate::joints::joint_names(&robot);
     let lockstep = config.mode == "lockstep";
     let dt_ns = crate::stamp::tick_nanos(config.rate_hz);
@@ -662,6 +731,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let mut winch_stream = std::pin::pin!(winch.async_stream());
     let mut rail_stream = std::pin::pin!(rail.async_stream());
     let mut estop_stream = std::pin::pin!(estop.async_stream());
+    let mut pose_stream = std::pin::pin!(pose_cmd.async_stream());
     let mut pacer = Pacer::start(std::time::Duration::from_nanos(dt_ns as u64), !lockstep);
     let (mut holds, mut misses, mut old_commands) = (0_u64, 0_u64, 0_u64);
     // The stamp of the winch command last applied.
@@ -695,7 +765,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             tokio::select! {
                 received = winch_stream.next() => match received {
                     Some(Ok((command, _))) => match inputs.add_winch(command, robot.cable_count(), stamp) {
-                        Ok(true) => {}
+                        Ok(true) => latency.winch_received(inputs.newest_winch_stamp()),
                         Ok(false) => old_commands += 1,
                         Err(e) => log.warn(format!("winch_cmd dropped: {e}")),
                     },
@@ -708,6 +778,11 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                     },
                     Some(Err(e)) => log.warn(format!("rail_cmd: dropped a sample that does not decode: {e}")),
                     None => return Err("rail_cmd subscription ended".into()),
+                },
+                received = pose_stream.next() => match received {
+                    Some(Ok((pose, info))) => latency.pose_published(pose.header.stamp, &info),
+                    Some(Err(e)) => log.warn(format!("pose_cmd: dropped a sample that does not decode: {e}")),
+                    None => return Err("pose_cmd subscription ended".into()),
                 },
                 received = estop_stream.next() => match received {
                     Some(Ok((message, _))) => inputs.estop = message.data,
@@ -773,19 +848,32 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                 (Level::Error, hold.to_string())
             }
         };
-        node.diagnostics().update(
-            level,
-            message,
-            vec![
-                KeyValue::new("tick", k),
-                KeyValue::new("holds", holds),
-                KeyValue::new("missed_ticks", misses),
-                KeyValue::new("old_winch_commands_ignored", old_commands),
-            ],
-        );
+        let mut values = vec![
+            KeyValue::new("tick", k),
+            KeyValue::new("holds", holds),
+            KeyValue::new("missed_ticks", misses),
+            KeyValue::new("old_winch_commands_ignored", old_commands),
+        ];
+        let latencies = latency.summary();
+        if let Some([p50, p99, max]) = latencies {
+            values.extend([
+                KeyValue::new("command_latency_p50_ms", p50),
+                KeyValue::new("command_latency_p99_ms", p99),
+                KeyValue::new("command_latency_max_ms", max),
+            ]);
+        }
+        node.diagnostics().update(level, message, values);
         k += 1;
         if config.ticks > 0 && k >= config.ticks {
-            log.info(format!("ran {k} ticks; done"));
+            let timing = match latencies {
+                Some([p50, p99, max]) => format!(
+                    "; pose_cmd to winch_cmd latency p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms"
+                ),
+                None => String::new(),
+            };
+            log.info(format!(
+                "ran {k} ticks; done: {holds} held, {misses} missed{timing}"
+            ));
             return Ok(());
         }
     }

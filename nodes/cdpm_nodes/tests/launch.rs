@@ -132,13 +132,12 @@ fn check_mcap(path: &Path) {
     assert_eq!(found["counts"]["/cdpm/events"], 32);
     assert_eq!(found["encodings"]["/rosout"][0], "ros2msg");
     assert!(
-        found["rosout"]
-            .as_array()
-            .unwrap()
-            .contains(&serde_json::json!([
-                "cdpm.cdpm_plant",
-                "ran 200 ticks; done"
-            ])),
+        found["rosout"].as_array().unwrap().iter().any(|line| {
+            line[0] == "cdpm.cdpm_plant"
+                && line[1]
+                    .as_str()
+                    .is_some_and(|m| m.starts_with("ran 200 ticks; done: 0 held, 0 missed; "))
+        }),
         "the plant's last log line is recorded: {}",
         found["rosout"]
     );
