@@ -477,7 +477,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                 }
                 Some(previous) => match holds_seen.get(&previous) {
                     Some(hold) => *hold,
-                    None if newest_tick.to_nanos() - previous.to_nanos() > hold_timeout_ns => {
+                    None if newest_tick.to_nanos() - stamp.to_nanos() > hold_timeout_ns => {
                         log.warn(format!(
                             "motion_hold for {} s never came; holding",
                             stamp::seconds(previous)
