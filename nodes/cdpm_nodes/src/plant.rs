@@ -607,12 +607,6 @@ struct CommandLatency {
     histogram: hdrhistogram::Histogram<u64>,
 }
 
-fn unix_nanos() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
-}
-
 impl CommandLatency {
     fn new() -> Self {
         Self {
@@ -635,7 +629,7 @@ impl CommandLatency {
 
     fn winch_received(&mut self, stamp: Time) {
         if let Some(&(_, published)) = self.published.iter().find(|(s, _)| *s == stamp) {
-            let micros = ((unix_nanos() - published) / 1000).max(1);
+            let micros = ((cdpm_ros::clock::wall_time().to_nanos() - published) / 1000).max(1);
             self.histogram.saturating_record(micros as u64);
         }
     }

@@ -106,9 +106,7 @@ impl<M: RosMessage> Publisher<M> {
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
             + 1;
         // Stamped as RustDDS stamps what it writes, for latency measurements.
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX));
+        let now = crate::clock::wall_time().to_nanos();
         let info = MessageInfo::new(
             None,
             Some(ros2_client::ROSTime::from_nanos(now)),
