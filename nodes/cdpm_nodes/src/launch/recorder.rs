@@ -1,12 +1,11 @@
 //! The launcher's recorder: a node subscribed to every topic of the graph. It keeps each
-//! message as CDR (for the MCAP file) and, for the topics the summary needs, decoded.
+//! message as CDR (for the MCAP file) and tallies the topics the summary needs.
 
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use byteorder::LittleEndian;
 use cdpm_msgs::RosMessage;
-use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{
     CableTensions, Clearance, MotionHold, RailCommand, ReconfigurationEvent, WinchCommand,
 };
@@ -41,7 +40,7 @@ pub struct RawMessage {
     pub cdr: Vec<u8>,
 }
 
-/// The decoded topics the summary reads, shared with the launcher.
+/// The summary's tally, shared with the launcher.
 pub type SharedRecording = Arc<Mutex<Recording>>;
 
 fn now_ns() -> u64 {
@@ -53,7 +52,7 @@ fn now_ns() -> u64 {
 /// Where recorded messages go.
 #[derive(Clone)]
 struct Sinks {
-    /// The decoded messages the summary reads.
+    /// The summary's tally.
     recording: SharedRecording,
     /// Every message, as CDR, to the MCAP file.
     file: mpsc::Sender<RawMessage>,
@@ -130,27 +129,17 @@ pub async fn record(
             node,
             &names::JOINT_STATES,
             r(),
-            Some(|r, m| r.joint_states.push(m)),
+            Some(Recording::joint_states),
         )?,
-        keep::<PoseStamped>(node, &names::POSE_CMD, r(), Some(|r, m| r.pose_cmd.push(m)))?,
-        keep::<PoseStamped>(node, &names::POSE, r(), Some(|r, m| r.pose.push(m)))?,
-        keep::<Clearance>(
-            node,
-            &names::CLEARANCE,
-            r(),
-            Some(|r, m| r.clearance.push(m)),
-        )?,
-        keep::<RailCommand>(node, &names::RAIL_CMD, r(), Some(|r, m| r.rail_cmd.push(m)))?,
-        keep::<ReconfigurationEvent>(node, &names::EVENTS, r(), Some(|r, m| r.events.push(m)))?,
-        keep::<CableTensions>(node, &names::TENSIONS, r(), Some(|r, m| r.tensions.push(m)))?,
+        keep::<PoseStamped>(node, &names::POSE_CMD, r(), Some(Recording::pose_cmd))?,
+        keep::<PoseStamped>(node, &names::POSE, r(), Some(Recording::pose))?,
+        keep::<Clearance>(node, &names::CLEARANCE, r(), Some(Recording::clearance))?,
+        keep::<RailCommand>(node, &names::RAIL_CMD, r(), Some(Recording::rail_cmd))?,
+        keep::<ReconfigurationEvent>(node, &names::EVENTS, r(), Some(Recording::event))?,
+        keep::<CableTensions>(node, &names::TENSIONS, r(), Some(Recording::tensions))?,
         keep::<PoseStamped>(node, &names::TARGET_POSE, r(), None)?,
         keep::<MotionHold>(node, &names::MOTION_HOLD, r(), None)?,
-        keep::<WinchCommand>(
-            node,
-            &names::WINCH_CMD,
-            r(),
-            Some(|r, m| r.winch_cmd.push(m)),
-        )?,
+        keep::<WinchCommand>(node, &names::WINCH_CMD, r(), Some(|r, m| r.winch_cmd(&m)))?,
         keep::<std_msgs::Bool>(node, &names::ESTOP, r(), None)?,
         keep::<std_msgs::String>(node, &names::ROBOT_DESCRIPTION, r(), None)?,
         keep::<Clock>(node, &names::CLOCK, r(), None)?,
@@ -161,17 +150,4 @@ pub async fn record(
     ];
     futures::future::join_all(tasks).await;
     Ok(())
-}
-
-/// Whether every per-tick topic has arrived up to the last recorded `joint_states`.
-pub fn complete(recording: &Recording) -> bool {
-    let Some(last) = recording.joint_states.last().map(|m| m.header.stamp) else {
-        return false;
-    };
-    let reached = |stamp: Option<Time>| stamp == Some(last);
-    reached(recording.pose_cmd.last().map(|m| m.header.stamp))
-        && reached(recording.clearance.last().map(|m| m.header.stamp))
-        && reached(recording.rail_cmd.last().map(|m| m.header.stamp))
-        && reached(recording.tensions.last().map(|m| m.header.stamp))
-        && reached(recording.winch_cmd.last().map(|m| m.header.stamp))
 }

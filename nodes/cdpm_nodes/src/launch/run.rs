@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::pin::Pin;
 use std::process::{Child, Command, Stdio};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use crate::{collision, kinematics, plant, reconfiguration, tension, trajectory};
@@ -256,7 +256,8 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         &directory.join("run.mcap"),
         &run_metadata(launch_path, &launch, mode),
     )?;
-    let recording: SharedRecording = Arc::default();
+    let recording: SharedRecording =
+        Arc::new(Mutex::new(summary::Recording::new(robot.cable_count())));
     // Boxed, so that dropping it closes its senders to the file.
     let mut recording_task =
         Box::pin(recorder::record(&mut recorder_node, recording.clone(), mcap.sender()).fuse());
@@ -368,7 +369,10 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     let linger_until = Instant::now() + linger;
     while Instant::now() < linger_until {
         if until_complete
-            && recorder::complete(&recording.lock().unwrap_or_else(|e| e.into_inner()))
+            && recording
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .complete()
         {
             break;
         }

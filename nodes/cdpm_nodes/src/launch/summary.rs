@@ -10,26 +10,274 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, ReconfigurationEvent, WinchCommand};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
+use std::collections::BTreeMap;
 
-/// What a run published, in arrival order per topic.
+/// A topic's messages in stamp order, each tick once. Messages from one writer arrive in
+/// order; a node restarted mid-run republishes its outputs for the ticks in its transient-local
+/// history, and those repeats (not newer than the last one kept) are left out.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct InOrder {
+    last: Option<Time>,
+}
+
+impl InOrder {
+    fn admit(&mut self, stamp: Time) -> bool {
+        let newer = self.last.is_none_or(|last| stamp > last);
+        if newer {
+            self.last = Some(stamp);
+        }
+        newer
+    }
+}
+
+/// How far the platform the plant reached at tick k+1 is from the pose commanded at tick k.
+/// Each side waits for the other in a map; a side whose match never comes is dropped once
+/// more than [`crate::pairing::MAX_WAITING`] are waiting, so memory stays bounded.
 #[derive(Debug, Clone, Default, PartialEq)]
+struct Deviation {
+    /// The tick period, once two `joint_states` gave it.
+    dt_ns: Option<i64>,
+    commanded: BTreeMap<Time, [f64; 3]>,
+    reached: BTreeMap<Time, [f64; 3]>,
+    max_m: f64,
+}
+
+impl Deviation {
+    fn position(pose: &PoseStamped) -> [f64; 3] {
+        let p = &pose.pose.position;
+        [p.x, p.y, p.z]
+    }
+
+    fn commanded(&mut self, pose: &PoseStamped) {
+        Self::wait(&mut self.commanded, pose.header.stamp, Self::position(pose));
+        self.settle(pose.header.stamp);
+    }
+
+    fn reached(&mut self, pose: &PoseStamped) {
+        Self::wait(&mut self.reached, pose.header.stamp, Self::position(pose));
+        if let Some(dt) = self.dt_ns {
+            self.settle(Time::from_nanos(pose.header.stamp.to_nanos() - dt));
+        }
+    }
+
+    fn wait(side: &mut BTreeMap<Time, [f64; 3]>, stamp: Time, position: [f64; 3]) {
+        side.insert(stamp, position);
+        if side.len() > crate::pairing::MAX_WAITING {
+            side.pop_first();
+        }
+    }
+
+    /// The tick period is known: pairs everything waiting.
+    fn period(&mut self, dt_ns: i64) {
+        self.dt_ns = Some(dt_ns);
+        let waiting: Vec<Time> = self.commanded.keys().copied().collect();
+        for stamp in waiting {
+            self.settle(stamp);
+        }
+    }
+
+    /// Compares the command of tick `stamp` with the pose of the next tick, if both are in.
+    fn settle(&mut self, stamp: Time) {
+        let Some(dt) = self.dt_ns else {
+            return;
+        };
+        let next = Time::from_nanos(stamp.to_nanos() + dt);
+        if let (Some(c), Some(r)) = (self.commanded.get(&stamp), self.reached.get(&next)) {
+            let gap =
+                ((c[0] - r[0]).powi(2) + (c[1] - r[1]).powi(2) + (c[2] - r[2]).powi(2)).sqrt();
+            self.max_m = self.max_m.max(gap);
+            self.commanded.remove(&stamp);
+            self.reached.remove(&next);
+        }
+    }
+}
+
+/// What a run published, tallied as it arrives: the figures the summary needs, never the
+/// messages themselves, so that a long run's memory stays flat.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Recording {
-    /// `joint_states`.
-    pub joint_states: Vec<JointState>,
-    /// `pose_cmd`.
-    pub pose_cmd: Vec<PoseStamped>,
-    /// `pose` (forward kinematics of the measured state).
-    pub pose: Vec<PoseStamped>,
-    /// `clearance`.
-    pub clearance: Vec<Clearance>,
-    /// `rail_cmd`.
-    pub rail_cmd: Vec<RailCommand>,
-    /// `events`.
-    pub events: Vec<ReconfigurationEvent>,
-    /// `tensions`.
-    pub tensions: Vec<CableTensions>,
-    /// `winch_cmd` (not summarised: the recorder waits for the last one).
-    pub winch_cmd: Vec<WinchCommand>,
+    cable_count: usize,
+    joint_states: InOrder,
+    ticks: usize,
+    first_joint_state: Option<JointState>,
+    pose_cmd: InOrder,
+    pose: InOrder,
+    deviation: Deviation,
+    clearance: InOrder,
+    threshold_m: Option<f64>,
+    clearance_min_m: f64,
+    ticks_below: usize,
+    rail_cmd: InOrder,
+    first_rail: Option<Vec<f64>>,
+    last_rail: Option<Vec<f64>>,
+    /// Per carriage, the travel from the first rail command on.
+    travel_after_first: Vec<f64>,
+    events: Vec<ReconfigurationEvent>,
+    tensions: InOrder,
+    tension: TensionSummary,
+    previous_tensions: Option<Vec<f64>>,
+    winch_cmd: InOrder,
+}
+
+impl Recording {
+    /// Nothing recorded yet, of a robot with `cable_count` cables.
+    pub fn new(cable_count: usize) -> Self {
+        Self {
+            cable_count,
+            joint_states: InOrder::default(),
+            ticks: 0,
+            first_joint_state: None,
+            pose_cmd: InOrder::default(),
+            pose: InOrder::default(),
+            deviation: Deviation::default(),
+            clearance: InOrder::default(),
+            threshold_m: None,
+            clearance_min_m: f64::INFINITY,
+            ticks_below: 0,
+            rail_cmd: InOrder::default(),
+            first_rail: None,
+            last_rail: None,
+            travel_after_first: Vec::new(),
+            events: Vec::new(),
+            tensions: InOrder::default(),
+            tension: TensionSummary {
+                feasible_ticks: 0,
+                infeasible_ticks: 0,
+                min_n: f64::INFINITY,
+                max_n: f64::NEG_INFINITY,
+                max_step_n: 0.0,
+                min_margin_n: f64::INFINITY,
+            },
+            previous_tensions: None,
+            winch_cmd: InOrder::default(),
+        }
+    }
+
+    /// A `joint_states` message.
+    pub fn joint_states(&mut self, message: JointState) {
+        if !self.joint_states.admit(message.header.stamp) {
+            return;
+        }
+        self.ticks += 1;
+        match &self.first_joint_state {
+            None => self.first_joint_state = Some(message),
+            Some(first) if self.ticks == 2 => self
+                .deviation
+                .period(message.header.stamp.to_nanos() - first.header.stamp.to_nanos()),
+            Some(_) => {}
+        }
+    }
+
+    /// A `pose_cmd` message.
+    pub fn pose_cmd(&mut self, message: PoseStamped) {
+        if self.pose_cmd.admit(message.header.stamp) {
+            self.deviation.commanded(&message);
+        }
+    }
+
+    /// A `pose` message (forward kinematics of the measured state).
+    pub fn pose(&mut self, message: PoseStamped) {
+        if self.pose.admit(message.header.stamp) {
+            self.deviation.reached(&message);
+        }
+    }
+
+    /// A `clearance` message.
+    pub fn clearance(&mut self, message: Clearance) {
+        if !self.clearance.admit(message.header.stamp) {
+            return;
+        }
+        if self.threshold_m.is_none() {
+            self.threshold_m = message.pairs.first().map(|p| p.threshold);
+        }
+        let closest = message
+            .pairs
+            .iter()
+            .map(|p| p.distance)
+            .fold(f64::INFINITY, f64::min);
+        self.clearance_min_m = self.clearance_min_m.min(closest);
+        self.ticks_below += usize::from(closest < self.threshold_m.unwrap_or(f64::NAN));
+    }
+
+    /// A `rail_cmd` message.
+    pub fn rail_cmd(&mut self, message: RailCommand) {
+        if !self.rail_cmd.admit(message.header.stamp) {
+            return;
+        }
+        match &self.last_rail {
+            None => {
+                self.travel_after_first = vec![0.0; message.height.len()];
+                self.first_rail = Some(message.height.clone());
+            }
+            Some(was) => {
+                for ((total, now), was) in self
+                    .travel_after_first
+                    .iter_mut()
+                    .zip(&message.height)
+                    .zip(was)
+                {
+                    *total += (now - was).abs();
+                }
+            }
+        }
+        self.last_rail = Some(message.height);
+    }
+
+    /// An `events` message; events come one per move, several per tick, and each is kept once.
+    pub fn event(&mut self, message: ReconfigurationEvent) {
+        if !self.events.contains(&message) {
+            self.events.push(message);
+        }
+    }
+
+    /// A `tensions` message.
+    pub fn tensions(&mut self, message: CableTensions) {
+        if !self.tensions.admit(message.header.stamp) {
+            return;
+        }
+        let tension = &mut self.tension;
+        if message.feasible {
+            tension.feasible_ticks += 1;
+        } else {
+            tension.infeasible_ticks += 1;
+        }
+        tension.min_margin_n = tension.min_margin_n.min(message.margin);
+        let solved = message.tension.len() == self.cable_count
+            && message.tension.iter().all(|t| t.is_finite());
+        if !solved {
+            self.previous_tensions = None;
+            return;
+        }
+        for (i, &t) in message.tension.iter().enumerate() {
+            tension.min_n = tension.min_n.min(t);
+            tension.max_n = tension.max_n.max(t);
+            if let Some(before) = &self.previous_tensions {
+                tension.max_step_n = tension.max_step_n.max((t - before[i]).abs());
+            }
+        }
+        self.previous_tensions = Some(message.tension);
+    }
+
+    /// A `winch_cmd` message (only its stamp counts: the recorder waits for the last one).
+    pub fn winch_cmd(&mut self, message: &WinchCommand) {
+        self.winch_cmd.admit(message.header.stamp);
+    }
+
+    /// Whether every per-tick topic has arrived up to the last `joint_states`.
+    pub fn complete(&self) -> bool {
+        let Some(last) = self.joint_states.last else {
+            return false;
+        };
+        [
+            self.pose_cmd,
+            self.clearance,
+            self.rail_cmd,
+            self.tensions,
+            self.winch_cmd,
+        ]
+        .iter()
+        .all(|topic| topic.last == Some(last))
+    }
 }
 
 fn index_of(robot: &Robot, name: &str) -> Result<usize, String> {
@@ -55,168 +303,233 @@ fn event(robot: &Robot, message: &ReconfigurationEvent) -> Result<Event, String>
     })
 }
 
-impl Recording {
-    /// Each topic in tick order with one message per stamp (one per event): a node restarted
-    /// mid-run republishes its outputs for the ticks in its transient-local history, and those
-    /// repeats are left out.
-    fn by_tick(&self) -> Self {
-        fn once<M: crate::pairing::Stamped + Clone>(messages: &[M]) -> Vec<M> {
-            let mut seen = std::collections::BTreeSet::new();
-            let mut kept: Vec<M> = messages
-                .iter()
-                .filter(|m| seen.insert(m.stamp()))
-                .cloned()
-                .collect();
-            kept.sort_by_key(|m| m.stamp());
-            kept
-        }
-        let mut events: Vec<ReconfigurationEvent> = Vec::new();
-        for event in &self.events {
-            if !events.contains(event) {
-                events.push(event.clone());
-            }
-        }
-        events.sort_by_key(|e| e.header.stamp);
-        Self {
-            joint_states: once(&self.joint_states),
-            pose_cmd: once(&self.pose_cmd),
-            pose: once(&self.pose),
-            clearance: once(&self.clearance),
-            rail_cmd: once(&self.rail_cmd),
-            events,
-            tensions: once(&self.tensions),
-            winch_cmd: once(&self.winch_cmd),
-        }
-    }
-}
-
 /// The summary of `recording` on `robot` under policy `policy`.
 pub fn summarize(
     robot: &Robot,
     policy: &'static str,
     recording: &Recording,
 ) -> Result<Summary, String> {
-    let recording = &recording.by_tick();
-    let ticks = recording.joint_states.len();
     let first = recording
-        .joint_states
-        .first()
+        .first_joint_state
+        .as_ref()
         .ok_or("no joint_states recorded")?;
-    let last = recording
-        .joint_states
-        .last()
-        .ok_or("no joint_states recorded")?;
+    let ticks = recording.ticks;
+    let last = recording.joint_states.last.unwrap_or(first.header.stamp);
     let dt = if ticks > 1 {
         cdpm_core::round_to_nano(
-            (stamp::seconds(last.header.stamp) - stamp::seconds(first.header.stamp))
-                / (ticks - 1) as f64,
+            (stamp::seconds(last) - stamp::seconds(first.header.stamp)) / (ticks - 1) as f64,
         )
     } else {
         0.0
     };
     let initial_z = joints::measured(robot, first)?.heights;
-    let mut travel = vec![0.0; robot.cable_count()];
-    let mut previous = initial_z.clone();
-    for command in &recording.rail_cmd {
-        for ((total, now), was) in travel.iter_mut().zip(&command.height).zip(&previous) {
-            *total += (now - was).abs();
-        }
-        previous.clone_from(&command.height);
-    }
+    // The first command's move away from the measured start, then the moves between commands.
+    let travel: Vec<f64> = match &recording.first_rail {
+        Some(first_rail) => first_rail
+            .iter()
+            .zip(&initial_z)
+            .zip(&recording.travel_after_first)
+            .map(|((z, z0), after)| cdpm_core::round_to_nano((z - z0).abs() + after))
+            .collect(),
+        None => vec![0.0; robot.cable_count()],
+    };
+    let mut moved: Vec<&ReconfigurationEvent> = recording.events.iter().collect();
+    moved.sort_by_key(|e| e.header.stamp);
     let mut events = Vec::new();
     let mut at_limit = Vec::new();
-    for message in &recording.events {
+    for message in moved {
         if message.kind == ReconfigurationEvent::MOVED {
             events.push(event(robot, message)?);
         } else {
             at_limit.push(event(robot, message)?);
         }
     }
-    let threshold_m = recording
-        .clearance
-        .first()
-        .and_then(|c| c.pairs.first())
-        .map_or(f64::NAN, |p| p.threshold);
-    let mut clearance_min = f64::INFINITY;
-    let mut ticks_below = 0;
-    for message in &recording.clearance {
-        let closest = message
-            .pairs
-            .iter()
-            .map(|p| p.distance)
-            .fold(f64::INFINITY, f64::min);
-        clearance_min = clearance_min.min(closest);
-        ticks_below += usize::from(closest < threshold_m);
-    }
-    let mut tension = TensionSummary {
-        feasible_ticks: 0,
-        infeasible_ticks: 0,
-        min_n: f64::INFINITY,
-        max_n: f64::NEG_INFINITY,
-        max_step_n: 0.0,
-        min_margin_n: f64::INFINITY,
-    };
-    let mut previous_tensions: Option<&[f64]> = None;
-    for message in &recording.tensions {
-        if message.feasible {
-            tension.feasible_ticks += 1;
-        } else {
-            tension.infeasible_ticks += 1;
-        }
-        tension.min_margin_n = tension.min_margin_n.min(message.margin);
-        let solved = message.tension.len() == robot.cable_count()
-            && message.tension.iter().all(|t| t.is_finite());
-        if !solved {
-            previous_tensions = None;
-            continue;
-        }
-        for (i, &t) in message.tension.iter().enumerate() {
-            tension.min_n = tension.min_n.min(t);
-            tension.max_n = tension.max_n.max(t);
-            if let Some(before) = previous_tensions {
-                tension.max_step_n = tension.max_step_n.max((t - before[i]).abs());
-            }
-        }
-        previous_tensions = Some(&message.tension);
-    }
-    // How far the platform the plant reached at tick k+1 is from the pose commanded at tick k.
-    let mut max_deviation: f64 = 0.0;
-    let reached_at: std::collections::BTreeMap<_, _> =
-        recording.pose.iter().map(|p| (p.header.stamp, p)).collect();
-    let dt_ns = stamp::nanos(dt);
-    for commanded in &recording.pose_cmd {
-        let next = Time::from_nanos(commanded.header.stamp.to_nanos() + dt_ns);
-        let Some(reached) = reached_at.get(&next) else {
-            continue;
-        };
-        let c = &commanded.pose.position;
-        let r = &reached.pose.position;
-        let gap = ((c.x - r.x).powi(2) + (c.y - r.y).powi(2) + (c.z - r.z).powi(2)).sqrt();
-        max_deviation = max_deviation.max(gap);
-    }
     let final_z = recording
-        .rail_cmd
-        .last()
-        .map_or_else(|| initial_z.clone(), |r| r.height.clone());
+        .last_rail
+        .clone()
+        .unwrap_or_else(|| initial_z.clone());
     Ok(Summary {
         ticks,
         dt,
         policy,
-        threshold_m,
+        threshold_m: recording.threshold_m.unwrap_or(f64::NAN),
         rails: RailsSummary {
             initial_z,
             final_z,
-            travel_m: travel.into_iter().map(cdpm_core::round_to_nano).collect(),
+            travel_m: travel,
         },
         events,
         at_limit,
         clearance: ClearanceSummary {
-            cable_cable_min_m: clearance_min,
-            ticks_below_threshold: ticks_below,
+            cable_cable_min_m: recording.clearance_min_m,
+            ticks_below_threshold: recording.ticks_below,
         },
-        tension,
+        tension: recording.tension.clone(),
         trajectory: TrajectorySummary {
-            max_deviation_m: max_deviation,
+            max_deviation_m: recording.deviation.max_m,
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_files::thesis;
+    use cdpm_msgs::std_msgs::Header;
+
+    const DT_NS: i64 = 100_000_000;
+
+    fn header(tick: i64) -> Header {
+        Header::new(Time::from_nanos(tick * DT_NS), "")
+    }
+
+    fn joint_states(robot: &Robot, tick: i64, heights: &[f64]) -> JointState {
+        let n = robot.cable_count();
+        crate::joints::joint_state(
+            header(tick),
+            &crate::joints::joint_names(robot),
+            &vec![5.0; n],
+            &vec![0.0; n],
+            &vec![30.0; n],
+            heights,
+            &vec![0.0; n],
+        )
+    }
+
+    fn pose(tick: i64, x: f64, y: f64) -> PoseStamped {
+        let mut pose = PoseStamped {
+            header: header(tick),
+            ..PoseStamped::default()
+        };
+        pose.pose.position.x = x;
+        pose.pose.position.y = y;
+        pose
+    }
+
+    fn rails(tick: i64, heights: Vec<f64>) -> RailCommand {
+        RailCommand {
+            header: header(tick),
+            name: Vec::new(),
+            height: heights,
+        }
+    }
+
+    fn shifted(heights: &[f64], by: f64) -> Vec<f64> {
+        heights.iter().map(|z| z + by).collect()
+    }
+
+    fn assert_all_near(values: &[f64], expected: f64) {
+        assert!(
+            values.iter().all(|v| (v - expected).abs() < 1e-9),
+            "{values:?} is not {expected} throughout"
+        );
+    }
+
+    fn tensions(tick: i64, tension: Vec<f64>) -> CableTensions {
+        CableTensions {
+            header: header(tick),
+            name: Vec::new(),
+            tension,
+            feasible: true,
+            margin: 1.0,
+            method: String::new(),
+        }
+    }
+
+    #[test]
+    fn a_replayed_history_is_left_out_of_every_figure() {
+        let robot = thesis();
+        let z0 = robot.home_heights();
+        let mut recording = Recording::new(8);
+        for tick in 0..3 {
+            recording.joint_states(joint_states(&robot, tick, &z0));
+            let z = tick as f64 * 0.1;
+            recording.rail_cmd(rails(tick, shifted(&z0, z)));
+            recording.tensions(tensions(tick, vec![20.0 + 5.0 * z; 8]));
+        }
+        // A restarted node republishes ticks 1 and 2 with other values: none of them counts.
+        for tick in 1..3 {
+            recording.joint_states(joint_states(&robot, tick, &z0));
+            recording.rail_cmd(rails(tick, shifted(&z0, 0.5)));
+            recording.tensions(tensions(tick, vec![90.0; 8]));
+        }
+        let summary = summarize(&robot, "thesis", &recording).unwrap();
+        assert_eq!(summary.ticks, 3);
+        assert_eq!(summary.dt, 0.1);
+        // Home, home, +0.1, +0.2.
+        assert_all_near(&summary.rails.travel_m, 0.2);
+        assert_eq!(summary.rails.final_z, shifted(&z0, 0.2));
+        assert_eq!(summary.tension.max_n, 21.0);
+        assert!((summary.tension.max_step_n - 0.5).abs() < 1e-12);
+        assert_eq!(summary.tension.feasible_ticks, 3);
+    }
+
+    #[test]
+    fn the_first_rail_command_counts_its_move_from_the_measured_start() {
+        let robot = thesis();
+        let z0 = robot.home_heights();
+        let mut recording = Recording::new(8);
+        // The rail command can reach the recorder before the tick's joint_states.
+        recording.rail_cmd(rails(0, shifted(&z0, 0.5)));
+        recording.joint_states(joint_states(&robot, 0, &z0));
+        recording.rail_cmd(rails(1, shifted(&z0, 0.25)));
+        let summary = summarize(&robot, "thesis", &recording).unwrap();
+        assert_eq!(summary.rails.initial_z, z0);
+        assert_all_near(&summary.rails.travel_m, 0.75);
+    }
+
+    #[test]
+    fn the_deviation_pairs_a_command_with_the_next_ticks_pose_in_any_arrival_order() {
+        let robot = thesis();
+        let mut recording = Recording::new(8);
+        // Before the period is known, and the pose before its command.
+        recording.pose(pose(1, 0.3, 0.4));
+        recording.pose_cmd(pose(0, 0.0, 0.0));
+        recording.joint_states(joint_states(&robot, 0, &robot.home_heights()));
+        recording.joint_states(joint_states(&robot, 1, &robot.home_heights()));
+        // After: command first, then the pose; a same-tick pose is not its match.
+        recording.pose_cmd(pose(1, 1.0, 1.0));
+        recording.pose(pose(2, 1.0, 1.1));
+        let summary = summarize(&robot, "thesis", &recording).unwrap();
+        assert!((summary.trajectory.max_deviation_m - 0.5).abs() < 1e-12);
+        assert!(recording.deviation.commanded.is_empty());
+    }
+
+    #[test]
+    fn unmatched_poses_stay_bounded_over_a_long_run() {
+        let mut recording = Recording::new(8);
+        for tick in 0..(3 * crate::pairing::MAX_WAITING as i64) {
+            recording.pose_cmd(pose(tick, 0.0, 0.0));
+            recording.pose(pose(tick, 0.0, 0.0));
+        }
+        assert_eq!(
+            recording.deviation.commanded.len(),
+            crate::pairing::MAX_WAITING
+        );
+        assert_eq!(
+            recording.deviation.reached.len(),
+            crate::pairing::MAX_WAITING
+        );
+    }
+
+    #[test]
+    fn complete_once_every_per_tick_topic_reached_the_last_joint_states() {
+        let robot = thesis();
+        let mut recording = Recording::new(8);
+        assert!(!recording.complete());
+        recording.joint_states(joint_states(&robot, 0, &robot.home_heights()));
+        recording.pose_cmd(pose(0, 0.0, 0.0));
+        recording.clearance(Clearance {
+            header: header(0),
+            ..Clearance::default()
+        });
+        recording.rail_cmd(rails(0, robot.home_heights()));
+        recording.tensions(tensions(0, vec![20.0; 8]));
+        assert!(!recording.complete());
+        recording.winch_cmd(&WinchCommand {
+            header: header(0),
+            ..WinchCommand::default()
+        });
+        assert!(recording.complete());
+    }
 }
