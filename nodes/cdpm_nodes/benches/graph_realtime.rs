@@ -3,6 +3,8 @@
 //! reports the plant's deadline misses (ticks whose winch command came after the next tick
 //! started), the latency from a tick's `pose_cmd` publication to the plant's receipt of its
 //! `winch_cmd` (p50, p99, max), and each process's CPU share (of one core) and peak RSS.
+//! Beside each run, a bare thread that only sleeps from period to period shows what the
+//! machine itself allows: how often it wakes more than a period late.
 //! Each run is in a private network namespace (`unshare -rn`, loopback only).
 //!
 //! `cargo bench -p cdpm_nodes --bench graph_realtime` runs compose at 1 kHz and processes at
@@ -14,6 +16,8 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 fn repo() -> PathBuf {
@@ -113,7 +117,54 @@ fn cdpm_processes() -> BTreeMap<u32, String> {
     found
 }
 
+/// What this machine itself allows at a rate: a bare thread that only sleeps to each period's
+/// start, as the plant's pacer does, run beside the graph so that both see the same host. A
+/// wake-up more than a period late is a tick that would be missed with no work at all.
+struct Floor {
+    stop: Arc<AtomicBool>,
+    sleeper: std::thread::JoinHandle<Vec<Duration>>,
+}
+
+impl Floor {
+    fn start(rate_hz: f64) -> Self {
+        let stop = Arc::new(AtomicBool::new(false));
+        let period = Duration::from_secs_f64(1.0 / rate_hz);
+        let running = stop.clone();
+        let sleeper = std::thread::spawn(move || {
+            let mut lateness = Vec::new();
+            let mut next = Instant::now() + period;
+            while !running.load(Ordering::Relaxed) {
+                std::thread::sleep(next.saturating_duration_since(Instant::now()));
+                let now = Instant::now();
+                lateness.push(now - next);
+                next = if next + period < now {
+                    now + period
+                } else {
+                    next + period
+                };
+            }
+            lateness
+        });
+        Self { stop, sleeper }
+    }
+
+    /// Periods, how many woke more than a period late, and the p99 lateness in ms.
+    fn finish(self, rate_hz: f64) -> (u64, u64, f64) {
+        self.stop.store(true, Ordering::Relaxed);
+        let mut lateness = self.sleeper.join().unwrap();
+        lateness.sort();
+        let period = Duration::from_secs_f64(1.0 / rate_hz);
+        let late = lateness.iter().filter(|l| **l > period).count() as u64;
+        let p99 = lateness
+            .get(lateness.len() * 99 / 100)
+            .map_or(0.0, |l| l.as_secs_f64() * 1e3);
+        (lateness.len() as u64, late, p99)
+    }
+}
+
 struct Outcome {
+    /// The bare sleeper beside the run: periods, late wake-ups, p99 lateness (ms).
+    floor: (u64, u64, f64),
     ticks: u64,
     missed: u64,
     held: u64,
@@ -144,6 +195,7 @@ fn run(mode: &str, rate_hz: f64, seconds: f64) -> Outcome {
         if mode == "compose" { " --compose" } else { "" }
     );
     let before: Vec<u32> = cdpm_processes().into_keys().collect();
+    let floor = Floor::start(rate_hz);
     let mut child = Command::new("unshare")
         .args(["-rn", "sh", "-c", &launch])
         .current_dir(repo())
@@ -172,6 +224,7 @@ fn run(mode: &str, rate_hz: f64, seconds: f64) -> Outcome {
         std::thread::sleep(Duration::from_millis(200));
     }
     let wall = started.elapsed().as_secs_f64();
+    let floor = floor.finish(rate_hz);
     let status = child.wait().unwrap();
     let (ticks, held, missed, latency_ms) = reader.join().unwrap().unwrap_or_else(|| {
         panic!("{mode} at {rate_hz} Hz: no final line from the plant ({status})")
@@ -181,6 +234,7 @@ fn run(mode: &str, rate_hz: f64, seconds: f64) -> Outcome {
         .map(|(name, cpu, peak)| (name, (cpu / wall, peak as f64 / 1024.0)))
         .collect();
     Outcome {
+        floor,
         ticks,
         missed,
         held,
@@ -199,9 +253,9 @@ fn main() {
         .unwrap_or_else(|_| "compose@1000,processes@500,processes@1000".to_owned());
     let mut report = Vec::new();
     println!(
-        "| mode | rate | ticks | missed | held | latency p50 / p99 / max (ms) | CPU (of one core) and peak RSS per process |"
+        "| mode | rate | ticks | missed | held | latency p50 / p99 / max (ms) | CPU (of one core) and peak RSS per process | bare sleeper: late wake-ups, p99 lateness |"
     );
-    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
     for spec in runs.split(',') {
         let (mode, rate) = spec.split_once('@').expect("mode@rate_hz");
         let rate_hz: f64 = rate.parse().expect("a rate in Hz");
@@ -212,18 +266,21 @@ fn main() {
             .map(|(name, (cpu, rss))| format!("{name} {:.0} % {rss:.0} MiB", cpu * 100.0))
             .collect();
         let [p50, p99, max] = outcome.latency_ms;
+        let (periods, late, late_p99) = outcome.floor;
         println!(
-            "| {mode} | {rate_hz} Hz | {} | {} ({:.3} %) | {} | {p50:.3} / {p99:.3} / {max:.3} | {} |",
+            "| {mode} | {rate_hz} Hz | {} | {} ({:.3} %) | {} | {p50:.3} / {p99:.3} / {max:.3} | {} | {late} of {periods} ({:.3} %), {late_p99:.3} ms |",
             outcome.ticks,
             outcome.missed,
             100.0 * outcome.missed as f64 / outcome.ticks as f64,
             outcome.held,
-            processes.join(", ")
+            processes.join(", "),
+            100.0 * late as f64 / periods as f64,
         );
         report.push(serde_json::json!({
             "mode": mode, "rate_hz": rate_hz, "seconds": seconds, "ticks": outcome.ticks,
             "missed": outcome.missed, "held": outcome.held,
             "latency_ms": {"p50": p50, "p99": p99, "max": max},
+            "bare_sleeper": {"periods": periods, "late": late, "p99_lateness_ms": late_p99},
             "processes": outcome.processes.iter().map(|(name, (cpu, rss))| {
                 (name.clone(), serde_json::json!({"cpu_share": cpu, "peak_rss_mib": rss}))
             }).collect::<serde_json::Map<_, _>>(),

@@ -262,6 +262,45 @@ mod tests {
         assert_eq!(target.tick(ms(1900)), Command::Stand(at(3.2), Some(0.4)));
     }
 
+    fn wait(previous: Option<i64>, newest_ms: i64) -> HoldWait {
+        HoldWait {
+            previous: previous.map(ms),
+            wait: true,
+            newest_tick: ms(newest_ms),
+            timeout_ns: 500_000_000,
+        }
+    }
+
+    #[test]
+    fn a_tick_waits_for_the_previous_ticks_motion_hold_and_follows_it() {
+        let mut seen = BTreeMap::new();
+        assert_eq!(wait(None, 0).decide(ms(0), &seen), Some(Motion::Move));
+        // Lockstep: the plant waits for this tick, no newer tick comes, the wait lasts.
+        assert_eq!(wait(Some(0), 1).decide(ms(1), &seen), None);
+        // At 1 Hz too: a period longer than the timeout is no reason to give up.
+        assert_eq!(wait(Some(0), 1000).decide(ms(1000), &seen), None);
+        seen.insert(ms(0), true);
+        assert_eq!(wait(Some(0), 1).decide(ms(1), &seen), Some(Motion::Hold));
+        seen.insert(ms(0), false);
+        assert_eq!(wait(Some(0), 1).decide(ms(1), &seen), Some(Motion::Move));
+    }
+
+    #[test]
+    fn a_lost_motion_hold_counts_as_a_hold_once_ticks_past_the_timeout_wait() {
+        let seen = BTreeMap::new();
+        // Realtime: ticks keep coming; 0.5 s of them is not yet past the timeout.
+        assert_eq!(wait(Some(0), 501).decide(ms(1), &seen), None);
+        assert_eq!(
+            wait(Some(0), 502).decide(ms(1), &seen),
+            Some(Motion::NeverCame(ms(0)))
+        );
+        let unawaited = HoldWait {
+            wait: false,
+            ..wait(Some(0), 1)
+        };
+        assert_eq!(unawaited.decide(ms(1), &seen), Some(Motion::Move));
+    }
+
     fn circular() -> Trajectory {
         Trajectory::load(crate::test_files::repo("params/trajectories/circular.csv")).unwrap()
     }
@@ -406,6 +445,49 @@ enum Source {
     Operator(OperatorTarget),
 }
 
+/// What the previous tick's `motion_hold` says for the next command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Motion {
+    Move,
+    Hold,
+    /// The `motion_hold` of this tick never came: held, to be safe.
+    NeverCame(Time),
+}
+
+/// How a tick waits for the previous tick's `motion_hold`.
+struct HoldWait {
+    /// The tick last commanded.
+    previous: Option<Time>,
+    /// Whether to wait for it at all (`wait_for_motion_hold`).
+    wait: bool,
+    /// The newest tick seen.
+    newest_tick: Time,
+    /// How much newer than the waiting tick the newest must be before the wait is given up.
+    timeout_ns: i64,
+}
+
+impl HoldWait {
+    /// The decision for tick `stamp`, or `None` while its `motion_hold` is still awaited. A
+    /// lost sample cannot stall a realtime run: once ticks more than the timeout later have
+    /// come, the missing one counts as a hold. In lockstep the plant waits for this tick's
+    /// command, no later tick comes, and so the wait never gives up.
+    fn decide(&self, stamp: Time, holds_seen: &BTreeMap<Time, bool>) -> Option<Motion> {
+        let Some(previous) = self.previous else {
+            return Some(Motion::Move);
+        };
+        let hold = match holds_seen.get(&previous) {
+            Some(true) => Motion::Hold,
+            Some(false) => Motion::Move,
+            None if !self.wait => Motion::Move,
+            None if self.newest_tick.to_nanos() - stamp.to_nanos() > self.timeout_ns => {
+                Motion::NeverCame(previous)
+            }
+            None => return None,
+        };
+        Some(hold)
+    }
+}
+
 /// Runs the node: one `pose_cmd` per `joint_states` tick.
 pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let config = node.config();
@@ -470,22 +552,23 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
         }
         // Command every tick whose previous tick's motion_hold is in (or not awaited).
         while let Some(&stamp) = waiting.front() {
-            let hold = match last_tick {
-                None => false,
-                Some(previous) if !config.wait_for_motion_hold => {
-                    holds_seen.get(&previous).copied().unwrap_or(false)
+            let awaited = HoldWait {
+                previous: last_tick,
+                wait: config.wait_for_motion_hold,
+                newest_tick,
+                timeout_ns: hold_timeout_ns,
+            };
+            let hold = match awaited.decide(stamp, &holds_seen) {
+                Some(Motion::Move) => false,
+                Some(Motion::Hold) => true,
+                Some(Motion::NeverCame(previous)) => {
+                    log.warn(format!(
+                        "motion_hold for {} s never came; holding",
+                        stamp::seconds(previous)
+                    ));
+                    true
                 }
-                Some(previous) => match holds_seen.get(&previous) {
-                    Some(hold) => *hold,
-                    None if newest_tick.to_nanos() - stamp.to_nanos() > hold_timeout_ns => {
-                        log.warn(format!(
-                            "motion_hold for {} s never came; holding",
-                            stamp::seconds(previous)
-                        ));
-                        true
-                    }
-                    None => break,
-                },
+                None => break,
             };
             waiting.pop_front();
             if last_tick.is_some_and(|previous| stamp <= previous) {

@@ -2,7 +2,6 @@
 //! message as CDR (for the MCAP file) and tallies the topics the summary needs.
 
 use std::sync::{Arc, Mutex, mpsc};
-use std::time::{SystemTime, UNIX_EPOCH};
 
 use byteorder::LittleEndian;
 use cdpm_msgs::RosMessage;
@@ -42,12 +41,6 @@ pub struct RawMessage {
 
 /// The summary's tally, shared with the launcher.
 pub type SharedRecording = Arc<Mutex<Recording>>;
-
-fn now_ns() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
-}
 
 /// Where recorded messages go.
 #[derive(Clone)]
@@ -91,7 +84,7 @@ fn keep<'a, M: RosMessage>(
             let raw = RawMessage {
                 topic: topic.clone(),
                 interface: M::interface_name(),
-                received_ns: now_ns(),
+                received_ns: u64::try_from(cdpm_ros::clock::wall_time().to_nanos()).unwrap_or(0),
                 cdr,
             };
             if sinks.file.send(raw).is_err() {
