@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
+use cdpm_core::predictive::PredictiveConfig;
 use cdpm_core::reconfig::{OnLimit, ThesisRuleConfig};
 use cdpm_core::robot::MAX_MAGNITUDE;
-use cdpm_core::simulate::{Run, simulate};
+use cdpm_core::simulate::{Policy as SimulationPolicy, Run, simulate};
 use cdpm_core::tension::{Method, Objective, TensionAllocator};
 use cdpm_core::trajectory::Trajectory;
 use cdpm_core::workspace::{Grid, map_workspace};
@@ -118,6 +119,9 @@ struct WorkspaceArgs {
 enum Policy {
     /// Thesis Fig. 15: raise the higher carriage of each close pair by --dq.
     Thesis,
+    /// Look --horizon ahead and move either carriage of a pair that would come close, just
+    /// enough (plus --margin), within speed, acceleration, limits and wrench feasibility.
+    Predictive,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -152,6 +156,15 @@ struct SimulateArgs {
     /// What to do when the carriage to move is at its limit.
     #[arg(long, value_enum, default_value = "hold")]
     on_limit: OnLimitArg,
+    /// Clearance the predictive rule aims for above the threshold (m).
+    #[arg(long, default_value_t = 1e-4)]
+    margin: f64,
+    /// How far ahead the predictive rule checks the trajectory (s).
+    #[arg(long, default_value_t = 2.0)]
+    horizon: f64,
+    /// The predictive rule returns the carriages home once clear by two margins.
+    #[arg(long)]
+    return_home: bool,
     /// Repulsive offset per metre of missing clearance (with --on-limit repulsive).
     #[arg(long, default_value_t = 1.0)]
     repulsive_gain: f64,
@@ -320,9 +333,20 @@ fn run_simulate(args: &SimulateArgs) -> Result<()> {
             .validate()
             .map_err(|e| anyhow::anyhow!("{}: {}", flag(e.field), e.reason))?;
     }
-    let Policy::Thesis = args.policy;
+    let policy = match args.policy {
+        Policy::Thesis => SimulationPolicy::Thesis(config),
+        Policy::Predictive => SimulationPolicy::Predictive(PredictiveConfig {
+            threshold_m: args.threshold,
+            margin_m: args.margin,
+            horizon_s: args.horizon,
+            return_home: args.return_home,
+        }),
+    };
+    policy
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}: {}", flag(e.field), e.reason))?;
     let initial = heights(&robot, args.rails.as_deref())?;
-    let run = simulate(&robot, &trajectory, config, &initial);
+    let run = simulate(&robot, &trajectory, &policy, &initial);
     let summary = serde_json::to_string_pretty(&run.summary)?;
     if let Some(path) = &args.summary {
         std::fs::write(path, format!("{summary}\n"))

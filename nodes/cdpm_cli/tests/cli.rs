@@ -418,3 +418,33 @@ fn rule_errors_name_the_flag_and_unused_repulsive_values_are_checked() {
         stderr_of(&huge).contains("--lengths: item 1 is 1e300, beyond the sanity bound of ±1e7")
     );
 }
+
+#[test]
+fn the_predictive_policy_runs_from_the_command_line_and_names_a_bad_flag() {
+    let circular = repo("params/trajectories/circular.csv");
+    let summary = json_of(&simulate(
+        &repo(ROBOT),
+        &circular,
+        "0.132",
+        &["--policy", "predictive", "--json"],
+    ));
+    assert_eq!(summary["policy"], "predictive");
+    assert_eq!(summary["clearance"]["ticks_below_threshold"], 0);
+    assert_eq!(
+        summary["clearance"]["direction_reversals"]
+            .as_array()
+            .unwrap()
+            .len(),
+        8
+    );
+    let error = stderr_of(&simulate(
+        &repo(ROBOT),
+        &circular,
+        "0.132",
+        &["--policy", "predictive", "--horizon", "0"],
+    ));
+    assert!(
+        error.contains("--horizon: must be a finite number > 0"),
+        "{error}"
+    );
+}

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use cdpm_core::distance::all_cable_pairs;
 use cdpm_core::reconfig::ThesisRuleConfig;
-use cdpm_core::simulate::simulate;
+use cdpm_core::simulate::{Policy, simulate};
 use cdpm_core::tension::{Method, Objective, TensionAllocator};
 use cdpm_core::trajectory::Trajectory;
 use cdpm_core::workspace::{Grid, map_workspace};
@@ -149,7 +149,7 @@ fn whole_runs(c: &mut Criterion) {
             simulate(
                 &robot,
                 &trajectory,
-                ThesisRuleConfig::new(0.132),
+                &Policy::Thesis(ThesisRuleConfig::new(0.132)),
                 &robot.home_heights(),
             )
         })

@@ -1,6 +1,6 @@
 //! Pure math of the reconfigurable cable-driven parallel mechanism (CDPM) of Youssef (UQAC 2020):
 //! robot model, inverse and forward kinematics, cable distances, wrench feasibility, the
-//! thesis' online reconfiguration rule and an offline simulation.
+//! thesis' online reconfiguration rule, a predictive one, and an offline simulation.
 //!
 //! No ROS, no async, no I/O beyond reading the files the caller names. Units are SI (m, rad, N,
 //! s); every world quantity is in the robot's fixed frame, Z up (REP-103). Cables are numbered
@@ -10,6 +10,7 @@ pub mod distance;
 pub mod fk;
 pub mod kinematics;
 pub mod pose;
+pub mod predictive;
 pub mod reconfig;
 pub mod robot;
 pub mod simulate;

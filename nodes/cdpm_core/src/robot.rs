@@ -529,15 +529,30 @@ impl Robot {
     /// Highest height carriage `cable` may be raised to with the others at `heights`: its
     /// mechanical limit, or the minimum gap below the next carriage up on the same rail.
     pub fn raise_limit(&self, cable: usize, heights: &[f64]) -> f64 {
-        let own = self.cables[cable].z_limits.max;
+        self.travel_limit(cable, heights, true)
+    }
+
+    /// Lowest height carriage `cable` may be lowered to with the others at `heights`.
+    pub fn lower_limit(&self, cable: usize, heights: &[f64]) -> f64 {
+        self.travel_limit(cable, heights, false)
+    }
+
+    /// Rails list their carriages from the bottom up.
+    fn travel_limit(&self, cable: usize, heights: &[f64], up: bool) -> f64 {
+        let limits = &self.cables[cable].z_limits;
         let rail = &self.rails[self.cables[cable].rail].cables;
-        let above = rail
-            .iter()
-            .position(|&c| c == cable)
-            .and_then(|k| rail.get(k + 1));
-        match above {
-            Some(&upper) => own.min(heights[upper] - self.actuators.carriage_min_gap),
-            None => own,
+        let position = rail.iter().position(|&c| c == cable);
+        let gap = self.actuators.carriage_min_gap;
+        if up {
+            match position.and_then(|k| rail.get(k + 1)) {
+                Some(&upper) => limits.max.min(heights[upper] - gap),
+                None => limits.max,
+            }
+        } else {
+            match position.and_then(|k| k.checked_sub(1)).map(|k| rail[k]) {
+                Some(lower) => limits.min.max(heights[lower] + gap),
+                None => limits.min,
+            }
         }
     }
 

@@ -1,15 +1,18 @@
-//! Offline simulation: run a commanded trajectory under the thesis rule, tick by tick.
+//! Offline simulation: run a commanded trajectory under a reconfiguration rule, tick by tick.
 //!
 //! Tick k uses trajectory sample k. In one tick: the platform arrives at the commanded pose with
 //! the carriages where they are; every pair is measured (that is the clearance the robot has);
-//! if a decision is due the rule moves carriages (ideal rails) and may offset the platform; the
-//! resulting configuration gets its minimum-norm tensions (fast method) and margin.
+//! the rule moves carriages (ideal rails: the thesis rule when a decision is due, the
+//! predictive one every tick within the carriages' speed and acceleration) and the thesis rule
+//! may offset the platform; the resulting configuration gets its minimum-norm tensions (fast
+//! method) and margin. The predictive rule also places the carriages before the first tick.
 
 use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::distance::{PairDistance, all_cable_pairs};
-use crate::reconfig::{Decision, ThesisRule, ThesisRuleConfig};
+use crate::predictive::{PredictiveConfig, PredictiveRule};
+use crate::reconfig::{ConfigError, Decision, ThesisRule, ThesisRuleConfig};
 use crate::tension::{Method, Objective, TensionAllocator};
 use crate::trajectory::Trajectory;
 use crate::{CableGeometry, Pose, Robot};
@@ -74,6 +77,107 @@ pub struct ClearanceSummary {
     pub cable_cable_min_m: f64,
     /// Ticks where some pair was below the threshold.
     pub ticks_below_threshold: usize,
+    /// Per carriage, how often it changed direction.
+    pub direction_reversals: Vec<usize>,
+}
+
+/// How far each carriage travelled and how often it turned back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CarriageTravel {
+    /// Sum of |Δz| per carriage (m).
+    pub travel_m: Vec<f64>,
+    /// Direction changes per carriage.
+    pub reversals: Vec<usize>,
+    /// Per carriage, the sign of its first and of its last move (0 before any).
+    first_direction: Vec<f64>,
+    last_direction: Vec<f64>,
+}
+
+impl CarriageTravel {
+    /// No move yet, for `n` carriages.
+    pub fn new(n: usize) -> Self {
+        Self {
+            travel_m: vec![0.0; n],
+            reversals: vec![0; n],
+            first_direction: vec![0.0; n],
+            last_direction: vec![0.0; n],
+        }
+    }
+
+    /// The carriages went from `before` to `after`.
+    pub fn step(&mut self, before: &[f64], after: &[f64]) {
+        for (c, (was, now)) in before.iter().zip(after).enumerate() {
+            let change = now - was;
+            // Below the nanometre grid of set-points nothing moved.
+            if change.abs() < 1e-9 {
+                continue;
+            }
+            self.travel_m[c] += change.abs();
+            let direction = change.signum();
+            if self.last_direction[c] == -direction {
+                self.reversals[c] += 1;
+            }
+            if self.first_direction[c] == 0.0 {
+                self.first_direction[c] = direction;
+            }
+            self.last_direction[c] = direction;
+        }
+    }
+
+    /// These moves, then `later`'s.
+    pub fn then(&self, later: &Self) -> Self {
+        let mut joined = later.clone();
+        for c in 0..self.travel_m.len() {
+            joined.travel_m[c] += self.travel_m[c];
+            joined.reversals[c] += self.reversals[c];
+            let (last, next) = (self.last_direction[c], later.first_direction[c]);
+            if last != 0.0 && next == -last {
+                joined.reversals[c] += 1;
+            }
+            if self.first_direction[c] != 0.0 {
+                joined.first_direction[c] = self.first_direction[c];
+            }
+            if later.last_direction[c] == 0.0 {
+                joined.last_direction[c] = last;
+            }
+        }
+        joined
+    }
+}
+
+/// The reconfiguration rule of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Policy {
+    /// The thesis' rule (Fig. 15).
+    Thesis(ThesisRuleConfig),
+    /// The predictive rule ([`crate::predictive`]).
+    Predictive(PredictiveConfig),
+}
+
+impl Policy {
+    /// Its name in summaries and parameters: `thesis` or `predictive`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Thesis(_) => "thesis",
+            Self::Predictive(_) => "predictive",
+        }
+    }
+
+    /// Pairs closer than this are below the threshold (m).
+    pub fn threshold_m(&self) -> f64 {
+        match self {
+            Self::Thesis(config) => config.threshold_m,
+            Self::Predictive(config) => config.threshold_m,
+        }
+    }
+
+    /// Refuses a parameter that makes no sense, naming it.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        match self {
+            Self::Thesis(config) => config.validate(),
+            Self::Predictive(config) => config.validate(),
+        }
+    }
 }
 
 /// Minimum-norm tension allocation (fast method) after each tick's moves.
@@ -160,17 +264,42 @@ fn closest(pairs: &[PairDistance]) -> ([usize; 2], f64) {
         })
 }
 
+/// The commanded poses from sample `k` on, `count` of them (fewer at the end).
+fn poses_ahead(trajectory: &Trajectory, k: usize, count: usize, out: &mut Vec<Pose>) {
+    out.clear();
+    out.extend(
+        trajectory
+            .samples
+            .iter()
+            .skip(k)
+            .take(count)
+            .map(|s| s.pose),
+    );
+}
+
 /// Runs `trajectory` on `robot` from carriage heights `initial_heights` (checked by the caller
-/// with [`Robot::check_heights`]) under the thesis rule with `config` (validated by the caller).
+/// with [`Robot::check_heights`]) under `policy` (validated by the caller).
 pub fn simulate(
     robot: &Robot,
     trajectory: &Trajectory,
-    config: ThesisRuleConfig,
+    policy: &Policy,
     initial_heights: &[f64],
 ) -> Run {
-    let mut rule = ThesisRule::new(robot, config);
+    enum Rule {
+        Thesis(ThesisRule),
+        Predictive(Box<PredictiveRule>, Vec<Pose>),
+    }
+    let mut rule = match policy {
+        Policy::Thesis(config) => Rule::Thesis(ThesisRule::new(robot, *config)),
+        Policy::Predictive(config) => Rule::Predictive(
+            Box::new(PredictiveRule::new(robot, *config, initial_heights)),
+            Vec::new(),
+        ),
+    };
+    let threshold_m = policy.threshold_m();
+    let dt = trajectory.mean_dt();
     let mut heights = initial_heights.to_vec();
-    let mut travel = vec![0.0; robot.cable_count()];
+    let mut travel = CarriageTravel::new(robot.cable_count());
     let mut geometry = CableGeometry::new(robot);
     let mut pairs = Vec::new();
     let mut decision = Decision::default();
@@ -187,29 +316,52 @@ pub fn simulate(
     let mut ticks_below = 0;
     let mut feasible_ticks = 0;
     let mut max_deviation: f64 = 0.0;
+    let mut record_decision = |t: f64, decision: &Decision| {
+        for action in &decision.actions {
+            if action.moved {
+                events.push(event(t, action));
+            } else {
+                at_limit.push(event(t, action));
+            }
+        }
+    };
 
-    for sample in &trajectory.samples {
+    if let (Rule::Predictive(predictive, ahead), Some(first)) =
+        (&mut rule, trajectory.samples.first())
+    {
+        poses_ahead(trajectory, 0, predictive.poses_ahead(dt), ahead);
+        let before = heights.clone();
+        predictive.preposition(robot, ahead, &mut heights, &mut decision);
+        record_decision(first.t, &decision);
+        travel.step(&before, &heights);
+    }
+    for (k, sample) in trajectory.samples.iter().enumerate() {
         geometry.update(robot, &sample.pose, &heights);
         all_cable_pairs(&geometry, &mut pairs);
         let closest_pair = closest(&pairs);
         clearance_min = clearance_min.min(closest_pair.1);
-        if closest_pair.1 < config.threshold_m {
+        if closest_pair.1 < threshold_m {
             ticks_below += 1;
         }
-        if rule.is_due(sample.t) {
-            let before = heights.clone();
-            rule.decide(robot, sample.t, &pairs, &mut heights, &mut decision);
-            offset = decision.platform_offset;
-            for action in &decision.actions {
-                if action.moved {
-                    events.push(event(sample.t, action));
-                } else {
-                    at_limit.push(event(sample.t, action));
+        let before = heights.clone();
+        let decided = match &mut rule {
+            Rule::Thesis(thesis) => {
+                let due = thesis.is_due(sample.t);
+                if due {
+                    thesis.decide(robot, sample.t, &pairs, &mut heights, &mut decision);
                 }
+                due
             }
-            for ((total, now), was) in travel.iter_mut().zip(&heights).zip(&before) {
-                *total += (now - was).abs();
+            Rule::Predictive(predictive, ahead) => {
+                poses_ahead(trajectory, k, predictive.poses_ahead(dt), ahead);
+                predictive.decide(robot, dt, ahead, &mut heights, &mut decision);
+                true
             }
+        };
+        if decided {
+            offset = decision.platform_offset;
+            record_decision(sample.t, &decision);
+            travel.step(&before, &heights);
         }
         let actual = Pose {
             position: sample.pose.position + offset,
@@ -252,19 +404,25 @@ pub fn simulate(
     Run {
         summary: Summary {
             ticks,
-            dt: trajectory.mean_dt(),
-            policy: "thesis",
-            threshold_m: config.threshold_m,
+            dt,
+            policy: policy.name(),
+            threshold_m,
             rails: RailsSummary {
                 initial_z: initial_heights.to_vec(),
                 final_z: heights,
-                travel_m: travel.into_iter().map(crate::round_to_nano).collect(),
+                travel_m: travel
+                    .travel_m
+                    .iter()
+                    .copied()
+                    .map(crate::round_to_nano)
+                    .collect(),
             },
             events,
             at_limit,
             clearance: ClearanceSummary {
                 cable_cable_min_m: clearance_min,
                 ticks_below_threshold: ticks_below,
+                direction_reversals: travel.reversals,
             },
             tension: TensionSummary {
                 feasible_ticks,

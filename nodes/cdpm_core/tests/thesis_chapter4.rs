@@ -3,7 +3,7 @@
 
 use cdpm_core::Robot;
 use cdpm_core::reconfig::ThesisRuleConfig;
-use cdpm_core::simulate::{Run, simulate};
+use cdpm_core::simulate::{Policy, Run, simulate};
 use cdpm_core::trajectory::Trajectory;
 
 fn params(path: &str) -> String {
@@ -16,7 +16,7 @@ fn run(trajectory: &str, threshold: f64) -> Run {
     simulate(
         &robot,
         &trajectory,
-        ThesisRuleConfig::new(threshold),
+        &Policy::Thesis(ThesisRuleConfig::new(threshold)),
         &robot.home_heights(),
     )
 }

@@ -284,7 +284,7 @@ mod tests {
     use super::*;
     use crate::test_files::{repo, thesis};
     use cdpm_core::reconfig::ThesisRuleConfig;
-    use cdpm_core::simulate::simulate;
+    use cdpm_core::simulate::{Policy, simulate};
     use cdpm_core::trajectory::Trajectory;
 
     #[test]
@@ -292,7 +292,12 @@ mod tests {
         let robot = thesis();
         let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
         let config = ThesisRuleConfig::new(0.132);
-        let offline = simulate(&robot, &trajectory, config, &robot.home_heights());
+        let offline = simulate(
+            &robot,
+            &trajectory,
+            &Policy::Thesis(config),
+            &robot.home_heights(),
+        );
         let mut node = Reconfigurator::new(&robot, config, 0.01);
         let mut measured = robot.home_heights();
         for (sample, record) in trajectory.samples.iter().zip(&offline.ticks) {

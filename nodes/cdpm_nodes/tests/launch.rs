@@ -9,7 +9,7 @@ use std::process::Command;
 
 use cdpm_core::Robot;
 use cdpm_core::reconfig::ThesisRuleConfig;
-use cdpm_core::simulate::simulate;
+use cdpm_core::simulate::{Policy, simulate};
 use cdpm_core::trajectory::Trajectory;
 use cdpm_nodes::launch::launch_file::EXECUTABLES;
 use cdpm_ros::isolation::rerun_isolated;
@@ -33,7 +33,7 @@ fn offline() -> Value {
     let run = simulate(
         &robot,
         &trajectory,
-        ThesisRuleConfig::new(0.132),
+        &Policy::Thesis(ThesisRuleConfig::new(0.132)),
         &robot.home_heights(),
     );
     serde_json::to_value(&run.summary).unwrap()

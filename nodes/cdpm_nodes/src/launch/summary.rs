@@ -4,7 +4,8 @@
 use crate::{joints, stamp};
 use cdpm_core::Robot;
 use cdpm_core::simulate::{
-    ClearanceSummary, Event, RailsSummary, Summary, TensionSummary, TrajectorySummary,
+    CarriageTravel, ClearanceSummary, Event, RailsSummary, Summary, TensionSummary,
+    TrajectorySummary,
 };
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, ReconfigurationEvent, WinchCommand};
@@ -110,8 +111,8 @@ pub struct Recording {
     rail_cmd: InOrder,
     first_rail: Option<Vec<f64>>,
     last_rail: Option<Vec<f64>>,
-    /// Per carriage, the travel from the first rail command on.
-    travel_after_first: Vec<f64>,
+    /// The carriages' moves from the first rail command on.
+    after_first_rail: CarriageTravel,
     events: Vec<ReconfigurationEvent>,
     tensions: InOrder,
     tension: TensionSummary,
@@ -137,7 +138,7 @@ impl Recording {
             rail_cmd: InOrder::default(),
             first_rail: None,
             last_rail: None,
-            travel_after_first: Vec::new(),
+            after_first_rail: CarriageTravel::new(cable_count),
             events: Vec::new(),
             tensions: InOrder::default(),
             tension: TensionSummary {
@@ -204,21 +205,12 @@ impl Recording {
         if !self.rail_cmd.admit(message.header.stamp) {
             return;
         }
+        if message.height.len() != self.cable_count {
+            return;
+        }
         match &self.last_rail {
-            None => {
-                self.travel_after_first = vec![0.0; message.height.len()];
-                self.first_rail = Some(message.height.clone());
-            }
-            Some(was) => {
-                for ((total, now), was) in self
-                    .travel_after_first
-                    .iter_mut()
-                    .zip(&message.height)
-                    .zip(was)
-                {
-                    *total += (now - was).abs();
-                }
-            }
+            None => self.first_rail = Some(message.height.clone()),
+            Some(was) => self.after_first_rail.step(was, &message.height),
         }
         self.last_rail = Some(message.height);
     }
@@ -324,15 +316,11 @@ pub fn summarize(
     };
     let initial_z = joints::measured(robot, first)?.heights;
     // The first command's move away from the measured start, then the moves between commands.
-    let travel: Vec<f64> = match &recording.first_rail {
-        Some(first_rail) => first_rail
-            .iter()
-            .zip(&initial_z)
-            .zip(&recording.travel_after_first)
-            .map(|((z, z0), after)| cdpm_core::round_to_nano((z - z0).abs() + after))
-            .collect(),
-        None => vec![0.0; robot.cable_count()],
-    };
+    let mut travel = CarriageTravel::new(robot.cable_count());
+    if let Some(first_rail) = &recording.first_rail {
+        travel.step(&initial_z, first_rail);
+    }
+    let travel = travel.then(&recording.after_first_rail);
     let mut moved: Vec<&ReconfigurationEvent> = recording.events.iter().collect();
     moved.sort_by_key(|e| e.header.stamp);
     let mut events = Vec::new();
@@ -356,13 +344,19 @@ pub fn summarize(
         rails: RailsSummary {
             initial_z,
             final_z,
-            travel_m: travel,
+            travel_m: travel
+                .travel_m
+                .iter()
+                .copied()
+                .map(cdpm_core::round_to_nano)
+                .collect(),
         },
         events,
         at_limit,
         clearance: ClearanceSummary {
             cable_cable_min_m: recording.clearance_min_m,
             ticks_below_threshold: recording.ticks_below,
+            direction_reversals: travel.reversals,
         },
         tension: recording.tension.clone(),
         trajectory: TrajectorySummary {
