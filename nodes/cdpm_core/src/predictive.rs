@@ -87,6 +87,16 @@ const COST_PER_LATE_M: f64 = 10.0;
 /// Cost scale of ending near a limit: this many metre·metres over the room left.
 const COST_OF_LITTLE_ROOM: f64 = 1e-3;
 
+/// The commanded motion from this tick on: `poses[0]` is this tick's pose, `poses[k]` the
+/// pose `k · spacing_s` later.
+#[derive(Debug, Clone, Copy)]
+pub struct Lookahead<'a> {
+    /// The poses.
+    pub poses: &'a [Pose],
+    /// Time between them (s).
+    pub spacing_s: f64,
+}
+
 /// The closest approach ahead.
 #[derive(Debug, Clone, Copy)]
 struct Approach {
@@ -130,9 +140,9 @@ impl PredictiveRule {
         &self.target
     }
 
-    /// How many poses ahead to pass to [`Self::decide`] at a tick period of `dt` s.
-    pub fn poses_ahead(&self, dt: f64) -> usize {
-        (self.config.horizon_s / dt).ceil() as usize + 1
+    /// How many poses ahead to pass to [`Self::decide`], `spacing_s` apart.
+    pub fn poses_ahead(&self, spacing_s: f64) -> usize {
+        (self.config.horizon_s / spacing_s).ceil() as usize + 1
     }
 
     /// Before the first tick: the carriages go straight to targets that clear `ahead` (the
@@ -151,20 +161,20 @@ impl PredictiveRule {
         self.velocity.fill(0.0);
     }
 
-    /// One tick of `dt` s. `ahead[0]` is this tick's commanded pose and `ahead[k]` the pose k
-    /// ticks later; `heights` (where the carriages are) becomes where they are this tick.
+    /// One tick of `dt` s along the commanded motion `ahead`; `heights` (where the carriages
+    /// are) becomes where they are this tick.
     pub fn decide(
         &mut self,
         robot: &Robot,
         dt: f64,
-        ahead: &[Pose],
+        ahead: &Lookahead<'_>,
         heights: &mut [f64],
         decision: &mut Decision,
     ) {
         decision.actions.clear();
         decision.platform_offset = nalgebra::Vector3::zeros();
-        self.plan(robot, ahead, heights, Some(dt), decision);
-        let Some(now) = ahead.first() else {
+        self.plan(robot, ahead.poses, heights, Some(ahead.spacing_s), decision);
+        let Some(now) = ahead.poses.first() else {
             return;
         };
         let limits = &robot.actuators;
@@ -199,14 +209,15 @@ impl PredictiveRule {
         self.allocator.is_feasible(&self.geometry.structure)
     }
 
-    /// Moves the targets until no pair ahead comes within the trigger band. `dt` is the tick
-    /// period, to judge what the carriages at `heights` can reach in time (`None`: anything).
+    /// Moves the targets until no pair ahead comes within the trigger band. `spacing` is the
+    /// time between poses ahead, to judge what the carriages at `heights` can reach in time
+    /// (`None`: anything).
     fn plan(
         &mut self,
         robot: &Robot,
         ahead: &[Pose],
         heights: &[f64],
-        dt: Option<f64>,
+        spacing: Option<f64>,
         decision: &mut Decision,
     ) {
         let threshold = self.config.threshold_m;
@@ -237,7 +248,7 @@ impl PredictiveRule {
                 break;
             }
             let pair = (approach.pair.i, approach.pair.j);
-            match self.cheapest_fix(robot, ahead, heights, dt, &approach) {
+            match self.cheapest_fix(robot, ahead, heights, spacing, &approach) {
                 Some(fix) => {
                     self.target[fix.cable] = fix.z;
                     decision.actions.push(Action {
@@ -293,7 +304,7 @@ impl PredictiveRule {
         robot: &Robot,
         ahead: &[Pose],
         heights: &[f64],
-        dt: Option<f64>,
+        spacing: Option<f64>,
         approach: &Approach,
     ) -> Option<Fix> {
         let c = &approach.pair.closest;
@@ -348,7 +359,7 @@ impl PredictiveRule {
                     }
                     continue;
                 }
-                let reach = dt.map_or(f64::INFINITY, |dt| v_max * dt * approach.pose as f64);
+                let reach = spacing.map_or(f64::INFINITY, |s| v_max * s * approach.pose as f64);
                 let late = ((z - heights[cable]).abs() - reach).max(0.0);
                 let cost = (z - self.target[cable]).abs()
                     + COST_PER_MARGIN_N * (margin_before - margin_after).max(0.0)
@@ -571,7 +582,11 @@ mod tests {
             // Far from every close pair, twice: the first decision may return, the second
             // must not move the targets again (no chatter).
             for _ in 0..2 {
-                rule.decide(&robot, 0.1, &[clear], &mut heights, &mut decision);
+                let ahead = Lookahead {
+                    poses: &[clear],
+                    spacing_s: 0.1,
+                };
+                rule.decide(&robot, 0.1, &ahead, &mut heights, &mut decision);
             }
             let expected = if return_home {
                 robot.home_heights()

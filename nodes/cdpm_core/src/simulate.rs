@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::distance::{PairDistance, all_cable_pairs};
-use crate::predictive::{PredictiveConfig, PredictiveRule};
+use crate::predictive::{Lookahead, PredictiveConfig, PredictiveRule};
 use crate::reconfig::{ConfigError, Decision, ThesisRule, ThesisRuleConfig};
 use crate::tension::{Method, Objective, TensionAllocator};
 use crate::trajectory::Trajectory;
@@ -264,6 +264,89 @@ fn closest(pairs: &[PairDistance]) -> ([usize; 2], f64) {
         })
 }
 
+/// A reconfiguration rule with its state, as its policy makes it.
+#[derive(Debug)]
+pub enum Rule {
+    /// The thesis' rule.
+    Thesis(ThesisRule),
+    /// The predictive rule.
+    Predictive(Box<PredictiveRule>),
+}
+
+/// What a rule sees at one tick.
+#[derive(Debug, Clone, Copy)]
+pub struct TickInput<'a> {
+    /// Tick time (s).
+    pub t: f64,
+    /// Tick period (s).
+    pub dt: f64,
+    /// Every cable pair at the commanded pose with the carriages where they are.
+    pub pairs: &'a [PairDistance],
+    /// The commanded motion from this tick on (only the predictive rule looks at it).
+    pub ahead: Lookahead<'a>,
+}
+
+impl Rule {
+    /// The rule of `policy` (validated) on `robot`, carriages at `heights`.
+    pub fn new(robot: &Robot, policy: &Policy, heights: &[f64]) -> Self {
+        match policy {
+            Policy::Thesis(config) => Self::Thesis(ThesisRule::new(robot, *config)),
+            Policy::Predictive(config) => {
+                Self::Predictive(Box::new(PredictiveRule::new(robot, *config, heights)))
+            }
+        }
+    }
+
+    /// How many poses ahead, `spacing_s` apart, the rule wants (just this tick's for the
+    /// thesis rule).
+    pub fn poses_ahead(&self, spacing_s: f64) -> usize {
+        match self {
+            Self::Thesis(_) => 1,
+            Self::Predictive(rule) => rule.poses_ahead(spacing_s),
+        }
+    }
+
+    /// Before the first tick: the predictive rule places the carriages for the motion `ahead`
+    /// (the platform waits); the thesis rule does nothing.
+    pub fn start(
+        &mut self,
+        robot: &Robot,
+        ahead: &[Pose],
+        heights: &mut [f64],
+        decision: &mut Decision,
+    ) {
+        decision.actions.clear();
+        decision.platform_offset = Vector3::zeros();
+        if let Self::Predictive(rule) = self {
+            rule.preposition(robot, ahead, heights, decision);
+        }
+    }
+
+    /// One tick, moving `heights` in place; whether the rule decided (the thesis rule only
+    /// when a decision is due).
+    pub fn tick(
+        &mut self,
+        robot: &Robot,
+        input: &TickInput<'_>,
+        heights: &mut [f64],
+        decision: &mut Decision,
+    ) -> bool {
+        match self {
+            Self::Thesis(rule) => {
+                let due = rule.is_due(input.t);
+                if due {
+                    rule.decide(robot, input.t, input.pairs, heights, decision);
+                }
+                due
+            }
+            Self::Predictive(rule) => {
+                rule.decide(robot, input.dt, &input.ahead, heights, decision);
+                true
+            }
+        }
+    }
+}
+
 /// The commanded poses from sample `k` on, `count` of them (fewer at the end).
 fn poses_ahead(trajectory: &Trajectory, k: usize, count: usize, out: &mut Vec<Pose>) {
     out.clear();
@@ -285,17 +368,8 @@ pub fn simulate(
     policy: &Policy,
     initial_heights: &[f64],
 ) -> Run {
-    enum Rule {
-        Thesis(ThesisRule),
-        Predictive(Box<PredictiveRule>, Vec<Pose>),
-    }
-    let mut rule = match policy {
-        Policy::Thesis(config) => Rule::Thesis(ThesisRule::new(robot, *config)),
-        Policy::Predictive(config) => Rule::Predictive(
-            Box::new(PredictiveRule::new(robot, *config, initial_heights)),
-            Vec::new(),
-        ),
-    };
+    let mut rule = Rule::new(robot, policy, initial_heights);
+    let mut ahead = Vec::new();
     let threshold_m = policy.threshold_m();
     let dt = trajectory.mean_dt();
     let mut heights = initial_heights.to_vec();
@@ -326,12 +400,11 @@ pub fn simulate(
         }
     };
 
-    if let (Rule::Predictive(predictive, ahead), Some(first)) =
-        (&mut rule, trajectory.samples.first())
-    {
-        poses_ahead(trajectory, 0, predictive.poses_ahead(dt), ahead);
+    let wanted = rule.poses_ahead(dt);
+    if let Some(first) = trajectory.samples.first() {
+        poses_ahead(trajectory, 0, wanted, &mut ahead);
         let before = heights.clone();
-        predictive.preposition(robot, ahead, &mut heights, &mut decision);
+        rule.start(robot, &ahead, &mut heights, &mut decision);
         record_decision(first.t, &decision);
         travel.step(&before, &heights);
     }
@@ -344,20 +417,17 @@ pub fn simulate(
             ticks_below += 1;
         }
         let before = heights.clone();
-        let decided = match &mut rule {
-            Rule::Thesis(thesis) => {
-                let due = thesis.is_due(sample.t);
-                if due {
-                    thesis.decide(robot, sample.t, &pairs, &mut heights, &mut decision);
-                }
-                due
-            }
-            Rule::Predictive(predictive, ahead) => {
-                poses_ahead(trajectory, k, predictive.poses_ahead(dt), ahead);
-                predictive.decide(robot, dt, ahead, &mut heights, &mut decision);
-                true
-            }
+        poses_ahead(trajectory, k, wanted, &mut ahead);
+        let input = TickInput {
+            t: sample.t,
+            dt,
+            pairs: &pairs,
+            ahead: Lookahead {
+                poses: &ahead,
+                spacing_s: dt,
+            },
         };
+        let decided = rule.tick(robot, &input, &mut heights, &mut decision);
         if decided {
             offset = decision.platform_offset;
             record_decision(sample.t, &decision);
