@@ -4,20 +4,27 @@
 //! Each tick it keeps a *target* height per carriage. It checks every cable pair at every pose
 //! ahead with the carriages at their targets; for the closest pair that would come within
 //! `threshold + margin / 2`, it moves the target of one of the pair's two carriages, up or
-//! down, by what the pair's distance gradient says is needed to reach `threshold + margin`,
-//! and repeats until nothing ahead is that close. Of the two carriages it takes the cheaper
-//! move: travel, plus the tension margin it would cost, plus a penalty for nearing a limit or
-//! for not arriving in time. A target that would pass a z limit or a carriage gap, or leave a
-//! pose ahead wrench-infeasible, is never set. Then the carriages move toward their targets as
-//! fast as their speed and acceleration limits allow, braking to arrive; a step that would break
-//! a limit, a gap or the feasibility of this tick's pose is not committed (the carriages brake
-//! or hold instead). Targets only change when a pair ahead gets close, so nothing chatters; with
-//! `return_home` the targets go back to the home heights once they clear everything ahead by
-//! two margins.
+//! down, to where the pair is `threshold + margin` apart (a search on the true distance whose
+//! first step is the gradient's linear estimate), and repeats until nothing ahead is that
+//! close. Of the four moves it takes the cheapest: travel, plus the tension margin it would
+//! cost, plus penalties for nearing a limit and for arriving late. If no move clears the pair
+//! before a z limit or a gap, the carriage goes to the limit that leaves the pair below the
+//! threshold at the fewest poses ahead. A target is never set past a z limit or a carriage gap,
+//! nor where the carriages, moving there as fast as they may, would leave a pose ahead
+//! wrench-infeasible that is not already; targets that come to do so (new poses ahead) go back
+//! toward home until they do not. Then the carriages move toward their targets as fast as their
+//! speed and acceleration limits allow, braking to arrive; a step that would break a limit, a
+//! gap or the feasibility of this tick's pose is not committed (the carriages brake or hold
+//! instead, or, if every choice is infeasible, take the least infeasible). Targets only change
+//! when a pair ahead gets close, so nothing chatters; with `return_home` the targets go back to
+//! the home heights once they clear everything ahead by two margins. Before the first tick the
+//! carriages go straight to targets for the start (the platform waits).
 //!
 //! The gradient of a pair's distance with respect to a carriage height: the closest point at
 //! parameter `s` from the carriage moves by `(1 − s)·δz·ẑ`, so `∂d/∂zᵢ = (1 − s)·n_z` and
 //! `∂d/∂zⱼ = −(1 − t)·n_z`, with `n` the unit vector from the point on cable j to the one on i.
+//! Near the platform, where crossed cables meet, it is about 10⁻³: a metre of travel buys a
+//! millimetre of clearance.
 
 use crate::distance::{PairDistance, all_cable_pairs, segment_segment};
 use crate::reconfig::{Action, ConfigError, Decision};
@@ -117,6 +124,10 @@ pub struct PredictiveRule {
     pairs: Vec<PairDistance>,
     allocator: TensionAllocator,
     candidate: Vec<f64>,
+    /// While planning: where the carriages are and the time between poses ahead (`None`
+    /// before the first tick, when they go straight to their targets).
+    start: Vec<f64>,
+    spacing: Option<f64>,
 }
 
 impl PredictiveRule {
@@ -132,6 +143,8 @@ impl PredictiveRule {
             pairs: Vec::new(),
             allocator: TensionAllocator::new(robot, Objective::MinimumNorm),
             candidate: heights.to_vec(),
+            start: heights.to_vec(),
+            spacing: None,
         }
     }
 
@@ -179,7 +192,9 @@ impl PredictiveRule {
         };
         let limits = &robot.actuators;
         let (v_max, a_max) = (limits.carriage_max_speed, limits.carriage_max_accel);
-        // Toward the targets at full speed, braking to arrive; else braking; else holding.
+        // Toward the targets at full speed, braking to arrive; else braking; else holding; and
+        // if none of them keeps this tick's pose feasible, the least infeasible.
+        let mut least_bad: Option<(f64, Vec<f64>)> = None;
         for attempt in [Step::Toward, Step::Brake, Step::Hold] {
             let carriages = self.candidate.iter_mut().zip(heights.iter());
             for ((next, z), (v, target)) in carriages.zip(self.velocity.iter().zip(&self.target)) {
@@ -190,9 +205,17 @@ impl PredictiveRule {
                 };
                 *next = crate::round_to_nano(z + v_new * dt);
             }
-            if attempt == Step::Hold || self.admissible(robot, now) {
+            let margin = self.step_margin(robot, now);
+            if margin >= 0.0 {
+                least_bad = None;
                 break;
             }
+            if least_bad.as_ref().is_none_or(|(m, _)| margin > *m) {
+                least_bad = Some((margin, self.candidate.clone()));
+            }
+        }
+        if let Some((_, least_bad)) = least_bad {
+            self.candidate = least_bad;
         }
         for (c, z) in self.candidate.iter().enumerate() {
             self.velocity[c] = (z - heights[c]) / dt;
@@ -200,13 +223,27 @@ impl PredictiveRule {
         heights.copy_from_slice(&self.candidate);
     }
 
-    /// Whether the candidate heights are within limits and gaps and keep `pose` feasible.
-    fn admissible(&mut self, robot: &Robot, pose: &Pose) -> bool {
+    /// The tension margin at `pose` with the candidate heights (negative: infeasible), −∞ past
+    /// a limit or a gap.
+    fn step_margin(&mut self, robot: &Robot, pose: &Pose) -> f64 {
         if robot.check_heights(&self.candidate).is_err() {
-            return false;
+            return f64::NEG_INFINITY;
         }
-        self.geometry.update(robot, pose, &self.candidate);
-        self.allocator.is_feasible(&self.geometry.structure)
+        let candidate = self.candidate.clone();
+        self.margin_at(robot, pose, &candidate)
+    }
+
+    fn margin_at(&mut self, robot: &Robot, pose: &Pose, heights: &[f64]) -> f64 {
+        self.geometry.update(robot, pose, heights);
+        let margin = self
+            .allocator
+            .solve(&self.geometry.structure, Method::Fast)
+            .margin;
+        if margin.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            margin
+        }
     }
 
     /// Moves the targets until no pair ahead comes within the trigger band. `spacing` is the
@@ -220,6 +257,8 @@ impl PredictiveRule {
         spacing: Option<f64>,
         decision: &mut Decision,
     ) {
+        self.start.copy_from_slice(heights);
+        self.spacing = spacing;
         let threshold = self.config.threshold_m;
         let margin = self.config.margin_m;
         if self.config.return_home
@@ -318,8 +357,10 @@ impl PredictiveRule {
         let v_max = robot.actuators.carriage_max_speed;
         let pose = ahead[approach.pose];
         let mut best: Option<(f64, usize, f64)> = None;
-        // Without a clearing move: the widest distance reached, carriage and height.
-        let mut widest: Option<(f64, usize, f64)> = None;
+        // Without a clearing move: the fewest poses ahead below the threshold, then the widest
+        // distance, with the carriage and its height; to beat standing still.
+        let standing = self.pair_ahead(robot, ahead, &self.target.clone(), approach);
+        let mut widest: Option<((usize, f64), usize, f64)> = None;
         for (cable, gradient) in gradients {
             // The linear estimate of the move needed, as the search's first step.
             let first_step = ((aim - c.distance) / gradient.abs().max(MIN_GRADIENT))
@@ -349,13 +390,9 @@ impl PredictiveRule {
                     continue;
                 }
                 if clearing.is_none() {
-                    self.geometry.update(robot, &pose, &moved);
-                    let (i, j) = (approach.pair.i, approach.pair.j);
-                    let d = segment_segment(&self.geometry.segment(i), &self.geometry.segment(j))
-                        .distance;
-                    // A gain below the nanometre is rounding, not a way apart.
-                    if d > c.distance + 1e-9 && widest.is_none_or(|(w, _, _)| d > w) {
-                        widest = Some((d, cable, z));
+                    let reached = self.pair_ahead(robot, ahead, &moved, approach);
+                    if better(reached, widest.map_or(standing, |(w, _, _)| w)) {
+                        widest = Some((reached, cable, z));
                     }
                     continue;
                 }
@@ -383,6 +420,27 @@ impl PredictiveRule {
             }),
             (None, None) => None,
         }
+    }
+
+    /// For the approach's pair over the poses ahead with the carriages at `heights`: how many
+    /// poses it is below the threshold at, and its smallest distance.
+    fn pair_ahead(
+        &mut self,
+        robot: &Robot,
+        ahead: &[Pose],
+        heights: &[f64],
+        approach: &Approach,
+    ) -> (usize, f64) {
+        let (i, j) = (approach.pair.i, approach.pair.j);
+        let mut below = 0;
+        let mut smallest = f64::INFINITY;
+        for pose in ahead {
+            self.geometry.update(robot, pose, heights);
+            let d = segment_segment(&self.geometry.segment(i), &self.geometry.segment(j)).distance;
+            below += usize::from(d < self.config.threshold_m);
+            smallest = smallest.min(d);
+        }
+        (below, smallest)
     }
 
     /// The height, moving carriage `cable` from its target in `direction` (±1), at which the
@@ -428,19 +486,27 @@ impl PredictiveRule {
         Some(crate::round_to_nano(start + direction * clear))
     }
 
-    /// The smallest tension margin (N) over the poses ahead with the carriages at `heights`:
-    /// negative if one of them is wrench-infeasible, −∞ if one admits no equilibrium at all.
-    fn margin_ahead(&mut self, robot: &Robot, ahead: &[Pose], heights: &[f64]) -> f64 {
+    /// The smallest tension margin (N) over the poses ahead while the carriages go from where
+    /// they are to `target` as fast as they may (straight there before the first tick):
+    /// negative if a pose is wrench-infeasible on the way, −∞ if one admits no equilibrium.
+    fn margin_ahead(&mut self, robot: &Robot, ahead: &[Pose], target: &[f64]) -> f64 {
+        let limits = &robot.actuators;
+        let (v_max, a_max) = (limits.carriage_max_speed, limits.carriage_max_accel);
+        let mut heights = self.start.clone();
+        let mut velocity = self.velocity.clone();
         let mut smallest = f64::INFINITY;
         for pose in ahead {
-            self.geometry.update(robot, pose, heights);
-            let allocation = self.allocator.solve(&self.geometry.structure, Method::Fast);
-            let margin = if allocation.margin.is_nan() {
-                f64::NEG_INFINITY
-            } else {
-                allocation.margin
-            };
-            smallest = smallest.min(margin);
+            match self.spacing {
+                // Pose k is k steps after this tick's, which is itself one step on.
+                Some(spacing) => {
+                    for ((z, v), goal) in heights.iter_mut().zip(&mut velocity).zip(target) {
+                        *v = toward(goal - *z, *v, v_max, a_max, spacing);
+                        *z += *v * spacing;
+                    }
+                }
+                None => heights.copy_from_slice(target),
+            }
+            smallest = smallest.min(self.margin_at(robot, pose, &heights));
         }
         smallest
     }
@@ -506,6 +572,12 @@ fn toward(error: f64, v: f64, v_max: f64, a_max: f64, dt: f64) -> f64 {
     let brakeable = a_max * (-dt + (dt * dt + 2.0 * distance / a_max).sqrt());
     let wanted = error.signum() * brakeable.min(v_max).min(distance / dt);
     wanted.clamp(v - a_max * dt, v + a_max * dt)
+}
+
+/// Whether `(poses below, smallest distance)` is better than `than`: fewer poses below, or as
+/// many and wider apart by more than rounding (a nanometre).
+fn better((below, distance): (usize, f64), (than_below, than_distance): (usize, f64)) -> bool {
+    below < than_below || (below == than_below && distance > than_distance + 1e-9)
 }
 
 /// Room (m) carriage `cable` has left at `heights` to its nearest z limit or neighbour gap.

@@ -161,7 +161,7 @@ mod random_trajectories {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
-        fn never_infeasible_past_a_limit_a_gap_or_the_drives_and_never_more_below_than_the_thesis_rule(
+        fn never_infeasible_past_a_limit_a_gap_or_the_drives_and_never_more_below_than_a_feasible_thesis_run(
             centre in (2.5..4.5_f64, 2.5..4.5_f64, 3.5..4.5_f64),
             amplitude in (0.0..1.5_f64, 0.0..1.5_f64, 0.0..0.5_f64),
             omega in (0.2..1.2_f64, 0.2..1.2_f64, 0.2..1.2_f64),
@@ -181,8 +181,11 @@ mod random_trajectories {
             let predictive = simulate(&robot, &trajectory, &Policy::Predictive(PredictiveConfig::new(threshold)), &home);
             let summary = &predictive.summary;
             prop_assert_eq!(summary.tension.infeasible_ticks, 0);
+            // The thesis rule does not check tensions: where it buys clearance with infeasible
+            // ticks, the predictive rule, which never does, is not held to its count.
             prop_assert!(
-                summary.clearance.ticks_below_threshold <= thesis.summary.clearance.ticks_below_threshold,
+                thesis.summary.tension.infeasible_ticks > 0
+                    || summary.clearance.ticks_below_threshold <= thesis.summary.clearance.ticks_below_threshold,
                 "predictive {} ticks below, thesis {}",
                 summary.clearance.ticks_below_threshold,
                 thesis.summary.clearance.ticks_below_threshold
