@@ -1,5 +1,5 @@
 """ROS 2 launch file for users who have ROS 2 installed: the graph of launch_scripts/default.yaml
-(realtime, thesis rule at 0.132 m). Build first (`cargo build --release --workspace`) and run
+(realtime, second-order carriages, predictive rule at 0.132 m). Build first (`cargo build --release --workspace`) and run
 from the repository root:
 
     ros2 launch launch_scripts/cdpm_default.launch.py
@@ -28,11 +28,13 @@ def node(executable, **params):
 def generate_launch_description():
     return LaunchDescription([
         node("cdpm_plant", robot_file=ROBOT, mode="realtime", rate_hz=10.0, ticks=200,
-             rail_model="ideal", initial_pose=[3.0, 3.5, 4.0, 0.0, 0.0, 0.0]),
+             rail_model="second_order", command_timeout_s=0.5,
+             initial_pose=[3.0, 3.5, 4.0, 0.0, 0.0, 0.0]),
         node("cdpm_trajectory", trajectory_file="params/trajectories/circular.csv"),
         node("cdpm_collision_monitor", robot_file=ROBOT, threshold_m=0.132),
-        node("cdpm_reconfiguration", robot_file=ROBOT, policy="thesis", threshold_m=0.132),
-        node("cdpm_kinematics", robot_file=ROBOT),
-        node("cdpm_tension", robot_file=ROBOT),
+        node("cdpm_reconfiguration", robot_file=ROBOT, policy="predictive", threshold_m=0.132,
+             trajectory_file="params/trajectories/circular.csv"),
+        node("cdpm_kinematics", robot_file=ROBOT, rail_model="second_order", rate_hz=10.0),
+        node("cdpm_tension", robot_file=ROBOT, rail_model="second_order", rate_hz=10.0),
         node("cdpm_description", robot_file=ROBOT),
     ])

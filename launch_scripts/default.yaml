@@ -1,8 +1,9 @@
 # The circular trajectory in real time, as on hardware: ticks at 10 Hz on the wall clock, so the
 # 20 s trajectory takes 20 s; the carriages are second-order drives with the robot file's
 # dynamics and limits, and the kinematics and tension nodes predict where they will be each tick
-# (the winch lengths fit the carriages the plant will have). The thesis rule at 0.132 m (the
-# predictive rule is a later issue).
+# (the winch lengths fit the carriages the plant will have). The predictive rule at 0.132 m,
+# looking 2 s ahead along the same trajectory file: it places the carriages before the platform
+# sets off (the trajectory waits for them) and moves them before cables come close.
 namespace: /cdpm
 nodes:
   - executable: cdpm_plant
@@ -20,7 +21,8 @@ nodes:
   - executable: cdpm_collision_monitor
     params: {robot_file: *robot, threshold_m: 0.132}
   - executable: cdpm_reconfiguration
-    params: {robot_file: *robot, policy: thesis, threshold_m: 0.132, dq_m: 0.1, decision_period_s: 0.1}
+    params: {robot_file: *robot, policy: predictive, threshold_m: 0.132,
+             trajectory_file: params/trajectories/circular.csv}
   - executable: cdpm_kinematics
     params: {robot_file: *robot, rail_model: *rails, rate_hz: *rate}
   - executable: cdpm_tension

@@ -1,12 +1,22 @@
-//! `cdpm_reconfiguration`: the thesis rule (Fig. 15, eq. 4-5/4-6) on the commanded pose and the
-//! measured carriages, giving the carriage set-points, the rule's events and `motion_hold`.
+//! `cdpm_reconfiguration`: a reconfiguration rule on the commanded pose and the measured
+//! carriages, giving the carriage set-points, the rule's events and `motion_hold`. The rule is
+//! the `policy` parameter: `thesis` (Fig. 15, eq. 4-5/4-6) or `predictive`
+//! ([`cdpm_core::predictive`]).
 //!
 //! The rule decides from the previous set-points (the carriages it commanded), with the pair
 //! distances measured at the measured heights; with ideal rails the two are the same, and the
 //! run is step for step that of `cdpm simulate`. While any carriage is further than
-//! `hold_tolerance_m` from its set-point, the rule asks the trajectory to hold.
+//! `hold_tolerance_m` from its set-point, the rule asks the trajectory to hold; so it does on
+//! the first tick when the predictive rule pre-positions the carriages.
+//!
+//! The predictive rule looks ahead along `trajectory_file` when one is given (the file the
+//! trajectory node plays, read at tick time plus the lookahead; after a hold it looks a little
+//! further than the platform will be), else along the commanded velocity.
 
-use cdpm_core::reconfig::{Action, Decision, OnLimit, ThesisRule, ThesisRuleConfig};
+use cdpm_core::predictive::{Lookahead, PredictiveConfig};
+use cdpm_core::reconfig::{Action, Decision, OnLimit, ThesisRuleConfig};
+use cdpm_core::simulate::{Policy, Rule, TickInput};
+use cdpm_core::trajectory::Trajectory;
 use cdpm_core::{Pose, Robot};
 use cdpm_msgs::cdpm::{MotionHold, RailCommand, ReconfigurationEvent};
 use cdpm_msgs::diagnostic_msgs::KeyValue;
@@ -20,6 +30,7 @@ use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters
 use futures::StreamExt;
 
 use crate::collision::Monitor;
+use crate::trajectory::Player;
 
 /// What the rule says at one tick.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,27 +42,79 @@ pub struct Outcome<'a> {
     /// The carriage furthest from its previous set-point, and how far (m), when past the
     /// tolerance: the trajectory should hold.
     pub lagging: Option<(usize, f64)>,
+    /// The carriages were just placed for the start: the trajectory should hold.
+    pub positioning: bool,
+}
+
+/// Where the commanded motion ahead comes from.
+#[derive(Debug, Clone)]
+pub enum MotionAhead {
+    /// The trajectory file being played.
+    File(Player),
+    /// The commanded velocity: the last tick's time and pose.
+    Velocity(Option<(f64, Pose)>),
+}
+
+impl MotionAhead {
+    /// The poses from `pose`, commanded at `t` (s), on: `count` of them, `spacing_s` apart.
+    fn fill(&mut self, t: f64, pose: &Pose, count: usize, spacing_s: f64, out: &mut Vec<Pose>) {
+        out.clear();
+        out.push(*pose);
+        match self {
+            Self::File(player) => out.extend(
+                (1..count).map(|k| player.pose_at(crate::stamp::nanos(t + k as f64 * spacing_s))),
+            ),
+            Self::Velocity(last) => {
+                let velocity = match last {
+                    Some((t0, p0)) if t > *t0 => (pose.position - p0.position) / (t - *t0),
+                    _ => nalgebra::Vector3::zeros(),
+                };
+                out.extend((1..count).map(|k| Pose {
+                    position: pose.position + velocity * (k as f64 * spacing_s),
+                    orientation: pose.orientation,
+                }));
+                *last = Some((t, *pose));
+            }
+        }
+    }
 }
 
 /// The rule with its state.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Reconfigurator {
-    rule: ThesisRule,
+    rule: Rule,
     monitor: Monitor,
     setpoints: Option<Vec<f64>>,
     decision: Decision,
+    actions: Vec<Action>,
     hold_tolerance_m: f64,
+    motion: MotionAhead,
+    lookahead_step_s: f64,
+    ahead: Vec<Pose>,
+    last_t: Option<f64>,
 }
 
 impl Reconfigurator {
-    /// The rule for `robot` with `config` (validated by the caller).
-    pub fn new(robot: &Robot, config: ThesisRuleConfig, hold_tolerance_m: f64) -> Self {
+    /// The rule of `policy` (validated by the caller) for `robot`, looking ahead along
+    /// `motion` in steps of `lookahead_step_s`.
+    pub fn new(
+        robot: &Robot,
+        policy: &Policy,
+        hold_tolerance_m: f64,
+        motion: MotionAhead,
+        lookahead_step_s: f64,
+    ) -> Self {
         Self {
-            rule: ThesisRule::new(robot, config),
+            rule: Rule::new(robot, policy, &robot.home_heights()),
             monitor: Monitor::new(robot),
             setpoints: None,
             decision: Decision::default(),
+            actions: Vec::new(),
             hold_tolerance_m,
+            motion,
+            lookahead_step_s,
+            ahead: Vec::new(),
+            last_t: None,
         }
     }
 
@@ -66,17 +129,42 @@ impl Reconfigurator {
                 .max_by(|a, b| a.1.total_cmp(&b.1))
                 .filter(|(_, gap)| *gap > self.hold_tolerance_m)
         });
+        let spacing_s = self.lookahead_step_s;
+        let count = self.rule.poses_ahead(spacing_s);
+        self.motion.fill(t, pose, count, spacing_s, &mut self.ahead);
+        let dt = self
+            .last_t
+            .map(|last| t - last)
+            .filter(|dt| *dt > 0.0)
+            .unwrap_or(spacing_s);
+        self.last_t = Some(t);
+        self.actions.clear();
+        let first = self.setpoints.is_none();
         let setpoints = self.setpoints.get_or_insert_with(|| measured.to_vec());
-        self.decision.actions.clear();
-        if self.rule.is_due(t) {
-            let pairs = self.monitor.pairs(robot, pose, measured);
+        if first {
             self.rule
-                .decide(robot, t, pairs, setpoints, &mut self.decision);
+                .start(robot, &self.ahead, setpoints, &mut self.decision);
+            self.actions.extend_from_slice(&self.decision.actions);
+        }
+        let positioning = first && setpoints.as_slice() != measured;
+        let input = TickInput {
+            t,
+            dt,
+            pairs: self.monitor.pairs(robot, pose, measured),
+            ahead: Lookahead {
+                poses: &self.ahead,
+                spacing_s,
+            },
+        };
+        self.decision.actions.clear();
+        if self.rule.tick(robot, &input, setpoints, &mut self.decision) {
+            self.actions.extend_from_slice(&self.decision.actions);
         }
         Outcome {
             setpoints,
-            actions: &self.decision.actions,
+            actions: &self.actions,
             lagging,
+            positioning,
         }
     }
 }
@@ -86,14 +174,34 @@ impl Reconfigurator {
 pub struct ReconfigurationConfig {
     /// Robot file.
     pub robot_file: String,
-    /// The rule (`thesis`; the predictive rule is a later issue).
+    /// The rule: `thesis` or `predictive`.
     pub policy: String,
-    /// The rule's settings.
+    /// The thesis rule's settings.
     pub rule: ThesisRuleConfig,
+    /// The predictive rule's settings (its threshold is `rule`'s).
+    pub predictive: PredictiveConfig,
+    /// The trajectory file the predictive rule looks ahead along; empty: the commanded
+    /// velocity.
+    pub trajectory_file: String,
+    /// Time between the poses the predictive rule checks ahead, s.
+    pub lookahead_step_s: f64,
     /// Largest carriage lag behind its set-point before the trajectory is asked to hold, m.
     pub hold_tolerance_m: f64,
     /// World frame.
     pub frame_id: String,
+}
+
+impl ReconfigurationConfig {
+    /// The rule these parameters choose.
+    pub fn policy(&self) -> Policy {
+        match self.policy.as_str() {
+            "predictive" => Policy::Predictive(PredictiveConfig {
+                threshold_m: self.rule.threshold_m,
+                ..self.predictive
+            }),
+            _ => Policy::Thesis(self.rule),
+        }
+    }
 }
 
 impl Default for ReconfigurationConfig {
@@ -102,6 +210,9 @@ impl Default for ReconfigurationConfig {
             robot_file: String::new(),
             policy: "thesis".into(),
             rule: ThesisRuleConfig::new(0.132),
+            predictive: PredictiveConfig::new(0.132),
+            trajectory_file: String::new(),
+            lookahead_step_s: 0.1,
             hold_tolerance_m: 0.01,
             frame_id: "world".into(),
         }
@@ -117,7 +228,7 @@ impl NodeConfig for ReconfigurationConfig {
                 ParamValue::String(self.policy.clone()),
                 "reconfiguration rule",
             )
-            .choices(&["thesis"]),
+            .choices(&["thesis", "predictive"]),
             ParamSpec::new(
                 "threshold_m",
                 ParamValue::Double(self.rule.threshold_m),
@@ -127,15 +238,43 @@ impl NodeConfig for ReconfigurationConfig {
             ParamSpec::new(
                 "dq_m",
                 ParamValue::Double(self.rule.step_m),
-                "carriage step of one move (thesis Δq), m",
+                "thesis rule: carriage step of one move (Δq), m",
             )
             .double_range(1e-6, 10.0),
             ParamSpec::new(
                 "decision_period_s",
                 ParamValue::Double(self.rule.decision_period_s),
-                "time between decisions, s",
+                "thesis rule: time between decisions, s",
             )
             .double_range(1e-6, 3600.0),
+            ParamSpec::new(
+                "margin_m",
+                ParamValue::Double(self.predictive.margin_m),
+                "predictive rule: clearance aimed for above the threshold, m",
+            )
+            .double_range(1e-9, 1.0),
+            ParamSpec::new(
+                "horizon_s",
+                ParamValue::Double(self.predictive.horizon_s),
+                "predictive rule: how far ahead the motion is checked, s",
+            )
+            .double_range(1e-3, 60.0),
+            ParamSpec::new(
+                "return_home",
+                ParamValue::Bool(self.predictive.return_home),
+                "predictive rule: return the carriages home once clear by two margins",
+            ),
+            ParamSpec::new(
+                "trajectory_file",
+                ParamValue::String(self.trajectory_file.clone()),
+                "predictive rule: trajectory CSV to look ahead along (empty: commanded velocity)",
+            ),
+            ParamSpec::new(
+                "lookahead_step_s",
+                ParamValue::Double(self.lookahead_step_s),
+                "predictive rule: time between the poses checked ahead, s",
+            )
+            .double_range(1e-3, 10.0),
             ParamSpec::new(
                 "hold_tolerance_m",
                 ParamValue::Double(self.hold_tolerance_m),
@@ -153,10 +292,19 @@ impl NodeConfig for ReconfigurationConfig {
             decision_period_s: p.double("decision_period_s")?,
             on_limit: OnLimit::Hold,
         };
+        let predictive = PredictiveConfig {
+            threshold_m: rule.threshold_m,
+            margin_m: p.double("margin_m")?,
+            horizon_s: p.double("horizon_s")?,
+            return_home: p.bool("return_home")?,
+        };
         Ok(Self {
             robot_file: crate::robot_file_param(p)?,
             policy: p.string("policy")?,
             rule,
+            predictive,
+            trajectory_file: p.string("trajectory_file")?,
+            lookahead_step_s: p.double("lookahead_step_s")?,
             hold_tolerance_m: p.double("hold_tolerance_m")?,
             frame_id: p.string("frame_id")?,
         })
@@ -192,7 +340,19 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
     let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
     let cable_names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
-    let mut reconfigurator = Reconfigurator::new(&robot, config.rule, config.hold_tolerance_m);
+    let motion = if config.trajectory_file.is_empty() {
+        MotionAhead::Velocity(None)
+    } else {
+        let trajectory = Trajectory::load(&config.trajectory_file).map_err(|e| e.to_string())?;
+        MotionAhead::File(Player::new(&trajectory, 1.0))
+    };
+    let mut reconfigurator = Reconfigurator::new(
+        &robot,
+        &config.policy(),
+        config.hold_tolerance_m,
+        motion,
+        config.lookahead_step_s,
+    );
     let (mut moves, mut held) = (0_u64, 0_u64);
     let mut ticks_stream = std::pin::pin!(crate::pairing::matched(&poses, &states, log.clone()));
     while let Some((stamp, pose, state)) = ticks_stream.next().await {
@@ -243,6 +403,7 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
             height: outcome.setpoints.to_vec(),
         };
         let (hold, reason) = match outcome.lagging {
+            _ if outcome.positioning => (true, "placing the carriages for the start".to_owned()),
             Some((cable, gap)) => (
                 true,
                 format!(
@@ -283,8 +444,7 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
 mod tests {
     use super::*;
     use crate::test_files::{repo, thesis};
-    use cdpm_core::reconfig::ThesisRuleConfig;
-    use cdpm_core::simulate::{Policy, simulate};
+    use cdpm_core::simulate::simulate;
     use cdpm_core::trajectory::Trajectory;
 
     #[test]
@@ -298,7 +458,13 @@ mod tests {
             &Policy::Thesis(config),
             &robot.home_heights(),
         );
-        let mut node = Reconfigurator::new(&robot, config, 0.01);
+        let mut node = Reconfigurator::new(
+            &robot,
+            &Policy::Thesis(config),
+            0.01,
+            MotionAhead::Velocity(None),
+            0.1,
+        );
         let mut measured = robot.home_heights();
         for (sample, record) in trajectory.samples.iter().zip(&offline.ticks) {
             let outcome = node.tick(&robot, sample.t, &sample.pose, &measured);
@@ -315,9 +481,52 @@ mod tests {
     }
 
     #[test]
+    fn the_predictive_rule_looking_along_the_file_makes_the_offline_moves_and_holds_to_place() {
+        let robot = thesis();
+        let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
+        let policy = Policy::Predictive(PredictiveConfig::new(0.132));
+        let offline = simulate(&robot, &trajectory, &policy, &robot.home_heights());
+        let motion = MotionAhead::File(Player::new(&trajectory, 1.0));
+        let mut node = Reconfigurator::new(&robot, &policy, 0.01, motion, 0.1);
+        let mut measured = robot.home_heights();
+        for (k, (sample, record)) in trajectory.samples.iter().zip(&offline.ticks).enumerate() {
+            let outcome = node.tick(&robot, sample.t, &sample.pose, &measured);
+            assert_eq!(
+                outcome.setpoints,
+                record.heights.as_slice(),
+                "t = {}",
+                sample.t
+            );
+            // The circular start is too close: the carriages move before the platform does.
+            assert_eq!(outcome.positioning, k == 0);
+            measured = outcome.setpoints.to_vec();
+        }
+    }
+
+    #[test]
+    fn without_a_file_the_predictive_rule_looks_along_the_commanded_velocity() {
+        let start = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
+        let next = Pose::from_xyz_rpy([3.01, 3.5, 4.0], [0.0; 3]);
+        let mut motion = MotionAhead::Velocity(None);
+        let mut ahead = Vec::new();
+        motion.fill(0.0, &start, 3, 0.5, &mut ahead);
+        assert_eq!(ahead, vec![start; 3], "no velocity known yet");
+        motion.fill(0.1, &next, 3, 0.5, &mut ahead);
+        // 0.1 m/s along x, 0.5 s apart.
+        assert!((ahead[2].position.x - 3.11).abs() < 1e-12);
+        assert_eq!(ahead[2].position.y, 3.5);
+    }
+
+    #[test]
     fn a_lagging_carriage_asks_for_a_hold() {
         let robot = thesis();
-        let mut node = Reconfigurator::new(&robot, ThesisRuleConfig::new(0.132), 0.01);
+        let mut node = Reconfigurator::new(
+            &robot,
+            &Policy::Thesis(ThesisRuleConfig::new(0.132)),
+            0.01,
+            MotionAhead::Velocity(None),
+            0.1,
+        );
         let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
         let home = robot.home_heights();
         let commanded = node.tick(&robot, 0.0, &pose, &home).setpoints.to_vec();

@@ -89,7 +89,7 @@ impl Player {
 
     /// The pose at trajectory time `t_ns`: a sample exactly when on one, otherwise linear in
     /// position and spherical-linear in orientation between the two around it; held at the ends.
-    fn pose_at(&self, t_ns: i64) -> Pose {
+    pub(crate) fn pose_at(&self, t_ns: i64) -> Pose {
         let after = self.samples.partition_point(|(t, _)| *t <= t_ns);
         if after == 0 {
             return self.samples[0].1;

@@ -1130,3 +1130,118 @@ fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
         }
     }
 }
+
+/// The thesis' three runs over DDS in lockstep with the plant's second-order carriages
+/// (composed, so quick), under the thesis rule and the predictive one.
+fn rule_run(dir: &Path, trajectory: &str, threshold: f64, policy: &str, rails: &str) -> Value {
+    let start: Vec<String> =
+        std::fs::read_to_string(repo().join(format!("params/trajectories/{trajectory}.csv")))
+            .unwrap()
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .skip(1)
+            .map(|v| format!("{:?}", v.parse::<f64>().unwrap()))
+            .collect();
+    let rule = match policy {
+        "thesis" => format!("policy: thesis, threshold_m: {threshold}, dq_m: 0.1"),
+        _ => format!(
+            "policy: predictive, threshold_m: {threshold}, \
+             trajectory_file: params/trajectories/{trajectory}.csv"
+        ),
+    };
+    let name = format!("{trajectory}_{policy}_{rails}");
+    let text = format!(
+        "namespace: /cdpm
+nodes:
+  - executable: cdpm_plant
+    params: {{robot_file: &robot params/robots/thesis_8cable.yaml, mode: lockstep, rate_hz: 10.0,
+             ticks: 200, rail_model: {rails}, initial_pose: [{start}]}}
+  - executable: cdpm_trajectory
+    params: {{trajectory_file: params/trajectories/{trajectory}.csv}}
+  - executable: cdpm_collision_monitor
+    params: {{robot_file: *robot, threshold_m: {threshold}}}
+  - executable: cdpm_reconfiguration
+    params: {{robot_file: *robot, {rule}}}
+  - executable: cdpm_kinematics
+    params: {{robot_file: *robot, rail_model: {rails}, rate_hz: 10.0}}
+  - executable: cdpm_tension
+    params: {{robot_file: *robot, rail_model: {rails}, rate_hz: 10.0}}
+scenario:
+  ends_with: cdpm_plant
+  timeout_s: 120
+",
+        start = start.join(", ")
+    );
+    let file = dir.join(format!("{name}.yaml"));
+    std::fs::write(&file, text).unwrap();
+    let output = launcher_for(&file, dir, "81")
+        .arg("--compose")
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_str(
+        &std::fs::read_to_string(dir.join(format!("{name}/summary.json"))).unwrap(),
+    )
+    .unwrap()
+}
+
+/// Issue 7 over DDS. With ideal rails the predictive rule's one tick below is the first, before
+/// any carriage can move; with the second-order carriages it spends fewer ticks below than the
+/// thesis rule on every run (on the circular one only at the start, while the carriages reach
+/// their start heights), none infeasible, the platform on its path.
+#[test]
+fn the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule() {
+    if rerun_isolated(
+        "the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule",
+        "",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let below = |s: &Value| s["clearance"]["ticks_below_threshold"].as_u64().unwrap();
+    let ideal = rule_run(dir.path(), "circular", 0.132, "predictive", "ideal");
+    assert_eq!(ideal["policy"], "predictive");
+    assert_eq!(below(&ideal), 1);
+    for (trajectory, threshold) in [
+        ("circular", 0.132),
+        ("sinusoidal", 0.118),
+        ("random", 0.119),
+    ] {
+        let thesis = rule_run(dir.path(), trajectory, threshold, "thesis", "second_order");
+        let predictive = rule_run(
+            dir.path(),
+            trajectory,
+            threshold,
+            "predictive",
+            "second_order",
+        );
+        assert!(
+            below(&predictive) < below(&thesis),
+            "{trajectory}: predictive {} ticks below, thesis {}",
+            below(&predictive),
+            below(&thesis)
+        );
+        if trajectory != "circular" {
+            assert_eq!(below(&predictive), 0, "{trajectory}");
+        }
+        assert_eq!(predictive["tension"]["infeasible_ticks"], 0, "{trajectory}");
+        let deviation = predictive["trajectory"]["max_deviation_m"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            deviation <= 1e-9,
+            "{trajectory}: {deviation} m off the path"
+        );
+        let reversals = floats(&predictive["clearance"]["direction_reversals"]);
+        assert!(
+            reversals.iter().all(|r| *r <= 2.0),
+            "{trajectory}: {reversals:?}"
+        );
+    }
+}

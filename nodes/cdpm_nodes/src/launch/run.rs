@@ -185,6 +185,20 @@ fn robot_of(launch: &LaunchFile) -> Result<cdpm_core::Robot, String> {
     crate::load_robot(path)
 }
 
+/// The reconfiguration policy the run's rule node uses (its `policy` parameter).
+fn policy_of(launch: &LaunchFile) -> &'static str {
+    let chosen = launch
+        .nodes
+        .iter()
+        .find(|n| n.executable == "cdpm_reconfiguration")
+        .and_then(|n| n.params.get("policy"))
+        .and_then(|v| v.as_str());
+    match chosen {
+        Some("predictive") => "predictive",
+        _ => "thesis",
+    }
+}
+
 /// The MCAP metadata of a run: the launch file and how it ran, the robot file, the source.
 fn run_metadata(launch_path: &Path, launch: &LaunchFile, mode: Mode) -> Metadata {
     let read =
@@ -406,7 +420,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         return Err(failure);
     }
 
-    let summary = summary::summarize(&robot, "thesis", &recorded)?;
+    let summary = summary::summarize(&robot, policy_of(&launch), &recorded)?;
     let path = directory.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
