@@ -75,6 +75,8 @@ impl PredictiveConfig {
     }
 }
 
+/// The most poses ahead a tick checks (a 2 s horizon at 5 kHz).
+pub const MAX_POSES_AHEAD: usize = 10_000;
 /// How many target corrections one tick may make: each fixes the closest pair ahead.
 const MAX_CORRECTIONS: usize = 32;
 /// Gradients below this are taken as this, so that the first search step stays finite.
@@ -153,9 +155,19 @@ impl PredictiveRule {
         &self.target
     }
 
-    /// How many poses ahead to pass to [`Self::decide`], `spacing_s` apart.
+    /// How many poses ahead to pass to [`Self::decide`], `spacing_s` apart (at most
+    /// [`MAX_POSES_AHEAD`]; just this tick's without a positive spacing, as for a trajectory of
+    /// one sample).
     pub fn poses_ahead(&self, spacing_s: f64) -> usize {
-        (self.config.horizon_s / spacing_s).ceil() as usize + 1
+        if spacing_s.is_nan() || spacing_s <= 0.0 {
+            return 1;
+        }
+        let steps = (self.config.horizon_s / spacing_s).ceil();
+        if steps.is_finite() && steps < MAX_POSES_AHEAD as f64 {
+            steps as usize + 1
+        } else {
+            MAX_POSES_AHEAD
+        }
     }
 
     /// Before the first tick: the carriages go straight to targets that clear `ahead` (the
@@ -193,7 +205,8 @@ impl PredictiveRule {
         let limits = &robot.actuators;
         let (v_max, a_max) = (limits.carriage_max_speed, limits.carriage_max_accel);
         // Toward the targets at full speed, braking to arrive; else braking; else holding; and
-        // if none of them keeps this tick's pose feasible, the least infeasible.
+        // if none of them keeps this tick's pose feasible, the least infeasible. Holding from
+        // more than `a_max·dt` of speed exceeds the acceleration limit: the drive then lags.
         let mut least_bad: Option<(f64, Vec<f64>)> = None;
         for attempt in [Step::Toward, Step::Brake, Step::Hold] {
             let carriages = self.candidate.iter_mut().zip(heights.iter());
@@ -210,7 +223,8 @@ impl PredictiveRule {
                 least_bad = None;
                 break;
             }
-            if least_bad.as_ref().is_none_or(|(m, _)| margin > *m) {
+            // Ties (all past a limit) go to the later, gentler choice: holding last.
+            if least_bad.as_ref().is_none_or(|(m, _)| margin >= *m) {
                 least_bad = Some((margin, self.candidate.clone()));
             }
         }
@@ -445,8 +459,8 @@ impl PredictiveRule {
 
     /// The height, moving carriage `cable` from its target in `direction` (±1), at which the
     /// approach's pair is `threshold + margin` apart at its pose: steps that double from
-    /// `first_step` until the pair clears, then bisection. `None` if it never clears before a
-    /// z limit or a carriage gap.
+    /// `first_step`, the last one at the z limit or carriage gap, until the pair clears, then
+    /// bisection. `None` if it does not clear even at the limit.
     fn clearing_height(
         &mut self,
         robot: &Robot,
@@ -466,14 +480,26 @@ impl PredictiveRule {
             rule.geometry.update(robot, pose, &moved);
             Some(segment_segment(&rule.geometry.segment(i), &rule.geometry.segment(j)).distance)
         };
-        let (mut short, mut step) = (0.0, first_step);
+        // The farthest the carriage may go this way: the last step is the limit itself.
+        let limit = if direction > 0.0 {
+            robot.raise_limit(cable, &self.target)
+        } else {
+            robot.lower_limit(cable, &self.target)
+        };
+        let room = (limit - start) * direction;
+        if room <= 0.0 {
+            return None;
+        }
+        let (mut short, mut step) = (0.0, first_step.min(room));
         let mut clear = loop {
-            let d = distance_at(self, start + direction * step)?;
-            if d >= aim {
+            if distance_at(self, start + direction * step)? >= aim {
                 break step;
             }
+            if step >= room {
+                return None;
+            }
             short = step;
-            step *= 2.0;
+            step = (step * 2.0).min(room);
         };
         for _ in 0..SEARCH_BISECTIONS {
             let middle = 0.5 * (short + clear);
@@ -565,8 +591,9 @@ enum Step {
 fn toward(error: f64, v: f64, v_max: f64, a_max: f64, dt: f64) -> f64 {
     // Covering `error` takes this tick's step plus the braking distance: e ≥ v·dt + v²/(2a).
     let distance = error.abs();
-    // Close enough to land this tick and stop the next.
-    if distance <= a_max * dt * dt && (error / dt - v).abs() <= a_max * dt {
+    // Close enough to land this tick, within the speed limit, and stop the next.
+    if distance <= a_max * dt * dt && distance / dt <= v_max && (error / dt - v).abs() <= a_max * dt
+    {
         return error / dt;
     }
     let brakeable = a_max * (-dt + (dt * dt + 2.0 * distance / a_max).sqrt());
@@ -615,6 +642,8 @@ mod tests {
         assert_eq!(toward(0.001, 0.0, v_max, a_max, dt), 0.01);
         assert_eq!(toward(-1.0, 1.0, v_max, a_max, 0.01), 0.9);
         assert_eq!(toward(0.0, 0.0, v_max, a_max, dt), 0.0);
+        // A late tick (0.2 s) may not land 0.3 m away: that would be 1.5 m/s.
+        assert!(toward(0.3, 1.0, v_max, a_max, 0.2) <= v_max);
     }
 
     #[test]

@@ -315,10 +315,12 @@ impl Rule {
         heights: &mut [f64],
         decision: &mut Decision,
     ) {
-        decision.actions.clear();
-        decision.platform_offset = Vector3::zeros();
-        if let Self::Predictive(rule) = self {
-            rule.preposition(robot, ahead, heights, decision);
+        match self {
+            Self::Predictive(rule) => rule.preposition(robot, ahead, heights, decision),
+            Self::Thesis(_) => {
+                decision.actions.clear();
+                decision.platform_offset = Vector3::zeros();
+            }
         }
     }
 

@@ -61,7 +61,7 @@ fn on_the_thesis_trajectories_no_tick_is_below_the_threshold_and_none_infeasible
 }
 
 #[test]
-fn on_the_circular_run_it_travels_no_more_than_the_thesis_rule() {
+fn on_the_circular_run_it_travels_at_most_a_tenth_more_than_the_thesis_rule() {
     let thesis = run("circular", Policy::Thesis(ThesisRuleConfig::new(0.132)));
     let predictive = run("circular", Policy::Predictive(PredictiveConfig::new(0.132)));
     let (t, p) = (
@@ -69,6 +69,29 @@ fn on_the_circular_run_it_travels_no_more_than_the_thesis_rule() {
         total(&predictive.summary.rails.travel_m),
     );
     assert!(p <= 1.1 * t, "predictive {p} m, thesis {t} m");
+}
+
+#[test]
+fn a_one_sample_trajectory_or_a_huge_horizon_is_run_not_a_panic() {
+    let robot = robot();
+    let mut one = trajectory("circular");
+    one.samples.truncate(1);
+    let policy = Policy::Predictive(PredictiveConfig::new(0.132));
+    let run = simulate(&robot, &one, &policy, &robot.home_heights());
+    assert_eq!(run.summary.ticks, 1);
+    assert_eq!(run.summary.clearance.ticks_below_threshold, 0);
+    let mut short = trajectory("circular");
+    short.samples.truncate(5);
+    let far = Policy::Predictive(PredictiveConfig {
+        horizon_s: 1e20,
+        ..PredictiveConfig::new(0.132)
+    });
+    assert_eq!(
+        simulate(&robot, &short, &far, &robot.home_heights())
+            .summary
+            .ticks,
+        5
+    );
 }
 
 /// The least total travel |Δz₁| + |Δz₂| of carriages 1 and 2 (within their limits and the gap)

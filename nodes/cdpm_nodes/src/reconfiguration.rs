@@ -82,7 +82,9 @@ impl MotionAhead {
 /// The rule with its state.
 #[derive(Debug)]
 pub struct Reconfigurator {
-    rule: Rule,
+    policy: Policy,
+    /// Made on the first tick, from the carriages where they are then.
+    rule: Option<Rule>,
     monitor: Monitor,
     setpoints: Option<Vec<f64>>,
     decision: Decision,
@@ -105,7 +107,8 @@ impl Reconfigurator {
         lookahead_step_s: f64,
     ) -> Self {
         Self {
-            rule: Rule::new(robot, policy, &robot.home_heights()),
+            policy: *policy,
+            rule: None,
             monitor: Monitor::new(robot),
             setpoints: None,
             decision: Decision::default(),
@@ -130,7 +133,11 @@ impl Reconfigurator {
                 .filter(|(_, gap)| *gap > self.hold_tolerance_m)
         });
         let spacing_s = self.lookahead_step_s;
-        let count = self.rule.poses_ahead(spacing_s);
+        let policy = &self.policy;
+        let rule = self
+            .rule
+            .get_or_insert_with(|| Rule::new(robot, policy, measured));
+        let count = rule.poses_ahead(spacing_s);
         self.motion.fill(t, pose, count, spacing_s, &mut self.ahead);
         let dt = self
             .last_t
@@ -142,8 +149,7 @@ impl Reconfigurator {
         let first = self.setpoints.is_none();
         let setpoints = self.setpoints.get_or_insert_with(|| measured.to_vec());
         if first {
-            self.rule
-                .start(robot, &self.ahead, setpoints, &mut self.decision);
+            rule.start(robot, &self.ahead, setpoints, &mut self.decision);
             self.actions.extend_from_slice(&self.decision.actions);
         }
         let positioning = first && setpoints.as_slice() != measured;
@@ -157,7 +163,7 @@ impl Reconfigurator {
             },
         };
         self.decision.actions.clear();
-        if self.rule.tick(robot, &input, setpoints, &mut self.decision) {
+        if rule.tick(robot, &input, setpoints, &mut self.decision) {
             self.actions.extend_from_slice(&self.decision.actions);
         }
         Outcome {

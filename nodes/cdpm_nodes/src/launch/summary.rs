@@ -94,7 +94,8 @@ impl Deviation {
 }
 
 /// What a run published, tallied as it arrives: the figures the summary needs, never the
-/// messages themselves, so that a long run's memory stays flat.
+/// messages themselves, so that a long run's memory stays flat (but for the reconfiguration
+/// events, one per move).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recording {
     cable_count: usize,
@@ -156,16 +157,20 @@ impl Recording {
 
     /// A `joint_states` message.
     pub fn joint_states(&mut self, message: JointState) {
+        let previous = self.joint_states.last;
         if !self.joint_states.admit(message.header.stamp) {
             return;
         }
         self.ticks += 1;
-        match &self.first_joint_state {
-            None => self.first_joint_state = Some(message),
-            Some(first) if self.ticks == 2 => self
-                .deviation
-                .period(message.header.stamp.to_nanos() - first.header.stamp.to_nanos()),
-            Some(_) => {}
+        // The tick period: the shortest step between ticks, should the recorder miss one.
+        if let Some(previous) = previous {
+            let step = message.header.stamp.to_nanos() - previous.to_nanos();
+            if self.deviation.dt_ns.is_none_or(|dt| step < dt) {
+                self.deviation.period(step);
+            }
+        }
+        if self.first_joint_state.is_none() {
+            self.first_joint_state = Some(message);
         }
     }
 
@@ -487,6 +492,21 @@ mod tests {
         let summary = summarize(&robot, "thesis", &recording).unwrap();
         assert!((summary.trajectory.max_deviation_m - 0.5).abs() < 1e-12);
         assert!(recording.deviation.commanded.is_empty());
+    }
+
+    #[test]
+    fn a_tick_the_recorder_missed_does_not_skew_the_period() {
+        let robot = thesis();
+        let mut recording = Recording::new(8);
+        // Tick 1 never reached the recorder; ticks 2 and 3 give the period.
+        for tick in [0, 2, 3] {
+            recording.joint_states(joint_states(&robot, tick, &robot.home_heights()));
+        }
+        recording.pose_cmd(pose(2, 0.0, 0.0));
+        recording.pose(pose(3, 0.0, 0.2));
+        recording.pose(pose(4, 0.0, 0.7));
+        let summary = summarize(&robot, "thesis", &recording).unwrap();
+        assert!((summary.trajectory.max_deviation_m - 0.2).abs() < 1e-12);
     }
 
     #[test]
