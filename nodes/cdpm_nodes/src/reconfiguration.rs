@@ -9,9 +9,12 @@
 //! `hold_tolerance_m` from its set-point, the rule asks the trajectory to hold; so it does on
 //! the first tick when the predictive rule pre-positions the carriages.
 //!
-//! The predictive rule looks ahead along `trajectory_file` when one is given (the file the
-//! trajectory node plays, read at tick time plus the lookahead; after a hold it looks a little
-//! further than the platform will be), else along the commanded velocity.
+//! The predictive rule looks ahead along `trajectory_file` when one is given, else along the
+//! commanded velocity. The file is read at the tick's time plus the lookahead, as the
+//! trajectory node plays it when unhindered from a first sample at 0 s. After holds of L s in
+//! all, the platform is L s of the file behind that: the stretch it will cover next is checked
+//! only as this tick's pose, and so is not anticipated (known limitation; the velocity
+//! lookahead has none of it).
 
 use cdpm_core::predictive::{Lookahead, PredictiveConfig};
 use cdpm_core::reconfig::{Action, Decision, OnLimit, ThesisRuleConfig};
