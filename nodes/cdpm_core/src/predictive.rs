@@ -384,14 +384,11 @@ impl PredictiveRule {
                     self.clearing_height(robot, &pose, approach, cable, direction, first_step);
                 let z = match clearing {
                     Some(z) => z,
-                    None => {
-                        let z = if direction > 0.0 {
-                            robot.raise_limit(cable, &self.target)
-                        } else {
-                            robot.lower_limit(cable, &self.target)
-                        };
-                        crate::round_to_nano(z)
-                    }
+                    None => crate::round_to_nano(robot.travel_limit(
+                        cable,
+                        &self.target,
+                        direction > 0.0,
+                    )),
                 };
                 let mut moved = self.target.clone();
                 moved[cable] = z;
@@ -481,11 +478,7 @@ impl PredictiveRule {
             Some(segment_segment(&rule.geometry.segment(i), &rule.geometry.segment(j)).distance)
         };
         // The farthest the carriage may go this way: the last step is the limit itself.
-        let limit = if direction > 0.0 {
-            robot.raise_limit(cable, &self.target)
-        } else {
-            robot.lower_limit(cable, &self.target)
-        };
+        let limit = robot.travel_limit(cable, &self.target, direction > 0.0);
         let room = (limit - start) * direction;
         if room <= 0.0 {
             return None;
@@ -609,15 +602,8 @@ fn better((below, distance): (usize, f64), (than_below, than_distance): (usize, 
 
 /// Room (m) carriage `cable` has left at `heights` to its nearest z limit or neighbour gap.
 fn room(robot: &Robot, heights: &[f64], cable: usize) -> f64 {
-    let limits = &robot.cables[cable].z_limits;
     let z = heights[cable];
-    let mut room = (z - limits.min).min(limits.max - z);
-    let gap = robot.actuators.carriage_min_gap;
-    let rail = &robot.rails[robot.cables[cable].rail].cables;
-    for &other in rail.iter().filter(|&&other| other != cable) {
-        room = room.min((z - heights[other]).abs() - gap);
-    }
-    room
+    (robot.raise_limit(cable, heights) - z).min(z - robot.lower_limit(cable, heights))
 }
 
 #[cfg(test)]

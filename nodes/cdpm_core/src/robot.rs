@@ -537,8 +537,9 @@ impl Robot {
         self.travel_limit(cable, heights, false)
     }
 
-    /// Rails list their carriages from the bottom up.
-    fn travel_limit(&self, cable: usize, heights: &[f64], up: bool) -> f64 {
+    /// [`Self::raise_limit`] if `up`, else [`Self::lower_limit`]. Rails list their carriages
+    /// from the bottom up.
+    pub fn travel_limit(&self, cable: usize, heights: &[f64], up: bool) -> f64 {
         let limits = &self.cables[cable].z_limits;
         let rail = &self.rails[self.cables[cable].rail].cables;
         let position = rail.iter().position(|&c| c == cable);

@@ -124,6 +124,15 @@ impl CarriageTravel {
         }
     }
 
+    /// The travel per carriage on the nanometre grid, as summaries report it.
+    pub fn rounded_travel_m(&self) -> Vec<f64> {
+        self.travel_m
+            .iter()
+            .copied()
+            .map(crate::round_to_nano)
+            .collect()
+    }
+
     /// These moves, then `later`'s.
     pub fn then(&self, later: &Self) -> Self {
         let mut joined = later.clone();
@@ -482,12 +491,7 @@ pub fn simulate(
             rails: RailsSummary {
                 initial_z: initial_heights.to_vec(),
                 final_z: heights,
-                travel_m: travel
-                    .travel_m
-                    .iter()
-                    .copied()
-                    .map(crate::round_to_nano)
-                    .collect(),
+                travel_m: travel.rounded_travel_m(),
             },
             events,
             at_limit,

@@ -137,11 +137,7 @@ impl Floor {
                 std::thread::sleep(next.saturating_duration_since(Instant::now()));
                 let now = Instant::now();
                 lateness.push(now - next);
-                next = if next + period < now {
-                    now + period
-                } else {
-                    next + period
-                };
+                next = cdpm_nodes::plant::next_period_start(next, period, now);
             }
             lateness
         });

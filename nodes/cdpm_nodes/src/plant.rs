@@ -655,6 +655,21 @@ struct Pacer {
     ticks: Option<tokio::sync::mpsc::Receiver<()>>,
 }
 
+/// When the period after the one that started at `start` begins, woken at `now`: one period
+/// on, or, if that is already past (the thread woke late), a period from now, so that late
+/// ticks are skipped rather than bunched.
+pub fn next_period_start(
+    start: std::time::Instant,
+    period: std::time::Duration,
+    now: std::time::Instant,
+) -> std::time::Instant {
+    if start + period < now {
+        now + period
+    } else {
+        start + period
+    }
+}
+
 impl Pacer {
     fn start(period: std::time::Duration, realtime: bool) -> Self {
         if !realtime {
@@ -670,12 +685,7 @@ impl Pacer {
                     // Full: the plant is still on the last tick; this one is merged into it.
                     Ok(()) | Err(tokio::sync::mpsc::error::TrySendError::Full(())) => {}
                 }
-                let now = std::time::Instant::now();
-                next = if next + period < now {
-                    now + period
-                } else {
-                    next + period
-                };
+                next = next_period_start(next, period, std::time::Instant::now());
             }
         });
         Self { ticks: Some(ticks) }

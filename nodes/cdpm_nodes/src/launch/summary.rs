@@ -349,12 +349,7 @@ pub fn summarize(
         rails: RailsSummary {
             initial_z,
             final_z,
-            travel_m: travel
-                .travel_m
-                .iter()
-                .copied()
-                .map(cdpm_core::round_to_nano)
-                .collect(),
+            travel_m: travel.rounded_travel_m(),
         },
         events,
         at_limit,
