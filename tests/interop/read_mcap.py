@@ -2,9 +2,10 @@
 """Reads a run's MCAP file with the independent `mcap` and `mcap-ros2-support` readers, decoding
 every message from the schemas the file itself carries, and prints what it found as JSON:
 whether the file is complete (summary and footer written), message counts per topic, the joint
-count of every joint_states message, each joint_states and winch_cmd stamp, every /diagnostics
-status (name, level, message, values), every /rosout line (logger, text), the schema encodings
-and the metadata records.
+count of every joint_states message, each joint_states and winch_cmd stamp, the platform's
+position on every `pose` message (stamp, x, y, z), every `plant_hold` (stamp, hold, reason),
+every /diagnostics status (name, level, message, values), every /rosout line (logger, text), the
+schema encodings and the metadata records.
 
 A file that a killed writer left without its summary and footer is read record by record up to
 the cut.
@@ -61,6 +62,8 @@ def main(path):
     joints = []
     stamps = []
     winch_stamps = []
+    poses = []
+    plant_holds = []
     statuses = []
     rosout = []
     encodings = {}
@@ -74,6 +77,11 @@ def main(path):
             stamps.append(nanos(decoded.header.stamp))
         elif channel.topic.endswith("/winch_cmd"):
             winch_stamps.append(nanos(decoded.header.stamp))
+        elif channel.topic.endswith("/pose"):
+            position = decoded.pose.position
+            poses.append([nanos(decoded.header.stamp), position.x, position.y, position.z])
+        elif channel.topic.endswith("/plant_hold"):
+            plant_holds.append([nanos(decoded.header.stamp), decoded.hold, decoded.reason])
         elif channel.topic == "/rosout":
             rosout.append([decoded.name, decoded.msg])
         elif channel.topic == "/diagnostics":
@@ -82,6 +90,7 @@ def main(path):
                 statuses.append([status.name, status.level, status.message, values])
     print(json.dumps({"profile": profile, "complete": complete, "counts": counts, "joints": joints,
                       "joint_state_stamps": stamps, "winch_cmd_stamps": winch_stamps,
+                      "poses": poses, "plant_holds": plant_holds,
                       "diagnostics": statuses, "rosout": rosout, "encodings": encodings,
                       "metadata": metadata}))
 

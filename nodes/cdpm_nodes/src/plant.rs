@@ -6,13 +6,14 @@
 //!
 //! The plant holds (brakes: nothing moves) and says why on an e-stop, on winch commands older
 //! than `command_timeout_s` (realtime), when the commanded state would leave the platform
-//! wrench-infeasible, and when the forward kinematics does not converge.
+//! wrench-infeasible, and when the forward kinematics does not converge; `plant_hold` says when
+//! it starts and stops, so the trajectory can pause and resume on its path.
 
 use cdpm_core::fk::{FkOptions, ForwardKinematics};
 use cdpm_core::tension::{Method, Objective, TensionAllocator};
 use cdpm_core::{CableGeometry, Pose, Robot};
 use cdpm_msgs::builtin_interfaces::Time;
-use cdpm_msgs::cdpm::{RailCommand, WinchCommand};
+use cdpm_msgs::cdpm::{MotionHold, RailCommand, WinchCommand};
 use cdpm_msgs::diagnostic_msgs::KeyValue;
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::rosgraph_msgs::Clock;
@@ -255,6 +256,46 @@ mod tests {
 
     fn start() -> Pose {
         Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3])
+    }
+
+    #[test]
+    fn plant_hold_is_said_on_change_with_where_the_platform_stands() {
+        let mut notice = HoldNotice::default();
+        let tick = |k: i64| Time::from_nanos(k * 100_000_000);
+        assert_eq!(
+            notice.notice(tick(0), None, &Ok(())),
+            None,
+            "moving from the start"
+        );
+        let stale = Err(Hold::StaleCommand { age_s: 0.6 });
+        let first = notice.notice(tick(9), Some(tick(3)), &stale).unwrap();
+        assert!(first.hold);
+        assert_eq!(
+            first.header.stamp,
+            tick(3),
+            "stands where tick 3's command put it"
+        );
+        assert_eq!(
+            first.reason,
+            "holding: the last winch command is 0.600 s old"
+        );
+        let older = Err(Hold::StaleCommand { age_s: 0.7 });
+        assert_eq!(notice.notice(tick(10), Some(tick(3)), &older), None);
+        let estop = notice
+            .notice(tick(11), Some(tick(3)), &Err(Hold::Estop))
+            .unwrap();
+        assert_eq!(
+            (estop.hold, estop.reason.as_str()),
+            (true, "holding: estop")
+        );
+        let moving = notice.notice(tick(12), Some(tick(12)), &Ok(())).unwrap();
+        assert!(!moving.hold);
+        assert_eq!(moving.header.stamp, tick(12));
+        assert_eq!(notice.notice(tick(13), Some(tick(13)), &Ok(())), None);
+        // Holding before any command was carried out: the platform stands at the start.
+        let mut at_start = HoldNotice::default();
+        let held = at_start.notice(tick(2), None, &Err(Hold::Estop)).unwrap();
+        assert_eq!(held.header.stamp, Time::default());
     }
 
     #[test]
@@ -701,6 +742,44 @@ impl Pacer {
     }
 }
 
+/// When the plant starts and stops holding, for `plant_hold`: the trajectory pauses on it and
+/// resumes from where the platform stands instead of cutting across to where it would be.
+#[derive(Debug, Default)]
+struct HoldNotice {
+    /// The kind of hold last announced; `None`: moving.
+    holding: Option<std::mem::Discriminant<Hold>>,
+}
+
+impl HoldNotice {
+    /// The `plant_hold` message for tick `tick`'s `outcome`, when the plant starts, stops or
+    /// changes holding. While it holds, the stamp is `standing_at`: the tick of the last command
+    /// it carried out, where the platform stands (none yet: the start, time zero).
+    fn notice(
+        &mut self,
+        tick: Time,
+        standing_at: Option<Time>,
+        outcome: &Result<(), Hold>,
+    ) -> Option<MotionHold> {
+        let now = outcome.as_ref().err().map(std::mem::discriminant);
+        if now == self.holding {
+            return None;
+        }
+        self.holding = now;
+        Some(match outcome {
+            Err(hold) => MotionHold {
+                header: Header::new(standing_at.unwrap_or_default(), ""),
+                hold: true,
+                reason: hold.to_string(),
+            },
+            Ok(()) => MotionHold {
+                header: Header::new(tick, ""),
+                hold: false,
+                reason: String::new(),
+            },
+        })
+    }
+}
+
 /// Runs the plant: `/clock` and `joint_states` each tick, applying the tick's commands.
 pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let config = node.config();
@@ -719,6 +798,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         .map_err(|e| format!("initial_pose: {e}"))?;
     let clock = node.publisher::<Clock>(&names::CLOCK)?;
     let joint_states = node.publisher::<JointState>(&names::JOINT_STATES)?;
+    let plant_hold = node.publisher::<MotionHold>(&names::PLANT_HOLD)?;
     node.publishers_ready().await?;
     let winch = node.subscription::<WinchCommand>(&names::WINCH_CMD)?;
     let rail = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
@@ -738,8 +818,11 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let mut pose_stream = std::pin::pin!(pose_cmd.async_stream());
     let mut pacer = Pacer::start(std::time::Duration::from_nanos(dt_ns as u64), !lockstep);
     let (mut holds, mut misses, mut old_commands) = (0_u64, 0_u64, 0_u64);
-    // The stamp of the winch command last applied.
+    // The stamp of the winch command last applied, and of the last one carried out (the
+    // platform stands where it put it).
     let mut last_applied: Option<Time> = None;
+    let mut carried_out: Option<Time> = None;
+    let mut hold_notice = HoldNotice::default();
     let mut k: i64 = 0;
     loop {
         let stamp = Time::from_nanos(k * dt_ns);
@@ -834,7 +917,11 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                         _ => Carriages::Brake,
                     };
                     last_applied = Some(command.header.stamp);
-                    plant.step(dt, &command.length, carriages)
+                    let stepped = plant.step(dt, &command.length, carriages);
+                    if stepped.is_ok() {
+                        carried_out = Some(command.header.stamp);
+                    }
+                    stepped
                 }
             }
             None => {
@@ -843,6 +930,9 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                 Ok(())
             }
         };
+        if let Some(notice) = hold_notice.notice(stamp, carried_out, &outcome) {
+            crate::publish(&plant_hold, "plant_hold", notice, &log);
+        }
         let (level, message) = match &outcome {
             Ok(()) => (Level::Ok, format!("tick {k}")),
             Err(hold) => {

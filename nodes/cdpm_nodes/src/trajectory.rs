@@ -4,7 +4,9 @@
 //! `motion_hold` pauses the motion by time scaling (thesis 5.3): trajectory time advances at a
 //! speed factor s ∈ [0, 1] that falls to 0 while held and returns to 1 after, changing by at most
 //! `max_speed_change_per_s` per second, so the path is always the file's and only the timing
-//! changes.
+//! changes. When the plant holds (`plant_hold`: a stale command, an e-stop, an infeasible
+//! state), the player goes back to the tick whose command the platform stands at and stays
+//! stopped until the plant moves again, so the platform resumes along its path.
 
 use std::collections::{BTreeMap, VecDeque};
 
@@ -37,7 +39,13 @@ pub struct Player {
     max_speed_change: f64,
     /// Clock of the previous tick, ns.
     last_tick_ns: Option<i64>,
+    /// The ticks of the last [`HISTORY_NS`] with their trajectory time: (clock, progress), ns.
+    history: VecDeque<(i64, i64)>,
 }
+
+/// How far back the player can rewind to where a holding plant stands, ns of clock: well past
+/// the plant's `command_timeout_s` (0.5 s) and the time a hold takes to be heard.
+const HISTORY_NS: i64 = 10_000_000_000;
 
 impl Player {
     /// A player for `trajectory`; `max_speed_change` (1/s, > 0) bounds the deceleration.
@@ -53,7 +61,22 @@ impl Player {
             speed: 1.0,
             max_speed_change,
             last_tick_ns: None,
+            history: VecDeque::new(),
         }
+    }
+
+    /// Back to where the player was at clock `tick_ns` (the tick whose command a holding plant
+    /// stands at), stopped: trajectory time resumes from there, so the platform goes on along
+    /// its path. `false` when that tick is older than the history kept: the player only stops.
+    pub fn rewind_to(&mut self, tick_ns: i64) -> bool {
+        self.speed = 0.0;
+        let kept = self.history.partition_point(|(tick, _)| *tick <= tick_ns);
+        let Some(&(_, progress_ns)) = kept.checked_sub(1).and_then(|i| self.history.get(i)) else {
+            return false;
+        };
+        self.history.truncate(kept);
+        self.progress_ns = progress_ns;
+        true
     }
 
     /// The commanded pose at clock `tick_ns`, with `hold` as the latest `motion_hold`.
@@ -74,6 +97,14 @@ impl Player {
             self.progress_ns += advance;
         }
         self.last_tick_ns = Some(tick_ns);
+        self.history.push_back((tick_ns, self.progress_ns));
+        while self
+            .history
+            .front()
+            .is_some_and(|(tick, _)| *tick < tick_ns - HISTORY_NS)
+        {
+            self.history.pop_front();
+        }
         self.pose_at(self.samples[0].0 + self.progress_ns)
     }
 
@@ -317,6 +348,39 @@ mod tests {
     }
 
     #[test]
+    fn rewound_to_where_a_holding_plant_stands_the_player_resumes_from_there() {
+        let trajectory = circular();
+        let mut player = Player::new(&trajectory, 2.0);
+        let tick = |k: i64| k * 100_000_000;
+        for k in 0..30 {
+            player.tick(tick(k), false);
+        }
+        // The plant stands where tick 20's command put it (the file's sample at 2 s).
+        assert!(player.rewind_to(tick(20)));
+        assert_eq!(player.speed(), 0.0);
+        for k in 30..35 {
+            assert_eq!(player.tick(tick(k), true), trajectory.samples[20].pose);
+        }
+        // It moves again: trajectory time goes on from 2 s, speeding up.
+        let resumed = player.tick(tick(35), false);
+        assert_ne!(resumed, trajectory.samples[20].pose);
+        assert!(player.speed() > 0.0 && player.speed() < 1.0);
+        let after = player.pose_at(stamp::nanos(2.0) + 10_000_000);
+        assert!(
+            (resumed.position - after.position).norm() < 1e-9,
+            "0.01 s of trajectory at mean speed 0.1"
+        );
+        // A tick older than the history kept: the player only stops.
+        let mut long = Player::new(&trajectory, 2.0);
+        for k in 0..150 {
+            long.tick(tick(k), false);
+        }
+        let at = long.tick(tick(150), false);
+        assert!(!long.rewind_to(tick(10)));
+        assert_eq!(long.tick(tick(151), true), at);
+    }
+
+    #[test]
     fn a_hold_slows_to_a_stop_on_the_same_path_and_resumes() {
         let trajectory = circular();
         let mut player = Player::new(&trajectory, 2.0);
@@ -505,9 +569,13 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     node.publishers_ready().await?;
     let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
     let holds = node.subscription::<MotionHold>(&names::MOTION_HOLD)?;
+    let plant_holds = node.subscription::<MotionHold>(&names::PLANT_HOLD)?;
     let targets = node.subscription::<PoseStamped>(&names::TARGET_POSE)?;
     let mut ticks = std::pin::pin!(states.async_stream());
     let mut hold_stream = std::pin::pin!(holds.async_stream());
+    let mut plant_hold_stream = std::pin::pin!(plant_holds.async_stream());
+    // The plant holds: the motion pauses until it moves again.
+    let mut plant_holding = false;
     let mut target_stream = std::pin::pin!(targets.async_stream());
     let mut waiting: VecDeque<Time> = VecDeque::new();
     let mut holds_seen: BTreeMap<Time, bool> = BTreeMap::new();
@@ -535,6 +603,21 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                 Some(Err(e)) => log.warn(format!("motion_hold: dropped a sample that does not decode: {e}")),
                 None => return Ok(()),
             },
+            hold = plant_hold_stream.next() => match hold {
+                Some(Ok((hold, _))) => {
+                    plant_holding = hold.hold;
+                    if let (true, Source::File(player)) = (hold.hold, &mut source) {
+                        let standing_at = stamp::seconds(hold.header.stamp);
+                        if player.rewind_to(hold.header.stamp.to_nanos()) {
+                            log.warn(format!("plant {}: pausing from where it stands (tick at {standing_at} s)", hold.reason));
+                        } else {
+                            log.warn(format!("plant {}: pausing; its tick at {standing_at} s is past the history kept, so the platform will cut across to the path", hold.reason));
+                        }
+                    }
+                }
+                Some(Err(e)) => log.warn(format!("plant_hold: dropped a sample that does not decode: {e}")),
+                None => return Ok(()),
+            },
             target = target_stream.next() => match target {
                 Some(Ok((target, _))) => match (&mut source, crate::pose_from_msg(&target.pose)) {
                     (Source::Operator(operator), Ok(pose)) => {
@@ -558,7 +641,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                 newest_tick,
                 timeout_ns: hold_timeout_ns,
             };
-            let hold = match awaited.decide(stamp, &holds_seen) {
+            let asked = match awaited.decide(stamp, &holds_seen) {
                 Some(Motion::Move) => false,
                 Some(Motion::Hold) => true,
                 Some(Motion::NeverCame(previous)) => {
@@ -570,6 +653,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                 }
                 None => break,
             };
+            let hold = asked || plant_holding;
             waiting.pop_front();
             if last_tick.is_some_and(|previous| stamp <= previous) {
                 continue; // a repeated or stale tick

@@ -13,6 +13,7 @@ use cdpm_core::simulate::{Policy, simulate};
 use cdpm_core::trajectory::Trajectory;
 use cdpm_nodes::launch::launch_file::EXECUTABLES;
 use cdpm_ros::isolation::rerun_isolated;
+use nalgebra::Vector3;
 use serde_json::Value;
 
 const LAUNCHER: &str = env!("CARGO_BIN_EXE_cdpm_launch");
@@ -396,7 +397,10 @@ fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
 /// `respawn: true` on the kinematics node: killed mid-run, the plant holds, the launcher
 /// restarts the node, the plant moves again and the realtime run ends normally. The restarted
 /// node's replay of its history (transient-local) does not move the plant: older commands are
-/// ignored.
+/// ignored. The trajectory paused on the plant's `plant_hold` from where the platform stood,
+/// so the platform never left its path, the samples of `circular.csv` joined by straight lines
+/// (a circle of radius 0.5 m): without that it would cut across the circle to where the
+/// trajectory had got to meanwhile, a second or more of it at 1 m/s.
 #[test]
 fn a_respawned_node_lets_a_realtime_run_resume() {
     if rerun_isolated("a_respawned_node_lets_a_realtime_run_resume", "") {
@@ -432,6 +436,41 @@ fn a_respawned_node_lets_a_realtime_run_resume() {
         last_command >= 19_000_000_000,
         "winch commands stopped at {last_command} ns"
     );
+    let holds = found["plant_holds"].as_array().unwrap();
+    assert!(
+        holds.len() >= 2 && holds[0][1] == true && holds[holds.len() - 1][1] == false,
+        "the plant said it held and then moved again: {holds:?}"
+    );
+    // Where each tick's platform is along the file (a replayed older tick left out): its
+    // distance from the path and the file time there.
+    let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
+    let mut newest = -1;
+    let mut along_file = Vec::new();
+    for pose in found["poses"].as_array().unwrap() {
+        if pose[0].as_i64().unwrap() > newest {
+            newest = pose[0].as_i64().unwrap();
+            along_file.push(on_path(
+                &trajectory,
+                &Vector3::from_fn(|i, _| pose[i + 1].as_f64().unwrap()),
+            ));
+        }
+    }
+    let off_path = along_file.iter().map(|(off, _)| *off).fold(0.0, f64::max);
+    assert!(
+        off_path < 1e-4,
+        "the platform left its path by {off_path} m"
+    );
+    // It never skipped ahead: a tick advances at most 0.1 s of file time, 0.3 s after late
+    // ticks; cutting across would skip the 0.5 s or more the trajectory played while the plant
+    // held.
+    let skip = along_file
+        .windows(2)
+        .map(|w| w[1].1 - w[0].1)
+        .fold(0.0, f64::max);
+    assert!(
+        skip <= 0.3,
+        "the platform skipped {skip} s of its trajectory in one tick"
+    );
     let plant = last_plant_status(&runs.path().join("default/run.mcap"));
     assert_ne!(plant["holds"], "0", "{plant}");
     // The restarted node replayed the ticks of its history; the plant left them out.
@@ -447,6 +486,23 @@ fn a_respawned_node_lets_a_realtime_run_resume() {
         .rfind(|s| s[0] == "cdpm/cdpm_plant")
         .unwrap();
     assert_eq!(last[1], 0, "the plant ends moving, not holding: {last}");
+}
+
+/// How far `position` is from `trajectory`'s path (its samples joined by straight lines, as the
+/// trajectory node plays it), m, and the file time at the nearest point, s.
+fn on_path(trajectory: &Trajectory, position: &Vector3<f64>) -> (f64, f64) {
+    trajectory
+        .samples
+        .windows(2)
+        .map(|pair| {
+            let (start, end) = (pair[0].pose.position, pair[1].pose.position);
+            let along = end - start;
+            let fraction = ((position - start).dot(&along) / along.norm_squared()).clamp(0.0, 1.0);
+            let distance = (start + along * fraction - position).norm();
+            (distance, pair[0].t + fraction * (pair[1].t - pair[0].t))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap()
 }
 
 /// Runs `peer` beside the started `launcher` and returns the JSON lines it printed: both must
@@ -936,6 +992,54 @@ fn ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run() {
     )
     .unwrap();
     assert_eq!(summary["ticks"], ticks);
+}
+
+/// Ctrl-C before the first tick (the plant's `joint_states` remapped away): there is nothing to
+/// summarize, and the launcher says so instead of failing; the exit code is still 130, no node
+/// is left running and the recording is readable.
+#[test]
+fn ctrl_c_before_the_first_tick_says_there_is_nothing_to_summarize() {
+    if rerun_isolated(
+        "ctrl_c_before_the_first_tick_says_there_is_nothing_to_summarize",
+        "",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "operator", |text| {
+        text.replace(
+            "  - executable: cdpm_plant\n",
+            "  - executable: cdpm_plant\n    remaps: {joint_states: /nowhere/joint_states}\n",
+        )
+    });
+    let child = launcher_for(&file, dir.path(), "76").spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let interrupted = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(interrupted.success());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(
+        stderr.contains("cdpm_launch: interrupted before the first tick; no summary"),
+        "{stderr}"
+    );
+    for node in EXECUTABLES {
+        let left = Command::new("pgrep")
+            .args(["-f", &format!("/{node} --ros-args")])
+            .status()
+            .unwrap();
+        assert!(!left.success(), "{node} is still running");
+    }
+    let found = read_mcap(&dir.path().join("operator/run.mcap"));
+    assert_eq!(
+        found["counts"]["/cdpm/joint_states"],
+        Value::Null,
+        "{found}"
+    );
+    assert!(!dir.path().join("operator/summary.json").exists());
 }
 
 /// Lockstep without a node the plant waits for (no `cdpm_kinematics`, so no `winch_cmd`): the

@@ -85,6 +85,13 @@ pub const MOTION_HOLD: TopicSpec = topic(
     Purpose::Lockstep,
     "asks the trajectory to time-scale to a stop while carriages move",
 );
+/// The plant's holds, for the trajectory to pause on.
+pub const PLANT_HOLD: TopicSpec = topic(
+    "plant_hold",
+    "cdpm_msgs/msg/MotionHold",
+    Purpose::Latched,
+    "the plant starts or stops holding (on change); while holding, the stamp is the tick whose command the platform stands at",
+);
 /// Commanded cable lengths.
 pub const WINCH_CMD: TopicSpec = topic(
     "winch_cmd",
@@ -166,6 +173,7 @@ pub const TOPICS: &[TopicSpec] = &[
     RAIL_CMD,
     EVENTS,
     MOTION_HOLD,
+    PLANT_HOLD,
     WINCH_CMD,
     POSE,
     TENSIONS,

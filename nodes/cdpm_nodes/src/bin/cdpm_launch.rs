@@ -21,6 +21,9 @@ struct Cli {
     runs: PathBuf,
 }
 
+/// 128 + SIGINT, as a shell reports an interrupted command.
+const INTERRUPTED: u8 = 130;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let runtime = match tokio::runtime::Builder::new_multi_thread()
@@ -41,7 +44,13 @@ fn main() -> ExitCode {
     };
     match runtime.block_on(launch(&cli.file, mode, &cli.runs)) {
         Ok(outcome) => {
-            let s = &outcome.summary;
+            let Some(s) = &outcome.summary else {
+                eprintln!(
+                    "cdpm_launch: interrupted before the first tick; no summary, the recording is in {}",
+                    outcome.directory.display()
+                );
+                return ExitCode::from(INTERRUPTED);
+            };
             println!(
                 "{} ticks; {} moves, {} held at a limit; closest pair {:.4} m ({} ticks below {} m); \
                  tensions {:.2}–{:.2} N, {} infeasible ticks; summary: {}",
@@ -58,8 +67,7 @@ fn main() -> ExitCode {
             );
             if outcome.interrupted {
                 eprintln!("cdpm_launch: interrupted; the summary covers the ticks run until then");
-                // 128 + SIGINT, as a shell reports an interrupted command.
-                ExitCode::from(130)
+                ExitCode::from(INTERRUPTED)
             } else {
                 ExitCode::SUCCESS
             }

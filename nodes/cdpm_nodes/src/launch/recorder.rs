@@ -132,6 +132,7 @@ pub async fn record(
         keep::<CableTensions>(node, &names::TENSIONS, r(), Some(Recording::tensions))?,
         keep::<PoseStamped>(node, &names::TARGET_POSE, r(), None)?,
         keep::<MotionHold>(node, &names::MOTION_HOLD, r(), None)?,
+        keep::<MotionHold>(node, &names::PLANT_HOLD, r(), None)?,
         keep::<WinchCommand>(node, &names::WINCH_CMD, r(), Some(|r, m| r.winch_cmd(&m)))?,
         keep::<std_msgs::Bool>(node, &names::ESTOP, r(), None)?,
         keep::<std_msgs::String>(node, &names::ROBOT_DESCRIPTION, r(), None)?,

@@ -41,8 +41,9 @@ pub enum Mode {
 /// What a finished run produced.
 #[derive(Debug)]
 pub struct Outcome {
-    /// The summary (also in `summary.json`).
-    pub summary: Summary,
+    /// The summary (also in `summary.json`); `None` only when Ctrl-C came before the first
+    /// tick, with nothing to summarize.
+    pub summary: Option<Summary>,
     /// Where the run's files are.
     pub directory: PathBuf,
     /// Whether Ctrl-C ended it (the summary covers what ran until then).
@@ -420,13 +421,21 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         return Err(failure);
     }
 
+    let interrupted = ending == Ending::Interrupted;
+    if interrupted && recorded.ticks() == 0 {
+        return Ok(Outcome {
+            summary: None,
+            directory,
+            interrupted,
+        });
+    }
     let summary = summary::summarize(&robot, policy_of(&launch), &recorded)?;
     let path = directory.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(Outcome {
-        summary,
+        summary: Some(summary),
         directory,
-        interrupted: ending == Ending::Interrupted,
+        interrupted,
     })
 }

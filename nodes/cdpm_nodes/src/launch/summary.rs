@@ -155,6 +155,11 @@ impl Recording {
         }
     }
 
+    /// The ticks recorded so far (`joint_states`, a restarted plant's replay left out).
+    pub fn ticks(&self) -> usize {
+        self.ticks
+    }
+
     /// A `joint_states` message.
     pub fn joint_states(&mut self, message: JointState) {
         let previous = self.joint_states.last;
