@@ -73,6 +73,11 @@ pub enum Hold {
         /// Its residual, m.
         residual_m: f64,
     },
+    /// After a hold, a command for somewhere other than where the platform stands.
+    AwayFromStand {
+        /// How far, m (position plus orientation in rad).
+        away_m: f64,
+    },
 }
 
 impl std::fmt::Display for Hold {
@@ -89,6 +94,10 @@ impl std::fmt::Display for Hold {
                     "holding: forward kinematics did not converge (residual {residual_m:.3e} m)"
                 )
             }
+            Self::AwayFromStand { away_m } => write!(
+                f,
+                "holding: the command is {away_m:.3} m from where the platform stands, and after a hold only one from there moves it"
+            ),
         }
     }
 }
@@ -113,7 +122,14 @@ pub struct Plant {
     fk_options: FkOptions,
     allocator: TensionAllocator,
     geometry: CableGeometry,
+    /// Held for a reason ([`Plant::stop`]): for this much longer (s), only a command for where
+    /// it stands moves it again.
+    stopped_patience_s: Option<f64>,
 }
+
+/// How near where the platform stands a command must be to end a stop, m (and rad): it is the
+/// standing pose's own, to the forward kinematics' precision.
+const RESUME_TOLERANCE: f64 = 1e-3;
 
 impl Plant {
     /// A plant at rest at `pose` with carriages at `heights` (checked by the caller).
@@ -150,6 +166,7 @@ impl Plant {
             fk_options: FkOptions::new(robot),
             allocator,
             geometry,
+            stopped_patience_s: None,
         })
     }
 
@@ -162,6 +179,19 @@ impl Plant {
     pub fn hold(&mut self) {
         self.state.length_rates.fill(0.0);
         self.state.height_rates.fill(0.0);
+    }
+
+    /// Holds for a reason (see [`Hold`]): nothing moves, and for `patience_s` of steps the
+    /// next move must be commanded from where the platform stands. A command computed before
+    /// the rest of the graph knew of the hold (for the pose the trajectory had reached
+    /// meanwhile, or replayed by a restarted node) keeps it holding instead of moving it there
+    /// in one stroke; past the patience (a graph that cannot say where the platform stands),
+    /// it moves there at the winches' speed, as without a hold.
+    pub fn stop(&mut self, patience_s: f64) {
+        self.hold();
+        if self.stopped_patience_s.is_none() {
+            self.stopped_patience_s = Some(patience_s);
+        }
     }
 
     /// Advances `dt` s towards winch `lengths` with the carriages doing `carriages`, or holds
@@ -190,6 +220,18 @@ impl Plant {
             return Err(Hold::FkDiverged {
                 residual_m: target.residual_norm,
             });
+        }
+        if let Some(patience_s) = self.stopped_patience_s.filter(|p| *p > 0.0) {
+            let away = (target.pose.position - self.state.pose.position).norm()
+                + target
+                    .pose
+                    .orientation
+                    .angle_to(&self.state.pose.orientation);
+            if away > RESUME_TOLERANCE {
+                self.hold();
+                self.stopped_patience_s = Some(patience_s - dt);
+                return Err(Hold::AwayFromStand { away_m: away });
+            }
         }
         let max_step = robot.actuators.winch_max_speed * dt * (1.0 + WINCH_SPEED_SLACK);
         let fastest = |new: &[f64]| {
@@ -237,6 +279,7 @@ impl Plant {
             .zip(&self.state.lengths)
             .map(|(a, b)| (a - b) / dt)
             .collect();
+        self.stopped_patience_s = None;
         self.state = State {
             lengths: new_lengths,
             length_rates,
@@ -296,6 +339,51 @@ mod tests {
         let mut at_start = HoldNotice::default();
         let held = at_start.notice(tick(2), None, &Err(Hold::Estop)).unwrap();
         assert_eq!(held.header.stamp, Time::default());
+    }
+
+    #[test]
+    fn after_a_stop_only_a_command_from_where_the_platform_stands_moves_it() {
+        let robot = thesis();
+        let heights = robot.home_heights();
+        let mut plant = Plant::new(&robot, RailModel::Ideal, start(), &heights).unwrap();
+        let lengths_at = |x: f64| {
+            let pose = Pose::from_xyz_rpy([x, 3.5, 4.0], [0.0; 3]);
+            CableGeometry::compute(&robot, &pose, &heights).lengths
+        };
+        plant
+            .step(0.1, &lengths_at(3.52), Carriages::Follow(&heights))
+            .unwrap();
+        plant.stop(0.15);
+        // Commanded for where the trajectory got to meanwhile: still held, nothing moves.
+        let before = plant.state().clone();
+        let ahead = plant.step(0.1, &lengths_at(3.56), Carriages::Follow(&heights));
+        match ahead {
+            Err(Hold::AwayFromStand { away_m }) => assert!((away_m - 0.04).abs() < 1e-6),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(plant.state().pose, before.pose);
+        // From where it stands: it moves again, and then follows as before.
+        plant
+            .step(0.1, &lengths_at(3.52), Carriages::Follow(&heights))
+            .unwrap();
+        plant
+            .step(0.1, &lengths_at(3.56), Carriages::Follow(&heights))
+            .unwrap();
+        assert!((plant.state().pose.position.x - 3.56).abs() < 1e-9);
+        // Stopped again, and never commanded from where it stands: after 0.15 s of patience
+        // (two refused steps of 0.1 s) it moves on.
+        plant.stop(0.15);
+        for _ in 0..2 {
+            let refused = plant.step(0.1, &lengths_at(3.6), Carriages::Follow(&heights));
+            assert!(
+                matches!(refused, Err(Hold::AwayFromStand { .. })),
+                "{refused:?}"
+            );
+        }
+        plant
+            .step(0.1, &lengths_at(3.6), Carriages::Follow(&heights))
+            .unwrap();
+        assert!((plant.state().pose.position.x - 3.6).abs() < 1e-9);
     }
 
     #[test]
@@ -937,7 +1025,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             Ok(()) => (Level::Ok, format!("tick {k}")),
             Err(hold) => {
                 holds += 1;
-                plant.hold();
+                plant.stop(command_timeout);
                 log.warn(format!("tick {k}: {hold}"));
                 (Level::Error, hold.to_string())
             }

@@ -10,11 +10,11 @@
 //! the first tick when the predictive rule pre-positions the carriages.
 //!
 //! The predictive rule looks ahead along `trajectory_file` when one is given, else along the
-//! commanded velocity. The file is read at the tick's time plus the lookahead, as the
-//! trajectory node plays it when unhindered from a first sample at 0 s. After holds of L s in
-//! all, the platform is L s of the file behind that: the stretch it will cover next is checked
-//! only as this tick's pose, and so is not anticipated (known limitation; the velocity
-//! lookahead has none of it).
+//! commanded velocity. Along the file it looks from where the file passes through this tick's
+//! commanded pose: the tick's time while unhindered (a file whose first sample is at 0 s),
+//! behind it after holds, and back again after the trajectory rewinds to where a holding plant
+//! stands. The lookahead is then the file's own timing, at least as far along the path as the
+//! platform gets while the trajectory time-scales.
 
 use cdpm_core::predictive::{Lookahead, PredictiveConfig};
 use cdpm_core::reconfig::{Action, Decision, OnLimit, ThesisRuleConfig};
@@ -33,7 +33,7 @@ use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters
 use futures::StreamExt;
 
 use crate::collision::Monitor;
-use crate::trajectory::Player;
+use crate::trajectory::{HISTORY_NS, Player};
 
 /// What the rule says at one tick.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,21 +52,45 @@ pub struct Outcome<'a> {
 /// Where the commanded motion ahead comes from.
 #[derive(Debug, Clone)]
 pub enum MotionAhead {
-    /// The trajectory file being played.
-    File(Player),
+    /// The trajectory file being played, and where along it (file time) and when (tick time)
+    /// the last commanded pose was, ns.
+    File(Player, Option<(i64, i64)>),
     /// The commanded velocity: the last tick's time and pose.
     Velocity(Option<(f64, Pose)>),
 }
 
 impl MotionAhead {
+    /// Looking along `player`'s file.
+    pub fn file(player: Player) -> Self {
+        Self::File(player, None)
+    }
+
     /// The poses from `pose`, commanded at `t` (s), on: `count` of them, `spacing_s` apart.
     fn fill(&mut self, t: f64, pose: &Pose, count: usize, spacing_s: f64, out: &mut Vec<Pose>) {
         out.clear();
         out.push(*pose);
         match self {
-            Self::File(player) => out.extend(
-                (1..count).map(|k| player.pose_at(crate::stamp::nanos(t + k as f64 * spacing_s))),
-            ),
+            Self::File(player, last) => {
+                // Where the file passes through this pose: unhindered, the tick time; after a
+                // hold or a plant's rewind, behind it. Searched from where the last pose was,
+                // back as far as the trajectory rewinds; first, over the whole file.
+                let now = crate::stamp::nanos(t);
+                let (expected, from, to) = match *last {
+                    Some((at, when)) => {
+                        let expected = at + (now - when).max(0);
+                        (expected, at - HISTORY_NS, expected)
+                    }
+                    None => (now, i64::MIN, i64::MAX),
+                };
+                let at = player.locate(pose, expected, from, to).unwrap_or(expected);
+                *last = Some((at, now));
+                // In seconds and back, as the offline run reads the file: the same poses.
+                let at_s = at as f64 / 1e9;
+                out.extend(
+                    (1..count)
+                        .map(|k| player.pose_at(crate::stamp::nanos(at_s + k as f64 * spacing_s))),
+                );
+            }
             Self::Velocity(last) => {
                 let velocity = match last {
                     Some((t0, p0)) if t > *t0 => (pose.position - p0.position) / (t - *t0),
@@ -353,7 +377,7 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
         MotionAhead::Velocity(None)
     } else {
         let trajectory = Trajectory::load(&config.trajectory_file).map_err(|e| e.to_string())?;
-        MotionAhead::File(Player::new(&trajectory, 1.0))
+        MotionAhead::file(Player::new(&trajectory, 1.0))
     };
     let mut reconfigurator = Reconfigurator::new(
         &robot,
@@ -495,7 +519,7 @@ mod tests {
         let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
         let policy = Policy::Predictive(PredictiveConfig::new(0.132));
         let offline = simulate(&robot, &trajectory, &policy, &robot.home_heights());
-        let motion = MotionAhead::File(Player::new(&trajectory, 1.0));
+        let motion = MotionAhead::file(Player::new(&trajectory, 1.0));
         let mut node = Reconfigurator::new(&robot, &policy, 0.01, motion, 0.1);
         let mut measured = robot.home_heights();
         for (k, (sample, record)) in trajectory.samples.iter().zip(&offline.ticks).enumerate() {
@@ -510,6 +534,36 @@ mod tests {
             assert_eq!(outcome.positioning, k == 0);
             measured = outcome.setpoints.to_vec();
         }
+    }
+
+    #[test]
+    fn after_holds_and_a_rewind_the_file_lookahead_starts_where_the_platform_is() {
+        let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
+        let file = Player::new(&trajectory, 1.0);
+        let mut played = Player::new(&trajectory, 2.0);
+        let mut motion = MotionAhead::file(file.clone());
+        let mut ahead = Vec::new();
+        let look = |at_s: f64| file.pose_at(crate::stamp::nanos(at_s));
+        for k in 0..80_i64 {
+            if k == 50 {
+                // A plant held: the trajectory went back 1.5 s.
+                assert!(played.rewind_to((k - 15) * 100_000_000));
+            }
+            let pose = played.tick(k * 100_000_000, (5..25).contains(&k));
+            motion.fill(k as f64 * 0.1, &pose, 3, 0.5, &mut ahead);
+            assert_eq!(ahead[0], pose);
+            for (n, later) in ahead.iter().enumerate().skip(1) {
+                let expected = look(played.file_time_s() + n as f64 * 0.5);
+                assert!(
+                    (later.position - expected.position).norm() < 1e-6,
+                    "tick {k}, pose {n} ahead: {:?} instead of {:?}",
+                    later.position,
+                    expected.position
+                );
+            }
+        }
+        // The held ticks put the platform seconds behind the clock.
+        assert!(played.file_time_s() < 7.9 - 2.0);
     }
 
     #[test]

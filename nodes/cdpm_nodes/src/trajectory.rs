@@ -5,8 +5,9 @@
 //! speed factor s ∈ [0, 1] that falls to 0 while held and returns to 1 after, changing by at most
 //! `max_speed_change_per_s` per second, so the path is always the file's and only the timing
 //! changes. When the plant holds (`plant_hold`: a stale command, an e-stop, an infeasible
-//! state), the player goes back to the tick whose command the platform stands at and stays
-//! stopped until the plant moves again, so the platform resumes along its path.
+//! state), the node commands the pose of the tick the platform stands at, the one command that
+//! moves a held plant again, until the plant moves; a played file then goes on from that point
+//! of it, so the platform resumes along its path.
 
 use std::collections::{BTreeMap, VecDeque};
 
@@ -39,13 +40,50 @@ pub struct Player {
     max_speed_change: f64,
     /// Clock of the previous tick, ns.
     last_tick_ns: Option<i64>,
-    /// The ticks of the last [`HISTORY_NS`] with their trajectory time: (clock, progress), ns.
-    history: VecDeque<(i64, i64)>,
+    /// Trajectory time (progress, ns) of the ticks of the last [`HISTORY_NS`].
+    history: TickHistory<i64>,
+}
+
+/// Something per tick, for the ticks of the last [`HISTORY_NS`] (clock, ns).
+#[derive(Debug, Clone)]
+pub(crate) struct TickHistory<T>(VecDeque<(i64, T)>);
+
+impl<T> Default for TickHistory<T> {
+    fn default() -> Self {
+        Self(VecDeque::new())
+    }
+}
+
+impl<T> TickHistory<T> {
+    /// Keeps `value` for tick `tick_ns`, forgetting ticks older than the history.
+    pub(crate) fn push(&mut self, tick_ns: i64, value: T) {
+        self.0.push_back((tick_ns, value));
+        while self
+            .0
+            .front()
+            .is_some_and(|(tick, _)| *tick < tick_ns - HISTORY_NS)
+        {
+            self.0.pop_front();
+        }
+    }
+
+    /// The value of tick `tick_ns` (or of the last tick before it), forgetting later ticks.
+    pub(crate) fn back_to(&mut self, tick_ns: i64) -> Option<&T> {
+        let kept = self.0.partition_point(|(tick, _)| *tick <= tick_ns);
+        if kept == 0 {
+            return None;
+        }
+        self.0.truncate(kept);
+        self.0.back().map(|(_, value)| value)
+    }
 }
 
 /// How far back the player can rewind to where a holding plant stands, ns of clock: well past
 /// the plant's `command_timeout_s` (0.5 s) and the time a hold takes to be heard.
-const HISTORY_NS: i64 = 10_000_000_000;
+pub(crate) const HISTORY_NS: i64 = 10_000_000_000;
+
+/// How near the file a pose must be to be located on it: a commanded pose is on it to rounding.
+const LOCATE_TOLERANCE: f64 = 1e-6;
 
 impl Player {
     /// A player for `trajectory`; `max_speed_change` (1/s, > 0) bounds the deceleration.
@@ -61,7 +99,7 @@ impl Player {
             speed: 1.0,
             max_speed_change,
             last_tick_ns: None,
-            history: VecDeque::new(),
+            history: TickHistory::default(),
         }
     }
 
@@ -70,11 +108,9 @@ impl Player {
     /// its path. `false` when that tick is older than the history kept: the player only stops.
     pub fn rewind_to(&mut self, tick_ns: i64) -> bool {
         self.speed = 0.0;
-        let kept = self.history.partition_point(|(tick, _)| *tick <= tick_ns);
-        let Some(&(_, progress_ns)) = kept.checked_sub(1).and_then(|i| self.history.get(i)) else {
+        let Some(&progress_ns) = self.history.back_to(tick_ns) else {
             return false;
         };
-        self.history.truncate(kept);
         self.progress_ns = progress_ns;
         true
     }
@@ -97,14 +133,7 @@ impl Player {
             self.progress_ns += advance;
         }
         self.last_tick_ns = Some(tick_ns);
-        self.history.push_back((tick_ns, self.progress_ns));
-        while self
-            .history
-            .front()
-            .is_some_and(|(tick, _)| *tick < tick_ns - HISTORY_NS)
-        {
-            self.history.pop_front();
-        }
+        self.history.push(tick_ns, self.progress_ns);
         self.pose_at(self.samples[0].0 + self.progress_ns)
     }
 
@@ -116,6 +145,59 @@ impl Player {
     /// The current speed factor.
     pub fn speed(&self) -> f64 {
         self.speed
+    }
+
+    /// Where the player is along the file: the file time of its last pose, s.
+    pub fn file_time_s(&self) -> f64 {
+        (self.samples[0].0 + self.progress_ns) as f64 / 1e9
+    }
+
+    /// The file time (ns) at which the file passes through `pose`, between `from_ns` and
+    /// `to_ns`: `expected_ns` itself when the file's pose there is `pose`, else the nearest
+    /// point of the path (position, and orientation at 1 m per radian), the one closest to
+    /// `expected_ns` among equals; `None` when the path passes no nearer than 1e-6.
+    pub(crate) fn locate(
+        &self,
+        pose: &Pose,
+        expected_ns: i64,
+        from_ns: i64,
+        to_ns: i64,
+    ) -> Option<i64> {
+        if self.pose_at(expected_ns) == *pose {
+            return Some(expected_ns);
+        }
+        let error = |at: &Pose| {
+            (at.position - pose.position).norm() + at.orientation.angle_to(&pose.orientation)
+        };
+        let mut best: Option<(f64, i64)> = None;
+        for pair in self.samples.windows(2) {
+            let ((t0, p0), (t1, p1)) = (pair[0], pair[1]);
+            if t1 < from_ns || t0 > to_ns {
+                continue;
+            }
+            let along = p1.position - p0.position;
+            let turn = p0.orientation.angle_to(&p1.orientation);
+            let fraction = if along.norm_squared() > 0.0 {
+                (pose.position - p0.position).dot(&along) / along.norm_squared()
+            } else if turn > 0.0 {
+                p0.orientation.angle_to(&pose.orientation) / turn
+            } else {
+                0.0
+            };
+            let t = (t0 + ((t1 - t0) as f64 * fraction.clamp(0.0, 1.0)).round() as i64)
+                .clamp(from_ns, to_ns);
+            let off = error(&self.pose_at(t));
+            let better = best.is_none_or(|(best_off, best_t)| {
+                off < best_off - LOCATE_TOLERANCE
+                    || (off <= best_off + LOCATE_TOLERANCE
+                        && (t - expected_ns).abs() < (best_t - expected_ns).abs())
+            });
+            if better {
+                best = Some((off, t));
+            }
+        }
+        best.filter(|(off, _)| *off < LOCATE_TOLERANCE)
+            .map(|(_, t)| t)
     }
 
     /// The pose at trajectory time `t_ns`: a sample exactly when on one, otherwise linear in
@@ -347,6 +429,66 @@ mod tests {
         assert!(player.finished());
     }
 
+    fn csv(text: &str) -> Trajectory {
+        Trajectory::from_csv(text.as_bytes(), "test").unwrap()
+    }
+
+    #[test]
+    fn a_played_pose_is_located_on_the_file_where_the_player_was() {
+        let trajectory = circular();
+        let mut player = Player::new(&trajectory, 2.0);
+        let file = Player::new(&trajectory, 2.0);
+        for k in 0..60_i64 {
+            let pose = player.tick(k * 100_000_000, (10..30).contains(&k));
+            let found = file
+                .locate(&pose, k * 100_000_000, 0, k * 100_000_000)
+                .unwrap();
+            if k < 10 {
+                assert_eq!(
+                    found,
+                    k * 100_000_000,
+                    "unhindered: the tick's time, exactly"
+                );
+            }
+            assert!(
+                (found - player.progress_ns).abs() <= 2,
+                "tick {k}: located at {found} ns, played at {} ns",
+                player.progress_ns
+            );
+        }
+        let off = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        assert_eq!(
+            file.locate(&off, 0, i64::MIN, i64::MAX),
+            None,
+            "the circle's centre"
+        );
+    }
+
+    #[test]
+    fn a_path_that_comes_back_is_located_nearest_the_expected_time_and_turns_count() {
+        let file = Player::new(
+            &csv(
+                "t,x,y,z,roll,pitch,yaw\n0,0,0,4,0,0,0\n1,1,0,4,0,0,0\n2,0,0,4,0,0,0\n3,0,0,4,0,0,1\n",
+            ),
+            1.0,
+        );
+        let half = Pose::from_xyz_rpy([0.5, 0.0, 4.0], [0.0; 3]);
+        let s = 1_000_000_000;
+        assert_eq!(
+            file.locate(&half, s * 6 / 10, i64::MIN, i64::MAX),
+            Some(s / 2)
+        );
+        assert_eq!(
+            file.locate(&half, s * 14 / 10, i64::MIN, i64::MAX),
+            Some(s * 3 / 2)
+        );
+        // Outside the window given, the nearer pass is not taken.
+        assert_eq!(file.locate(&half, s * 6 / 10, s, 2 * s), Some(s * 3 / 2));
+        // Turning on the spot: located by the angle.
+        let turned = Pose::from_xyz_rpy([0.0, 0.0, 4.0], [0.0, 0.0, 0.25]);
+        assert_eq!(file.locate(&turned, 2 * s, 2 * s, 3 * s), Some(s * 9 / 4));
+    }
+
     #[test]
     fn rewound_to_where_a_holding_plant_stands_the_player_resumes_from_there() {
         let trajectory = circular();
@@ -574,8 +716,11 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let mut ticks = std::pin::pin!(states.async_stream());
     let mut hold_stream = std::pin::pin!(holds.async_stream());
     let mut plant_hold_stream = std::pin::pin!(plant_holds.async_stream());
-    // The plant holds: the motion pauses until it moves again.
+    // The plant holds: the motion pauses until it moves again, and meanwhile the pose commanded
+    // is the one the platform stands at (found among the poses commanded).
     let mut plant_holding = false;
+    let mut standing: Option<Pose> = None;
+    let mut commanded: TickHistory<Pose> = TickHistory::default();
     let mut target_stream = std::pin::pin!(targets.async_stream());
     let mut waiting: VecDeque<Time> = VecDeque::new();
     let mut holds_seen: BTreeMap<Time, bool> = BTreeMap::new();
@@ -606,12 +751,17 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
             hold = plant_hold_stream.next() => match hold {
                 Some(Ok((hold, _))) => {
                     plant_holding = hold.hold;
-                    if let (true, Source::File(player)) = (hold.hold, &mut source) {
+                    standing = None;
+                    if hold.hold {
+                        let at = hold.header.stamp.to_nanos();
+                        standing = commanded.back_to(at).copied();
+                        if let Source::File(player) = &mut source {
+                            player.rewind_to(at);
+                        }
                         let standing_at = stamp::seconds(hold.header.stamp);
-                        if player.rewind_to(hold.header.stamp.to_nanos()) {
-                            log.warn(format!("plant {}: pausing from where it stands (tick at {standing_at} s)", hold.reason));
-                        } else {
-                            log.warn(format!("plant {}: pausing; its tick at {standing_at} s is past the history kept, so the platform will cut across to the path", hold.reason));
+                        match standing {
+                            Some(_) => log.warn(format!("plant {}: pausing at the pose of tick {standing_at} s, where the platform stands", hold.reason)),
+                            None => log.warn(format!("plant {}: pausing; tick {standing_at} s, where the platform stands, is past the poses kept", hold.reason)),
                         }
                     }
                 }
@@ -672,6 +822,9 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                     command.pose()
                 }
             };
+            // While the plant holds, the pose it stands at: it resumes only from there.
+            let pose = standing.filter(|_| plant_holding).unwrap_or(pose);
+            commanded.push(stamp.to_nanos(), pose);
             last_tick = Some(stamp);
             let message = PoseStamped {
                 header: Header::new(stamp, config.frame_id.clone()),
@@ -687,7 +840,9 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                     },
                     vec![
                         KeyValue::new("speed", player.speed()),
+                        KeyValue::new("file_time_s", player.file_time_s()),
                         KeyValue::new("held", hold),
+                        KeyValue::new("plant_holding", plant_holding),
                     ],
                 ),
                 Source::Operator(operator) => (

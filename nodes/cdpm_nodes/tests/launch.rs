@@ -441,35 +441,38 @@ fn a_respawned_node_lets_a_realtime_run_resume() {
         holds.len() >= 2 && holds[0][1] == true && holds[holds.len() - 1][1] == false,
         "the plant said it held and then moved again: {holds:?}"
     );
-    // Where each tick's platform is along the file (a replayed older tick left out): its
+    // Where the platform is along the file at each tick (a replayed older tick left out): its
     // distance from the path and the file time there.
     let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
-    let mut newest = -1;
-    let mut along_file = Vec::new();
+    let mut along_file = std::collections::BTreeMap::new();
     for pose in found["poses"].as_array().unwrap() {
-        if pose[0].as_i64().unwrap() > newest {
-            newest = pose[0].as_i64().unwrap();
-            along_file.push(on_path(
-                &trajectory,
-                &Vector3::from_fn(|i, _| pose[i + 1].as_f64().unwrap()),
-            ));
-        }
+        let stamp = pose[0].as_i64().unwrap();
+        let position = Vector3::from_fn(|i, _| pose[i + 1].as_f64().unwrap());
+        along_file
+            .entry(stamp)
+            .or_insert_with(|| on_path(&trajectory, &position));
     }
-    let off_path = along_file.iter().map(|(off, _)| *off).fold(0.0, f64::max);
+    let off_path = along_file.values().map(|(off, _)| *off).fold(0.0, f64::max);
     assert!(
         off_path < 1e-4,
         "the platform left its path by {off_path} m"
     );
-    // It never skipped ahead: a tick advances at most 0.1 s of file time, 0.3 s after late
-    // ticks; cutting across would skip the 0.5 s or more the trajectory played while the plant
-    // held.
-    let skip = along_file
-        .windows(2)
-        .map(|w| w[1].1 - w[0].1)
-        .fold(0.0, f64::max);
+    // From where it stood to three ticks after the plant moved again, it went on by at most
+    // what the trajectory plays speeding up from a stop (0.1 s of the file); cutting across, it
+    // would skip everything played from the last command carried out to the restart, 0.6 s or
+    // more (0.8 s seen).
+    let tick_ns = 100_000_000;
+    let file_time_from = |stamp: i64| along_file.range(stamp..).next().unwrap().1.1;
+    let stood_at = holds[0][0].as_i64().unwrap();
+    let released = holds
+        .iter()
+        .find(|h| h[1] == false)
+        .and_then(|h| h[0].as_i64())
+        .unwrap();
+    let moved_on = file_time_from(released + 3 * tick_ns) - file_time_from(stood_at + tick_ns);
     assert!(
-        skip <= 0.3,
-        "the platform skipped {skip} s of its trajectory in one tick"
+        moved_on < 0.3,
+        "the platform skipped {moved_on} s of its trajectory over the hold"
     );
     let plant = last_plant_status(&runs.path().join("default/run.mcap"));
     assert_ne!(plant["holds"], "0", "{plant}");
