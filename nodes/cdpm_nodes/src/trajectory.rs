@@ -21,6 +21,7 @@ use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_ros::RosNode;
 use cdpm_ros::diagnostics::Level;
+use cdpm_ros::logging::NodeLog;
 use cdpm_ros::names;
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
 use futures::StreamExt;
@@ -489,6 +490,72 @@ mod tests {
         assert_eq!(file.locate(&turned, 2 * s, 2 * s, 3 * s), Some(s * 9 / 4));
     }
 
+    fn plant_hold(tick: i64, hold: bool) -> MotionHold {
+        MotionHold {
+            header: Header::new(Time::from_nanos(tick * 100_000_000), ""),
+            hold,
+            reason: if hold {
+                "holding: estop".into()
+            } else {
+                String::new()
+            },
+        }
+    }
+
+    /// Ticks `ticks` of `player` through `holds`, as the node does: the poses commanded.
+    fn play(holds: &mut PlantHolds, player: &mut Player, ticks: std::ops::Range<i64>) -> Vec<Pose> {
+        let log = NodeLog::new(
+            "test",
+            cdpm_ros::args::LogLevel::Error,
+            false,
+            None,
+            Default::default(),
+        );
+        ticks
+            .map(|k| {
+                let stamp = Time::from_nanos(k * 100_000_000);
+                let held = holds.holds(stamp, Some(&mut *player), &log);
+                holds.command(stamp, player.tick(stamp.to_nanos(), held))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn while_the_plant_holds_the_pose_it_stands_at_is_commanded_then_the_file_goes_on() {
+        let trajectory = circular();
+        let mut player = Player::new(&trajectory, 2.0);
+        let mut holds = PlantHolds::default();
+        let before = play(&mut holds, &mut player, 0..12);
+        // The plant stands where tick 6 put it; the trajectory hears it at tick 12.
+        holds.heard(&plant_hold(6, true));
+        let held = play(&mut holds, &mut player, 12..16);
+        assert!(held.iter().all(|pose| *pose == before[6]), "{held:?}");
+        holds.heard(&plant_hold(16, false));
+        let resumed = play(&mut holds, &mut player, 16..18);
+        // From tick 6's point of the file, speeding up from a stop.
+        assert!((player.file_time_s() - 0.6) > 0.0 && player.file_time_s() < 0.7);
+        assert_ne!(resumed[1], before[6]);
+    }
+
+    #[test]
+    fn a_node_started_while_the_plant_holds_replays_the_ticks_up_to_it_and_stands_there() {
+        let trajectory = circular();
+        let mut original = Player::new(&trajectory, 2.0);
+        let commanded = play(&mut PlantHolds::default(), &mut original, 0..8);
+        // Restarted: the latched plant_hold comes first, then joint_states' history.
+        let mut player = Player::new(&trajectory, 2.0);
+        let mut holds = PlantHolds::default();
+        holds.heard(&plant_hold(6, true));
+        let replayed = play(&mut holds, &mut player, 0..7);
+        assert_eq!(
+            replayed,
+            commanded[..7],
+            "the ticks up to the hold, as before"
+        );
+        let held = play(&mut holds, &mut player, 7..10);
+        assert!(held.iter().all(|pose| *pose == commanded[6]));
+    }
+
     #[test]
     fn rewound_to_where_a_holding_plant_stands_the_player_resumes_from_there() {
         let trajectory = circular();
@@ -694,6 +761,67 @@ impl HoldWait {
     }
 }
 
+/// What the trajectory does about the plant's holds (`plant_hold`): from the tick after the one
+/// the platform stands at, it commands that tick's pose, the one command that moves a held
+/// plant again, and a played file goes back to there. A node started while the plant holds
+/// (restarted) first replays the ticks up to it from the transient-local history, as its
+/// predecessor commanded them, and so finds the same pose.
+#[derive(Debug, Default)]
+struct PlantHolds {
+    /// The tick a holding plant stands at, and why it holds.
+    holding_at: Option<(Time, String)>,
+    /// The pose commanded at that tick, once the ticks up to it are commanded (`Some(None)`:
+    /// older than the history kept).
+    standing: Option<Option<Pose>>,
+    /// The poses commanded.
+    commanded: TickHistory<Pose>,
+}
+
+impl PlantHolds {
+    /// A `plant_hold` message.
+    fn heard(&mut self, message: &MotionHold) {
+        self.holding_at = message
+            .hold
+            .then(|| (message.header.stamp, message.reason.clone()));
+        self.standing = None;
+    }
+
+    /// Whether tick `stamp` is held by the plant; on the first such tick, `player` (a file
+    /// being played) goes back to where the platform stands.
+    fn holds(&mut self, stamp: Time, player: Option<&mut Player>, log: &NodeLog) -> bool {
+        let Some((at, reason)) = &self.holding_at else {
+            return false;
+        };
+        if stamp <= *at {
+            return false; // a tick from before the hold, replayed
+        }
+        if self.standing.is_none() {
+            let standing = self.commanded.back_to(at.to_nanos()).copied();
+            if let Some(player) = player {
+                player.rewind_to(at.to_nanos());
+            }
+            let tick_s = stamp::seconds(*at);
+            log.warn(match standing {
+                Some(_) => format!("plant {reason}: pausing at the pose of tick {tick_s} s, where the platform stands"),
+                None => format!("plant {reason}: pausing; tick {tick_s} s, where the platform stands, is older than the poses kept"),
+            });
+            self.standing = Some(standing);
+        }
+        true
+    }
+
+    /// The pose to command at tick `stamp` for `pose` from the source: where the platform
+    /// stands while the plant holds.
+    fn command(&mut self, stamp: Time, pose: Pose) -> Pose {
+        let pose = match (&self.holding_at, self.standing) {
+            (Some((at, _)), Some(Some(standing))) if stamp > *at => standing,
+            _ => pose,
+        };
+        self.commanded.push(stamp.to_nanos(), pose);
+        pose
+    }
+}
+
 /// Runs the node: one `pose_cmd` per `joint_states` tick.
 pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let config = node.config();
@@ -716,11 +844,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let mut ticks = std::pin::pin!(states.async_stream());
     let mut hold_stream = std::pin::pin!(holds.async_stream());
     let mut plant_hold_stream = std::pin::pin!(plant_holds.async_stream());
-    // The plant holds: the motion pauses until it moves again, and meanwhile the pose commanded
-    // is the one the platform stands at (found among the poses commanded).
-    let mut plant_holding = false;
-    let mut standing: Option<Pose> = None;
-    let mut commanded: TickHistory<Pose> = TickHistory::default();
+    let mut plant_holds = PlantHolds::default();
     let mut target_stream = std::pin::pin!(targets.async_stream());
     let mut waiting: VecDeque<Time> = VecDeque::new();
     let mut holds_seen: BTreeMap<Time, bool> = BTreeMap::new();
@@ -749,22 +873,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                 None => return Ok(()),
             },
             hold = plant_hold_stream.next() => match hold {
-                Some(Ok((hold, _))) => {
-                    plant_holding = hold.hold;
-                    standing = None;
-                    if hold.hold {
-                        let at = hold.header.stamp.to_nanos();
-                        standing = commanded.back_to(at).copied();
-                        if let Source::File(player) = &mut source {
-                            player.rewind_to(at);
-                        }
-                        let standing_at = stamp::seconds(hold.header.stamp);
-                        match standing {
-                            Some(_) => log.warn(format!("plant {}: pausing at the pose of tick {standing_at} s, where the platform stands", hold.reason)),
-                            None => log.warn(format!("plant {}: pausing; tick {standing_at} s, where the platform stands, is past the poses kept", hold.reason)),
-                        }
-                    }
-                }
+                Some(Ok((hold, _))) => plant_holds.heard(&hold),
                 Some(Err(e)) => log.warn(format!("plant_hold: dropped a sample that does not decode: {e}")),
                 None => return Ok(()),
             },
@@ -803,11 +912,16 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                 }
                 None => break,
             };
-            let hold = asked || plant_holding;
             waiting.pop_front();
             if last_tick.is_some_and(|previous| stamp <= previous) {
                 continue; // a repeated or stale tick
             }
+            let player = match &mut source {
+                Source::File(player) => Some(player),
+                Source::Operator(_) => None,
+            };
+            let plant_holding = plant_holds.holds(stamp, player, &log);
+            let hold = asked || plant_holding;
             holds_seen = holds_seen.split_off(&stamp);
             let mut last_command = None;
             let pose = match &mut source {
@@ -822,9 +936,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                     command.pose()
                 }
             };
-            // While the plant holds, the pose it stands at: it resumes only from there.
-            let pose = standing.filter(|_| plant_holding).unwrap_or(pose);
-            commanded.push(stamp.to_nanos(), pose);
+            let pose = plant_holds.command(stamp, pose);
             last_tick = Some(stamp);
             let message = PoseStamped {
                 header: Header::new(stamp, config.frame_id.clone()),

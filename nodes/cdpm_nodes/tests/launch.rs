@@ -394,37 +394,47 @@ fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
     }
 }
 
-/// `respawn: true` on the kinematics node: killed mid-run, the plant holds, the launcher
-/// restarts the node, the plant moves again and the realtime run ends normally. The restarted
-/// node's replay of its history (transient-local) does not move the plant: older commands are
-/// ignored. The trajectory paused on the plant's `plant_hold` from where the platform stood,
-/// so the platform never left its path, the samples of `circular.csv` joined by straight lines
-/// (a circle of radius 0.5 m): without that it would cut across the circle to where the
-/// trajectory had got to meanwhile, a second or more of it at 1 m/s.
+/// `respawn: true` on the kinematics node, then on the trajectory node: killed mid-run, the
+/// plant holds, the launcher restarts the node, the plant moves again and the realtime run ends
+/// normally. The restarted node's replay of its history (transient-local) does not move the
+/// plant: older commands are ignored. The trajectory paused on the plant's `plant_hold` at the
+/// pose the platform stood at (a restarted trajectory node finds it by replaying the ticks up
+/// to it), so the platform never left its path, the samples of `circular.csv` joined by
+/// straight lines, and went on from where it stood instead of skipping to where the trajectory
+/// would have got to meanwhile.
 #[test]
 fn a_respawned_node_lets_a_realtime_run_resume() {
     if rerun_isolated("a_respawned_node_lets_a_realtime_run_resume", "") {
         return;
     }
-    let runs = tempfile::tempdir().unwrap();
-    let file = edited_launch_file(runs.path(), "default", |text| {
+    for node in ["cdpm_kinematics", "cdpm_trajectory"] {
+        let runs = tempfile::tempdir().unwrap();
+        resumes_after_a_respawn(runs.path(), node);
+    }
+}
+
+/// `default.yaml` with `node` respawning, killed 3 s in: the checks above.
+fn resumes_after_a_respawn(runs: &Path, node: &str) {
+    let file = edited_launch_file(runs, "default", |text| {
         text.replace(
-            "  - executable: cdpm_kinematics\n",
-            "  - executable: cdpm_kinematics\n    respawn: true\n    respawn_delay_s: 0.5\n",
+            &format!("  - executable: {node}\n"),
+            &format!("  - executable: {node}\n    respawn: true\n    respawn_delay_s: 0.5\n"),
         )
     });
-    let (output, found) = kill_mid_run(&file, runs.path(), "cdpm_kinematics");
+    let (output, found) = kill_mid_run(&file, runs, node);
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "{stderr}");
+    assert!(output.status.success(), "{node}: {stderr}");
     assert!(
-        stderr.contains(
-            "cdpm_launch: node cdpm_kinematics (cdpm_kinematics) exited: signal: 9 (SIGKILL); \
-             restarting it in 0.5 s"
-        ),
+        stderr.contains(&format!(
+            "cdpm_launch: node {node} ({node}) exited: signal: 9 (SIGKILL); restarting it in 0.5 s"
+        )),
         "{stderr}"
     );
-    assert_eq!(found["counts"]["/cdpm/joint_states"], 200);
-    assert!(first_stale_hold(&found).is_some(), "the plant did not hold");
+    assert_eq!(found["counts"]["/cdpm/joint_states"], 200, "{node}");
+    assert!(
+        first_stale_hold(&found).is_some(),
+        "{node}: the plant did not hold"
+    );
     let last_command = found["winch_cmd_stamps"]
         .as_array()
         .unwrap()
@@ -434,7 +444,7 @@ fn a_respawned_node_lets_a_realtime_run_resume() {
         .unwrap();
     assert!(
         last_command >= 19_000_000_000,
-        "winch commands stopped at {last_command} ns"
+        "{node}: winch commands stopped at {last_command} ns"
     );
     let holds = found["plant_holds"].as_array().unwrap();
     assert!(
@@ -455,7 +465,7 @@ fn a_respawned_node_lets_a_realtime_run_resume() {
     let off_path = along_file.values().map(|(off, _)| *off).fold(0.0, f64::max);
     assert!(
         off_path < 1e-4,
-        "the platform left its path by {off_path} m"
+        "{node}: the platform left its path by {off_path} m"
     );
     // From where it stood to three ticks after the plant moved again, it went on by at most
     // what the trajectory plays speeding up from a stop (0.1 s of the file); cutting across, it
@@ -472,16 +482,17 @@ fn a_respawned_node_lets_a_realtime_run_resume() {
     let moved_on = file_time_from(released + 3 * tick_ns) - file_time_from(stood_at + tick_ns);
     assert!(
         moved_on < 0.3,
-        "the platform skipped {moved_on} s of its trajectory over the hold"
+        "{node}: the platform skipped {moved_on} s of its trajectory over the hold"
     );
-    let plant = last_plant_status(&runs.path().join("default/run.mcap"));
+    let plant = last_plant_status(&runs.join("default/run.mcap"));
     assert_ne!(plant["holds"], "0", "{plant}");
-    // The restarted node replayed the ticks of its history; the plant left them out.
-    assert_ne!(plant["old_winch_commands_ignored"], "0", "{plant}");
-    let summary: Value = serde_json::from_str(
-        &std::fs::read_to_string(runs.path().join("default/summary.json")).unwrap(),
-    )
-    .unwrap();
+    if node == "cdpm_kinematics" {
+        // It replayed the winch commands of its history; the plant left them out.
+        assert_ne!(plant["old_winch_commands_ignored"], "0", "{plant}");
+    }
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(runs.join("default/summary.json")).unwrap())
+            .unwrap();
     assert_eq!(summary["ticks"], 200, "one tick each, replays left out");
     let statuses = found["diagnostics"].as_array().unwrap();
     let last = statuses
