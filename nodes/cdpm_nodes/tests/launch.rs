@@ -958,28 +958,26 @@ fn launcher_for(file: &Path, runs: &Path, domain: &str) -> Command {
     command
 }
 
-/// Ctrl-C on the launcher of an open-ended run (`operator.yaml`: until Ctrl-C): it sends SIGINT
-/// to every node, each stops cleanly, nothing is left running, and the run's MCAP and summary
-/// are written; the exit code is 130, as for an interrupted command.
-#[test]
-fn ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run() {
-    if rerun_isolated(
-        "ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run",
-        "",
-    ) {
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let file = edited_launch_file(dir.path(), "operator", |text| text);
-    let child = launcher_for(&file, dir.path(), "75").spawn().unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(4));
+/// Runs `operator.yaml` (open-ended: until Ctrl-C) with `edit` applied, sends the launcher
+/// SIGINT after `seconds`, and checks the shutdown: exit code 130, as for an interrupted
+/// command, every node stopped by the SIGINT it passed on, none killed and none left running.
+/// Returns the launcher's stderr and what the independent reader finds in the MCAP file.
+fn interrupted_operator_run(
+    dir: &Path,
+    domain: &str,
+    seconds: u64,
+    edit: impl Fn(String) -> String,
+) -> (String, Value) {
+    let file = edited_launch_file(dir, "operator", edit);
+    let child = launcher_for(&file, dir, domain).spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(seconds));
     let interrupted = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(interrupted.success());
     let output = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
     assert_eq!(output.status.code(), Some(130), "{stderr}");
     for node in EXECUTABLES {
         assert!(
@@ -993,12 +991,27 @@ fn ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run() {
             .unwrap();
         assert!(!left.success(), "{node} is still running");
     }
-    assert!(stderr.contains("cdpm_launch: interrupted"), "{stderr}");
     assert!(
         !stderr.contains("did not stop"),
         "a node had to be killed: {stderr}"
     );
-    let found = read_mcap(&dir.path().join("operator/run.mcap"));
+    let found = read_mcap(&dir.join("operator/run.mcap"));
+    (stderr, found)
+}
+
+/// Ctrl-C on the launcher of an open-ended run: it sends SIGINT to every node, each stops
+/// cleanly, nothing is left running, and the run's MCAP and summary are written; exit code 130.
+#[test]
+fn ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run() {
+    if rerun_isolated(
+        "ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run",
+        "",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (stderr, found) = interrupted_operator_run(dir.path(), "75", 4, |text| text);
+    assert!(stderr.contains("cdpm_launch: interrupted"), "{stderr}");
     let ticks = found["counts"]["/cdpm/joint_states"].as_i64().unwrap();
     assert!(ticks >= 10, "{ticks} ticks recorded in 4 s at 10 Hz");
     let summary: Value = serde_json::from_str(
@@ -1009,8 +1022,8 @@ fn ctrl_c_takes_the_graph_down_with_sigint_and_keeps_the_run() {
 }
 
 /// Ctrl-C before the first tick (the plant's `joint_states` remapped away): there is nothing to
-/// summarize, and the launcher says so instead of failing; the exit code is still 130, no node
-/// is left running and the recording is readable.
+/// summarize, and the launcher says so instead of failing; the shutdown is as clean, exit code
+/// 130, and the recording is readable.
 #[test]
 fn ctrl_c_before_the_first_tick_says_there_is_nothing_to_summarize() {
     if rerun_isolated(
@@ -1020,34 +1033,16 @@ fn ctrl_c_before_the_first_tick_says_there_is_nothing_to_summarize() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let file = edited_launch_file(dir.path(), "operator", |text| {
+    let (stderr, found) = interrupted_operator_run(dir.path(), "76", 3, |text| {
         text.replace(
             "  - executable: cdpm_plant\n",
             "  - executable: cdpm_plant\n    remaps: {joint_states: /nowhere/joint_states}\n",
         )
     });
-    let child = launcher_for(&file, dir.path(), "76").spawn().unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(3));
-    let interrupted = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(interrupted.success());
-    let output = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(130), "{stderr}");
     assert!(
         stderr.contains("cdpm_launch: interrupted before the first tick; no summary"),
         "{stderr}"
     );
-    for node in EXECUTABLES {
-        let left = Command::new("pgrep")
-            .args(["-f", &format!("/{node} --ros-args")])
-            .status()
-            .unwrap();
-        assert!(!left.success(), "{node} is still running");
-    }
-    let found = read_mcap(&dir.path().join("operator/run.mcap"));
     assert_eq!(
         found["counts"]["/cdpm/joint_states"],
         Value::Null,
