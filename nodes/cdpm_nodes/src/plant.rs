@@ -80,6 +80,18 @@ pub enum Hold {
     },
 }
 
+impl Hold {
+    /// Whether the plant stops on it until commanded from where the platform stands (and says
+    /// so on `plant_hold`): an e-stop and a lost command stream stop it; an infeasible or
+    /// unfittable command only holds that tick, as the kinematics node's refusals do.
+    pub fn stops(&self) -> bool {
+        matches!(
+            self,
+            Self::Estop | Self::StaleCommand { .. } | Self::AwayFromStand { .. }
+        )
+    }
+}
+
 impl std::fmt::Display for Hold {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -187,9 +199,10 @@ impl Plant {
     /// meanwhile, or replayed by a restarted node) keeps it holding instead of moving it there
     /// in one stroke; past the patience (a graph that cannot say where the platform stands),
     /// it moves there at the winches' speed, as without a hold.
-    pub fn stop(&mut self, patience_s: f64) {
+    /// A new stop (`renew`: not a step refused under this one) starts the patience afresh.
+    pub fn stop(&mut self, patience_s: f64, renew: bool) {
         self.hold();
-        if self.stopped_patience_s.is_none() {
+        if renew || self.stopped_patience_s.is_none() {
             self.stopped_patience_s = Some(patience_s);
         }
     }
@@ -221,7 +234,8 @@ impl Plant {
                 residual_m: target.residual_norm,
             });
         }
-        if let Some(patience_s) = self.stopped_patience_s.filter(|p| *p > 0.0) {
+        // (Half a nanosecond of slack: 0.5 s less five steps of 0.1 s is left at 3e-17 s.)
+        if let Some(patience_s) = self.stopped_patience_s.filter(|p| *p > 0.5e-9) {
             let away = (target.pose.position - self.state.pose.position).norm()
                 + target
                     .pose
@@ -305,10 +319,13 @@ mod tests {
     fn plant_hold_is_said_on_change_with_where_the_platform_stands() {
         let mut notice = HoldNotice::default();
         let tick = |k: i64| Time::from_nanos(k * 100_000_000);
+        let start = notice.notice(tick(0), None, &Ok(())).unwrap();
+        assert!(!start.hold, "the first tick says it moves");
+        assert_eq!(notice.notice(tick(1), Some(tick(0)), &Ok(())), None);
+        // An infeasible command only holds its tick: not a stop.
         assert_eq!(
-            notice.notice(tick(0), None, &Ok(())),
-            None,
-            "moving from the start"
+            notice.notice(tick(2), Some(tick(1)), &Err(Hold::Infeasible)),
+            None
         );
         let stale = Err(Hold::StaleCommand { age_s: 0.6 });
         let first = notice.notice(tick(9), Some(tick(3)), &stale).unwrap();
@@ -335,9 +352,9 @@ mod tests {
         assert!(!moving.hold);
         assert_eq!(moving.header.stamp, tick(12));
         assert_eq!(notice.notice(tick(13), Some(tick(13)), &Ok(())), None);
-        // Holding before any command was carried out: the platform stands at the start.
+        // Stopped before any command was carried out: the platform stands at the start.
         let mut at_start = HoldNotice::default();
-        let held = at_start.notice(tick(2), None, &Err(Hold::Estop)).unwrap();
+        let held = at_start.notice(tick(0), None, &Err(Hold::Estop)).unwrap();
         assert_eq!(held.header.stamp, Time::default());
     }
 
@@ -353,7 +370,7 @@ mod tests {
         plant
             .step(0.1, &lengths_at(3.52), Carriages::Follow(&heights))
             .unwrap();
-        plant.stop(0.15);
+        plant.stop(0.15, true);
         // Commanded for where the trajectory got to meanwhile: still held, nothing moves.
         let before = plant.state().clone();
         let ahead = plant.step(0.1, &lengths_at(3.56), Carriages::Follow(&heights));
@@ -370,10 +387,10 @@ mod tests {
             .step(0.1, &lengths_at(3.56), Carriages::Follow(&heights))
             .unwrap();
         assert!((plant.state().pose.position.x - 3.56).abs() < 1e-9);
-        // Stopped again, and never commanded from where it stands: after 0.15 s of patience
-        // (two refused steps of 0.1 s) it moves on.
-        plant.stop(0.15);
-        for _ in 0..2 {
+        // Stopped again, and never commanded from where it stands: after 0.5 s of patience
+        // (five refused steps of 0.1 s, however the subtraction rounds) it moves on.
+        plant.stop(0.5, true);
+        for _ in 0..5 {
             let refused = plant.step(0.1, &lengths_at(3.6), Carriages::Follow(&heights));
             assert!(
                 matches!(refused, Err(Hold::AwayFromStand { .. })),
@@ -538,7 +555,8 @@ pub struct PlantConfig {
     pub ticks: i64,
     /// Lockstep: longest wait for a tick's commands before the run aborts, s (wall clock).
     pub lockstep_timeout_s: f64,
-    /// Realtime: winch commands older than this hold the plant, s (wall clock).
+    /// Realtime: winch commands older than this hold the plant, s (wall clock); in both modes,
+    /// after a stop, how long of refused steps commands from elsewhere are refused.
     pub command_timeout_s: f64,
     /// `ideal` or `second_order`.
     pub rail_model: String,
@@ -590,7 +608,7 @@ impl NodeConfig for PlantConfig {
             ParamSpec::new(
                 "command_timeout_s",
                 ParamValue::Double(self.command_timeout_s),
-                "realtime: winch commands older than this hold the plant, s",
+                "realtime: winch commands older than this hold the plant; after a stop, how long commands from elsewhere are refused, s",
             )
             .double_range(0.001, 3600.0)
             .live(),
@@ -834,32 +852,34 @@ impl Pacer {
 /// resumes from where the platform stands instead of cutting across to where it would be.
 #[derive(Debug, Default)]
 struct HoldNotice {
-    /// The kind of hold last announced; `None`: moving.
-    holding: Option<std::mem::Discriminant<Hold>>,
+    /// What was last announced: nothing yet, or the kind of stop (`None`: moving).
+    announced: Option<Option<std::mem::Discriminant<Hold>>>,
 }
 
 impl HoldNotice {
-    /// The `plant_hold` message for tick `tick`'s `outcome`, when the plant starts, stops or
-    /// changes holding. While it holds, the stamp is `standing_at`: the tick of the last command
-    /// it carried out, where the platform stands (none yet: the start, time zero).
+    /// The `plant_hold` message for tick `tick`'s `outcome` on the first tick and whenever the
+    /// plant starts, ends or changes a stop ([`Hold::stops`]; other holds count as moving).
+    /// While it stops, the stamp is `standing_at`: the tick of the last command it carried out,
+    /// where the platform stands (none yet: the start, time zero).
     fn notice(
         &mut self,
         tick: Time,
         standing_at: Option<Time>,
         outcome: &Result<(), Hold>,
     ) -> Option<MotionHold> {
-        let now = outcome.as_ref().err().map(std::mem::discriminant);
-        if now == self.holding {
+        let stop = outcome.as_ref().err().filter(|hold| hold.stops());
+        let now = stop.map(std::mem::discriminant);
+        if self.announced == Some(now) {
             return None;
         }
-        self.holding = now;
-        Some(match outcome {
-            Err(hold) => MotionHold {
+        self.announced = Some(now);
+        Some(match stop {
+            Some(hold) => MotionHold {
                 header: Header::new(standing_at.unwrap_or_default(), ""),
                 hold: true,
                 reason: hold.to_string(),
             },
-            Ok(()) => MotionHold {
+            None => MotionHold {
                 header: Header::new(tick, ""),
                 hold: false,
                 reason: String::new(),
@@ -1025,7 +1045,11 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             Ok(()) => (Level::Ok, format!("tick {k}")),
             Err(hold) => {
                 holds += 1;
-                plant.stop(command_timeout);
+                if hold.stops() {
+                    plant.stop(command_timeout, !matches!(hold, Hold::AwayFromStand { .. }));
+                } else {
+                    plant.hold();
+                }
                 log.warn(format!("tick {k}: {hold}"));
                 (Level::Error, hold.to_string())
             }

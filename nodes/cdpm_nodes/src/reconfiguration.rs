@@ -82,7 +82,11 @@ impl MotionAhead {
                     }
                     None => (now, i64::MIN, i64::MAX),
                 };
-                let at = player.locate(pose, expected, from, to).unwrap_or(expected);
+                // Not near the last place (a clock that jumped): anywhere on the file.
+                let at = player
+                    .locate(pose, expected, from, to)
+                    .or_else(|| player.locate(pose, expected, i64::MIN, i64::MAX))
+                    .unwrap_or(expected);
                 *last = Some((at, now));
                 // In seconds and back, as the offline run reads the file: the same poses.
                 let at_s = at as f64 / 1e9;

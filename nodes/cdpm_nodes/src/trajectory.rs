@@ -382,6 +382,8 @@ mod tests {
             wait: true,
             newest_tick: ms(newest_ms),
             timeout_ns: 500_000_000,
+            // As in a realtime run: the tick has waited as long as the later ones took.
+            waited: std::time::Duration::from_millis(newest_ms.unsigned_abs()),
         }
     }
 
@@ -413,6 +415,13 @@ mod tests {
             ..wait(Some(0), 1)
         };
         assert_eq!(unawaited.decide(ms(1), &seen), Some(Motion::Move));
+        // A restarted node gets the history of ticks all at once: however far the newest is,
+        // a tick that only just came waits for the history of motion_hold.
+        let replayed = HoldWait {
+            waited: std::time::Duration::from_millis(3),
+            ..wait(Some(0), 20_000)
+        };
+        assert_eq!(replayed.decide(ms(1), &seen), None);
     }
 
     fn circular() -> Trajectory {
@@ -735,15 +744,20 @@ struct HoldWait {
     wait: bool,
     /// The newest tick seen.
     newest_tick: Time,
-    /// How much newer than the waiting tick the newest must be before the wait is given up.
+    /// How much newer than the waiting tick the newest must be, and how long it must have
+    /// waited, before the wait is given up.
     timeout_ns: i64,
+    /// How long the waiting tick has waited since it arrived.
+    waited: std::time::Duration,
 }
 
 impl HoldWait {
     /// The decision for tick `stamp`, or `None` while its `motion_hold` is still awaited. A
     /// lost sample cannot stall a realtime run: once ticks more than the timeout later have
-    /// come, the missing one counts as a hold. In lockstep the plant waits for this tick's
-    /// command, no later tick comes, and so the wait never gives up.
+    /// come and the tick has waited that long, the missing one counts as a hold. In lockstep
+    /// the plant waits for this tick's command, no later tick comes, and so the wait never
+    /// gives up; a restarted node, handed the history of ticks all at once, waits for the
+    /// history of `motion_hold` too.
     fn decide(&self, stamp: Time, holds_seen: &BTreeMap<Time, bool>) -> Option<Motion> {
         let Some(previous) = self.previous else {
             return Some(Motion::Move);
@@ -752,7 +766,9 @@ impl HoldWait {
             Some(true) => Motion::Hold,
             Some(false) => Motion::Move,
             None if !self.wait => Motion::Move,
-            None if self.newest_tick.to_nanos() - stamp.to_nanos() > self.timeout_ns => {
+            None if self.newest_tick.to_nanos() - stamp.to_nanos() > self.timeout_ns
+                && self.waited.as_nanos() > self.timeout_ns.unsigned_abs().into() =>
+            {
                 Motion::NeverCame(previous)
             }
             None => return None,
@@ -846,7 +862,8 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let mut plant_hold_stream = std::pin::pin!(plant_holds.async_stream());
     let mut plant_holds = PlantHolds::default();
     let mut target_stream = std::pin::pin!(targets.async_stream());
-    let mut waiting: VecDeque<Time> = VecDeque::new();
+    // Ticks to command, with when they came.
+    let mut waiting: VecDeque<(Time, std::time::Instant)> = VecDeque::new();
     let mut holds_seen: BTreeMap<Time, bool> = BTreeMap::new();
     let mut last_tick: Option<Time> = None;
     let updates = node.config_updates();
@@ -860,7 +877,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
             state = ticks.next() => match state {
                 Some(Ok((state, _))) => {
                     newest_tick = newest_tick.max(state.header.stamp);
-                    waiting.push_back(state.header.stamp);
+                    waiting.push_back((state.header.stamp, std::time::Instant::now()));
                 }
                 Some(Err(e)) => log.warn(format!("joint_states: dropped a sample that does not decode: {e}")),
                 None => return Ok(()),
@@ -893,12 +910,13 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
             },
         }
         // Command every tick whose previous tick's motion_hold is in (or not awaited).
-        while let Some(&stamp) = waiting.front() {
+        while let Some(&(stamp, came)) = waiting.front() {
             let awaited = HoldWait {
                 previous: last_tick,
                 wait: config.wait_for_motion_hold,
                 newest_tick,
                 timeout_ns: hold_timeout_ns,
+                waited: came.elapsed(),
             };
             let asked = match awaited.decide(stamp, &holds_seen) {
                 Some(Motion::Move) => false,

@@ -446,11 +446,17 @@ fn resumes_after_a_respawn(runs: &Path, node: &str) {
         last_command >= 19_000_000_000,
         "{node}: winch commands stopped at {last_command} ns"
     );
+    // The plant says it moves (on its first tick), stops, and moves again.
     let holds = found["plant_holds"].as_array().unwrap();
+    let stop = holds.iter().position(|h| h[1] == true);
     assert!(
-        holds.len() >= 2 && holds[0][1] == true && holds[holds.len() - 1][1] == false,
-        "the plant said it held and then moved again: {holds:?}"
+        holds.len() >= 3
+            && holds[0][1] == false
+            && stop.is_some()
+            && holds[holds.len() - 1][1] == false,
+        "{node}: the plant did not say it stopped and then moved again: {holds:?}"
     );
+    let stop = stop.unwrap();
     // Where the platform is along the file at each tick (a replayed older tick left out): its
     // distance from the path and the file time there.
     let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
@@ -473,8 +479,8 @@ fn resumes_after_a_respawn(runs: &Path, node: &str) {
     // more (0.8 s seen).
     let tick_ns = 100_000_000;
     let file_time_from = |stamp: i64| along_file.range(stamp..).next().unwrap().1.1;
-    let stood_at = holds[0][0].as_i64().unwrap();
-    let released = holds
+    let stood_at = holds[stop][0].as_i64().unwrap();
+    let released = holds[stop..]
         .iter()
         .find(|h| h[1] == false)
         .and_then(|h| h[0].as_i64())
