@@ -31,6 +31,12 @@ impl Pose {
         }
     }
 
+    /// How far `other` is: the distance between the positions (m) plus the angle between the
+    /// orientations (rad, as metres at a 1 m lever).
+    pub fn distance_to(&self, other: &Pose) -> f64 {
+        (self.position - other.position).norm() + self.orientation.angle_to(&other.orientation)
+    }
+
     /// REP-103 roll, pitch, yaw (rad) of the orientation.
     pub fn rpy(&self) -> [f64; 3] {
         let (roll, pitch, yaw) = self.orientation.euler_angles();
@@ -42,6 +48,14 @@ impl Pose {
 mod tests {
     use super::*;
     use nalgebra::{Matrix3, Rotation3};
+
+    #[test]
+    fn distance_adds_the_angle_to_the_position_gap() {
+        let a = Pose::from_xyz_rpy([1.0, 2.0, 3.0], [0.0; 3]);
+        let b = Pose::from_xyz_rpy([4.0, 6.0, 3.0], [0.0, 0.0, 0.5]);
+        assert!((a.distance_to(&b) - 5.5).abs() < 1e-12);
+        assert_eq!(b.distance_to(&b), 0.0);
+    }
 
     fn rx(a: f64) -> Matrix3<f64> {
         let (s, c) = a.sin_cos();

@@ -236,11 +236,7 @@ impl Plant {
         }
         // (Half a nanosecond of slack: 0.5 s less five steps of 0.1 s is left at 3e-17 s.)
         if let Some(patience_s) = self.stopped_patience_s.filter(|p| *p > 0.5e-9) {
-            let away = (target.pose.position - self.state.pose.position).norm()
-                + target
-                    .pose
-                    .orientation
-                    .angle_to(&self.state.pose.orientation);
+            let away = target.pose.distance_to(&self.state.pose);
             if away > RESUME_TOLERANCE {
                 self.hold();
                 self.stopped_patience_s = Some(patience_s - dt);

@@ -167,11 +167,14 @@ impl Player {
         if self.pose_at(expected_ns) == *pose {
             return Some(expected_ns);
         }
-        let error = |at: &Pose| {
-            (at.position - pose.position).norm() + at.orientation.angle_to(&pose.orientation)
-        };
+        // Only the segments around the window.
+        let first = self
+            .samples
+            .partition_point(|(t, _)| *t < from_ns)
+            .saturating_sub(1);
+        let last = (self.samples.partition_point(|(t, _)| *t <= to_ns) + 1).min(self.samples.len());
         let mut best: Option<(f64, i64)> = None;
-        for pair in self.samples.windows(2) {
+        for pair in self.samples[first..last].windows(2) {
             let ((t0, p0), (t1, p1)) = (pair[0], pair[1]);
             if t1 < from_ns || t0 > to_ns {
                 continue;
@@ -187,7 +190,7 @@ impl Player {
             };
             let t = (t0 + ((t1 - t0) as f64 * fraction.clamp(0.0, 1.0)).round() as i64)
                 .clamp(from_ns, to_ns);
-            let off = error(&self.pose_at(t));
+            let off = self.pose_at(t).distance_to(pose);
             let better = best.is_none_or(|(best_off, best_t)| {
                 off < best_off - LOCATE_TOLERANCE
                     || (off <= best_off + LOCATE_TOLERANCE
