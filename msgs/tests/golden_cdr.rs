@@ -165,3 +165,29 @@ fn every_msg_file_has_a_rust_type_with_golden_bytes() {
         );
     }
 }
+
+/// The stored golden bytes are those `rosbags` makes from today's `.msg` files: a changed
+/// message definition, or a changed sample, fails here until the fixture is made again.
+#[test]
+fn the_golden_bytes_are_what_rosbags_makes_from_todays_msg_files() {
+    let repo = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let made = tempfile::tempdir().unwrap();
+    let out = made.path().join("cdr_golden.json");
+    let output = cdpm_test_harness::python::command()
+        .arg(format!("{repo}/tests/scripts/make_cdr_golden.py"))
+        .arg(&out)
+        .output()
+        .unwrap_or_else(|e| panic!("{} ({e})", cdpm_test_harness::python::hint()));
+    assert!(
+        output.status.success(),
+        "make_cdr_golden.py failed: {}\n{}",
+        String::from_utf8_lossy(&output.stderr),
+        cdpm_test_harness::python::hint()
+    );
+    let stored = std::fs::read_to_string(format!("{repo}/tests/fixtures/cdr_golden.json")).unwrap();
+    assert!(
+        std::fs::read_to_string(&out).unwrap() == stored,
+        "tests/fixtures/cdr_golden.json is not what rosbags makes today: run \
+         .venv/bin/python3 tests/scripts/make_cdr_golden.py and review the change"
+    );
+}

@@ -9,9 +9,11 @@ values, encodes it and compares, then decodes the bytes and compares the values.
 Values are chosen so that float32 values are exact in JSON, no two fields of a message share a value (a swapped field order changes
 the bytes), strings have lengths that exercise CDR alignment, and arrays are non-empty.
 
-Run from the repository root:  python3 tests/scripts/make_cdr_golden.py
+Run from the repository root:  python3 tests/scripts/make_cdr_golden.py [OUT]
+(OUT defaults to tests/fixtures/cdr_golden.json; the test writes elsewhere and compares.)
 """
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -174,12 +176,13 @@ def main():
         decoded = typestore.deserialize_cdr(cdr, typename)
         assert typestore.serialize_cdr(decoded, typename) == cdr, typename
         fixtures.append({"type": typename, "value": values, "cdr_hex": bytes(cdr).hex()})
-    OUT.write_text(json.dumps({
+    out = Path(sys.argv[1]) if len(sys.argv) > 1 else OUT
+    out.write_text(json.dumps({
         "generator": "tests/scripts/make_cdr_golden.py",
         "serializer": "rosbags (ROS 2 Jazzy typestore; cdpm_msgs from msgs/msg/*.msg)",
         "messages": fixtures,
     }, indent=1) + "\n")
-    print(f"wrote {len(fixtures)} messages to {OUT.relative_to(ROOT)}")
+    print(f"wrote {len(fixtures)} messages to {out}")
 
 
 if __name__ == "__main__":

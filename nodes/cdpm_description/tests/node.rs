@@ -13,9 +13,9 @@ use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::RosContext;
 use cdpm_ros::args::RosArgs;
 use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
-use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::names::{DIAGNOSTICS, ROBOT_DESCRIPTION, TF_STATIC};
 use cdpm_ros::node::NodeSetup;
+use cdpm_test_harness::isolation::rerun_isolated;
 use ros2_client::dds::Subscription;
 use ros2_client::log::Log;
 

@@ -12,7 +12,8 @@ use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_core::simulate::{Policy, simulate};
 use cdpm_core::trajectory::Trajectory;
 use cdpm_nodes::launch::launch_file::EXECUTABLES;
-use cdpm_ros::isolation::rerun_isolated;
+use cdpm_test_harness::isolation::rerun_isolated;
+use cdpm_test_harness::python;
 use nalgebra::Vector3;
 use serde_json::Value;
 
@@ -91,11 +92,11 @@ fn run_launch(extra: &[&str], runs: &Path, domain: &str) -> Value {
 
 /// What the independent MCAP readers find in `path`.
 fn read_mcap(path: &Path) -> Value {
-    let output = Command::new("python3")
+    let output = python::command()
         .arg(repo().join("tests/interop/read_mcap.py"))
         .arg(path)
         .output()
-        .expect("python3 with mcap and mcap-ros2-support: pip install -r tests/interop/requirements.txt");
+        .unwrap_or_else(|e| panic!("{} ({e})", python::hint()));
     assert!(
         output.status.success(),
         "read_mcap.py failed: {}",
@@ -528,9 +529,12 @@ fn on_path(trajectory: &Trajectory, position: &Vector3<f64>) -> (f64, f64) {
 /// Runs `peer` beside the started `launcher` and returns the JSON lines it printed: both must
 /// succeed (the nodes kept serving to the end of the scenario).
 fn peer_lines(launcher: std::process::Child, peer: &mut Command) -> Vec<Value> {
-    let peer = peer.output().expect(
-        "the peer: pip install -r tests/interop/requirements.txt, or build.sh for Fast DDS",
-    );
+    let peer = peer.output().unwrap_or_else(|e| {
+        panic!(
+            "the peer did not start ({e}): {}; or tests/interop/fastdds/build.sh for Fast DDS",
+            python::hint()
+        )
+    });
     let launched = launcher.wait_with_output().unwrap();
     assert!(
         peer.status.success(),
@@ -632,7 +636,7 @@ fn a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target() {
     std::fs::write(dir.path().join("plan.json"), plan).unwrap();
 
     let launcher = launcher_for(&file, dir.path(), "75").spawn().unwrap();
-    let relay = Command::new("python3")
+    let relay = python::command()
         .arg(repo().join("tests/interop/lossy_relay.py"))
         .args(["--domain", "75", "--from", "/cdpm/operator_target"])
         .args([
@@ -646,8 +650,8 @@ fn a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target() {
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
-        .expect("the relay: pip install -r tests/interop/requirements.txt");
-    let mut operator = Command::new("python3");
+        .unwrap_or_else(|e| panic!("the relay: {} ({e})", python::hint()));
+    let mut operator = python::command();
     operator
         .arg(repo().join("tests/interop/cyclone_operator.py"))
         .args(["--domain", "75", "--until-stamp-ns", "10000000000"])
@@ -771,7 +775,7 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
     std::fs::write(dir.path().join("plan.json"), plan).unwrap();
 
     let launcher = launcher_for(&file, dir.path(), "74").spawn().unwrap();
-    let mut operator = Command::new("python3");
+    let mut operator = python::command();
     operator
         .arg(repo().join("tests/interop/cyclone_operator.py"))
         .args([

@@ -9,7 +9,6 @@ pub mod args;
 pub mod clock;
 pub mod diagnostics;
 pub mod discovery;
-pub mod isolation;
 pub mod local;
 pub mod logging;
 pub mod names;

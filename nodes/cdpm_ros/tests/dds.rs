@@ -10,9 +10,9 @@ use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_ros::RosContext;
 use cdpm_ros::args::RosArgs;
 use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
-use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::names::{JOINT_STATES, TopicSpec};
 use cdpm_ros::qos::Purpose;
+use cdpm_test_harness::isolation::rerun_isolated;
 use support::{joint_state, localhost, receive, start_node, start_node_on};
 
 const PEER_TOPIC: TopicSpec = TopicSpec {

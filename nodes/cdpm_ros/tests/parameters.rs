@@ -6,8 +6,8 @@ mod support;
 use std::time::Duration;
 
 use cdpm_ros::args::RosArgs;
-use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::params::ParamValue;
+use cdpm_test_harness::isolation::rerun_isolated;
 use ros2_client::dds::{Client, ServiceMapping};
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{

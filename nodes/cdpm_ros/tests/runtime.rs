@@ -8,9 +8,9 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_ros::args::{Remap, RosArgs, Scoped};
-use cdpm_ros::isolation::rerun_isolated;
 use cdpm_ros::names::{CLOCK, JOINT_STATES, TopicSpec};
 use cdpm_ros::params::ParamValue;
+use cdpm_test_harness::isolation::rerun_isolated;
 use support::{joint_state, localhost, receive, start_node, start_node_with};
 
 #[test]

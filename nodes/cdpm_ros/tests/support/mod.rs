@@ -172,9 +172,6 @@ fn interop_script(name: &str) -> String {
 /// How long the peer may take to start (Python and Cyclone DDS on a loaded machine).
 const PEER_START_LIMIT: Duration = Duration::from_secs(60);
 
-const PEER_HINT: &str =
-    "python3 with cyclonedds is needed: pip install -r tests/interop/requirements.txt";
-
 /// Starts `tests/interop/cyclone_peer.py` reading `count` JointStates from `read` (and
 /// publishing on `publish`), and returns once its reader exists.
 pub fn cyclone_peer(domain: u16, read: &str, count: usize, publish: Option<&str>) -> Peer {
@@ -191,13 +188,15 @@ pub fn cyclone_peer_in(
     publish: Option<&str>,
     extra: &[&str],
 ) -> Peer {
-    let (program, prefix_args) = prefix
-        .split_first()
-        .map_or(("python3", &[][..]), |(p, rest)| (*p, rest));
-    let mut command = Command::new(program);
-    if !prefix.is_empty() {
-        command.args(prefix_args).arg("python3");
-    }
+    let python = cdpm_test_harness::python::interpreter().0;
+    let mut command = match prefix.split_first() {
+        Some((program, rest)) => {
+            let mut command = Command::new(program);
+            command.args(rest).arg(python);
+            command
+        }
+        None => Command::new(python),
+    };
     command
         .arg(interop_script("cyclone_peer.py"))
         .args(extra)
@@ -215,7 +214,7 @@ pub fn cyclone_peer_in(
     }
     let mut child = command
         .spawn()
-        .unwrap_or_else(|e| panic!("{PEER_HINT} ({e})"));
+        .unwrap_or_else(|e| panic!("{} ({e})", cdpm_test_harness::python::hint()));
     let stdout = child.stdout.take().unwrap();
     let lines = Arc::new(Mutex::new(Vec::new()));
     let sink = Arc::clone(&lines);
@@ -233,7 +232,10 @@ pub fn cyclone_peer_in(
     if ready_rx.recv_timeout(PEER_START_LIMIT).is_err() {
         child.kill().ok();
         let status = child.wait().ok();
-        panic!("the Cyclone DDS peer did not start ({status:?}): {PEER_HINT}");
+        panic!(
+            "the Cyclone DDS peer did not start ({status:?}): {}",
+            cdpm_test_harness::python::hint()
+        );
     }
     Peer {
         child,
