@@ -12,7 +12,6 @@
 pub mod collision;
 pub mod joints;
 pub mod kinematics;
-pub mod launch;
 pub mod pairing;
 pub mod plant;
 pub mod rails;

@@ -1,6 +1,8 @@
 //! What the tests of several crates share, and nothing a node uses: running a DDS test inside a
-//! private network namespace ([`isolation`]), and the Python interpreter that runs the
-//! independent peers and readers ([`python`]).
+//! private network namespace ([`isolation`]), the Python interpreter that runs the independent
+//! peers and readers ([`python`]), and a check that the node binaries a launcher starts are
+//! built from today's sources ([`binaries`]).
 
+pub mod binaries;
 pub mod isolation;
 pub mod python;

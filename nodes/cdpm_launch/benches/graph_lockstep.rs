@@ -3,7 +3,7 @@
 //! launcher's wall clock, discovery, recording and summary included. Each run is in a private
 //! network namespace (`unshare -rn`, loopback only).
 //!
-//! `cargo bench -p cdpm_nodes --bench graph_lockstep`
+//! `cargo build --release --workspace && cargo bench -p cdpm_launch --bench graph_lockstep`
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -34,6 +34,11 @@ fn run_thesis_circular(runs: &Path, compose: bool) {
 }
 
 fn lockstep(c: &mut Criterion) {
+    cdpm_test_harness::binaries::assert_fresh_beside(
+        env!("CARGO_BIN_EXE_cdpm_launch"),
+        cdpm_launch::launch_file::EXECUTABLES,
+        "cargo build --release --workspace",
+    );
     let runs = tempfile::tempdir().unwrap();
     let mut group = c.benchmark_group("thesis_circular_lockstep_200_ticks");
     group.sample_size(10);

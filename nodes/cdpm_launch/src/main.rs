@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use cdpm_nodes::launch::run::{Mode, launch};
+use cdpm_launch::run::{Mode, launch};
 use clap::Parser;
 
 /// Starts the cdpm graph of a launch file, runs its scenario, records it and writes

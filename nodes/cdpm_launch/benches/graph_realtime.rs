@@ -7,7 +7,7 @@
 //! machine itself allows: how often it wakes more than a period late.
 //! Each run is in a private network namespace (`unshare -rn`, loopback only).
 //!
-//! `cargo bench -p cdpm_nodes --bench graph_realtime` runs compose at 1 kHz and processes at
+//! `cargo build --release --workspace && cargo bench -p cdpm_launch --bench graph_realtime` runs compose at 1 kHz and processes at
 //! 500 Hz and 1 kHz, 60 s each; `CDPM_BENCH_SECONDS` shortens the runs, and
 //! `CDPM_BENCH_RUNS=compose@1000,processes@500` picks them. The table goes to stdout and
 //! `target/graph_realtime.json`.
@@ -240,6 +240,11 @@ fn run(mode: &str, rate_hz: f64, seconds: f64) -> Outcome {
 }
 
 fn main() {
+    cdpm_test_harness::binaries::assert_fresh_beside(
+        env!("CARGO_BIN_EXE_cdpm_launch"),
+        cdpm_launch::launch_file::EXECUTABLES,
+        "cargo build --release --workspace",
+    );
     // `cargo bench` passes `--bench`; filters are not supported.
     let seconds: f64 = std::env::var("CDPM_BENCH_SECONDS")
         .ok()

@@ -21,7 +21,7 @@ use cdpm_ros::names::{self, TopicSpec};
 use futures::future::LocalBoxFuture;
 use futures::{FutureExt, StreamExt};
 
-use crate::launch::summary::Recording;
+use crate::summary::Recording;
 
 /// The CDR encapsulation header ROS 2 writes before a message: CDR, little endian.
 const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];

@@ -8,8 +8,8 @@ use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use crate::{collision, kinematics, plant, reconfiguration, tension, trajectory};
 use cdpm_core::simulate::Summary;
+use cdpm_nodes::{collision, kinematics, plant, reconfiguration, tension, trajectory};
 use cdpm_ros::node::NodeSetup;
 use cdpm_ros::params::NodeConfig;
 use cdpm_ros::shutdown::stop_signal;
@@ -17,10 +17,10 @@ use cdpm_ros::{RosContext, RosNode};
 use futures::stream::FuturesUnordered;
 use futures::{FutureExt, StreamExt};
 
-use crate::launch::launch_file::{LaunchFile, NodeEntry};
-use crate::launch::mcap_file::{McapFile, Metadata};
-use crate::launch::recorder::{self, SharedRecording};
-use crate::launch::summary;
+use crate::launch_file::{LaunchFile, NodeEntry};
+use crate::mcap_file::{McapFile, Metadata};
+use crate::recorder::{self, SharedRecording};
+use crate::summary;
 
 /// How long the recorder may take to receive the last tick's messages after the run ends.
 const RECORDING_GRACE: Duration = Duration::from_secs(5);
@@ -183,7 +183,7 @@ fn robot_of(launch: &LaunchFile) -> Result<cdpm_core::Robot, String> {
         .get("robot_file")
         .and_then(|v| v.as_str())
         .ok_or("cdpm_plant: robot_file not set")?;
-    crate::load_robot(path)
+    cdpm_nodes::load_robot(path)
 }
 
 /// The reconfiguration policy the run's rule node uses (its `policy` parameter).

@@ -11,13 +11,25 @@ use cdpm_core::Robot;
 use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_core::simulate::{Policy, simulate};
 use cdpm_core::trajectory::Trajectory;
-use cdpm_nodes::launch::launch_file::EXECUTABLES;
+use cdpm_launch::launch_file::EXECUTABLES;
 use cdpm_test_harness::isolation::rerun_isolated;
 use cdpm_test_harness::python;
 use nalgebra::Vector3;
 use serde_json::Value;
 
-const LAUNCHER: &str = env!("CARGO_BIN_EXE_cdpm_launch");
+/// The launcher, once the node binaries it starts are known to be built from today's sources.
+fn launcher() -> &'static str {
+    static CHECKED: std::sync::Once = std::sync::Once::new();
+    let launcher = env!("CARGO_BIN_EXE_cdpm_launch");
+    CHECKED.call_once(|| {
+        cdpm_test_harness::binaries::assert_fresh_beside(
+            launcher,
+            EXECUTABLES,
+            "cargo test --workspace --no-run",
+        );
+    });
+    launcher
+}
 
 fn repo() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
@@ -956,7 +968,7 @@ fn edited_launch_file(
 }
 
 fn launcher_for(file: &Path, runs: &Path, domain: &str) -> Command {
-    let mut command = Command::new(LAUNCHER);
+    let mut command = Command::new(launcher());
     command
         .current_dir(repo())
         .arg(file)

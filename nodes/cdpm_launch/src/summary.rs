@@ -1,7 +1,6 @@
 //! The run's summary, computed from the recorded messages alone, in the schema of
 //! `cdpm simulate --summary` so that a run over DDS and an offline run compare field by field.
 
-use crate::{joints, stamp};
 use cdpm_core::Robot;
 use cdpm_core::simulate::{
     CarriageTravel, ClearanceSummary, Event, RailsSummary, Summary, TensionSummary,
@@ -11,6 +10,7 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, ReconfigurationEvent, WinchCommand};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_nodes::{joints, stamp};
 use std::collections::BTreeMap;
 
 /// A topic's messages in stamp order, each tick once. Messages from one writer arrive in
@@ -33,7 +33,7 @@ impl InOrder {
 
 /// How far the platform the plant reached at tick k+1 is from the pose commanded at tick k.
 /// Each side waits for the other in a map; a side whose match never comes is dropped once
-/// more than [`crate::pairing::MAX_WAITING`] are waiting, so memory stays bounded.
+/// more than [`cdpm_nodes::pairing::MAX_WAITING`] are waiting, so memory stays bounded.
 #[derive(Debug, Clone, Default, PartialEq)]
 struct Deviation {
     /// The tick period, once two `joint_states` gave it.
@@ -63,7 +63,7 @@ impl Deviation {
 
     fn wait(side: &mut BTreeMap<Time, [f64; 3]>, stamp: Time, position: [f64; 3]) {
         side.insert(stamp, position);
-        if side.len() > crate::pairing::MAX_WAITING {
+        if side.len() > cdpm_nodes::pairing::MAX_WAITING {
             side.pop_first();
         }
     }
@@ -373,8 +373,16 @@ pub fn summarize(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_files::thesis;
     use cdpm_msgs::std_msgs::Header;
+
+    /// The thesis robot (Tables 2 and 4).
+    fn thesis() -> Robot {
+        Robot::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../params/robots/thesis_8cable.yaml"
+        ))
+        .unwrap()
+    }
 
     const DT_NS: i64 = 100_000_000;
 
@@ -384,9 +392,9 @@ mod tests {
 
     fn joint_states(robot: &Robot, tick: i64, heights: &[f64]) -> JointState {
         let n = robot.cable_count();
-        crate::joints::joint_state(
+        cdpm_nodes::joints::joint_state(
             header(tick),
-            &crate::joints::joint_names(robot),
+            &cdpm_nodes::joints::joint_names(robot),
             &vec![5.0; n],
             &vec![0.0; n],
             &vec![30.0; n],
@@ -512,17 +520,17 @@ mod tests {
     #[test]
     fn unmatched_poses_stay_bounded_over_a_long_run() {
         let mut recording = Recording::new(8);
-        for tick in 0..(3 * crate::pairing::MAX_WAITING as i64) {
+        for tick in 0..(3 * cdpm_nodes::pairing::MAX_WAITING as i64) {
             recording.pose_cmd(pose(tick, 0.0, 0.0));
             recording.pose(pose(tick, 0.0, 0.0));
         }
         assert_eq!(
             recording.deviation.commanded.len(),
-            crate::pairing::MAX_WAITING
+            cdpm_nodes::pairing::MAX_WAITING
         );
         assert_eq!(
             recording.deviation.reached.len(),
-            crate::pairing::MAX_WAITING
+            cdpm_nodes::pairing::MAX_WAITING
         );
     }
 

@@ -15,7 +15,7 @@ use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crate::launch::recorder::RawMessage;
+use crate::recorder::RawMessage;
 
 /// How often the open chunk goes to disk: the most a killed launcher loses.
 pub const FLUSH_PERIOD: Duration = Duration::from_secs(1);

@@ -1,0 +1,68 @@
+//! The node executables a launcher starts, checked before a test or benchmark relies on them.
+//! `cdpm_launch` starts the nodes' binaries that sit beside it, and those are `cdpm_nodes`'
+//! targets, not its own: `cargo test -p cdpm_launch` alone does not rebuild them. Rather than
+//! run a graph of stale nodes, the check stops with what to build.
+
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+/// The folders whose sources the node binaries are built from.
+const NODE_SOURCES: [&str; 5] = [
+    "nodes/cdpm_core",
+    "nodes/cdpm_ros",
+    "nodes/cdpm_nodes",
+    "nodes/cdpm_description",
+    "msgs",
+];
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The newest `.rs` or `Cargo.toml` under `dir` (skipping `target`), and when it changed.
+fn newest_source(dir: &Path, newest: &mut Option<(SystemTime, PathBuf)>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            if path.file_name().is_some_and(|name| name != "target") {
+                newest_source(&path, newest);
+            }
+        } else if path.extension().is_some_and(|e| e == "rs")
+            || path.file_name().is_some_and(|n| n == "Cargo.toml")
+        {
+            let changed = entry.metadata().and_then(|m| m.modified()).ok();
+            if let Some(changed) = changed
+                && newest.as_ref().is_none_or(|(when, _)| changed > *when)
+            {
+                *newest = Some((changed, path));
+            }
+        }
+    }
+}
+
+/// Panics unless each of `executables` is beside `launcher` and newer than every source it is
+/// built from, naming the command that builds them.
+pub fn assert_fresh_beside(launcher: &str, executables: &[&str], build: &str) {
+    let folder = Path::new(launcher).parent().expect("the launcher's folder");
+    let mut newest = None;
+    for dir in NODE_SOURCES {
+        newest_source(&repo().join(dir), &mut newest);
+    }
+    let (changed, source) = newest.expect("the node sources");
+    for executable in executables {
+        let binary = folder.join(executable);
+        let built = std::fs::metadata(&binary).and_then(|m| m.modified());
+        match built {
+            Err(e) => panic!("{}: {e}; build the nodes with `{build}`", binary.display()),
+            Ok(built) => assert!(
+                built >= changed,
+                "{} is older than {}: build the nodes with `{build}`",
+                binary.display(),
+                source.display()
+            ),
+        }
+    }
+}
