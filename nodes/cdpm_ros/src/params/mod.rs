@@ -1,0 +1,59 @@
+//! Parameters: values, their declarations, the ROS 2 params file, and a node's typed, validated
+//! configuration.
+//!
+//! A node declares its parameters once, from its config struct's defaults ([`NodeConfig`]); the
+//! runtime resolves them from the defaults, then every params file (in order), then every `-p`
+//! (in order), refusing unknown names, wrong types and out-of-range values with a message that
+//! names the parameter and where the value came from.
+
+mod declaration;
+mod file;
+mod store;
+#[cfg(test)]
+pub(crate) mod test_config;
+mod value;
+
+use thiserror::Error;
+
+pub use declaration::{ParamSpec, Range, check_declarations};
+pub use file::{node_pattern_matches, read_params_file, read_params_text};
+pub use store::{NodeConfig, Parameters, resolve};
+pub use value::ParamValue;
+
+/// `use_sim_time` is on every ROS 2 node; ros2-client declares it, we read it.
+pub const USE_SIM_TIME: &str = "use_sim_time";
+
+/// A parameter that cannot be used, with the reason and the source of the value.
+#[derive(Debug, Error, PartialEq)]
+pub enum ParamError {
+    /// The params file cannot be read or is not ROS 2 params YAML.
+    #[error("params file {file}: {reason}")]
+    File {
+        /// The file.
+        file: String,
+        /// Why.
+        reason: String,
+    },
+    /// A name the node does not declare.
+    #[error("{origin}: unknown parameter '{name}' for node {node} (it has: {known})")]
+    Unknown {
+        /// Where the value came from.
+        origin: String,
+        /// The name.
+        name: String,
+        /// Node.
+        node: String,
+        /// The declared names.
+        known: String,
+    },
+    /// A value of the wrong type or out of range.
+    #[error("{origin}: parameter '{name}': {reason}")]
+    Invalid {
+        /// Where the value came from (`params file F`, `-p`, `parameter service`).
+        origin: String,
+        /// The name.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+}
