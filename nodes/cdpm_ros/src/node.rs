@@ -25,7 +25,7 @@ use crate::local::{LocalBus, Publisher, Subscription};
 use crate::logging::NodeLog;
 use crate::names::{self, NameResolver, TopicSpec};
 use crate::param_services::{ParameterServices, ParameterState};
-use crate::params::{self, NodeConfig, ParamError, Parameters};
+use crate::params::{NodeConfig, ParamError, Parameters};
 
 /// How often the diagnostics status is published when nothing changes.
 pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
@@ -134,7 +134,8 @@ impl<C: NodeConfig> NodeSetup<C> {
                 crate::args::describe_name_error(&e)
             ))
         })?;
-        let (config, parameters) = params::resolve::<C>(&node_name.fully_qualified_name(), args)?;
+        let (config, parameters) =
+            crate::args::resolve_parameters::<C>(&node_name.fully_qualified_name(), args)?;
         let names = NameResolver::new(namespace, base_name, &args.remaps);
         Ok(Self {
             node_name,

@@ -1,5 +1,5 @@
 //! What a node declares about each parameter (default, meaning, bounds, choices, whether it may
-//! change live), and the check of a value against it.
+//! change live), the check of a value against it, and what makes a parameter name.
 
 use super::{ParamError, ParamValue, USE_SIM_TIME};
 
@@ -129,7 +129,7 @@ pub fn check_declarations(specs: &[ParamSpec]) -> Result<(), ParamError> {
         reason,
     };
     for (index, spec) in specs.iter().enumerate() {
-        if let Some(reason) = crate::args::param_name_error(spec.name) {
+        if let Some(reason) = param_name_error(spec.name) {
             return Err(declared(spec.name, reason.to_owned()));
         }
         if spec.name == USE_SIM_TIME || specs[..index].iter().any(|s| s.name == spec.name) {
@@ -139,6 +139,18 @@ pub fn check_declarations(specs: &[ParamSpec]) -> Result<(), ParamError> {
             .map_err(|reason| declared(spec.name, format!("default: {reason}")))?;
     }
     Ok(())
+}
+
+/// Why `name` is not a parameter name, if it is not: names are tokens of `[A-Za-z0-9_]`, not
+/// starting with a digit, joined by `.`.
+pub fn param_name_error(name: &str) -> Option<&'static str> {
+    let token_ok = |t: &str| {
+        !t.is_empty()
+            && !t.starts_with(|c: char| c.is_ascii_digit())
+            && t.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    };
+    (!name.split('.').all(token_ok))
+        .then_some("a parameter name is letters, digits and _ joined by '.'")
 }
 
 #[cfg(test)]

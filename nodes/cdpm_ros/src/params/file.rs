@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde_norway::Value as Yaml;
 
-use super::{ParamError, ParamValue};
+use super::{ParamError, ParamValue, param_name_error};
 
 /// The parameters a ROS 2 params file gives the node `node_fqn`, in file order.
 ///
@@ -107,7 +107,7 @@ fn flatten(yaml: &Yaml, prefix: &str, out: &mut Vec<(String, ParamValue)>) -> Re
         } else {
             format!("{prefix}.{key}")
         };
-        if let Some(reason) = crate::args::param_name_error(&name) {
+        if let Some(reason) = param_name_error(&name) {
             return Err(format!("{name:?}: {reason}"));
         }
         match value {

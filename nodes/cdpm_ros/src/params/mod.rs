@@ -2,9 +2,10 @@
 //! configuration.
 //!
 //! A node declares its parameters once, from its config struct's defaults ([`NodeConfig`]); the
-//! runtime resolves them from the defaults, then every params file (in order), then every `-p`
-//! (in order), refusing unknown names, wrong types and out-of-range values with a message that
-//! names the parameter and where the value came from.
+//! command line resolves them from the defaults, then every params file (in order), then every
+//! `-p` (in order), refusing unknown names, wrong types and out-of-range values with a message
+//! that names the parameter and where the value came from. That resolution lives with the
+//! command line (`args`), which uses this module; nothing here knows the command line.
 
 mod declaration;
 mod file;
@@ -15,9 +16,9 @@ mod value;
 
 use thiserror::Error;
 
-pub use declaration::{ParamSpec, Range, check_declarations};
+pub use declaration::{ParamSpec, Range, check_declarations, param_name_error};
 pub use file::{node_pattern_matches, read_params_file, read_params_text};
-pub use store::{NodeConfig, Parameters, resolve};
+pub use store::{NodeConfig, Parameters};
 pub use value::ParamValue;
 
 /// `use_sim_time` is on every ROS 2 node; ros2-client declares it, we read it.

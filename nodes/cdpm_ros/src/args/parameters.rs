@@ -1,0 +1,216 @@
+//! A node's parameters as the command line gives them: its declared defaults, then every
+//! `--params-file` and `-p` in command-line order.
+
+use super::{ParamRule, RosArgs, Scoped};
+use crate::params::{
+    NodeConfig, ParamError, Parameters, check_declarations, node_pattern_matches, read_params_file,
+};
+
+/// Resolves a node's parameters: the defaults, then every `--params-file` and `-p` in
+/// command-line order, a later rule winning as in rcl.
+///
+/// `node_fqn` is the node's fully qualified name (`/cdpm/plant`), matched against the params
+/// files' node keys and the node part of a scoped `-p`; rules for other nodes are skipped.
+pub fn resolve_parameters<C: NodeConfig>(
+    node_fqn: &str,
+    args: &RosArgs,
+) -> Result<(C, Parameters), ParamError> {
+    let specs = C::default().declare();
+    check_declarations(&specs)?;
+    let mut parameters = Parameters::defaults(specs);
+    for rule in &args.param_rules {
+        match rule {
+            ParamRule::File(file) => {
+                let source = format!("params file {}", file.display());
+                for (name, value) in read_params_file(file, node_fqn)? {
+                    parameters.set(&source, node_fqn, &name, value)?;
+                }
+            }
+            // As rcl: `-p node:name:=value` names the node like a params-file key does.
+            ParamRule::Value(Scoped {
+                node,
+                rule: (name, value),
+            }) => {
+                if node
+                    .as_deref()
+                    .is_none_or(|pattern| node_pattern_matches(pattern, node_fqn))
+                {
+                    parameters.set("-p", node_fqn, name, value.clone())?;
+                }
+            }
+        }
+    }
+    let config = C::from_parameters(&parameters)?;
+    Ok((config, parameters))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::ParamValue;
+    use crate::params::test_config::{Demo, params_file};
+    use std::path::{Path, PathBuf};
+
+    /// `--params-file path` followed by `-p` for each of `params`.
+    fn with_file(path: &Path, params: &[(&str, ParamValue)]) -> RosArgs {
+        let mut args = RosArgs {
+            param_rules: vec![ParamRule::File(PathBuf::from(path))],
+            ..RosArgs::default()
+        };
+        for (name, value) in params {
+            args = args.with_param(name, value.clone());
+        }
+        args
+    }
+
+    #[test]
+    fn a_later_rule_wins_whether_file_or_command_line() {
+        let f = params_file("/cdpm/demo:\n  ros__parameters:\n    rate_hz: 7.0\n");
+        let file_last = RosArgs::default()
+            .with_param("rate_hz", ParamValue::Double(5.0))
+            .param_rules
+            .into_iter()
+            .chain([ParamRule::File(f.path().into())])
+            .collect();
+        let args = RosArgs {
+            param_rules: file_last,
+            ..RosArgs::default()
+        };
+        assert_eq!(
+            resolve_parameters::<Demo>("/cdpm/demo", &args)
+                .unwrap()
+                .0
+                .rate_hz,
+            7.0
+        );
+        let command_line_last = with_file(f.path(), &[("rate_hz", ParamValue::Double(5.0))]);
+        assert_eq!(
+            resolve_parameters::<Demo>("/cdpm/demo", &command_line_last)
+                .unwrap()
+                .0
+                .rate_hz,
+            5.0
+        );
+    }
+
+    #[test]
+    fn a_scoped_p_names_the_node_as_a_params_file_key_does() {
+        let scoped = |pattern: &str| RosArgs {
+            param_rules: vec![ParamRule::Value(Scoped {
+                node: Some(pattern.into()),
+                rule: ("rate_hz".into(), ParamValue::Double(42.0)),
+            })],
+            ..RosArgs::default()
+        };
+        let rate = |pattern: &str, fqn: &str| {
+            resolve_parameters::<Demo>(fqn, &scoped(pattern))
+                .unwrap()
+                .0
+                .rate_hz
+        };
+        assert_eq!(rate("demo", "/demo"), 42.0);
+        assert_eq!(
+            rate("demo", "/cdpm/demo"),
+            10.0,
+            "`demo` is `/demo`, as in rcl"
+        );
+        assert_eq!(rate("/cdpm/demo", "/cdpm/demo"), 42.0);
+        assert_eq!(rate("/**/demo", "/cdpm/demo"), 42.0);
+    }
+
+    #[test]
+    fn files_then_command_line_override_defaults_in_order() {
+        let f = params_file(
+            "/**:\n  ros__parameters:\n    rate_hz: 50\n    use_sim_time: true\n\
+             /cdpm/demo:\n  ros__parameters:\n    mode: realtime\n    io:\n      retries: 5\n\
+             /cdpm/other:\n  ros__parameters:\n    rate_hz: 7.0\n",
+        );
+        let args = with_file(f.path(), &[("rate_hz", ParamValue::Double(100.0))]);
+        let (config, parameters) = resolve_parameters::<Demo>("/cdpm/demo", &args).unwrap();
+        assert_eq!(
+            config,
+            Demo {
+                rate_hz: 100.0,
+                mode: "realtime".into(),
+                retries: 5,
+                cables: vec![]
+            }
+        );
+        assert!(parameters.use_sim_time());
+        let (config, _) =
+            resolve_parameters::<Demo>("/cdpm/other", &with_file(f.path(), &[])).unwrap();
+        assert_eq!(config.rate_hz, 7.0);
+    }
+
+    #[test]
+    fn unknown_parameter_in_a_file_is_named_with_the_file() {
+        let f = params_file("/**:\n  ros__parameters:\n    rate: 5.0\n");
+        let err = resolve_parameters::<Demo>("/cdpm/demo", &with_file(f.path(), &[])).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "params file {}: unknown parameter 'rate' for node /cdpm/demo \
+                 (it has: rate_hz, mode, io.retries, cables)",
+                f.path().display()
+            )
+        );
+    }
+
+    /// The error for `-p name:=value` on the demo node.
+    fn command_line_error(name: &str, value: ParamValue) -> String {
+        let none = params_file("{}");
+        resolve_parameters::<Demo>("/demo", &with_file(none.path(), &[(name, value)]))
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn a_value_of_the_wrong_type_is_refused() {
+        assert_eq!(
+            command_line_error("rate_hz", ParamValue::String("fast".into())),
+            "-p: parameter 'rate_hz': expected double, got string"
+        );
+        assert_eq!(
+            command_line_error("io.retries", ParamValue::Double(1.0)),
+            "-p: parameter 'io.retries': expected integer, got double"
+        );
+        assert_eq!(
+            command_line_error("use_sim_time", ParamValue::Integer(1)),
+            "-p: parameter 'use_sim_time': expected bool, got integer"
+        );
+    }
+
+    #[test]
+    fn a_value_out_of_range_is_refused() {
+        assert_eq!(
+            command_line_error("rate_hz", ParamValue::Double(0.0)),
+            "-p: parameter 'rate_hz': 0 is outside [0.1, 2000]"
+        );
+        assert_eq!(
+            command_line_error("rate_hz", ParamValue::Double(f64::NAN)),
+            "-p: parameter 'rate_hz': NaN is outside [0.1, 2000]"
+        );
+        assert_eq!(
+            command_line_error("io.retries", ParamValue::Integer(11)),
+            "-p: parameter 'io.retries': 11 is outside [0, 10]"
+        );
+    }
+
+    #[test]
+    fn a_string_outside_its_choices_is_refused() {
+        assert_eq!(
+            command_line_error("mode", ParamValue::String("fast".into())),
+            "-p: parameter 'mode': \"fast\" is not one of lockstep, realtime"
+        );
+    }
+
+    #[test]
+    fn relations_between_parameters_are_checked_by_the_config() {
+        let f = params_file("/**:\n  ros__parameters:\n    mode: realtime\n    rate_hz: 1500.0\n");
+        let err = resolve_parameters::<Demo>("/demo", &with_file(f.path(), &[])).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "config: parameter 'rate_hz': realtime mode runs at most 1000 Hz, not 1500"
+        );
+    }
+}
