@@ -3,8 +3,9 @@
 //!
 //! We serve them ourselves rather than through ros2-client's, so that `describe` reports each
 //! parameter's description, range, choices and whether it is read-only, and so that every set is
-//! checked like a start-up value and rebuilds the whole config. Only parameters declared `live`
-//! (and `use_sim_time`) may change while the node runs; the others answer why not.
+//! checked like a start-up value and rebuilds the whole config, which must pass as an update of
+//! the running one ([`NodeConfig::validate_as_update`]) before anything changes. Only parameters
+//! declared `live` (and `use_sim_time`) may change while the node runs; the others answer why not.
 
 use std::sync::{Arc, Mutex};
 
@@ -89,7 +90,8 @@ impl<C: NodeConfig> ParameterState<C> {
         self.get(names).into_iter().map(|v| v.ptype).collect()
     }
 
-    /// `parameters` with the changes applied, or why not.
+    /// `parameters` with the changes applied and the config they make, checked as an update of
+    /// the running config; or why not.
     fn changed(
         &self,
         mut parameters: Parameters,
@@ -115,6 +117,9 @@ impl<C: NodeConfig> ParameterState<C> {
                 .map_err(|e| e.to_string())?;
         }
         let config = C::from_parameters(&parameters).map_err(|e| e.to_string())?;
+        config
+            .validate_as_update(&self.config.borrow())
+            .map_err(|e| e.to_string())?;
         Ok((parameters, config))
     }
 
@@ -435,6 +440,41 @@ mod tests {
             result[0].reason,
             "config: parameter 'rate_hz': realtime mode runs at most 1000 Hz, not 1500"
         );
+    }
+
+    #[test]
+    fn a_live_change_the_config_refuses_changes_neither_config_nor_values() {
+        let (state, config) = state();
+        let result = state.set(&[change("rate_hz", ParamValue::Double(4.0))]);
+        assert!(!result[0].successful);
+        assert_eq!(
+            result[0].reason,
+            "config: parameter 'rate_hz': a live change at most halves it, not 10 to 4"
+        );
+        let result = state.set_atomically(&[
+            change("use_sim_time", ParamValue::Bool(true)),
+            change("rate_hz", ParamValue::Double(4.0)),
+        ]);
+        assert_eq!(
+            result.reason,
+            "config: parameter 'rate_hz': a live change at most halves it, not 10 to 4"
+        );
+        assert_eq!(*config.borrow(), Demo::default(), "the config is as it was");
+        assert_eq!(state.get(&["rate_hz".into()])[0].double_value, 10.0);
+        assert!(!state.get(&["use_sim_time".into()])[0].boolean_value);
+        assert!(!state.clock.uses_sim_time());
+    }
+
+    #[test]
+    fn a_live_change_is_checked_against_the_config_running_then() {
+        let (state, config) = state();
+        let results = state.set(&[
+            change("rate_hz", ParamValue::Double(6.0)),
+            change("rate_hz", ParamValue::Double(4.0)),
+        ]);
+        assert!(results.iter().all(|r| r.successful), "{results:?}");
+        assert_eq!(config.borrow().rate_hz, 4.0, "4 is more than half of 6");
+        assert_eq!(state.get(&["rate_hz".into()])[0].double_value, 4.0);
     }
 
     #[test]

@@ -7,7 +7,8 @@ use crate::params::{
 };
 
 /// Resolves a node's parameters: the defaults, then every `--params-file` and `-p` in
-/// command-line order, a later rule winning as in rcl.
+/// command-line order, a later rule winning as in rcl; then builds the config and validates it
+/// ([`NodeConfig::validate`]).
 ///
 /// `node_fqn` is the node's fully qualified name (`/cdpm/plant`), matched against the params
 /// files' node keys and the node part of a scoped `-p`; rules for other nodes are skipped.
@@ -41,6 +42,7 @@ pub fn resolve_parameters<C: NodeConfig>(
         }
     }
     let config = C::from_parameters(&parameters)?;
+    config.validate()?;
     Ok((config, parameters))
 }
 
@@ -212,5 +214,14 @@ mod tests {
             err.to_string(),
             "config: parameter 'rate_hz': realtime mode runs at most 1000 Hz, not 1500"
         );
+    }
+
+    #[test]
+    fn a_start_is_validated_without_the_rules_for_live_changes() {
+        // Demo refuses a live change that more than halves the rate; at start there is no
+        // running config to change from.
+        let args = RosArgs::default().with_param("rate_hz", ParamValue::Double(1.0));
+        let (config, _) = resolve_parameters::<Demo>("/demo", &args).unwrap();
+        assert_eq!(config.rate_hz, 1.0);
     }
 }

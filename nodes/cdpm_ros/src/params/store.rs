@@ -163,9 +163,23 @@ pub trait NodeConfig: Default + Clone + Send + Sync + 'static {
     /// The parameters, with `self`'s fields as their defaults.
     fn declare(&self) -> Vec<ParamSpec>;
 
-    /// The config from resolved values; checks what single-parameter bounds cannot
-    /// (relations between parameters), naming the parameter at fault.
+    /// The config from resolved values, naming the parameter at fault if one cannot be used.
     fn from_parameters(parameters: &Parameters) -> Result<Self, ParamError>;
+
+    /// Checks what single-parameter bounds cannot (relations between values), naming the
+    /// parameter at fault. Runs after [`from_parameters`](Self::from_parameters) at start; a
+    /// refusal stops the node before it touches the network.
+    fn validate(&self) -> Result<(), ParamError> {
+        Ok(())
+    }
+
+    /// Checks a live change (`ros2 param set`) from the running config `previous` to `self`
+    /// before it is accepted; a refusal answers the request with its text and changes nothing.
+    /// By default the same check as at start; an override that adds rules about the change
+    /// itself should still call [`validate`](Self::validate).
+    fn validate_as_update(&self, _previous: &Self) -> Result<(), ParamError> {
+        self.validate()
+    }
 }
 
 /// A node without parameters of its own (it still has `use_sim_time`).
@@ -197,5 +211,35 @@ mod tests {
             p.set("-p", "/d", "cables", ParamValue::IntegerArray(vec![1]))
                 .is_err()
         );
+    }
+
+    #[test]
+    fn a_live_change_is_validated_as_a_start_unless_the_config_says_otherwise() {
+        #[derive(Clone, Default)]
+        struct AlwaysRefused;
+
+        impl NodeConfig for AlwaysRefused {
+            fn declare(&self) -> Vec<ParamSpec> {
+                Vec::new()
+            }
+
+            fn from_parameters(_: &Parameters) -> Result<Self, ParamError> {
+                Ok(Self)
+            }
+
+            fn validate(&self) -> Result<(), ParamError> {
+                Err(ParamError::Invalid {
+                    origin: "config".into(),
+                    name: "any".into(),
+                    reason: "never valid".into(),
+                })
+            }
+        }
+
+        assert_eq!(
+            AlwaysRefused.validate_as_update(&AlwaysRefused),
+            AlwaysRefused.validate()
+        );
+        assert_eq!(().validate_as_update(&()), Ok(()));
     }
 }

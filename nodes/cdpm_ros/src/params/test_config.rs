@@ -1,5 +1,5 @@
-//! What the tests of this crate share: a config with one parameter of each kind, and a params
-//! file to read.
+//! What the tests of this crate share: a config with one parameter of each kind, whose
+//! relations are checked at start and on live changes, and a params file to read.
 
 use std::io::Write;
 
@@ -24,6 +24,14 @@ impl Default for Demo {
     }
 }
 
+fn rate_refused(reason: String) -> ParamError {
+    ParamError::Invalid {
+        origin: "config".into(),
+        name: "rate_hz".into(),
+        reason,
+    }
+}
+
 impl NodeConfig for Demo {
     fn declare(&self) -> Vec<ParamSpec> {
         vec![
@@ -43,20 +51,34 @@ impl NodeConfig for Demo {
     }
 
     fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
-        let config = Self {
+        Ok(Self {
             rate_hz: p.double("rate_hz")?,
             mode: p.string("mode")?,
             retries: p.integer("io.retries")?,
             cables: p.strings("cables")?,
-        };
-        if config.mode == "realtime" && config.rate_hz > 1000.0 {
-            return Err(ParamError::Invalid {
-                origin: "config".into(),
-                name: "rate_hz".into(),
-                reason: format!("realtime mode runs at most 1000 Hz, not {}", config.rate_hz),
-            });
+        })
+    }
+
+    fn validate(&self) -> Result<(), ParamError> {
+        if self.mode == "realtime" && self.rate_hz > 1000.0 {
+            return Err(rate_refused(format!(
+                "realtime mode runs at most 1000 Hz, not {}",
+                self.rate_hz
+            )));
         }
-        Ok(config)
+        Ok(())
+    }
+
+    /// A rule about the change itself: the rate at most halves in one step.
+    fn validate_as_update(&self, previous: &Self) -> Result<(), ParamError> {
+        self.validate()?;
+        if self.rate_hz < previous.rate_hz / 2.0 {
+            return Err(rate_refused(format!(
+                "a live change at most halves it, not {} to {}",
+                previous.rate_hz, self.rate_hz
+            )));
+        }
+        Ok(())
     }
 }
 
