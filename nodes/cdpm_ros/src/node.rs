@@ -384,14 +384,9 @@ impl<C: NodeConfig> RosNode<C> {
         let subscription = self.subscription::<Clock>(&names::CLOCK)?;
         let (clock, log) = (self.clock.clone(), self.log.clone());
         self.spawn(async move {
-            let mut stream = std::pin::pin!(subscription.async_stream());
-            while let Some(received) = stream.next().await {
-                match received {
-                    Ok((message, _)) => clock.on_clock(message.clock),
-                    Err(e) => log.warn(format!(
-                        "/clock: dropped a sample that does not decode: {e}"
-                    )),
-                }
+            let mut clocks = std::pin::pin!(subscription.decoded(&log));
+            while let Some((message, _)) = clocks.next().await {
+                clock.on_clock(message.clock);
             }
         });
         Ok(())
