@@ -1,181 +1,19 @@
-//! Robot description: rails, carriages, cables, platform anchors and limits.
-//!
-//! Loaded from the YAML robot file (format in the README). Every value is checked once here, so
-//! the rest of the library can rely on a valid model: finite numbers, ordered limits, home
-//! heights inside the carriage limits, and carriages that share a rail kept apart by the minimum
-//! gap.
+//! The robot file: its YAML format, and the checks that turn it into a valid [`Robot`].
 
 use std::path::Path;
 
 use nalgebra::{Vector2, Vector3, Vector6};
 use serde::Deserialize;
 
+use super::{Aabb, Actuators, Cable, GAP_TOLERANCE_M, Interval, Rail, Robot, RobotError, invalid};
+
 /// Two rails closer than this (metres, in x and y) are the same rail.
 const SAME_RAIL_TOLERANCE_M: f64 = 1e-9;
-
-/// Slack (m) allowed on the carriage gap: heights are kept on a 1 nm grid, and 10.0 − 9.9 is
-/// 0.09999999999999964 in floating point.
-const GAP_TOLERANCE_M: f64 = 1e-9;
 
 /// Fewest cables that can fully constrain a 6-DOF platform.
 pub const MIN_CABLES: usize = 7;
 
-/// Why a robot file was refused. `Display` names the field and the reason, e.g.
-/// `cables[3].tension_limits: min 130 > max 120`.
-#[derive(Debug, thiserror::Error)]
-pub enum RobotError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// File that failed.
-        path: String,
-        /// Underlying error.
-        source: std::io::Error,
-    },
-    /// YAML syntax, a wrong type, a missing or an unknown key.
-    #[error("{field}: {message}")]
-    Format {
-        /// Path of the offending field (`.` for the document itself).
-        field: String,
-        /// What the YAML parser reported.
-        message: String,
-    },
-    /// A value that parses but makes no physical sense.
-    #[error("{field}: {reason}")]
-    Invalid {
-        /// Path of the offending field, e.g. `cables[3].tension_limits`.
-        field: String,
-        /// What is wrong with it.
-        reason: String,
-    },
-}
-
-fn invalid(field: impl Into<String>, reason: impl Into<String>) -> RobotError {
-    RobotError::Invalid {
-        field: field.into(),
-        reason: reason.into(),
-    }
-}
-
-/// A closed interval `[min, max]`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Interval {
-    /// Lower end.
-    pub min: f64,
-    /// Upper end.
-    pub max: f64,
-}
-
-impl Interval {
-    /// The middle of the interval.
-    pub fn mid(&self) -> f64 {
-        0.5 * (self.min + self.max)
-    }
-}
-
-/// Axis-aligned box in the world frame (metres).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Aabb {
-    /// Lowest corner.
-    pub min: Vector3<f64>,
-    /// Highest corner.
-    pub max: Vector3<f64>,
-}
-
-impl Aabb {
-    /// The point of the box nearest to `p`.
-    pub fn clamp(&self, p: &Vector3<f64>) -> Vector3<f64> {
-        p.zip_zip_map(&self.min, &self.max, |v, lo, hi| v.clamp(lo, hi))
-    }
-
-    /// Centre of the box.
-    pub fn center(&self) -> Vector3<f64> {
-        0.5 * (self.min + self.max)
-    }
-}
-
-/// Speed and spacing limits of the winches and rail carriages.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Actuators {
-    /// Largest rate of change of a cable length (m/s).
-    pub winch_max_speed: f64,
-    /// Largest carriage speed along its rail (m/s).
-    pub carriage_max_speed: f64,
-    /// Largest carriage acceleration (m/s²).
-    pub carriage_max_accel: f64,
-    /// Smallest distance between two carriages on one rail (m).
-    pub carriage_min_gap: f64,
-    /// Damping ratio of a carriage drive following its set-point (second-order model).
-    pub carriage_damping: f64,
-    /// Natural frequency of a carriage drive (second-order model), Hz.
-    pub carriage_natural_frequency_hz: f64,
-}
-
-impl Default for Actuators {
-    fn default() -> Self {
-        Self {
-            winch_max_speed: 5.0,
-            carriage_max_speed: 1.0,
-            carriage_max_accel: 10.0,
-            carriage_min_gap: 0.1,
-            carriage_damping: 0.7,
-            carriage_natural_frequency_hz: 2.0,
-        }
-    }
-}
-
-/// One cable: its carriage on a vertical rail and its anchor on the platform.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Cable {
-    /// Name from the file (unique).
-    pub name: String,
-    /// x, y of the vertical rail its carriage slides on (world frame, m).
-    pub rail_xy: Vector2<f64>,
-    /// Home height of the carriage (m).
-    pub home_z: f64,
-    /// Mechanical limits of the carriage height (m), the thesis' MC.
-    pub z_limits: Interval,
-    /// Anchor on the platform, in the platform frame (m).
-    pub anchor: Vector3<f64>,
-    /// Allowed cable tension (N).
-    pub tension_limits: Interval,
-    /// Index into [`Robot::rails`].
-    pub rail: usize,
-}
-
-/// A vertical rail and the carriages on it, ordered from bottom to top.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Rail {
-    /// x, y of the rail (world frame, m).
-    pub xy: Vector2<f64>,
-    /// Cable indices whose carriages ride this rail, lowest home height first. Carriages never
-    /// pass each other, so this order holds for every reachable configuration.
-    pub cables: Vec<usize>,
-}
-
-/// A validated robot model.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Robot {
-    /// Robot name.
-    pub name: String,
-    /// Fixed frame of every world quantity (Z up, REP-103).
-    pub frame_id: String,
-    /// Platform weight (N), acting at the platform origin along −Z.
-    pub weight_n: f64,
-    /// Extra wrench on the platform `[fx, fy, fz, mx, my, mz]`, world axes, about the platform
-    /// origin (N, N·m).
-    pub external_wrench: Vector6<f64>,
-    /// Default region for workspace maps (world frame, m).
-    pub workspace_box: Aabb,
-    /// Actuator limits.
-    pub actuators: Actuators,
-    /// Cables in file order; outputs number them from 1.
-    pub cables: Vec<Cable>,
-    /// Distinct rails.
-    pub rails: Vec<Rail>,
-}
-
-// ---- file format -------------------------------------------------------------------------
+// ---- format ------------------------------------------------------------------------------
 
 #[derive(Deserialize)]
 #[serde(
@@ -493,123 +331,12 @@ impl Robot {
             rails,
         })
     }
-
-    /// Number of cables.
-    pub fn cable_count(&self) -> usize {
-        self.cables.len()
-    }
-
-    /// Home heights of all carriages (m), in cable order.
-    pub fn home_heights(&self) -> Vec<f64> {
-        self.cables.iter().map(|c| c.home_z).collect()
-    }
-
-    /// The box the platform origin can physically be in: the rails' footprint in x and y, and
-    /// the range of the carriages' mechanical limits in z (world frame, m).
-    pub fn frame_box(&self) -> Aabb {
-        let mut min = Vector3::repeat(f64::INFINITY);
-        let mut max = Vector3::repeat(f64::NEG_INFINITY);
-        for c in &self.cables {
-            let low = Vector3::new(c.rail_xy.x, c.rail_xy.y, c.z_limits.min);
-            let high = Vector3::new(c.rail_xy.x, c.rail_xy.y, c.z_limits.max);
-            min = min.inf(&low);
-            max = max.sup(&high);
-        }
-        Aabb { min, max }
-    }
-
-    /// Total wrench on the platform other than the cables: weight along −Z plus the external
-    /// wrench (world axes, about the platform origin).
-    pub fn applied_wrench(&self) -> Vector6<f64> {
-        let mut w = self.external_wrench;
-        w[2] -= self.weight_n;
-        w
-    }
-
-    /// Highest height carriage `cable` may be raised to with the others at `heights`: its
-    /// mechanical limit, or the minimum gap below the next carriage up on the same rail.
-    pub fn raise_limit(&self, cable: usize, heights: &[f64]) -> f64 {
-        self.travel_limit(cable, heights, true)
-    }
-
-    /// Lowest height carriage `cable` may be lowered to with the others at `heights`.
-    pub fn lower_limit(&self, cable: usize, heights: &[f64]) -> f64 {
-        self.travel_limit(cable, heights, false)
-    }
-
-    /// [`Self::raise_limit`] if `up`, else [`Self::lower_limit`]. Rails list their carriages
-    /// from the bottom up.
-    pub fn travel_limit(&self, cable: usize, heights: &[f64], up: bool) -> f64 {
-        let limits = &self.cables[cable].z_limits;
-        let rail = &self.rails[self.cables[cable].rail].cables;
-        let position = rail.iter().position(|&c| c == cable);
-        let gap = self.actuators.carriage_min_gap;
-        if up {
-            match position.and_then(|k| rail.get(k + 1)) {
-                Some(&upper) => limits.max.min(heights[upper] - gap),
-                None => limits.max,
-            }
-        } else {
-            match position.and_then(|k| k.checked_sub(1)).map(|k| rail[k]) {
-                Some(lower) => limits.min.max(heights[lower] + gap),
-                None => limits.min,
-            }
-        }
-    }
-
-    /// Checks that `heights` is a valid carriage configuration: one per cable, finite, inside
-    /// the mechanical limits, and ordered with the minimum gap on shared rails.
-    pub fn check_heights(&self, heights: &[f64]) -> Result<(), RobotError> {
-        if heights.len() != self.cables.len() {
-            return Err(invalid(
-                "rails",
-                format!(
-                    "{} carriage heights given, the robot has {} cables",
-                    heights.len(),
-                    self.cables.len()
-                ),
-            ));
-        }
-        for (i, (z, c)) in heights.iter().zip(&self.cables).enumerate() {
-            if !z.is_finite() || *z < c.z_limits.min || *z > c.z_limits.max {
-                return Err(invalid(
-                    "rails",
-                    format!(
-                        "cable {} ({}): height {z} is outside z_limits [{}, {}]",
-                        i + 1,
-                        c.name,
-                        c.z_limits.min,
-                        c.z_limits.max
-                    ),
-                ));
-            }
-        }
-        for rail in &self.rails {
-            for pair in rail.cables.windows(2) {
-                let gap = heights[pair[1]] - heights[pair[0]];
-                if gap < self.actuators.carriage_min_gap - GAP_TOLERANCE_M {
-                    return Err(invalid(
-                        "rails",
-                        format!(
-                            "cable {} ({}) must stay at least {} m above {} on their shared rail",
-                            pair[1] + 1,
-                            self.cables[pair[1]].name,
-                            self.actuators.carriage_min_gap,
-                            self.cables[pair[0]].name
-                        ),
-                    ));
-                }
-            }
-        }
-        Ok(())
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    pub(crate) const THESIS_YAML: &str = include_str!("../../../params/robots/thesis_8cable.yaml");
+    use crate::robot::THESIS_YAML;
 
     fn error_of(yaml: &str) -> String {
         Robot::from_yaml(yaml).unwrap_err().to_string()
@@ -788,42 +515,5 @@ mod tests {
         let yaml = format!("{}{}", &THESIS_YAML[..start], &THESIS_YAML[end..]);
         let robot = Robot::from_yaml(&yaml).unwrap();
         assert_eq!(robot.actuators, Actuators::default());
-    }
-
-    #[test]
-    fn raise_limit_respects_the_carriage_above() {
-        let robot = Robot::from_yaml(THESIS_YAML).unwrap();
-        let heights = robot.home_heights();
-        // cable_2 (index 1) rides below cable_1 (index 0) on the same rail.
-        assert!((robot.raise_limit(1, &heights) - 7.4).abs() < 1e-12);
-        assert_eq!(robot.raise_limit(0, &heights), 10.0);
-    }
-
-    #[test]
-    fn check_heights_names_the_bad_entry() {
-        let robot = Robot::from_yaml(THESIS_YAML).unwrap();
-        let mut heights = robot.home_heights();
-        robot.check_heights(&heights).unwrap();
-        heights[5] = 11.0;
-        let message = robot.check_heights(&heights).unwrap_err().to_string();
-        assert_eq!(
-            message,
-            "rails: cable 6 (cable_6): height 11 is outside z_limits [0, 10]"
-        );
-        // Exactly one gap apart, as the rule leaves them, is accepted despite rounding.
-        heights[5] = 0.0;
-        heights[4] = 0.1;
-        robot.check_heights(&heights).unwrap();
-        heights[0] = 10.0;
-        heights[1] = 9.9;
-        robot.check_heights(&heights).unwrap();
-        heights[4] = 7.5;
-        heights[5] = 7.45;
-        let message = robot.check_heights(&heights).unwrap_err().to_string();
-        assert_eq!(
-            message,
-            "rails: cable 5 (cable_5) must stay at least 0.1 m above cable_6 on their shared rail"
-        );
-        assert!(robot.check_heights(&heights[..7]).is_err());
     }
 }
