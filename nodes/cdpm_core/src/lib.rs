@@ -6,6 +6,7 @@
 //! s); every world quantity is in the robot's fixed frame, Z up (REP-103). Cables are numbered
 //! from 0 here and from 1 in every user-facing output.
 
+pub mod choice;
 pub mod distance;
 pub mod fk;
 pub mod kinematics;

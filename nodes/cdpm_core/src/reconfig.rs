@@ -11,6 +11,7 @@
 use nalgebra::Vector3;
 
 use crate::Robot;
+use crate::choice::Choice;
 use crate::distance::PairDistance;
 
 /// What to do when the carriage that should rise cannot.
@@ -27,6 +28,26 @@ pub enum OnLimit {
         /// Longest offset from the commanded position (m).
         max_offset_m: f64,
     },
+}
+
+/// Which [`OnLimit`] behaviour, without its gains: what a config or the CLI chooses by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnLimitKind {
+    /// [`OnLimit::Hold`].
+    Hold,
+    /// [`OnLimit::Repulsive`].
+    Repulsive,
+}
+
+impl Choice for OnLimitKind {
+    const ALL: &'static [Self] = &[Self::Hold, Self::Repulsive];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Hold => "hold",
+            Self::Repulsive => "repulsive",
+        }
+    }
 }
 
 /// Parameters of the thesis rule.

@@ -10,6 +10,7 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use crate::choice::Choice;
 use crate::distance::{PairDistance, all_cable_pairs};
 use crate::predictive::{Lookahead, PredictiveConfig, PredictiveRule};
 use crate::reconfig::{ConfigError, Decision, ThesisRule, ThesisRuleConfig};
@@ -163,13 +164,38 @@ pub enum Policy {
     Predictive(PredictiveConfig),
 }
 
+/// Which [`Policy`], without its config: what a config or the CLI chooses by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PolicyKind {
+    /// [`Policy::Thesis`].
+    Thesis,
+    /// [`Policy::Predictive`].
+    Predictive,
+}
+
+impl Choice for PolicyKind {
+    const ALL: &'static [Self] = &[Self::Thesis, Self::Predictive];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Thesis => "thesis",
+            Self::Predictive => "predictive",
+        }
+    }
+}
+
 impl Policy {
+    /// Which rule it is.
+    pub fn kind(&self) -> PolicyKind {
+        match self {
+            Self::Thesis(_) => PolicyKind::Thesis,
+            Self::Predictive(_) => PolicyKind::Predictive,
+        }
+    }
+
     /// Its name in summaries and parameters: `thesis` or `predictive`.
     pub fn name(&self) -> &'static str {
-        match self {
-            Self::Thesis(_) => "thesis",
-            Self::Predictive(_) => "predictive",
-        }
+        self.kind().name()
     }
 
     /// Pairs closer than this are below the threshold (m).

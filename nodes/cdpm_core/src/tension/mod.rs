@@ -23,6 +23,7 @@ use clarabel::solver::{
 use nalgebra::{Matrix6xX, SMatrix, SVector, Vector6};
 
 use crate::Robot;
+use crate::choice::Choice;
 use nullspace::NullSpaceProblem;
 
 /// Fast-method tensions this close to a limit (N) are placed exactly on it.
@@ -49,6 +50,29 @@ pub enum Method {
     Qp,
     /// clarabel margin LP (the thesis' feasibility LP).
     Lp,
+}
+
+impl Choice for Objective {
+    const ALL: &'static [Self] = &[Self::MinimumNorm, Self::Centered];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::MinimumNorm => "min_norm",
+            Self::Centered => "centered",
+        }
+    }
+}
+
+impl Choice for Method {
+    const ALL: &'static [Self] = &[Self::Fast, Self::Qp, Self::Lp];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Fast => "fast",
+            Self::Qp => "qp",
+            Self::Lp => "lp",
+        }
+    }
 }
 
 /// Which limit a cable's tension sits on.
