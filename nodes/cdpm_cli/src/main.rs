@@ -2,20 +2,25 @@
 //! rule, inverse and forward kinematics. Every command prints a human summary, or JSON on
 //! stdout with `--json`; errors go to stderr with a non-zero exit code.
 
+use std::ffi::OsStr;
 use std::io::Write;
+use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
+use cdpm_core::choice::Choice;
 use cdpm_core::predictive::PredictiveConfig;
-use cdpm_core::reconfig::{OnLimit, ThesisRuleConfig};
+use cdpm_core::reconfig::{OnLimit, OnLimitKind, ThesisRuleConfig};
 use cdpm_core::robot::MAX_MAGNITUDE;
-use cdpm_core::simulate::{Policy as SimulationPolicy, Run, simulate};
-use cdpm_core::tension::{Method, Objective, TensionAllocator};
+use cdpm_core::simulate::{Policy, PolicyKind, Run, simulate};
+use cdpm_core::tension::{Binding, Method, Objective, TensionAllocator};
 use cdpm_core::trajectory::Trajectory;
 use cdpm_core::workspace::{Grid, map_workspace};
 use cdpm_core::{Aabb, CableGeometry, FkOptions, ForwardKinematics, Pose, Robot};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::builder::{PossibleValue, TypedValueParser};
+use clap::error::{ContextKind, ContextValue, ErrorKind};
+use clap::{Parser, Subcommand};
 use serde_json::json;
 
 /// `println!` that returns an error instead of panicking when stdout is closed or full.
@@ -28,6 +33,48 @@ macro_rules! say {
 /// A rule or grid parameter's name as the command-line flag that sets it.
 fn flag(field: &str) -> String {
     format!("--{}", field.replace('_', "-"))
+}
+
+/// Reads a [`Choice`] by its name, or by the same name in kebab case as flags are spelled
+/// (`min-norm` for `min_norm`). Help and errors list the names only.
+#[derive(Clone)]
+struct ChoiceParser<T>(PhantomData<T>);
+
+impl<T> ChoiceParser<T> {
+    /// A parser for `T`.
+    fn new() -> Self {
+        Self(PhantomData)
+    }
+}
+
+impl<T: Choice + Send + Sync> TypedValueParser for ChoiceParser<T> {
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &OsStr,
+    ) -> Result<T, clap::Error> {
+        let text = value.to_string_lossy();
+        T::from_name(&text.replace('-', "_")).map_err(|unknown| {
+            let mut error = clap::Error::new(ErrorKind::InvalidValue).with_cmd(cmd);
+            let arg = arg.map_or_else(|| "...".to_owned(), ToString::to_string);
+            error.insert(ContextKind::InvalidArg, ContextValue::String(arg));
+            // As typed, not as looked up.
+            let typed = text.into_owned();
+            error.insert(ContextKind::InvalidValue, ContextValue::String(typed));
+            let choices = unknown.choices.into_iter().map(String::from).collect();
+            error.insert(ContextKind::ValidValue, ContextValue::Strings(choices));
+            error
+        })
+    }
+
+    fn possible_values(&self) -> Option<Box<dyn Iterator<Item = PossibleValue> + '_>> {
+        Some(Box::new(
+            T::ALL.iter().map(|c| PossibleValue::new(c.name())),
+        ))
+    }
 }
 
 #[derive(Parser)]
@@ -55,35 +102,27 @@ enum Command {
     Workspace(WorkspaceArgs),
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum MethodArg {
-    /// Exact null-space polygon for 8 cables (else clarabel QP).
-    Fast,
-    /// clarabel QP.
-    Qp,
-    /// clarabel LP (the thesis' feasibility LP, as the margin LP).
-    Lp,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum ObjectiveArg {
-    /// Smallest 2-norm of the tensions.
-    MinNorm,
-    /// Closest to the middle of each cable's limits.
-    Centered,
-}
-
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 struct TensionArgs {
     #[command(flatten)]
     at: RobotAtPose,
-    /// Allocation method.
-    #[arg(long, value_enum, default_value = "fast")]
-    method: MethodArg,
-    /// What to minimise among feasible tensions.
-    #[arg(long, value_enum, default_value = "min-norm")]
-    objective: ObjectiveArg,
+    /// Allocation method: fast (exact null-space polygon for 8 cables, else clarabel QP), qp
+    /// (clarabel QP) or lp (clarabel LP: the thesis' feasibility LP, as the margin LP).
+    #[arg(
+        long,
+        value_parser = ChoiceParser::<Method>::new(),
+        default_value = Method::Fast.name()
+    )]
+    method: Method,
+    /// What to minimise among feasible tensions: min_norm (the smallest 2-norm of the
+    /// tensions) or centered (closest to the middle of each cable's limits).
+    #[arg(
+        long,
+        value_parser = ChoiceParser::<Objective>::new(),
+        default_value = Objective::MinimumNorm.name()
+    )]
+    objective: Objective,
     /// Print JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -115,23 +154,6 @@ struct WorkspaceArgs {
     json: bool,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum Policy {
-    /// Thesis Fig. 15: raise the higher carriage of each close pair by --dq.
-    Thesis,
-    /// Look --horizon ahead and move either carriage of a pair that would come close, just
-    /// enough (plus --margin), within speed, acceleration, limits and wrench feasibility.
-    Predictive,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum OnLimitArg {
-    /// Keep the carriage at its limit and report it.
-    Hold,
-    /// Also push the platform away along the distance gradient (leaves the trajectory).
-    Repulsive,
-}
-
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 struct SimulateArgs {
@@ -141,9 +163,16 @@ struct SimulateArgs {
     /// Trajectory CSV with header t,x,y,z,roll,pitch,yaw (s, m, rad).
     #[arg(long)]
     trajectory: PathBuf,
-    /// Reconfiguration policy.
-    #[arg(long, value_enum, default_value = "thesis")]
-    policy: Policy,
+    /// Reconfiguration policy: thesis (Fig. 15: raise the higher carriage of each close pair by
+    /// --dq) or predictive (look --horizon ahead and move either carriage of a pair that would
+    /// come close, just enough plus --margin, within speed, acceleration, limits and wrench
+    /// feasibility).
+    #[arg(
+        long,
+        value_parser = ChoiceParser::<PolicyKind>::new(),
+        default_value = PolicyKind::Thesis.name()
+    )]
+    policy: PolicyKind,
     /// Cable pairs closer than this trigger a move (m).
     #[arg(long)]
     threshold: f64,
@@ -153,9 +182,15 @@ struct SimulateArgs {
     /// Time between decisions (s).
     #[arg(long, default_value_t = 0.1)]
     decision_period: f64,
-    /// What to do when the carriage to move is at its limit.
-    #[arg(long, value_enum, default_value = "hold")]
-    on_limit: OnLimitArg,
+    /// What to do when the carriage to move is at its limit: hold (keep it there and report it)
+    /// or repulsive (also push the platform away along the distance gradient, leaving the
+    /// trajectory).
+    #[arg(
+        long,
+        value_parser = ChoiceParser::<OnLimitKind>::new(),
+        default_value = OnLimitKind::Hold.name()
+    )]
+    on_limit: OnLimitKind,
     /// Clearance the predictive rule aims for above the threshold (m).
     #[arg(long, default_value_t = 1e-4)]
     margin: f64,
@@ -313,8 +348,8 @@ fn run_simulate(args: &SimulateArgs) -> Result<()> {
         step_m: args.dq,
         decision_period_s: args.decision_period,
         on_limit: match args.on_limit {
-            OnLimitArg::Hold => OnLimit::Hold,
-            OnLimitArg::Repulsive => OnLimit::Repulsive {
+            OnLimitKind::Hold => OnLimit::Hold,
+            OnLimitKind::Repulsive => OnLimit::Repulsive {
                 gain: args.repulsive_gain,
                 max_offset_m: args.repulsive_max_offset,
             },
@@ -334,8 +369,8 @@ fn run_simulate(args: &SimulateArgs) -> Result<()> {
             .map_err(|e| anyhow::anyhow!("{}: {}", flag(e.field), e.reason))?;
     }
     let policy = match args.policy {
-        Policy::Thesis => SimulationPolicy::Thesis(config),
-        Policy::Predictive => SimulationPolicy::Predictive(PredictiveConfig {
+        PolicyKind::Thesis => Policy::Thesis(config),
+        PolicyKind::Predictive => Policy::Predictive(PredictiveConfig {
             threshold_m: args.threshold,
             margin_m: args.margin,
             horizon_s: args.horizon,
@@ -522,31 +557,17 @@ fn run_fk(args: &FkArgs) -> Result<()> {
 
 fn run_tension(args: &TensionArgs) -> Result<()> {
     let (robot, pose, z, g) = args.at.load()?;
-    let objective = match args.objective {
-        ObjectiveArg::MinNorm => Objective::MinimumNorm,
-        ObjectiveArg::Centered => Objective::Centered,
-    };
-    let method = match args.method {
-        MethodArg::Fast => Method::Fast,
-        MethodArg::Qp => Method::Qp,
-        MethodArg::Lp => Method::Lp,
-    };
-    let mut allocator = TensionAllocator::new(&robot, objective);
-    let a = allocator.solve(&g.structure, method);
+    let mut allocator = TensionAllocator::new(&robot, args.objective);
+    let a = allocator.solve(&g.structure, args.method);
     if !a.solved {
         bail!("tension: no solver found tensions at this pose (numerical failure); no verdict");
     }
-    let method_name = |m: Method| match m {
-        Method::Fast => "fast",
-        Method::Qp => "qp",
-        Method::Lp => "lp",
-    };
     if args.json {
         let out = json!({
             "robot": robot.name,
             "pose": pose_json(&pose),
             "rails": z,
-            "method": method_name(a.method),
+            "method": a.method.name(),
             "tensions": a.tensions,
             "feasible": a.feasible,
             "margin": a.margin.is_finite().then_some(a.margin),
@@ -557,16 +578,16 @@ fn run_tension(args: &TensionArgs) -> Result<()> {
         say!("{:<10} {:>12} {:>8}", "cable", "tension (N)", "binds");
         for (i, cable) in robot.cables.iter().enumerate() {
             let binds = match a.binding[i] {
-                cdpm_core::tension::Binding::Free => "",
-                cdpm_core::tension::Binding::Lower => "min",
-                cdpm_core::tension::Binding::Upper => "max",
+                Binding::Free => "",
+                Binding::Lower => "min",
+                Binding::Upper => "max",
             };
             say!("{:<10} {:>12.6} {:>8}", cable.name, a.tensions[i], binds);
         }
         say!(
             "{} (method {}), margin {:.6} N",
             if a.feasible { "feasible" } else { "INFEASIBLE" },
-            method_name(a.method),
+            a.method.name(),
             a.margin
         );
     }

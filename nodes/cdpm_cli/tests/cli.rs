@@ -448,3 +448,75 @@ fn the_predictive_policy_runs_from_the_command_line_and_names_a_bad_flag() {
         "{error}"
     );
 }
+
+/// `cdpm tension` at a feasible pose with `extra` options.
+fn tension(extra: &[&str]) -> Output {
+    let robot = repo(ROBOT);
+    let mut args = vec![
+        "tension",
+        "--robot",
+        &robot,
+        "--pose",
+        "3.2,3.9,4.1,0.02,-0.03,0.05",
+    ];
+    args.extend_from_slice(extra);
+    cdpm(&args)
+}
+
+#[test]
+fn a_choice_takes_its_name_or_the_same_in_kebab_case() {
+    let snake = json_of(&tension(&["--objective", "min_norm", "--json"]));
+    let kebab = json_of(&tension(&["--objective", "min-norm", "--json"]));
+    let default = json_of(&tension(&["--json"]));
+    assert_eq!(snake, kebab);
+    assert_eq!(snake, default);
+    let centered = json_of(&tension(&["--objective", "centered", "--json"]));
+    assert_ne!(centered["tensions"], snake["tensions"]);
+    let help = String::from_utf8(tension(&["--help"]).stdout).unwrap();
+    assert!(
+        help.contains("[default: min_norm] [possible values: min_norm, centered]"),
+        "{help}"
+    );
+    assert!(
+        help.contains("[default: fast] [possible values: fast, qp, lp]"),
+        "{help}"
+    );
+}
+
+#[test]
+fn a_bad_choice_is_refused_naming_it_and_listing_the_choices() {
+    let error = stderr_of(&tension(&["--objective", "min-nrm"]));
+    assert!(
+        error.contains("invalid value 'min-nrm' for '--objective <OBJECTIVE>'"),
+        "{error}"
+    );
+    assert!(
+        error.contains("[possible values: min_norm, centered]"),
+        "{error}"
+    );
+    let circular = repo("params/trajectories/circular.csv");
+    let error = stderr_of(&simulate(
+        &repo(ROBOT),
+        &circular,
+        "0.132",
+        &["--on-limit", "push"],
+    ));
+    assert!(
+        error.contains("invalid value 'push' for '--on-limit <ON_LIMIT>'"),
+        "{error}"
+    );
+    assert!(
+        error.contains("[possible values: hold, repulsive]"),
+        "{error}"
+    );
+    let error = stderr_of(&simulate(
+        &repo(ROBOT),
+        &circular,
+        "0.132",
+        &["--policy", "Thesis"],
+    ));
+    assert!(
+        error.contains("[possible values: thesis, predictive]"),
+        "{error}"
+    );
+}
