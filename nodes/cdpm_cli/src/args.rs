@@ -2,7 +2,6 @@
 //! and the flag a parameter is set by.
 
 use std::ffi::OsStr;
-use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -18,14 +17,17 @@ pub fn flag(field: &str) -> String {
 }
 
 /// Reads a [`Choice`] by its name, or by the same name in kebab case as flags are spelled
-/// (`min-norm` for `min_norm`). Help and errors list the names only.
+/// (`min-norm` for `min_norm`). Help and errors show the names only, help also what each
+/// choice does.
 #[derive(Clone)]
-pub struct ChoiceParser<T>(PhantomData<T>);
+pub struct ChoiceParser<T> {
+    describe: fn(T) -> &'static str,
+}
 
 impl<T> ChoiceParser<T> {
-    /// A parser for `T`.
-    pub fn new() -> Self {
-        Self(PhantomData)
+    /// A parser whose help says what each choice does with `describe`.
+    pub fn new(describe: fn(T) -> &'static str) -> Self {
+        Self { describe }
     }
 }
 
@@ -53,9 +55,10 @@ impl<T: Choice + Send + Sync> TypedValueParser for ChoiceParser<T> {
     }
 
     fn possible_values(&self) -> Option<Box<dyn Iterator<Item = PossibleValue> + '_>> {
-        Some(Box::new(
-            T::ALL.iter().map(|c| PossibleValue::new(c.name())),
-        ))
+        let choices = T::ALL.iter();
+        Some(Box::new(choices.map(|&c| {
+            PossibleValue::new(c.name()).help((self.describe)(c))
+        })))
     }
 }
 

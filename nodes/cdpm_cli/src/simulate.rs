@@ -22,13 +22,10 @@ pub struct SimulateArgs {
     /// Trajectory CSV with header t,x,y,z,roll,pitch,yaw (s, m, rad).
     #[arg(long)]
     trajectory: PathBuf,
-    /// Reconfiguration policy: thesis (Fig. 15: raise the higher carriage of each close pair by
-    /// --dq) or predictive (look --horizon ahead and move either carriage of a pair that would
-    /// come close, just enough plus --margin, within speed, acceleration, limits and wrench
-    /// feasibility).
+    /// Reconfiguration policy.
     #[arg(
         long,
-        value_parser = ChoiceParser::<PolicyKind>::new(),
+        value_parser = ChoiceParser::new(describe_policy),
         default_value = PolicyKind::Thesis.name()
     )]
     policy: PolicyKind,
@@ -41,12 +38,10 @@ pub struct SimulateArgs {
     /// Time between decisions (s).
     #[arg(long, default_value_t = 0.1)]
     decision_period: f64,
-    /// What to do when the carriage to move is at its limit: hold (keep it there and report it)
-    /// or repulsive (also push the platform away along the distance gradient, leaving the
-    /// trajectory).
+    /// What to do when the carriage to move is at its limit.
     #[arg(
         long,
-        value_parser = ChoiceParser::<OnLimitKind>::new(),
+        value_parser = ChoiceParser::new(describe_on_limit),
         default_value = OnLimitKind::Hold.name()
     )]
     on_limit: OnLimitKind,
@@ -77,6 +72,29 @@ pub struct SimulateArgs {
     /// Print the JSON summary on stdout instead of the human summary.
     #[arg(long)]
     json: bool,
+}
+
+/// What each policy does, for `--help`.
+fn describe_policy(policy: PolicyKind) -> &'static str {
+    match policy {
+        PolicyKind::Thesis => {
+            "Thesis Fig. 15: raise the higher carriage of each close pair by --dq"
+        }
+        PolicyKind::Predictive => {
+            "Look --horizon ahead and move either carriage of a pair that would come close, just \
+             enough (plus --margin), within speed, acceleration, limits and wrench feasibility"
+        }
+    }
+}
+
+/// What each behaviour at a limit does, for `--help`.
+fn describe_on_limit(on_limit: OnLimitKind) -> &'static str {
+    match on_limit {
+        OnLimitKind::Hold => "Keep the carriage at its limit and report it",
+        OnLimitKind::Repulsive => {
+            "Also push the platform away along the distance gradient (leaves the trajectory)"
+        }
+    }
 }
 
 /// `cdpm simulate`: runs the trajectory and writes or prints its summary.

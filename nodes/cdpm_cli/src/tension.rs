@@ -15,25 +15,40 @@ use crate::kinematics::pose_json;
 pub struct TensionArgs {
     #[command(flatten)]
     at: RobotAtPose,
-    /// Allocation method: fast (exact null-space polygon for 8 cables, else clarabel QP), qp
-    /// (clarabel QP) or lp (clarabel LP: the thesis' feasibility LP, as the margin LP).
+    /// Allocation method.
     #[arg(
         long,
-        value_parser = ChoiceParser::<Method>::new(),
+        value_parser = ChoiceParser::new(describe_method),
         default_value = Method::Fast.name()
     )]
     method: Method,
-    /// What to minimise among feasible tensions: min_norm (the smallest 2-norm of the
-    /// tensions) or centered (closest to the middle of each cable's limits).
+    /// What to minimise among feasible tensions.
     #[arg(
         long,
-        value_parser = ChoiceParser::<Objective>::new(),
+        value_parser = ChoiceParser::new(describe_objective),
         default_value = Objective::MinimumNorm.name()
     )]
     objective: Objective,
     /// Print JSON on stdout.
     #[arg(long)]
     json: bool,
+}
+
+/// What each method does, for `--help`.
+fn describe_method(method: Method) -> &'static str {
+    match method {
+        Method::Fast => "Exact null-space polygon for 8 cables (else clarabel QP)",
+        Method::Qp => "clarabel QP",
+        Method::Lp => "clarabel LP (the thesis' feasibility LP, as the margin LP)",
+    }
+}
+
+/// What each objective minimises, for `--help`.
+fn describe_objective(objective: Objective) -> &'static str {
+    match objective {
+        Objective::MinimumNorm => "Smallest 2-norm of the tensions",
+        Objective::Centered => "Closest to the middle of each cable's limits",
+    }
 }
 
 /// `cdpm tension`: the tensions at the pose, their feasibility and margin.

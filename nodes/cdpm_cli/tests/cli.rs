@@ -472,13 +472,18 @@ fn a_choice_takes_its_name_or_the_same_in_kebab_case() {
     assert_eq!(snake, default);
     let centered = json_of(&tension(&["--objective", "centered", "--json"]));
     assert_ne!(centered["tensions"], snake["tensions"]);
-    let help = String::from_utf8(tension(&["--help"]).stdout).unwrap();
+    let help = String::from_utf8(tension(&["-h"]).stdout).unwrap();
     assert!(
         help.contains("[default: min_norm] [possible values: min_norm, centered]"),
         "{help}"
     );
     assert!(
         help.contains("[default: fast] [possible values: fast, qp, lp]"),
+        "{help}"
+    );
+    let help = String::from_utf8(tension(&["--help"]).stdout).unwrap();
+    assert!(
+        help.contains("- min_norm: Smallest 2-norm of the tensions"),
         "{help}"
     );
 }
