@@ -44,6 +44,10 @@
 //!
 //! assert_eq!(Mode::from_name("second_order"), Ok(Mode::SecondOrder));
 //! ```
+//!
+//! An enum whose variants carry settings is chosen through a fieldless companion that names
+//! only the variant: [`crate::reconfig::OnLimitKind`] for `OnLimit`, whose `Repulsive` carries
+//! its gains, and [`crate::simulate::PolicyKind`] for `Policy`, which carries the rule's config.
 
 /// A fieldless enum chosen by name.
 pub trait Choice: Copy + 'static {
