@@ -7,7 +7,7 @@
 
 use nalgebra::{Point3, Vector3};
 
-use crate::CableGeometry;
+use crate::{CableGeometry, Pose, Robot};
 
 /// Segments whose directions make an angle θ with sin²θ below this (θ ≈ 1e-6 rad) are treated
 /// as parallel.
@@ -160,6 +160,41 @@ pub struct PairDistance {
     pub closest: ClosestPoints,
 }
 
+impl PairDistance {
+    /// The pair of cables `i < j` as a monitor reports it, by its distance and closest points
+    /// (m, world frame), with the segment parameters of those points on the cables of
+    /// `geometry` (their projections, clamped to the segments).
+    pub fn reported(
+        geometry: &CableGeometry,
+        (i, j): (usize, usize),
+        distance: f64,
+        on_first: Point3<f64>,
+        on_second: Point3<f64>,
+    ) -> Self {
+        let along = |cable: usize, point: &Point3<f64>| {
+            let start = geometry.carriages.column(cable);
+            let span = geometry.anchors.column(cable) - start;
+            let squared = span.norm_squared();
+            if squared > 0.0 {
+                ((point.coords - start).dot(&span) / squared).clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        };
+        Self {
+            i,
+            j,
+            closest: ClosestPoints {
+                distance,
+                s: along(i, &on_first),
+                t: along(j, &on_second),
+                on_first,
+                on_second,
+            },
+        }
+    }
+}
+
 /// Fills `out` with the distance of every cable pair `i < j`, in the order (0,1), (0,2), …,
 /// (n−2, n−1). `out` keeps its capacity between calls, so after the first call nothing is
 /// allocated.
@@ -184,6 +219,32 @@ pub fn all_cable_pairs(geometry: &CableGeometry, out: &mut Vec<PairDistance>) {
     }
 }
 
+/// Every cable pair of a robot at a pose: the collision monitor's measurement of one tick. The
+/// geometry and the list are kept from tick to tick, so a measurement allocates nothing.
+#[derive(Debug, Clone)]
+pub struct CablePairs {
+    geometry: CableGeometry,
+    pairs: Vec<PairDistance>,
+}
+
+impl CablePairs {
+    /// For `robot`.
+    pub fn new(robot: &Robot) -> Self {
+        let n = robot.cable_count();
+        Self {
+            geometry: CableGeometry::new(robot),
+            pairs: Vec::with_capacity(n * n.saturating_sub(1) / 2),
+        }
+    }
+
+    /// All cable pairs at `pose` with carriages at `heights`, as [`all_cable_pairs`] orders them.
+    pub fn at(&mut self, robot: &Robot, pose: &Pose, heights: &[f64]) -> &[PairDistance] {
+        self.geometry.update(robot, pose, heights);
+        all_cable_pairs(&self.geometry, &mut self.pairs);
+        &self.pairs
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -198,6 +259,27 @@ mod tests {
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() < 1e-12
+    }
+
+    #[test]
+    fn a_reported_pair_has_the_segment_parameters_of_its_points() {
+        let robot = crate::test_robots::thesis();
+        let pose = crate::Pose::from_xyz_rpy([3.2, 3.4, 4.1], [0.0, 0.1, 0.0]);
+        let mut monitor = CablePairs::new(&robot);
+        let geometry = CableGeometry::compute(&robot, &pose, &robot.home_heights());
+        for pair in monitor.at(&robot, &pose, &robot.home_heights()) {
+            let c = pair.closest;
+            let reported = PairDistance::reported(
+                &geometry,
+                (pair.i, pair.j),
+                c.distance,
+                c.on_first,
+                c.on_second,
+            );
+            assert_eq!((reported.i, reported.j), (pair.i, pair.j));
+            assert!((reported.closest.s - c.s).abs() < 1e-9, "{pair:?}");
+            assert!((reported.closest.t - c.t).abs() < 1e-9, "{pair:?}");
+        }
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The per-tick hot paths allocate nothing once their buffers exist: inverse kinematics, all
-//! pair distances, forward kinematics and a reconfiguration decision. Proven with a counting
+//! pair distances, forward kinematics, a reconfiguration decision, a tension allocation, the
+//! plant's step and the controllers' carriage prediction. Proven with a counting
 //! global allocator; the count is per thread, so tests running in parallel do not disturb it.
 
 // A global allocator cannot be written without `unsafe`; it only forwards to the system
@@ -9,7 +10,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use cdpm_core::distance::all_cable_pairs;
+use cdpm_core::carriages::{CarriagePrediction, RailModel, RailModelKind};
+use cdpm_core::distance::{CablePairs, all_cable_pairs};
+use cdpm_core::plant::{CarriageMotion, Plant};
 use cdpm_core::reconfig::{Decision, ThesisRule, ThesisRuleConfig};
 use cdpm_core::tension::{Method, Objective, TensionAllocator};
 use cdpm_core::{CableGeometry, FkOptions, ForwardKinematics, Pose, Robot};
@@ -94,4 +97,45 @@ fn hot_paths_do_not_allocate() {
     assert_eq!(count, 0);
     assert_eq!(feasible, (true, true));
     assert!(solution.unwrap().converged);
+}
+
+/// A tick of the simulated robot with second-order carriages, and the prediction the
+/// controllers make of it: after the first tick, nothing allocates.
+#[test]
+fn the_plant_step_and_the_carriage_prediction_do_not_allocate() {
+    let robot = Robot::load(format!(
+        "{}/../../params/robots/thesis_8cable.yaml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let model = RailModel::of(RailModelKind::SecondOrder, &robot);
+    let start = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+    let mut plant = Plant::new(&robot, model, start, &robot.home_heights()).unwrap();
+    let mut prediction = CarriagePrediction::new(&robot, model, 0.1);
+    let mut monitor = CablePairs::new(&robot);
+    let mut geometry = CableGeometry::new(&robot);
+    let mut setpoints = robot.home_heights();
+    setpoints[0] += 0.3;
+    let mut tick = |k: u32| {
+        let pose = Pose::from_xyz_rpy([3.5 + 0.01 * f64::from(k), 3.5, 4.0], [0.0; 3]);
+        let state = plant.state();
+        let heights = prediction.after(&robot, &state.heights, &state.height_rates, &setpoints);
+        geometry.update(&robot, &pose, heights);
+        let closest = monitor.at(&robot, &pose, heights)[0].closest.distance;
+        let stepped = plant.step(0.1, &geometry.lengths, CarriageMotion::Follow(&setpoints));
+        (stepped, closest)
+    };
+    assert!(tick(1).0.is_ok(), "warm-up");
+    let mut outcomes = Vec::with_capacity(5);
+    let count = allocations_during(|| {
+        for k in 2..7 {
+            outcomes.push(tick(k));
+        }
+    });
+    assert_eq!(count, 0);
+    assert!(
+        outcomes
+            .iter()
+            .all(|(stepped, closest)| stepped.is_ok() && *closest > 0.0)
+    );
 }

@@ -10,7 +10,7 @@ use cdpm_msgs::std_msgs;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::RosNode;
-use cdpm_ros::diagnostics::Level;
+use cdpm_ros::diagnostics::{Level, Status};
 use cdpm_ros::names::{ROBOT_DESCRIPTION, TF_STATIC};
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
@@ -60,7 +60,7 @@ pub async fn serve(node: &mut RosNode<DescriptionConfig>) -> Result<(), String> 
     tf_static
         .publish(rail_frames(&robot, node.clock().now()))
         .map_err(|e| format!("/tf_static: {e}"))?;
-    node.diagnostics().update(
+    node.diagnostics().update(Status::new(
         Level::Ok,
         format!("publishing {}", robot.name),
         vec![
@@ -68,7 +68,7 @@ pub async fn serve(node: &mut RosNode<DescriptionConfig>) -> Result<(), String> 
             KeyValue::new("cables", robot.cable_count()),
             KeyValue::new("rails", robot.rails.len()),
         ],
-    );
+    ));
     node.log().info(format!(
         "published {} ({} cables, {} rails)",
         robot.name,

@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use cdpm_core::simulate::Summary;
-use cdpm_nodes::{collision, kinematics, plant, reconfiguration, tension, trajectory};
+use cdpm_nodes::{collision_monitor, kinematics, plant, reconfiguration, tension, trajectory};
 use cdpm_ros::node::NodeSetup;
 use cdpm_ros::params::NodeConfig;
 use cdpm_ros::shutdown::stop_signal;
@@ -96,7 +96,7 @@ fn compose<'a>(
     match entry.executable.as_str() {
         "cdpm_plant" => composed(entry, namespace, context, plant::serve),
         "cdpm_trajectory" => composed(entry, namespace, context, trajectory::serve),
-        "cdpm_collision_monitor" => composed(entry, namespace, context, collision::serve),
+        "cdpm_collision_monitor" => composed(entry, namespace, context, collision_monitor::serve),
         "cdpm_reconfiguration" => composed(entry, namespace, context, reconfiguration::serve),
         "cdpm_kinematics" => composed(entry, namespace, context, kinematics::serve),
         "cdpm_tension" => composed(entry, namespace, context, tension::serve),

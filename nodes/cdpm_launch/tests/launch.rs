@@ -356,7 +356,7 @@ fn first_stale_hold(found: &Value) -> Option<i64> {
                 && s[2]
                     .as_str()
                     .unwrap()
-                    .starts_with("holding: the last winch command is")
+                    .starts_with("stopped: the last winch command is")
         })
         .map(|s| s[3]["tick"].as_str().unwrap().parse().unwrap())
 }
@@ -518,7 +518,7 @@ fn resumes_after_a_respawn(runs: &Path, node: &str) {
         .iter()
         .rfind(|s| s[0] == "cdpm/cdpm_plant")
         .unwrap();
-    assert_eq!(last[1], 0, "the plant ends moving, not holding: {last}");
+    assert_eq!(last[1], 0, "the plant ends moving, not stopped: {last}");
 }
 
 /// How far `position` is from `trajectory`'s path (its samples joined by straight lines, as the
@@ -917,7 +917,7 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
     // The e-stop: every tick the plant says it held, nothing moved.
     let held: Vec<i64> = logs
         .iter()
-        .filter(|(n, m)| n.ends_with("cdpm_plant") && m.ends_with("holding: estop"))
+        .filter(|(n, m)| n.ends_with("cdpm_plant") && m.ends_with("stopped: estop"))
         .map(|(_, m)| {
             m.trim_start_matches("tick ")
                 .split(':')

@@ -114,3 +114,22 @@ pub fn measured(robot: &Robot, message: &JointState) -> Result<Measured, String>
         height_rates,
     })
 }
+
+/// A `joint_states` of tick `stamp` with the robot at rest: home carriages, the cables at the
+/// lengths of the box centre (what the ticks' tests feed their nodes).
+#[cfg(test)]
+pub(crate) fn test_state(robot: &Robot, stamp: cdpm_msgs::builtin_interfaces::Time) -> JointState {
+    let heights = robot.home_heights();
+    let pose = cdpm_core::Pose::from_position(robot.workspace_box.center());
+    let lengths = cdpm_core::CableGeometry::compute(robot, &pose, &heights).lengths;
+    let n = robot.cable_count();
+    joint_state(
+        Header::new(stamp, ""),
+        &joint_names(robot),
+        &lengths,
+        &vec![0.0; n],
+        &vec![0.0; n],
+        &heights,
+        &vec![0.0; n],
+    )
+}

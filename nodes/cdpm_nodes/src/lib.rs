@@ -1,111 +1,43 @@
-//! The cdpm graph's nodes. Each module holds one node: its typed config, a pure step (no DDS,
-//! tested on its own) and `serve`, the thin DDS layer its binary (`src/bin/`) and the launcher's
-//! `--compose` mode both run.
+//! The cdpm graph's nodes. Each node is a folder: `config.rs` (its typed parameters), `tick.rs`
+//! (a pure step: the tick's input messages in, output messages and status out; no DDS, no async,
+//! time passed in; unit-tested) and `serve.rs` (read, step, write), which its binary
+//! (`src/bin/`) and the launcher's `--compose` mode both run.
 //!
-//! One tick (the contract that makes a run deterministic): the plant publishes `/clock` and
-//! `joint_states(k)`; the trajectory publishes `pose_cmd(k)`; the collision monitor
-//! `clearance(k)` and the reconfiguration node `rail_cmd(k)`, `events` and `motion_hold(k)` from
-//! `pose_cmd(k)` and `joint_states(k)`; the kinematics node `winch_cmd(k)` and the tension node
-//! `tensions(k)` from `pose_cmd(k)` and `rail_cmd(k)`. Every output is stamped with tick k's
-//! time and computed only from inputs stamped k, so the numbers do not depend on timing.
+//! What each node reads and writes, and for which tick, is the tick contract:
+//! [`cdpm_ros::contract`]. Every output of tick k is stamped with tick k's time and computed only
+//! from inputs stamped k (or k − 1 where the contract says so), so a lockstep run does not depend
+//! on timing.
 
-pub mod collision;
+pub mod carriages;
+pub mod collision_monitor;
 pub mod joints;
 pub mod kinematics;
 pub mod pairing;
+pub mod params;
 pub mod plant;
-pub mod rails;
 pub mod reconfiguration;
 pub mod stamp;
 pub mod tension;
 pub mod trajectory;
-pub mod validation;
 
-use cdpm_core::{Pose, Robot};
+pub use params::load_robot;
+
+use cdpm_core::Pose;
 use cdpm_msgs::geometry_msgs;
-use cdpm_ros::params::{ParamError, ParamSpec, ParamValue, Parameters};
 use nalgebra::Isometry3;
+use tokio::sync::watch;
 
-/// The `robot_file` parameter every node has.
-pub fn robot_file_spec(value: &str) -> ParamSpec {
-    ParamSpec::new(
-        "robot_file",
-        ParamValue::String(value.to_owned()),
-        "robot file (YAML), e.g. params/robots/thesis_8cable.yaml",
-    )
+/// A node's pure tick, whose live parameters follow `ros2 param set`.
+pub trait Reconfigure<C> {
+    /// Takes the live parameters of `config`, an accepted change.
+    fn reconfigure(&mut self, config: &C);
 }
 
-/// The `frame_id` parameter: the world frame of every pose and point published.
-pub fn frame_id_spec(value: &str) -> ParamSpec {
-    ParamSpec::new(
-        "frame_id",
-        ParamValue::String(value.to_owned()),
-        "world frame of published poses",
-    )
-}
-
-/// The `rail_model` parameter: how carriages follow their set-points ([`rails::RailModel`]).
-pub fn rail_model_spec(value: &str, description: &'static str) -> ParamSpec {
-    ParamSpec::new(
-        "rail_model",
-        ParamValue::String(value.to_owned()),
-        description,
-    )
-    .choices(&rails::RAIL_MODELS)
-}
-
-/// The `rate_hz` parameter: the plant's tick rate.
-pub fn rate_hz_spec(value: f64, description: &'static str) -> ParamSpec {
-    ParamSpec::new("rate_hz", ParamValue::Double(value), description).double_range(0.1, 10_000.0)
-}
-
-/// A pose parameter: six values x, y, z (m), roll, pitch, yaw (rad).
-pub fn pose_param(parameters: &Parameters, name: &str) -> Result<Pose, ParamError> {
-    let values = parameters.doubles(name)?;
-    match values[..] {
-        [x, y, z, roll, pitch, yaw] => Ok(Pose::from_xyz_rpy([x, y, z], [roll, pitch, yaw])),
-        _ => Err(ParamError::Invalid {
-            origin: "config".into(),
-            name: name.into(),
-            reason: format!(
-                "needs 6 values (x, y, z, roll, pitch, yaw), got {}",
-                values.len()
-            ),
-        }),
+/// Hands `tick` the newest accepted config, if it changed since the last call.
+pub fn apply_updates<C, T: Reconfigure<C>>(updates: &mut watch::Receiver<C>, tick: &mut T) {
+    if updates.has_changed().unwrap_or(false) {
+        tick.reconfigure(&updates.borrow_and_update());
     }
-}
-
-/// A pose as the six values of a pose parameter.
-pub fn pose_values(pose: &Pose) -> Vec<f64> {
-    let p = pose.position;
-    let [roll, pitch, yaw] = pose.rpy();
-    vec![p.x, p.y, p.z, roll, pitch, yaw]
-}
-
-/// A string parameter that must be set.
-pub fn required_string(parameters: &Parameters, name: &str) -> Result<String, ParamError> {
-    let value = parameters.string(name)?;
-    if value.is_empty() {
-        return Err(ParamError::Invalid {
-            origin: "config".into(),
-            name: name.into(),
-            reason: format!("not set; give it with -p {name}:=…"),
-        });
-    }
-    Ok(value)
-}
-
-/// The `robot_file` parameter, checked at start: set, and a valid robot file. A bad file stops
-/// the node before it joins the graph, naming the parameter, the file and the field.
-pub fn robot_file_param(parameters: &Parameters) -> Result<String, ParamError> {
-    let path = required_string(parameters, "robot_file")?;
-    cdpm_description::load_robot_param(&path)?;
-    Ok(path)
-}
-
-/// The robot of `path`, or why not (file and field named).
-pub fn load_robot(path: &str) -> Result<Robot, String> {
-    Robot::load(path).map_err(|e| format!("robot file {path}: {e}"))
 }
 
 /// A message pose as the core's pose, or why it is not one (non-finite, not unit).
@@ -174,7 +106,7 @@ mod tests {
             ),
             (
                 "cdpm_collision_monitor",
-                collision::CollisionConfig::default().declare(),
+                collision_monitor::CollisionConfig::default().declare(),
             ),
             (
                 "cdpm_reconfiguration",
@@ -193,7 +125,7 @@ mod tests {
 
     #[test]
     fn a_node_without_its_robot_file_names_the_parameter() {
-        use cdpm_ros::params::NodeConfig;
+        use cdpm_ros::params::{NodeConfig, Parameters};
         let parameters = Parameters::defaults(kinematics::KinematicsConfig::default().declare());
         let err = kinematics::KinematicsConfig::from_parameters(&parameters).unwrap_err();
         assert_eq!(

@@ -1,4 +1,4 @@
-//! Lockstep inputs: a controller acts on tick k only when it holds every input stamped k.
+//! Lockstep inputs: a controller acts on tick k only when it has every input stamped k.
 //! Each topic arrives in order (reliable, one publisher), so matching the queue heads by stamp
 //! is enough; a head older than the other side's can never be matched and is dropped.
 
@@ -44,21 +44,15 @@ enum Either<A, B> {
     Second(B),
 }
 
-/// The decoded samples of `subscription` with their stamps; a sample that does not decode is
-/// logged and skipped.
+/// The decoded samples of `subscription` with their stamps (one that does not decode is
+/// logged and skipped).
 fn stamped<'a, M: RosMessage + Stamped>(
     subscription: &'a Subscription<M>,
     log: NodeLog,
 ) -> impl Stream<Item = (Time, M)> + 'a {
-    subscription.async_stream().filter_map(move |received| {
-        std::future::ready(match received {
-            Ok((message, _)) => Some((message.stamp(), message)),
-            Err(e) => {
-                log.warn(format!("dropped a sample that does not decode: {e}"));
-                None
-            }
-        })
-    })
+    subscription
+        .decoded(&log)
+        .map(|(message, _)| (message.stamp(), message))
 }
 
 /// Two stamped streams matched by stamp, in tick order; ends when both do.

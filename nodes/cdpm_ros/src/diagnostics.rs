@@ -29,6 +29,29 @@ impl Level {
     }
 }
 
+/// What a node reports of itself: a level, a line and key values. A node's tick makes it; the
+/// node publishes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Status {
+    /// How the node is.
+    pub level: Level,
+    /// One line on it.
+    pub message: String,
+    /// Its counters and measurements.
+    pub values: Vec<KeyValue>,
+}
+
+impl Status {
+    /// A status of `level`.
+    pub fn new(level: Level, message: impl Into<String>, values: Vec<KeyValue>) -> Self {
+        Self {
+            level,
+            message: message.into(),
+            values,
+        }
+    }
+}
+
 /// The shared latest status; cloning shares it.
 #[derive(Clone, Debug)]
 pub struct Diagnostics {
@@ -53,12 +76,12 @@ impl Diagnostics {
     }
 
     /// Replaces the status; a level change is published at once.
-    pub fn update(&self, level: Level, message: impl Into<String>, values: Vec<KeyValue>) {
+    pub fn update(&self, new: Status) {
         let mut status = self.status.lock().unwrap_or_else(|e| e.into_inner());
-        let level_changed = status.level != level.code();
-        status.level = level.code();
-        status.message = message.into();
-        status.values = values;
+        let level_changed = status.level != new.level.code();
+        status.level = new.level.code();
+        status.message = new.message;
+        status.values = new.values;
         if level_changed {
             self.changed.notify_one();
         }
@@ -86,11 +109,11 @@ mod tests {
     fn update_replaces_level_message_and_values() {
         let d = Diagnostics::new("/cdpm/kinematics");
         assert_eq!(d.snapshot().name, "cdpm/kinematics");
-        d.update(
+        d.update(Status::new(
             Level::Warn,
             "fk slow",
             vec![KeyValue::new("iterations", 42)],
-        );
+        ));
         let s = d.snapshot();
         assert_eq!(
             (s.level, s.message.as_str()),

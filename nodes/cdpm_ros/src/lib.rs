@@ -7,6 +7,7 @@
 
 pub mod args;
 pub mod clock;
+pub mod contract;
 pub mod diagnostics;
 pub mod discovery;
 pub mod local;

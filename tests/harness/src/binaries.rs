@@ -19,7 +19,8 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// The newest `.rs` or `Cargo.toml` under `dir` (skipping `target`), and when it changed.
+/// The newest `.rs` or `Cargo.toml` under `dir` and when it changed, leaving out what the
+/// binaries are not built from (`target`, `tests`, `benches`).
 fn newest_source(dir: &Path, newest: &mut Option<(SystemTime, PathBuf)>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
@@ -27,7 +28,10 @@ fn newest_source(dir: &Path, newest: &mut Option<(SystemTime, PathBuf)>) {
     for entry in entries.flatten() {
         let path = entry.path();
         if path.is_dir() {
-            if path.file_name().is_some_and(|name| name != "target") {
+            let built_from = path.file_name().is_some_and(|name| {
+                !["target", "tests", "benches"].contains(&&*name.to_string_lossy())
+            });
+            if built_from {
                 newest_source(&path, newest);
             }
         } else if path.extension().is_some_and(|e| e == "rs")

@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use cdpm_nodes::collision::{CollisionConfig, serve};
+use cdpm_nodes::collision_monitor::{CollisionConfig, serve};
 use cdpm_ros::{RosNode, run_node};
 
 fn main() -> ExitCode {

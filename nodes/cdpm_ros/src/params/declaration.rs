@@ -34,7 +34,7 @@ pub struct ParamSpec {
     /// Bounds, if any.
     pub range: Option<Range>,
     /// Allowed strings, for a string parameter that is a choice.
-    pub choices: &'static [&'static str],
+    pub choices: Vec<&'static str>,
     /// Whether it may change while the node runs (through the parameter services).
     pub live: bool,
 }
@@ -47,7 +47,7 @@ impl ParamSpec {
             default,
             description,
             range: None,
-            choices: &[],
+            choices: Vec::new(),
             live: false,
         }
     }
@@ -69,8 +69,11 @@ impl ParamSpec {
     }
 
     /// Limits a string to these values.
-    pub fn choices(self, choices: &'static [&'static str]) -> Self {
-        Self { choices, ..self }
+    pub fn choices(self, choices: impl Into<Vec<&'static str>>) -> Self {
+        Self {
+            choices: choices.into(),
+            ..self
+        }
     }
 
     /// Allows live changes.

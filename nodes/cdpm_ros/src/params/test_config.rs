@@ -39,7 +39,7 @@ impl NodeConfig for Demo {
                 .double_range(0.1, 2000.0)
                 .live(),
             ParamSpec::new("mode", ParamValue::String(self.mode.clone()), "tick mode")
-                .choices(&["lockstep", "realtime"]),
+                .choices(["lockstep", "realtime"]),
             ParamSpec::new("io.retries", ParamValue::Integer(self.retries), "retries")
                 .integer_range(0, 10),
             ParamSpec::new(

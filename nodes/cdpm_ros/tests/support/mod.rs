@@ -61,7 +61,7 @@ impl NodeConfig for Tick {
                 ParamValue::String(self.mode.clone()),
                 "lockstep or realtime",
             )
-            .choices(&["lockstep", "realtime"]),
+            .choices(["lockstep", "realtime"]),
         ]
     }
 

@@ -1,21 +1,34 @@
 //! How carriages follow their set-points: ideally (at the set-point by the next tick) or as
 //! second-order drives with the robot's speed, acceleration and z limits, kept in order with the
 //! minimum gap on a shared rail (thesis 4.3). The plant moves its carriages with this model; the
-//! kinematics and tension nodes use the same model to predict where the carriages will be at
-//! the next tick, so that the winch lengths fit the carriages the plant will actually have.
+//! controllers use the same model to predict where the carriages will be at the next tick, so
+//! that the winch lengths fit the carriages the plant will actually have.
 
-use cdpm_core::Robot;
-
-use cdpm_msgs::cdpm::RailCommand;
-use cdpm_msgs::sensor_msgs::JointState;
-
-use crate::joints::Measured;
+use crate::Robot;
+use crate::choice::Choice;
 
 /// Integration step of the carriage dynamics (s).
 const CARRIAGE_SUBSTEP_S: f64 = 1e-3;
 
-/// The `rail_model` parameter's choices.
-pub const RAIL_MODELS: [&str; 2] = ["ideal", "second_order"];
+/// Which model the carriages follow, as a config names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RailModelKind {
+    /// [`RailModel::Ideal`].
+    Ideal,
+    /// [`RailModel::SecondOrder`], with the robot file's dynamics.
+    SecondOrder,
+}
+
+impl Choice for RailModelKind {
+    const ALL: &'static [Self] = &[Self::Ideal, Self::SecondOrder];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Ideal => "ideal",
+            Self::SecondOrder => "second_order",
+        }
+    }
+}
 
 /// How carriages follow their set-points.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,38 +45,36 @@ pub enum RailModel {
 }
 
 impl RailModel {
-    /// The model `name` (one of [`RAIL_MODELS`]); second-order drives have the robot's damping
-    /// and natural frequency.
-    pub fn named(name: &str, robot: &Robot) -> Self {
-        match name {
-            "second_order" => Self::SecondOrder {
+    /// The model of `kind`; second-order drives have the robot file's damping and natural
+    /// frequency (`actuators.carriage_damping`, `carriage_natural_frequency_hz`).
+    pub fn of(kind: RailModelKind, robot: &Robot) -> Self {
+        match kind {
+            RailModelKind::Ideal => Self::Ideal,
+            RailModelKind::SecondOrder => Self::SecondOrder {
                 damping: robot.actuators.carriage_damping,
                 natural_frequency: 2.0
                     * std::f64::consts::PI
                     * robot.actuators.carriage_natural_frequency_hz,
             },
-            _ => Self::Ideal,
         }
     }
 
-    /// Carriages after `dt` s following `setpoints`, from `heights` moving at `rates`: heights
-    /// and rates.
+    /// Carriages at `heights` moving at `rates`, after `dt` s following `setpoints`: both are
+    /// updated in place (m, m/s).
     pub fn advance(
         &self,
         robot: &Robot,
-        heights: &[f64],
-        rates: &[f64],
+        heights: &mut [f64],
+        rates: &mut [f64],
         setpoints: &[f64],
         dt: f64,
-    ) -> (Vec<f64>, Vec<f64>) {
+    ) {
         match *self {
             Self::Ideal => {
-                let rates = setpoints
-                    .iter()
-                    .zip(heights)
-                    .map(|(a, b)| (a - b) / dt)
-                    .collect();
-                (setpoints.to_vec(), rates)
+                for ((height, rate), setpoint) in heights.iter_mut().zip(rates).zip(setpoints) {
+                    *rate = (setpoint - *height) / dt;
+                    *height = *setpoint;
+                }
             }
             Self::SecondOrder {
                 damping,
@@ -82,70 +93,66 @@ impl RailModel {
 }
 
 /// Where a controller expects the carriages one tick after a measured state: the plant's own
-/// model of the drives (the robot file's), over the plant's tick.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// model of the drives, over the plant's tick. Its buffers are made in [`CarriagePrediction::new`].
+#[derive(Debug, Clone, PartialEq)]
 pub struct CarriagePrediction {
     model: RailModel,
     dt: f64,
+    heights: Vec<f64>,
+    rates: Vec<f64>,
 }
 
 impl CarriagePrediction {
-    /// For carriages that follow `model`, ticking at `rate_hz`.
-    pub fn new(model: RailModel, rate_hz: f64) -> Self {
+    /// For `robot`'s carriages following `model`, ticking every `dt` s.
+    pub fn new(robot: &Robot, model: RailModel, dt: f64) -> Self {
+        let n = robot.cable_count();
         Self {
             model,
-            dt: crate::stamp::tick_nanos(rate_hz) as f64 / 1e9,
+            dt,
+            heights: vec![0.0; n],
+            rates: vec![0.0; n],
         }
     }
 
-    /// The carriage heights after tick `rail`, from the state of the same tick, or why the
-    /// tick's inputs cannot be used.
-    pub fn for_tick(
-        &self,
+    /// The carriage heights one tick after carriages at `heights` moving at `rates`, following
+    /// `setpoints` (m).
+    pub fn after(
+        &mut self,
         robot: &Robot,
-        rail: &RailCommand,
-        state: &JointState,
-    ) -> Result<Vec<f64>, String> {
-        robot
-            .check_heights(&rail.height)
-            .map_err(|e| format!("rail_cmd: {e}"))?;
-        let measured = crate::joints::measured(robot, state)?;
-        Ok(self.after(robot, &measured, &rail.height))
-    }
-
-    /// The carriage heights one tick after `measured`, following `setpoints`.
-    pub fn after(&self, robot: &Robot, measured: &Measured, setpoints: &[f64]) -> Vec<f64> {
-        self.model
-            .advance(
-                robot,
-                &measured.heights,
-                &measured.height_rates,
-                setpoints,
-                self.dt,
-            )
-            .0
+        heights: &[f64],
+        rates: &[f64],
+        setpoints: &[f64],
+    ) -> &[f64] {
+        self.heights.copy_from_slice(heights);
+        self.rates.copy_from_slice(rates);
+        self.model.advance(
+            robot,
+            &mut self.heights,
+            &mut self.rates,
+            setpoints,
+            self.dt,
+        );
+        &self.heights
     }
 }
 
 /// Carriages after `dt` s of following `setpoints` as second-order systems
 /// (`z'' = ωn²(u − z) − 2ζωn z'`), integrated in 1 ms steps (semi-implicit Euler) within the
 /// robot's speed, acceleration and z limits, with order and gap kept on each shared rail.
-/// Returns heights and rates.
+/// Heights `z` and rates `v` are updated in place.
 pub fn carriage_dynamics(
     robot: &Robot,
-    heights: &[f64],
-    rates: &[f64],
+    z: &mut [f64],
+    v: &mut [f64],
     setpoints: &[f64],
     dt: f64,
     damping: f64,
     omega: f64,
-) -> (Vec<f64>, Vec<f64>) {
+) {
     let (v_max, a_max) = (
         robot.actuators.carriage_max_speed,
         robot.actuators.carriage_max_accel,
     );
-    let mut z = heights.to_vec();
-    let mut v = rates.to_vec();
     let substeps = (dt / CARRIAGE_SUBSTEP_S).ceil().max(1.0) as usize;
     let h = dt / substeps as f64;
     for _ in 0..substeps {
@@ -181,13 +188,12 @@ pub fn carriage_dynamics(
             }
         }
     }
-    (z, v)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_files::thesis;
+    use crate::test_robots::thesis;
 
     #[test]
     fn second_order_carriages_settle_within_limits_and_keep_their_gap() {
@@ -199,7 +205,7 @@ mod tests {
         let mut peak_speed: f64 = 0.0;
         let mut overshoot: f64 = 0.0;
         for _ in 0..40 {
-            (z, v) = carriage_dynamics(&robot, &z, &v, &setpoints, 0.1, 0.7, omega);
+            carriage_dynamics(&robot, &mut z, &mut v, &setpoints, 0.1, 0.7, omega);
             peak_speed = peak_speed.max(v[0].abs());
             overshoot = overshoot.max(z[0] - 8.0);
             robot.check_heights(&z).unwrap();
@@ -214,7 +220,7 @@ mod tests {
         // Drive cable_2's carriage (below cable_1's on the same rail) into cable_1's.
         setpoints[1] = 9.5;
         for _ in 0..40 {
-            (z, v) = carriage_dynamics(&robot, &z, &v, &setpoints, 0.1, 0.7, omega);
+            carriage_dynamics(&robot, &mut z, &mut v, &setpoints, 0.1, 0.7, omega);
             assert!(
                 z[0] - z[1] >= robot.actuators.carriage_min_gap - 1e-9,
                 "gap kept: {z:?}"
@@ -224,13 +230,16 @@ mod tests {
     }
 
     #[test]
-    fn the_named_models_carry_the_robot_files_dynamics() {
+    fn the_models_carry_the_robot_files_dynamics() {
         let robot = thesis();
-        assert_eq!(RailModel::named("ideal", &robot), RailModel::Ideal);
+        assert_eq!(
+            RailModel::of(RailModelKind::Ideal, &robot),
+            RailModel::Ideal
+        );
         let RailModel::SecondOrder {
             damping,
             natural_frequency,
-        } = RailModel::named("second_order", &robot)
+        } = RailModel::of(RailModelKind::SecondOrder, &robot)
         else {
             panic!("not second order");
         };
@@ -239,9 +248,29 @@ mod tests {
         // Ideal: at the set-point, at the rate that takes it there in one tick.
         let mut setpoints = robot.home_heights();
         setpoints[0] -= 0.1;
-        let (z, v) =
-            RailModel::Ideal.advance(&robot, &robot.home_heights(), &[0.0; 8], &setpoints, 0.1);
+        let (mut z, mut v) = (robot.home_heights(), vec![0.0; 8]);
+        RailModel::Ideal.advance(&robot, &mut z, &mut v, &setpoints, 0.1);
         assert_eq!(z, setpoints);
         assert!((v[0] + 1.0).abs() < 1e-9 && v[1..].iter().all(|r| *r == 0.0));
+    }
+
+    #[test]
+    fn the_prediction_is_the_model_from_the_measured_state() {
+        let robot = thesis();
+        let model = RailModel::of(RailModelKind::SecondOrder, &robot);
+        let mut prediction = CarriagePrediction::new(&robot, model, 0.1);
+        let (heights, rates) = (robot.home_heights(), vec![0.05; 8]);
+        let mut setpoints = robot.home_heights();
+        setpoints[2] += 0.3;
+        let predicted = prediction
+            .after(&robot, &heights, &rates, &setpoints)
+            .to_vec();
+        let (mut z, mut v) = (heights.clone(), rates.clone());
+        model.advance(&robot, &mut z, &mut v, &setpoints, 0.1);
+        assert_eq!(predicted, z);
+        assert!(
+            predicted[2] > heights[2] && predicted[2] < setpoints[2],
+            "lags"
+        );
     }
 }

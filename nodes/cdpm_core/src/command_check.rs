@@ -3,8 +3,8 @@
 //! and carriage speed limits since the last accepted command. A refused pose leaves the last
 //! good command in force.
 
-use cdpm_core::tension::TensionAllocator;
-use cdpm_core::{CableGeometry, Pose, Robot};
+use crate::tension::TensionAllocator;
+use crate::{CableGeometry, Pose, Robot};
 
 /// Relative slack on speed limits, for set-points such as 8.3 − 8.2 that differ from 0.1 in
 /// the last bits.
@@ -96,8 +96,8 @@ pub fn check(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_files::thesis;
-    use cdpm_core::tension::Objective;
+    use crate::tension::Objective;
+    use crate::test_robots::thesis;
 
     fn check_pose(robot: &Robot, pose: Pose, previous: Option<&Accepted>) -> Result<(), String> {
         let mut geometry = CableGeometry::new(robot);

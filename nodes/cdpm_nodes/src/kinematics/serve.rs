@@ -1,0 +1,93 @@
+//! The kinematics node on DDS: `winch_cmd(k)` once tick k's commands, state and the interlock's
+//! verdicts are in; `pose` for every `joint_states`.
+
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, WinchCommand};
+use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_ros::logging::NodeLog;
+use cdpm_ros::{RosNode, Subscription, names};
+use futures::{Stream, StreamExt};
+
+use super::{KinematicsConfig, KinematicsTick};
+use crate::pairing;
+
+/// A tick's commands and state, matched with the verdicts that gate them.
+fn tick_inputs<'a>(
+    poses: &'a Subscription<PoseStamped>,
+    rails: &'a Subscription<RailCommand>,
+    states: &'a Subscription<JointState>,
+    clearances: &'a Subscription<Clearance>,
+    allocations: &'a Subscription<CableTensions>,
+    log: &NodeLog,
+) -> impl Stream<
+    Item = (
+        Time,
+        (PoseStamped, RailCommand, JointState),
+        (Clearance, CableTensions),
+    ),
+> + 'a {
+    let commands = pairing::matched3(poses, rails, states, log.clone())
+        .map(|(stamp, pose, rail, state)| (stamp, (pose, rail, state)));
+    let verdicts = pairing::matched(clearances, allocations, log.clone())
+        .map(|(stamp, clearance, allocation)| (stamp, (clearance, allocation)));
+    pairing::pair(commands, verdicts)
+}
+
+/// Runs the node.
+pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
+    let config = node.config();
+    let robot = crate::load_robot(&config.robot_file)?;
+    let log = node.log().clone();
+    let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
+    let estimate = node.publisher::<PoseStamped>(&names::POSE)?;
+    node.publishers_ready().await?;
+    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let rails = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
+    // Twice: once matched with each tick's commands, once for the pose estimate of every state.
+    let tick_states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    // The interlock: no winch command for a tick without the collision monitor's and the
+    // tension allocation's output for it, so the plant stops when either of them is gone.
+    let clearances = node.subscription::<Clearance>(&names::CLEARANCE)?;
+    let allocations = node.subscription::<CableTensions>(&names::TENSIONS)?;
+    let mut tick = KinematicsTick::new(robot, &config);
+    let mut commands = std::pin::pin!(
+        tick_inputs(
+            &poses,
+            &rails,
+            &tick_states,
+            &clearances,
+            &allocations,
+            &log
+        )
+        .fuse()
+    );
+    let mut measurements = std::pin::pin!(states.decoded(&log).fuse());
+    loop {
+        futures::select! {
+            inputs = commands.next() => {
+                let Some((stamp, (pose, rail, state), _verdicts)) = inputs else { return Ok(()) };
+                match tick.command(stamp, &pose, &rail, &state) {
+                    Ok(output) => {
+                        if let Some(refused) = &output.refused {
+                            log.warn(refused);
+                        }
+                        crate::publish(&winch_cmd, "winch_cmd", output.command, &log);
+                    }
+                    Err(e) => log.warn(e),
+                }
+            }
+            measured = measurements.next() => {
+                let Some((state, _)) = measured else { return Ok(()) };
+                match tick.estimate(&state) {
+                    Ok((pose, status)) => {
+                        node.diagnostics().update(status);
+                        crate::publish(&estimate, "pose", pose, &log);
+                    }
+                    Err(e) => log.warn(e),
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,131 @@
+//! Parameters of `cdpm_plant`.
+
+use cdpm_core::Pose;
+use cdpm_core::carriages::RailModelKind;
+use cdpm_core::choice::Choice;
+use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
+
+use crate::params;
+
+/// How the plant ticks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantMode {
+    /// Each tick waits for its commands: a run does not depend on timing.
+    Lockstep,
+    /// Ticks on the wall clock, with or without commands.
+    Realtime,
+}
+
+impl Choice for PlantMode {
+    const ALL: &'static [Self] = &[Self::Lockstep, Self::Realtime];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Lockstep => "lockstep",
+            Self::Realtime => "realtime",
+        }
+    }
+}
+
+/// Parameters of `cdpm_plant`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlantConfig {
+    /// Robot file.
+    pub robot_file: String,
+    /// Lockstep or realtime ticks.
+    pub mode: PlantMode,
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Ticks to run, then stop (0: until stopped).
+    pub ticks: i64,
+    /// Lockstep: longest wait for a tick's commands before the run aborts, s (wall clock).
+    pub lockstep_timeout_s: f64,
+    /// Realtime: winch commands older than this stop the plant, s (wall clock); in both modes,
+    /// after a stop, how long of refused steps commands from elsewhere are refused.
+    pub command_timeout_s: f64,
+    /// How the carriages follow their set-points.
+    pub rail_model: RailModelKind,
+    /// Initial pose: x, y, z (m), roll, pitch, yaw (rad).
+    pub initial_pose: Pose,
+    /// Initial carriage heights, m (empty: the robot file's home heights).
+    pub initial_heights: Vec<f64>,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        Self {
+            robot_file: String::new(),
+            mode: PlantMode::Lockstep,
+            rate_hz: 10.0,
+            ticks: 0,
+            lockstep_timeout_s: 10.0,
+            command_timeout_s: 0.5,
+            rail_model: RailModelKind::Ideal,
+            initial_pose: Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]),
+            initial_heights: Vec::new(),
+        }
+    }
+}
+
+impl NodeConfig for PlantConfig {
+    fn declare(&self) -> Vec<ParamSpec> {
+        vec![
+            params::robot_file_spec(&self.robot_file),
+            params::choice_spec(
+                "mode",
+                self.mode,
+                "lockstep: wait for each tick's commands; realtime: wall-clock ticks",
+            ),
+            params::rate_hz_spec(self.rate_hz, "tick rate, Hz"),
+            ParamSpec::new(
+                "ticks",
+                ParamValue::Integer(self.ticks),
+                "ticks to run, then stop (0: until stopped)",
+            )
+            .integer_range(0, i64::from(i32::MAX)),
+            ParamSpec::new(
+                "lockstep_timeout_s",
+                ParamValue::Double(self.lockstep_timeout_s),
+                "lockstep: longest wait for a tick's commands, s",
+            )
+            .double_range(0.001, 3600.0),
+            ParamSpec::new(
+                "command_timeout_s",
+                ParamValue::Double(self.command_timeout_s),
+                "realtime: winch commands older than this stop the plant; after a stop, how long commands from elsewhere are refused, s",
+            )
+            .double_range(0.001, 3600.0)
+            .live(),
+            params::rail_model_spec(
+                self.rail_model,
+                "ideal carriages, or second-order drives with the robot file's dynamics and limits",
+            ),
+            ParamSpec::new(
+                "initial_pose",
+                ParamValue::DoubleArray(params::pose_values(&self.initial_pose)),
+                "initial pose: x, y, z (m), roll, pitch, yaw (rad)",
+            )
+            .double_range(-1e7, 1e7),
+            ParamSpec::new(
+                "initial_heights",
+                ParamValue::DoubleArray(self.initial_heights.clone()),
+                "initial carriage heights, m (empty: home heights)",
+            )
+            .double_range(-1e7, 1e7),
+        ]
+    }
+
+    fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
+        Ok(Self {
+            robot_file: params::robot_file_param(p)?,
+            mode: params::choice_param(p, "mode")?,
+            rate_hz: p.double("rate_hz")?,
+            ticks: p.integer("ticks")?,
+            lockstep_timeout_s: p.double("lockstep_timeout_s")?,
+            command_timeout_s: p.double("command_timeout_s")?,
+            rail_model: params::choice_param(p, "rail_model")?,
+            initial_pose: params::pose_param(p, "initial_pose")?,
+            initial_heights: p.doubles("initial_heights")?,
+        })
+    }
+}

@@ -1,0 +1,20 @@
+//! `cdpm_plant`: the hardware stand-in. Winches follow their length commands at up to
+//! `winch_max_speed`; carriages follow their set-points ideally (`rail_model: ideal`) or as
+//! second-order drives with speed, acceleration and mechanical limits ([`cdpm_core::plant`]).
+//!
+//! Each tick the plant publishes `/clock` and `joint_states`, then applies that tick's winch and
+//! rail commands ([`PlantTick`]): it *stops* on an e-stop or lost commands and says so on
+//! `plant_hold`, and *refuses* a tick's command it cannot carry out.
+
+mod config;
+mod inputs;
+mod latency;
+mod notice;
+mod pacer;
+mod serve;
+mod tick;
+
+pub use config::{PlantConfig, PlantMode};
+pub use pacer::next_period_start;
+pub use serve::serve;
+pub use tick::{PlantStep, PlantTick, StopCause, TickOutcome};

@@ -1,0 +1,385 @@
+//! One tick of the reconfiguration node, no DDS: tick k's commanded pose, measured state and
+//! `clearance(k)` in; `rail_cmd(k)`, the decision's `events` and `motion_hold(k)` out.
+
+use cdpm_core::distance::PairDistance;
+use cdpm_core::reconfig::Action;
+use cdpm_core::{CableGeometry, Robot};
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::{Clearance, ClearancePair, MotionHold, RailCommand, ReconfigurationEvent};
+use cdpm_msgs::diagnostic_msgs::KeyValue;
+use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_msgs::std_msgs::Header;
+use cdpm_ros::diagnostics::{Level, Status};
+
+use super::{MotionAhead, Reconfigurator};
+
+/// What one tick publishes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReconfigurationOutput {
+    /// The carriage set-points.
+    pub rail: RailCommand,
+    /// One message per move or carriage held at its limit.
+    pub events: Vec<ReconfigurationEvent>,
+    /// Whether the trajectory should pause, and why.
+    pub motion_hold: MotionHold,
+    /// The node's status.
+    pub status: Status,
+    /// Carriages held at their limit, to log.
+    pub warnings: Vec<String>,
+}
+
+/// The reconfiguration node's state.
+#[derive(Debug)]
+pub struct ReconfigurationTick {
+    robot: Robot,
+    frame_id: String,
+    cable_names: Vec<String>,
+    rule: Reconfigurator,
+    /// The cables at the tick's pose, for the reported pairs' segment parameters.
+    geometry: CableGeometry,
+    pairs: Vec<PairDistance>,
+    moves: u64,
+    held: u64,
+}
+
+impl ReconfigurationTick {
+    /// For `robot`, running `rule`, publishing in `frame_id`.
+    pub fn new(robot: Robot, rule: Reconfigurator, frame_id: &str) -> Self {
+        Self {
+            frame_id: frame_id.to_owned(),
+            cable_names: robot.cables.iter().map(|c| c.name.clone()).collect(),
+            rule,
+            geometry: CableGeometry::new(&robot),
+            pairs: Vec::new(),
+            moves: 0,
+            held: 0,
+            robot,
+        }
+    }
+
+    /// Tick `stamp`'s outputs, or why its inputs cannot be used (the tick is dropped).
+    pub fn tick(
+        &mut self,
+        stamp: Time,
+        pose: &PoseStamped,
+        state: &JointState,
+        clearance: &Clearance,
+    ) -> Result<ReconfigurationOutput, String> {
+        let pose = crate::pose_from_msg(&pose.pose).map_err(|e| format!("pose_cmd: {e}"))?;
+        let measured = crate::joints::measured(&self.robot, state)?;
+        self.geometry.update(&self.robot, &pose, &measured.heights);
+        reported_pairs(&self.robot, &self.geometry, clearance, &mut self.pairs)
+            .map_err(|e| format!("clearance: {e}"))?;
+        let header = Header::new(stamp, self.frame_id.clone());
+        let robot = &self.robot;
+        let outcome = self.rule.tick(
+            robot,
+            crate::stamp::seconds(stamp),
+            &pose,
+            &measured.heights,
+            &self.pairs,
+        );
+        let mut warnings = Vec::new();
+        for action in outcome.actions {
+            if action.moved {
+                self.moves += 1;
+            } else {
+                self.held += 1;
+                warnings.push(format!(
+                    "{}–{} at {:.4} m: carriage {} is at its limit ({} m), held",
+                    robot.cables[action.pair.0].name,
+                    robot.cables[action.pair.1].name,
+                    action.distance,
+                    robot.cables[action.cable].name,
+                    action.z
+                ));
+            }
+        }
+        let events = outcome
+            .actions
+            .iter()
+            .map(|action| event_message(robot, header.clone(), action))
+            .collect();
+        let (hold, reason) = match outcome.lagging {
+            _ if outcome.positioning => (true, "placing the carriages for the start".to_owned()),
+            Some((cable, gap)) => (
+                true,
+                format!(
+                    "carriage {} is {gap:.3} m from its set-point",
+                    robot.cables[cable].name
+                ),
+            ),
+            None => (false, String::new()),
+        };
+        let rail = RailCommand {
+            header: header.clone(),
+            name: self.cable_names.clone(),
+            height: outcome.setpoints.to_vec(),
+        };
+        let status = Status::new(
+            if self.held > 0 {
+                Level::Warn
+            } else {
+                Level::Ok
+            },
+            if hold {
+                reason.clone()
+            } else {
+                format!("{} moves, {} held at a limit", self.moves, self.held)
+            },
+            vec![
+                KeyValue::new("moves", self.moves),
+                KeyValue::new("held_at_limit", self.held),
+            ],
+        );
+        Ok(ReconfigurationOutput {
+            rail,
+            events,
+            motion_hold: MotionHold {
+                header,
+                hold,
+                reason,
+            },
+            status,
+            warnings,
+        })
+    }
+}
+
+/// The cable pairs `clearance` reports, each once, in the order the rule reads them (that of
+/// [`cdpm_core::distance::all_cable_pairs`]), with the segment parameters of their closest
+/// points on the cables of `geometry`; or what is wrong with it. Cable–human pairs are not the
+/// rule's. A missing pair is an error, not a clear one: the rule must see every pair.
+fn reported_pairs(
+    robot: &Robot,
+    geometry: &CableGeometry,
+    clearance: &Clearance,
+    out: &mut Vec<PairDistance>,
+) -> Result<(), String> {
+    let index = |name: &str| {
+        robot
+            .cables
+            .iter()
+            .position(|c| c.name == name)
+            .ok_or_else(|| format!("no cable {name:?}"))
+    };
+    out.clear();
+    for pair in clearance
+        .pairs
+        .iter()
+        .filter(|p| p.kind == ClearancePair::CABLE_CABLE)
+    {
+        let (a, b) = (index(&pair.cable_a)?, index(&pair.cable_b)?);
+        let (i, j) = (a.min(b), a.max(b));
+        let (first, second) = if a <= b {
+            (pair.point_a, pair.point_b)
+        } else {
+            (pair.point_b, pair.point_a)
+        };
+        let finite = [first.x, first.y, first.z, second.x, second.y, second.z]
+            .into_iter()
+            .chain([pair.distance])
+            .all(f64::is_finite);
+        if i == j || !finite {
+            return Err(format!(
+                "pair {}–{} is not a pair of two cables with finite points and distance",
+                pair.cable_a, pair.cable_b
+            ));
+        }
+        out.push(PairDistance::reported(
+            geometry,
+            (i, j),
+            pair.distance,
+            first.into(),
+            second.into(),
+        ));
+    }
+    out.sort_by_key(|p| (p.i, p.j));
+    let n = robot.cable_count();
+    let expected = n * (n - 1) / 2;
+    let distinct = out.windows(2).all(|w| (w[0].i, w[0].j) != (w[1].i, w[1].j));
+    if out.len() != expected || !distinct {
+        return Err(format!(
+            "{} cable pairs, {}; the robot has {expected}",
+            out.len(),
+            if distinct { "each once" } else { "some twice" }
+        ));
+    }
+    Ok(())
+}
+
+/// The `events` message of one action.
+pub fn event_message(robot: &Robot, header: Header, action: &Action) -> ReconfigurationEvent {
+    ReconfigurationEvent {
+        header,
+        kind: if action.moved {
+            ReconfigurationEvent::MOVED
+        } else {
+            ReconfigurationEvent::AT_LIMIT
+        },
+        cable_a: robot.cables[action.pair.0].name.clone(),
+        cable_b: robot.cables[action.pair.1].name.clone(),
+        distance: action.distance,
+        moved: robot.cables[action.cable].name.clone(),
+        height: action.z,
+    }
+}
+
+/// Where the predictive rule looks ahead: along `trajectory_file`, or the commanded velocity.
+pub fn motion_ahead(trajectory_file: &str) -> Result<MotionAhead, String> {
+    if trajectory_file.is_empty() {
+        return Ok(MotionAhead::Velocity(None));
+    }
+    let trajectory =
+        cdpm_core::trajectory::Trajectory::load(trajectory_file).map_err(|e| e.to_string())?;
+    Ok(MotionAhead::file(cdpm_core::player::Player::new(
+        &trajectory,
+        1.0,
+    )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision_monitor::{CollisionConfig, CollisionTick};
+    use crate::test_files::{repo, thesis};
+    use cdpm_core::Pose;
+    use cdpm_core::player::Player;
+    use cdpm_core::predictive::PredictiveConfig;
+    use cdpm_core::reconfig::ThesisRuleConfig;
+    use cdpm_core::simulate::{Policy, simulate};
+    use cdpm_core::trajectory::Trajectory;
+
+    /// Tick k's inputs with the carriages measured at `heights` (ideal rails: the last
+    /// set-points), and the collision monitor's `clearance(k)` of them.
+    fn inputs(
+        robot: &Robot,
+        monitor: &mut CollisionTick,
+        k: i64,
+        pose: &Pose,
+        heights: &[f64],
+    ) -> (Time, PoseStamped, JointState, Clearance) {
+        let stamp = Time::from_nanos(k * 100_000_000);
+        let pose = PoseStamped {
+            header: Header::new(stamp, "world"),
+            pose: crate::pose_to_msg(pose),
+        };
+        let n = robot.cable_count();
+        let state = crate::joints::joint_state(
+            Header::new(stamp, ""),
+            &crate::joints::joint_names(robot),
+            &vec![1.0; n],
+            &vec![0.0; n],
+            &vec![0.0; n],
+            heights,
+            &vec![0.0; n],
+        );
+        let (clearance, _) = monitor.tick(stamp, &pose, &state).unwrap();
+        (stamp, pose, state, clearance)
+    }
+
+    /// The run of `policy` along `trajectory` through the collision monitor's and this node's
+    /// ticks, with ideal rails: each tick's set-points and whether it paused the motion.
+    fn run(
+        robot: &Robot,
+        trajectory: &Trajectory,
+        policy: &Policy,
+        motion: MotionAhead,
+    ) -> Vec<(Vec<f64>, bool)> {
+        let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
+        let rule = Reconfigurator::new(policy, 0.01, motion, 0.1);
+        let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
+        let mut measured = robot.home_heights();
+        let mut ticks = Vec::new();
+        for (k, sample) in trajectory.samples.iter().enumerate() {
+            let (stamp, pose, state, clearance) =
+                inputs(robot, &mut monitor, k as i64, &sample.pose, &measured);
+            let output = node.tick(stamp, &pose, &state, &clearance).unwrap();
+            // Ideal rails: the next measurement is this set-point.
+            measured.clone_from(&output.rail.height);
+            ticks.push((output.rail.height, output.motion_hold.hold));
+        }
+        ticks
+    }
+
+    #[test]
+    fn fed_by_the_collision_monitor_the_thesis_rule_makes_the_moves_of_the_offline_run() {
+        let robot = thesis();
+        let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
+        let policy = Policy::Thesis(ThesisRuleConfig::new(0.132));
+        let offline = simulate(&robot, &trajectory, &policy, &robot.home_heights());
+        let ticks = run(&robot, &trajectory, &policy, MotionAhead::Velocity(None));
+        for ((heights, hold), record) in ticks.iter().zip(&offline.ticks) {
+            assert_eq!(heights, &record.heights, "t = {}", record.t);
+            assert!(!hold, "ideal rails never lag");
+        }
+        assert_eq!(ticks.len(), offline.ticks.len());
+    }
+
+    #[test]
+    fn the_predictive_rule_looking_along_the_file_makes_the_offline_moves_and_pauses_to_place() {
+        let robot = thesis();
+        let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
+        let policy = Policy::Predictive(PredictiveConfig::new(0.132));
+        let offline = simulate(&robot, &trajectory, &policy, &robot.home_heights());
+        let motion = MotionAhead::file(Player::new(&trajectory, 1.0));
+        let ticks = run(&robot, &trajectory, &policy, motion);
+        for (k, ((heights, hold), record)) in ticks.iter().zip(&offline.ticks).enumerate() {
+            assert_eq!(heights, &record.heights, "t = {}", record.t);
+            // The circular start is too close: the carriages move before the platform does.
+            assert_eq!(*hold, k == 0, "tick {k}");
+        }
+    }
+
+    #[test]
+    fn a_clearance_that_leaves_out_or_repeats_a_pair_drops_the_tick() {
+        let robot = thesis();
+        let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
+        let policy = Policy::Thesis(ThesisRuleConfig::new(0.132));
+        let rule = Reconfigurator::new(&policy, 0.01, MotionAhead::Velocity(None), 0.1);
+        let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
+        let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        let (stamp, pose, state, clearance) =
+            inputs(&robot, &mut monitor, 0, &pose, &robot.home_heights());
+        let mut short = clearance.clone();
+        short.pairs.pop();
+        assert_eq!(
+            node.tick(stamp, &pose, &state, &short).unwrap_err(),
+            "clearance: 27 cable pairs, each once; the robot has 28"
+        );
+        let mut twice = clearance.clone();
+        twice.pairs[1] = twice.pairs[0].clone();
+        assert_eq!(
+            node.tick(stamp, &pose, &state, &twice).unwrap_err(),
+            "clearance: 28 cable pairs, some twice; the robot has 28"
+        );
+        let mut unknown = clearance.clone();
+        unknown.pairs[3].cable_b = "cable_9".into();
+        assert_eq!(
+            node.tick(stamp, &pose, &state, &unknown).unwrap_err(),
+            "clearance: no cable \"cable_9\""
+        );
+        let mut nan = clearance.clone();
+        nan.pairs[5].distance = f64::NAN;
+        assert!(node.tick(stamp, &pose, &state, &nan).is_err());
+        // The pairs in another order, the cables of one swapped: the same decision.
+        let mut shuffled = clearance.clone();
+        shuffled.pairs.reverse();
+        let first = shuffled.pairs[0].clone();
+        shuffled.pairs[0] = ClearancePair {
+            cable_a: first.cable_b.clone(),
+            cable_b: first.cable_a.clone(),
+            point_a: first.point_b,
+            point_b: first.point_a,
+            ..first
+        };
+        let expected = node.tick(stamp, &pose, &state, &clearance).unwrap();
+        let rule = Reconfigurator::new(&policy, 0.01, MotionAhead::Velocity(None), 0.1);
+        let mut fresh = ReconfigurationTick::new(robot.clone(), rule, "world");
+        assert_eq!(
+            fresh.tick(stamp, &pose, &state, &shuffled).unwrap().rail,
+            expected.rail
+        );
+    }
+}

@@ -1,0 +1,57 @@
+//! The trajectory node on DDS: one `pose_cmd` per `joint_states` tick.
+
+use std::time::Instant;
+
+use cdpm_msgs::cdpm::MotionHold;
+use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_ros::{RosNode, names};
+use futures::StreamExt;
+
+use super::{Source, TrajectoryConfig, TrajectoryTick};
+
+/// Runs the node.
+pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
+    let config = node.config();
+    let log = node.log().clone();
+    let mut tick = TrajectoryTick::new(Source::of(&config)?, &config);
+    let pose_cmd = node.publisher::<PoseStamped>(&names::POSE_CMD)?;
+    node.publishers_ready().await?;
+    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let motion_holds = node.subscription::<MotionHold>(&names::MOTION_HOLD)?;
+    let plant_holds = node.subscription::<MotionHold>(&names::PLANT_HOLD)?;
+    let targets = node.subscription::<PoseStamped>(&names::TARGET_POSE)?;
+    let mut ticks = std::pin::pin!(states.decoded(&log).fuse());
+    let mut motion_holds = std::pin::pin!(motion_holds.decoded(&log).fuse());
+    let mut plant_holds = std::pin::pin!(plant_holds.decoded(&log).fuse());
+    let mut targets = std::pin::pin!(targets.decoded(&log).fuse());
+    let mut updates = node.config_updates();
+    loop {
+        futures::select! {
+            state = ticks.next() => match state {
+                Some((state, _)) => tick.tick_heard(state.header.stamp, Instant::now()),
+                None => return Ok(()),
+            },
+            hold = motion_holds.next() => match hold {
+                Some((hold, _)) => tick.motion_hold(&hold),
+                None => return Ok(()),
+            },
+            hold = plant_holds.next() => match hold {
+                Some((hold, _)) => tick.plant_hold(&hold),
+                None => return Ok(()),
+            },
+            target = targets.next() => match target {
+                Some((target, _)) => tick.target(&target),
+                None => return Ok(()),
+            },
+        }
+        crate::apply_updates(&mut updates, &mut tick);
+        for commanded in tick.commands(Instant::now()) {
+            crate::publish(&pose_cmd, "pose_cmd", commanded.pose, &log);
+            node.diagnostics().update(commanded.status);
+        }
+        for warning in tick.take_warnings() {
+            log.warn(warning);
+        }
+    }
+}

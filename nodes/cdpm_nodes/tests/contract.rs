@@ -1,0 +1,158 @@
+//! Each node publishes and subscribes to what the tick contract (`cdpm_ros::contract`) says it
+//! does, no more and no less, as an independent DDS peer (Cyclone DDS) discovers it: the node
+//! runs alone in a private network namespace and the peer reads the built-in discovery topics.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+
+use cdpm_ros::contract::{self, EVERY_NODE_INPUTS, EVERY_NODE_OUTPUTS};
+use cdpm_ros::qos::Purpose;
+use cdpm_test_harness::discovery::{dds_topic, discovered};
+use cdpm_test_harness::isolation::rerun_isolated;
+
+const NAMESPACE: &str = "/cdpm";
+
+fn repo() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+/// The DDS topic of one of the table's topic names, in the launch files' namespace.
+fn topic(name: &str) -> String {
+    if name.starts_with('/') {
+        dds_topic(name)
+    } else {
+        dds_topic(&format!("{NAMESPACE}/{name}"))
+    }
+}
+
+/// `executable` started alone on `domain`, with what it needs to run and wait for its inputs.
+fn start(executable: &str, binary: &str, domain: u16) -> Child {
+    let robot = repo().join("params/robots/thesis_8cable.yaml");
+    let parameters = match executable {
+        // The plant would abort a lockstep run whose commands do not come.
+        "cdpm_plant" => vec![
+            format!("robot_file:={}", robot.display()),
+            "lockstep_timeout_s:=3600".to_owned(),
+        ],
+        // With no trajectory file it follows an operator's target_pose.
+        "cdpm_trajectory" => vec![],
+        "cdpm_description" => vec![format!("robot_file:={}", robot.display())],
+        _ => vec![format!("robot_file:={}", robot.display())],
+    };
+    let mut command = Command::new(binary);
+    command.args(["--ros-args", "-r", &format!("__ns:={NAMESPACE}")]);
+    for parameter in parameters {
+        command.args(["-p", &parameter]);
+    }
+    command
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{binary}: {e}"))
+}
+
+/// Runs `executable` and compares what it offers with its row of the table.
+fn check(executable: &str, binary: &str, domain: u16) {
+    let row =
+        contract::of(executable).unwrap_or_else(|| panic!("{executable} is not in the table"));
+    let mut node = start(executable, binary, domain);
+    let outputs = row.outputs.iter().chain(EVERY_NODE_OUTPUTS);
+    let publications: BTreeSet<String> = outputs.clone().map(|o| topic(o.topic.name)).collect();
+    let inputs = row.inputs.iter().chain(EVERY_NODE_INPUTS);
+    let subscriptions: BTreeSet<String> = inputs.map(|i| topic(i.topic.name)).collect();
+    let found = discovered(
+        domain,
+        &publications.iter().cloned().collect::<Vec<_>>(),
+        &subscriptions.iter().cloned().collect::<Vec<_>>(),
+    );
+    node.kill().ok();
+    node.wait().ok();
+    // The graph's topics: not the parameter services and events every ROS node has.
+    let graph = |topics: &std::collections::BTreeMap<String, String>| -> BTreeSet<String> {
+        topics
+            .keys()
+            .filter(|t| t.starts_with("rt/") && t.as_str() != "rt/parameter_events")
+            .cloned()
+            .collect()
+    };
+    let (published, subscribed) = (graph(&found.publications), graph(&found.subscriptions));
+    assert_eq!(
+        published,
+        publications,
+        "{executable} publishes {:?} beyond the contract and lacks {:?}",
+        published.difference(&publications).collect::<Vec<_>>(),
+        publications.difference(&published).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        subscribed,
+        subscriptions,
+        "{executable} subscribes to {:?} beyond the contract and lacks {:?}",
+        subscribed.difference(&subscriptions).collect::<Vec<_>>(),
+        subscriptions.difference(&subscribed).collect::<Vec<_>>()
+    );
+    for output in outputs.filter(|o| o.topic.purpose == Purpose::Latched) {
+        assert_eq!(
+            found.publications[&topic(output.topic.name)],
+            "TransientLocal",
+            "{executable}'s latched {} is not kept for late joiners",
+            output.topic.name
+        );
+    }
+}
+
+macro_rules! contract_tests {
+    ($($test:ident: $executable:literal at $binary:expr, on $domain:literal),* $(,)?) => {
+        $(
+            #[test]
+            fn $test() {
+                if rerun_isolated(stringify!($test), "") {
+                    return;
+                }
+                check($executable, &$binary, $domain);
+            }
+        )*
+
+        /// Every node of the table has its test above.
+        #[test]
+        fn every_node_of_the_table_is_checked() {
+            let checked = [$($executable),*];
+            for row in contract::CONTRACT {
+                assert!(checked.contains(&row.executable), "{} has no contract test", row.executable);
+            }
+        }
+    };
+}
+
+/// `cdpm_description`'s binary is another crate's: the one beside this crate's, built by
+/// `cargo test --workspace`.
+fn description_binary() -> String {
+    let plant = env!("CARGO_BIN_EXE_cdpm_plant");
+    cdpm_test_harness::binaries::assert_fresh_beside(
+        plant,
+        &["cdpm_description"],
+        "cargo test --workspace --no-run",
+    );
+    Path::new(plant)
+        .with_file_name("cdpm_description")
+        .display()
+        .to_string()
+}
+
+contract_tests! {
+    the_plant_offers_what_the_contract_says:
+        "cdpm_plant" at env!("CARGO_BIN_EXE_cdpm_plant"), on 40,
+    the_trajectory_offers_what_the_contract_says:
+        "cdpm_trajectory" at env!("CARGO_BIN_EXE_cdpm_trajectory"), on 41,
+    the_collision_monitor_offers_what_the_contract_says:
+        "cdpm_collision_monitor" at env!("CARGO_BIN_EXE_cdpm_collision_monitor"), on 42,
+    the_reconfiguration_offers_what_the_contract_says:
+        "cdpm_reconfiguration" at env!("CARGO_BIN_EXE_cdpm_reconfiguration"), on 43,
+    the_kinematics_offers_what_the_contract_says:
+        "cdpm_kinematics" at env!("CARGO_BIN_EXE_cdpm_kinematics"), on 44,
+    the_tension_offers_what_the_contract_says:
+        "cdpm_tension" at env!("CARGO_BIN_EXE_cdpm_tension"), on 45,
+    the_description_offers_what_the_contract_says:
+        "cdpm_description" at description_binary(), on 46,
+}
