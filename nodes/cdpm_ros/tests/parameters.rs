@@ -8,43 +8,15 @@ use std::time::Duration;
 use cdpm_ros::args::RosArgs;
 use cdpm_ros::params::ParamValue;
 use cdpm_test_harness::isolation::rerun_isolated;
-use ros2_client::dds::{Client, ServiceMapping};
+use cdpm_test_harness::parameters::{call, client};
+use ros2_client::ParameterValue as WireValue;
+use ros2_client::dds::Client;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParametersRequest,
     GetParametersResponse, SetParametersRequest, SetParametersResponse,
 };
-use ros2_client::{Message, Name, ParameterValue as WireValue, QosProfile, ServiceTypeName};
 use support::{Tick, localhost, start_node_with};
-
-fn client<Req: Message + Clone + 'static, Resp: Message + 'static>(
-    node: &mut ros2_client::Node,
-    service: &str,
-    type_name: &str,
-) -> Client<Req, Resp> {
-    let qos = QosProfile::publisher_default();
-    node.create_client(
-        ServiceMapping::Enhanced,
-        &Name::parse(service).unwrap(),
-        &ServiceTypeName::new("rcl_interfaces", type_name),
-        qos.clone(),
-        qos,
-    )
-    .unwrap()
-}
-
-async fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
-    client: &Client<Req, Resp>,
-    node: &ros2_client::Node,
-    request: Req,
-) -> Resp {
-    tokio::time::timeout(Duration::from_secs(20), async {
-        client.wait_for_service(node).await;
-        client.async_call_service(request).await.unwrap()
-    })
-    .await
-    .expect("service answered within 20 s")
-}
 
 #[test]
 fn parameters_are_described_read_and_set_live_over_dds() {

@@ -1,0 +1,165 @@
+//! A live parameter set over DDS while a node runs, as `ros2 param set` does, takes effect at the
+//! node's next tick: the collision monitor's `threshold_m` (carried in every `clearance` pair)
+//! and the tension node's `method` (carried in every `tensions`). The ticks' own tests show each
+//! live parameter's effect; this shows that the nodes' DDS layer hands the change to them.
+
+use std::time::Duration;
+
+use cdpm_core::{Pose, Robot};
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand};
+use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_msgs::std_msgs::Header;
+use cdpm_nodes::collision_monitor::{self, CollisionConfig};
+use cdpm_nodes::tension::{self, TensionConfig};
+use cdpm_ros::args::RosArgs;
+use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
+use cdpm_ros::params::ParamValue;
+use cdpm_ros::{RosContext, RosNode, names};
+use cdpm_test_harness::isolation::rerun_isolated;
+use cdpm_test_harness::parameters;
+use futures::{Stream, StreamExt};
+use ros2_client::{MessageInfo, ParameterValue as WireValue};
+
+const ROBOT: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../params/robots/thesis_8cable.yaml"
+);
+
+/// The next sample of `samples`, within 20 s.
+async fn next<M>(samples: &mut (impl Stream<Item = (M, MessageInfo)> + Unpin)) -> M {
+    tokio::time::timeout(Duration::from_secs(20), samples.next())
+        .await
+        .expect("a sample within 20 s")
+        .expect("the subscription goes on")
+        .0
+}
+
+/// Tick k's inputs for both nodes: the commanded pose, the measured state, the rail command.
+fn tick(robot: &Robot, k: i64) -> (PoseStamped, JointState, RailCommand) {
+    let stamp = Time::from_nanos(k * 100_000_000);
+    let heights = robot.home_heights();
+    let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
+    let lengths = cdpm_core::CableGeometry::compute(robot, &pose, &heights).lengths;
+    let n = robot.cable_count();
+    let state = cdpm_nodes::joints::joint_state(
+        Header::new(stamp, ""),
+        &cdpm_nodes::joints::joint_names(robot),
+        &lengths,
+        &vec![0.0; n],
+        &vec![0.0; n],
+        &heights,
+        &vec![0.0; n],
+    );
+    let rail = RailCommand {
+        header: Header::new(stamp, ""),
+        name: robot.cables.iter().map(|c| c.name.clone()).collect(),
+        height: heights,
+    };
+    let pose = PoseStamped {
+        header: Header::new(stamp, "world"),
+        pose: cdpm_nodes::pose_to_msg(&pose),
+    };
+    (pose, state, rail)
+}
+
+#[test]
+fn a_live_parameter_set_over_dds_takes_effect_at_the_next_tick() {
+    if rerun_isolated(
+        "a_live_parameter_set_over_dds_takes_effect_at_the_next_tick",
+        "",
+    ) {
+        return;
+    }
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    runtime.block_on(async {
+        let environment = DdsEnvironment {
+            domain_id: 48,
+            range: DiscoveryRange::Localhost,
+        };
+        let context = || RosContext::new(environment).unwrap();
+        let args = RosArgs::in_namespace("/cdpm")
+            .with_param("robot_file", ParamValue::String(ROBOT.into()))
+            .with_param("threshold_m", ParamValue::Double(0.1));
+        let mut monitor: RosNode<CollisionConfig> =
+            RosNode::start(&context(), "cdpm_collision_monitor", &args).unwrap();
+        let args = RosArgs::in_namespace("/cdpm")
+            .with_param("robot_file", ParamValue::String(ROBOT.into()));
+        let mut allocation: RosNode<TensionConfig> =
+            RosNode::start(&context(), "cdpm_tension", &args).unwrap();
+        tokio::spawn(async move { collision_monitor::serve(&mut monitor).await });
+        tokio::spawn(async move { tension::serve(&mut allocation).await });
+
+        let tool_args = RosArgs::in_namespace("/cdpm");
+        let mut tool: RosNode<()> = cdpm_ros::node::NodeSetup::resolve("param_tool", &tool_args)
+            .unwrap()
+            .graph_events(true)
+            .start(&context())
+            .unwrap();
+        let poses = tool.publisher::<PoseStamped>(&names::POSE_CMD).unwrap();
+        let states = tool.publisher::<JointState>(&names::JOINT_STATES).unwrap();
+        let rails = tool.publisher::<RailCommand>(&names::RAIL_CMD).unwrap();
+        tool.publishers_ready().await.unwrap();
+        let clearance_subscription = tool.subscription::<Clearance>(&names::CLEARANCE).unwrap();
+        let tension_subscription = tool
+            .subscription::<CableTensions>(&names::TENSIONS)
+            .unwrap();
+        let log = tool.log().clone();
+        let mut clearances = std::pin::pin!(clearance_subscription.decoded(&log));
+        let mut tensions = std::pin::pin!(tension_subscription.decoded(&log));
+        let robot = Robot::load(ROBOT).unwrap();
+        let send = |k: i64| {
+            let (pose, state, rail) = tick(&robot, k);
+            poses.publish(pose).unwrap();
+            states.publish(state).unwrap();
+            rails.publish(rail).unwrap();
+        };
+
+        send(0);
+        let before = next(&mut clearances).await;
+        assert!(before.pairs.iter().all(|p| p.threshold == 0.1));
+        assert_eq!(next(&mut tensions).await.method, "fast");
+
+        let threshold = WireValue::Double(0.5);
+        parameters::set(
+            tool.inner(),
+            "/cdpm/cdpm_collision_monitor",
+            "threshold_m",
+            threshold,
+        )
+        .await
+        .unwrap();
+        let method = WireValue::String("qp".into());
+        parameters::set(tool.inner(), "/cdpm/cdpm_tension", "method", method)
+            .await
+            .unwrap();
+        // A fixed parameter is refused, naming why.
+        let objective = WireValue::String("centered".into());
+        let refused =
+            parameters::set(tool.inner(), "/cdpm/cdpm_tension", "objective", objective).await;
+        assert!(
+            refused
+                .unwrap_err()
+                .contains("fixed while /cdpm/cdpm_tension runs")
+        );
+
+        send(1);
+        let after = next(&mut clearances).await;
+        assert_eq!(after.header.stamp, Time::from_nanos(100_000_000));
+        assert!(
+            after.pairs.iter().all(|p| p.threshold == 0.5),
+            "{:?}",
+            after.pairs[0]
+        );
+        let after = next(&mut tensions).await;
+        assert_eq!(
+            (after.header.stamp.to_nanos(), after.method.as_str()),
+            (100_000_000, "qp")
+        );
+    });
+}
