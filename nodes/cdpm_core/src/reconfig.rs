@@ -6,7 +6,7 @@
 //! a carriage is at its set-point at once. A carriage that cannot rise (mechanical limit, or
 //! the minimum gap below the next carriage on a shared rail) holds and is reported; with
 //! [`OnLimit::Repulsive`] the platform is also pushed away along the gradient of the pair's
-//! distance (Meziane et al., thesis ref. [47]) and so leaves the commanded trajectory.
+//! distance (Meziane et al., thesis ref. 47) and so leaves the commanded trajectory.
 
 use nalgebra::Vector3;
 

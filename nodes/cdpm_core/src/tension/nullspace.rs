@@ -1,5 +1,5 @@
 //! The exact fast method for degree of redundancy 2 (n = 8 cables on 6 DOF; Gouttefarde et al.,
-//! IEEE T-RO 2015, thesis ref. [18]).
+//! IEEE T-RO 2015, thesis ref. 18).
 //!
 //! Every equilibrium is `t = t_p + N·λ` with `t_p = −W⁺w` the minimum-norm particular solution
 //! and `N` an orthonormal basis of the null space of W (8 × 2). The limits
