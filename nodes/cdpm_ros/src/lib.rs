@@ -8,6 +8,7 @@
 pub mod args;
 pub mod clock;
 pub mod contract;
+mod decoded;
 pub mod diagnostics;
 pub mod discovery;
 pub mod local;
