@@ -137,12 +137,7 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
     ) {
         return;
     }
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    runtime.block_on(async {
+    cdpm_test_harness::runtime().block_on(async {
         let expected_text = std::fs::read_to_string(robot_file()).unwrap();
         for (signal, said) in [
             ("-TERM", "stopping on SIGTERM"),

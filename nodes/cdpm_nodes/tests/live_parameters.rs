@@ -72,12 +72,7 @@ fn a_live_parameter_set_over_dds_takes_effect_at_the_next_tick() {
     ) {
         return;
     }
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    runtime.block_on(async {
+    cdpm_test_harness::runtime().block_on(async {
         let environment = DdsEnvironment {
             domain_id: 48,
             range: DiscoveryRange::Localhost,

@@ -9,3 +9,13 @@ pub mod discovery;
 pub mod isolation;
 pub mod parameters;
 pub mod python;
+
+/// The async runtime of a test that runs nodes in its own process: two workers, as a node
+/// process has (the machine has two cores and DDS has its own threads).
+pub fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("a tokio runtime")
+}

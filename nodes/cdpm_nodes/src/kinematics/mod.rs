@@ -11,6 +11,6 @@ mod config;
 mod serve;
 mod tick;
 
-pub use config::{KinematicsConfig, PLANT_RATE, PREDICTED_CARRIAGES};
+pub use config::KinematicsConfig;
 pub use serve::serve;
 pub use tick::{KinematicsTick, WinchLengths, WinchOutput, Winches};

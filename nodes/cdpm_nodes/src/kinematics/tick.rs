@@ -183,7 +183,7 @@ impl KinematicsTick {
             frame_id: config.frame_id.clone(),
             cable_names: robot.cables.iter().map(|c| c.name.clone()).collect(),
             winches: Winches::new(&robot),
-            prediction: crate::carriages::prediction(&robot, config.rail_model, config.rate_hz),
+            prediction: config.carriages.prediction(&robot),
             fk: ForwardKinematics::new(&robot),
             fk_options: FkOptions::new(&robot),
             warm_start: Pose::from_position(robot.workspace_box.center()),

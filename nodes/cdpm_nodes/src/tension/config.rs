@@ -1,10 +1,9 @@
 //! Parameters of `cdpm_tension`.
 
-use cdpm_core::carriages::RailModelKind;
 use cdpm_core::tension::{Method, Objective};
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, Parameters};
 
-use crate::kinematics::{PLANT_RATE, PREDICTED_CARRIAGES};
+use crate::carriages::PlantCarriages;
 use crate::params;
 
 /// Parameters of `cdpm_tension`.
@@ -18,10 +17,8 @@ pub struct TensionConfig {
     pub objective: Objective,
     /// World frame.
     pub frame_id: String,
-    /// How the plant's carriages follow their set-points.
-    pub rail_model: RailModelKind,
-    /// The plant's tick rate, Hz.
-    pub rate_hz: f64,
+    /// The plant's carriages, for their prediction.
+    pub carriages: PlantCarriages,
 }
 
 impl Default for TensionConfig {
@@ -31,8 +28,7 @@ impl Default for TensionConfig {
             method: Method::Fast,
             objective: Objective::MinimumNorm,
             frame_id: "world".into(),
-            rail_model: RailModelKind::Ideal,
-            rate_hz: 10.0,
+            carriages: PlantCarriages::default(),
         }
     }
 }
@@ -53,9 +49,10 @@ impl NodeConfig for TensionConfig {
                 "minimum-norm tensions, or centred between the limits",
             ),
             params::frame_id_spec(&self.frame_id),
-            params::rail_model_spec(self.rail_model, PREDICTED_CARRIAGES),
-            params::rate_hz_spec(self.rate_hz, PLANT_RATE),
         ]
+        .into_iter()
+        .chain(self.carriages.declare())
+        .collect()
     }
 
     fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
@@ -64,8 +61,7 @@ impl NodeConfig for TensionConfig {
             method: params::choice_param(p, "method")?,
             objective: params::choice_param(p, "objective")?,
             frame_id: p.string("frame_id")?,
-            rail_model: params::choice_param(p, "rail_model")?,
-            rate_hz: p.double("rate_hz")?,
+            carriages: PlantCarriages::from_parameters(p)?,
         })
     }
 }

@@ -35,7 +35,7 @@ impl TensionTick {
             frame_id: config.frame_id.clone(),
             cable_names: robot.cables.iter().map(|c| c.name.clone()).collect(),
             method: config.method,
-            prediction: crate::carriages::prediction(&robot, config.rail_model, config.rate_hz),
+            prediction: config.carriages.prediction(&robot),
             allocator: TensionAllocator::new(&robot, config.objective),
             geometry: CableGeometry::new(&robot),
             infeasible: 0,

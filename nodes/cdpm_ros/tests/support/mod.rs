@@ -26,13 +26,7 @@ pub fn localhost(domain_id: u16) -> DdsEnvironment {
     }
 }
 
-pub fn runtime() -> tokio::runtime::Runtime {
-    tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap()
-}
+pub use cdpm_test_harness::runtime;
 
 /// A node with a live rate and a fixed mode.
 #[derive(Clone, Debug, PartialEq)]
