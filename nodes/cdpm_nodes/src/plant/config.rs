@@ -128,4 +128,53 @@ impl NodeConfig for PlantConfig {
             initial_heights: p.doubles("initial_heights")?,
         })
     }
+
+    /// In realtime a winch command is one tick old when the next comes: a timeout shorter than
+    /// a tick would stop the plant at every tick. (Checked at start and on every live change.)
+    fn validate(&self) -> Result<(), ParamError> {
+        let tick_s = crate::stamp::tick_nanos(self.rate_hz) as f64 / 1e9;
+        if self.mode == PlantMode::Realtime && self.command_timeout_s < tick_s {
+            return Err(ParamError::Invalid {
+                origin: "config".into(),
+                name: "command_timeout_s".into(),
+                reason: format!(
+                    "{} s is shorter than a tick at rate_hz {} ({tick_s} s): every tick would stop the plant",
+                    self.command_timeout_s, self.rate_hz
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_realtime_command_timeout_shorter_than_a_tick_is_refused_at_start_and_live() {
+        let realtime = PlantConfig {
+            mode: PlantMode::Realtime,
+            rate_hz: 10.0,
+            command_timeout_s: 0.5,
+            ..PlantConfig::default()
+        };
+        assert_eq!(realtime.validate(), Ok(()));
+        let short = PlantConfig {
+            command_timeout_s: 0.05,
+            ..realtime.clone()
+        };
+        let refused = short.validate_as_update(&realtime).unwrap_err().to_string();
+        assert_eq!(
+            refused,
+            "config: parameter 'command_timeout_s': 0.05 s is shorter than a tick at rate_hz 10 \
+             (0.1 s): every tick would stop the plant"
+        );
+        // In lockstep a tick waits for its commands: no such relation.
+        let lockstep = PlantConfig {
+            mode: PlantMode::Lockstep,
+            ..short
+        };
+        assert_eq!(lockstep.validate(), Ok(()));
+    }
 }
