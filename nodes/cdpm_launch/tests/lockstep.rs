@@ -1,0 +1,356 @@
+//! The graph in lockstep over DDS against the offline models. `cdpm_launch
+//! launch_scripts/thesis_circular.yaml`, as processes and composed: the summary computed from the
+//! recorded messages equals `cdpm simulate` on the same inputs (ticks, events and carriage heights
+//! exactly, floats within 1e-9), twice in a row each; and the MCAP file decodes with the
+//! independent Python readers (`tests/interop/read_mcap.py`): one joint_states per tick, 16
+//! joints each. Second-order carriages keep the platform on its path; the predictive rule spends
+//! fewer ticks below the threshold than the thesis rule; a lockstep run missing a command aborts.
+
+mod support;
+
+use std::path::Path;
+
+use cdpm_core::reconfig::ThesisRuleConfig;
+use cdpm_core::simulate::{Policy, simulate};
+use cdpm_core::trajectory::Trajectory;
+use cdpm_test_harness::isolation::rerun_isolated;
+use serde_json::Value;
+use support::{edited_launch_file, floats, launcher_for, read_mcap, repo, thesis_robot};
+
+/// The offline reference: `cdpm simulate` of the circular run at 0.132 m.
+fn offline() -> Value {
+    let robot = thesis_robot();
+    let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
+    let run = simulate(
+        &robot,
+        &trajectory,
+        &Policy::Thesis(ThesisRuleConfig::new(0.132)),
+        &robot.home_heights(),
+    );
+    serde_json::to_value(&run.summary).unwrap()
+}
+
+/// Differences between two summaries: integers, strings and list lengths exactly, floats within
+/// `tolerance`.
+fn differences(a: &Value, b: &Value, path: &str, tolerance: f64, out: &mut Vec<String>) {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for key in x.keys().chain(y.keys().filter(|k| !x.contains_key(*k))) {
+                match (x.get(key), y.get(key)) {
+                    (Some(p), Some(q)) => {
+                        differences(p, q, &format!("{path}.{key}"), tolerance, out)
+                    }
+                    _ => out.push(format!("{path}.{key}: only on one side")),
+                }
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                differences(p, q, &format!("{path}[{i}]"), tolerance, out);
+            }
+        }
+        (Value::Number(p), Value::Number(q)) if p.is_f64() || q.is_f64() => {
+            let (p, q) = (p.as_f64().unwrap(), q.as_f64().unwrap());
+            if (p - q).abs() > tolerance {
+                out.push(format!("{path}: {p} vs {q}"));
+            }
+        }
+        _ if a == b => {}
+        _ => out.push(format!("{path}: {a} vs {b}")),
+    }
+}
+
+fn run_launch(extra: &[&str], runs: &Path, domain: &str) -> Value {
+    let output = launcher_for(
+        &repo().join("launch_scripts/thesis_circular.yaml"),
+        runs,
+        domain,
+    )
+    .args(extra)
+    .output()
+    .unwrap();
+    assert!(
+        output.status.success(),
+        "cdpm_launch {extra:?} failed: {}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(runs.join("thesis_circular/summary.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn check_mcap(path: &Path) {
+    let found = read_mcap(path);
+    assert_eq!(found["profile"], "ros2");
+    assert_eq!(found["complete"], true, "summary and footer written");
+    assert_eq!(found["counts"]["/cdpm/joint_states"], 200);
+    let ticks: Vec<i64> = (0..200).map(|k| k * 100_000_000).collect();
+    assert_eq!(
+        found["joint_state_stamps"],
+        serde_json::json!(ticks),
+        "one joint_states per tick, in order"
+    );
+    assert!(
+        found["joints"].as_array().unwrap().iter().all(|n| n == 16),
+        "16 joints each"
+    );
+    for topic in [
+        "/cdpm/pose_cmd",
+        "/cdpm/rail_cmd",
+        "/cdpm/winch_cmd",
+        "/cdpm/tensions",
+        "/cdpm/clearance",
+    ] {
+        assert_eq!(found["counts"][topic], 200, "{topic}");
+        assert_eq!(found["encodings"][topic][0], "ros2msg");
+        assert_eq!(found["encodings"][topic][1], "cdr");
+    }
+    assert_eq!(found["counts"]["/cdpm/events"], 32);
+    assert_eq!(found["encodings"]["/rosout"][0], "ros2msg");
+    assert!(
+        found["rosout"].as_array().unwrap().iter().any(|line| {
+            line[0] == "cdpm.cdpm_plant"
+                && line[1]
+                    .as_str()
+                    .is_some_and(|m| m.starts_with("ran 200 ticks; done: 0 held, 0 missed; "))
+        }),
+        "the plant's last log line is recorded: {}",
+        found["rosout"]
+    );
+    assert_eq!(
+        found["metadata"]["cdpm_source"],
+        serde_json::json!(["cdpm_version", "git_dirty", "git_revision"])
+    );
+    assert!(
+        found["metadata"]["cdpm_robot"]
+            .as_array()
+            .unwrap()
+            .contains(&Value::from("robot_file_text"))
+    );
+    assert!(
+        found["metadata"]["cdpm_run"]
+            .as_array()
+            .unwrap()
+            .contains(&Value::from("launch_file_text"))
+    );
+}
+
+#[test]
+fn thesis_circular_over_dds_equals_the_offline_run() {
+    if rerun_isolated("thesis_circular_over_dds_equals_the_offline_run", "") {
+        return;
+    }
+    let reference = offline();
+    assert_eq!(reference["ticks"], 200);
+    for (mode, extra) in [("processes", &[][..]), ("compose", &["--compose"][..])] {
+        for attempt in 1..=2 {
+            let runs = tempfile::tempdir().unwrap();
+            let summary = run_launch(extra, runs.path(), "71");
+            check_mcap(&runs.path().join("thesis_circular/run.mcap"));
+            let mut found = Vec::new();
+            differences(&reference, &summary, "", 1e-9, &mut found);
+            assert!(
+                found.is_empty(),
+                "{mode}, run {attempt}: {}",
+                found.join("\n")
+            );
+        }
+    }
+}
+
+/// Second-order carriages over DDS in lockstep (`thesis_circular.yaml` with
+/// `rail_model: second_order` for the plant, kinematics and tension): the carriages lag their
+/// set-points, yet the platform follows the commanded trajectory to 1e-9 m at every tick and the
+/// plant never holds, because the winch lengths are computed for the predicted carriages.
+#[test]
+fn second_order_carriages_in_lockstep_keep_the_platform_on_its_path() {
+    if rerun_isolated(
+        "second_order_carriages_in_lockstep_keep_the_platform_on_its_path",
+        "",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "thesis_circular", |text| {
+        let predicted = "params: {robot_file: *robot, rail_model: *rails}";
+        text.replace("rail_model: ideal", "rail_model: &rails second_order")
+            .replace(
+                "cdpm_kinematics\n    params: {robot_file: *robot}",
+                &format!("cdpm_kinematics\n    {predicted}"),
+            )
+            .replace(
+                "cdpm_tension\n    params: {robot_file: *robot}",
+                &format!("cdpm_tension\n    {predicted}"),
+            )
+    });
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert_eq!(text.matches("rail_model: *rails").count(), 2, "{text}");
+    let output = launcher_for(&file, dir.path(), "78").output().unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(dir.path().join("thesis_circular/summary.json")).unwrap();
+    let summary: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(summary["ticks"], 200);
+    assert_eq!(summary["tension"]["infeasible_ticks"], 0);
+    let deviation = summary["trajectory"]["max_deviation_m"].as_f64().unwrap();
+    assert!(
+        deviation <= 1e-9,
+        "the platform left the trajectory by {deviation} m"
+    );
+    // (A hold would have left the platform behind its commands, so there was none.)
+    // The carriages did lag: the clearance history differs from the ideal run's.
+    assert_ne!(summary["clearance"], offline()["clearance"]);
+}
+
+/// The thesis' three runs over DDS in lockstep with the plant's second-order carriages
+/// (composed, so quick), under the thesis rule and the predictive one.
+fn rule_run(dir: &Path, trajectory: &str, threshold: f64, policy: &str, rails: &str) -> Value {
+    let start: Vec<String> =
+        std::fs::read_to_string(repo().join(format!("params/trajectories/{trajectory}.csv")))
+            .unwrap()
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .skip(1)
+            .map(|v| format!("{:?}", v.parse::<f64>().unwrap()))
+            .collect();
+    let rule = match policy {
+        "thesis" => format!("policy: thesis, threshold_m: {threshold}, dq_m: 0.1"),
+        _ => format!(
+            "policy: predictive, threshold_m: {threshold}, \
+             trajectory_file: params/trajectories/{trajectory}.csv"
+        ),
+    };
+    let name = format!("{trajectory}_{policy}_{rails}");
+    let text = format!(
+        "namespace: /cdpm
+nodes:
+  - executable: cdpm_plant
+    params: {{robot_file: &robot params/robots/thesis_8cable.yaml, mode: lockstep, rate_hz: 10.0,
+             ticks: 200, rail_model: {rails}, initial_pose: [{start}]}}
+  - executable: cdpm_trajectory
+    params: {{trajectory_file: params/trajectories/{trajectory}.csv}}
+  - executable: cdpm_collision_monitor
+    params: {{robot_file: *robot, threshold_m: {threshold}}}
+  - executable: cdpm_reconfiguration
+    params: {{robot_file: *robot, {rule}}}
+  - executable: cdpm_kinematics
+    params: {{robot_file: *robot, rail_model: {rails}, rate_hz: 10.0}}
+  - executable: cdpm_tension
+    params: {{robot_file: *robot, rail_model: {rails}, rate_hz: 10.0}}
+scenario:
+  ends_with: cdpm_plant
+  timeout_s: 120
+",
+        start = start.join(", ")
+    );
+    let file = dir.join(format!("{name}.yaml"));
+    std::fs::write(&file, text).unwrap();
+    let output = launcher_for(&file, dir, "81")
+        .arg("--compose")
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_str(
+        &std::fs::read_to_string(dir.join(format!("{name}/summary.json"))).unwrap(),
+    )
+    .unwrap()
+}
+
+/// Issue 7 over DDS. With ideal rails the predictive rule's one tick below is the first, before
+/// any carriage can move; with the second-order carriages it spends fewer ticks below than the
+/// thesis rule on every run (on the circular one only at the start, while the carriages reach
+/// their start heights), none infeasible, the platform on its path.
+#[test]
+fn the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule() {
+    if rerun_isolated(
+        "the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule",
+        "",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let below = |s: &Value| s["clearance"]["ticks_below_threshold"].as_u64().unwrap();
+    let ideal = rule_run(dir.path(), "circular", 0.132, "predictive", "ideal");
+    assert_eq!(ideal["policy"], "predictive");
+    assert_eq!(below(&ideal), 1);
+    for (trajectory, threshold) in [
+        ("circular", 0.132),
+        ("sinusoidal", 0.118),
+        ("random", 0.119),
+    ] {
+        let thesis = rule_run(dir.path(), trajectory, threshold, "thesis", "second_order");
+        let predictive = rule_run(
+            dir.path(),
+            trajectory,
+            threshold,
+            "predictive",
+            "second_order",
+        );
+        assert!(
+            below(&predictive) < below(&thesis),
+            "{trajectory}: predictive {} ticks below, thesis {}",
+            below(&predictive),
+            below(&thesis)
+        );
+        if trajectory != "circular" {
+            assert_eq!(below(&predictive), 0, "{trajectory}");
+        }
+        assert_eq!(predictive["tension"]["infeasible_ticks"], 0, "{trajectory}");
+        let deviation = predictive["trajectory"]["max_deviation_m"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            deviation <= 1e-9,
+            "{trajectory}: {deviation} m off the path"
+        );
+        let reversals = floats(&predictive["clearance"]["direction_reversals"]);
+        assert!(
+            reversals.iter().all(|r| *r <= 2.0),
+            "{trajectory}: {reversals:?}"
+        );
+    }
+}
+
+/// Lockstep without a node the plant waits for (no `cdpm_kinematics`, so no `winch_cmd`): the
+/// plant aborts after `lockstep_timeout_s`, naming the topic and the tick, and the launcher
+/// fails naming the plant.
+#[test]
+fn a_lockstep_run_missing_a_command_aborts_naming_the_topic() {
+    if rerun_isolated(
+        "a_lockstep_run_missing_a_command_aborts_naming_the_topic",
+        "",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "thesis_circular", |text| {
+        text.replace(
+            "  - executable: cdpm_kinematics\n    params: {robot_file: *robot}\n",
+            "",
+        )
+        .replace(
+            "      mode: lockstep\n",
+            "      mode: lockstep\n      lockstep_timeout_s: 1.0\n",
+        )
+    });
+    let output = launcher_for(&file, dir.path(), "76").output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(
+        stderr.contains("lockstep: no winch_cmd for tick 0 (t = 0 s) within 1 s; aborting the run"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("cdpm_launch: node cdpm_plant (cdpm_plant) exited: exit status: 1"),
+        "{stderr}"
+    );
+}

@@ -1,0 +1,490 @@
+//! Independent DDS peers on the graph: a Cyclone DDS operator driving the platform, the same
+//! operator over a lossy, bursty relay, and a C++ peer on eProsima Fast DDS.
+
+mod support;
+
+use std::process::Command;
+
+use cdpm_core::Robot;
+use cdpm_test_harness::isolation::rerun_isolated;
+use cdpm_test_harness::python;
+use serde_json::Value;
+use support::{edited_launch_file, floats, launcher_for, repo, thesis_robot};
+
+/// Runs `peer` beside the started `launcher` and returns the JSON lines it printed: both must
+/// succeed (the nodes kept serving to the end of the scenario).
+fn peer_lines(launcher: std::process::Child, peer: &mut Command) -> Vec<Value> {
+    let peer = peer.output().unwrap_or_else(|e| {
+        panic!(
+            "the peer did not start ({e}): {}; or tests/interop/fastdds/build.sh for Fast DDS",
+            python::hint()
+        )
+    });
+    let launched = launcher.wait_with_output().unwrap();
+    assert!(
+        peer.status.success(),
+        "the peer failed: {}",
+        String::from_utf8_lossy(&peer.stderr)
+    );
+    assert!(
+        launched.status.success(),
+        "the launcher failed: {}",
+        String::from_utf8_lossy(&launched.stderr)
+    );
+    String::from_utf8_lossy(&peer.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// A good operator target: position and orientation as x, y, z, qx, qy, qz, qw.
+type Target = [f64; 7];
+
+fn pose_of(target: &Target) -> cdpm_core::Pose {
+    let [x, y, z, qx, qy, qz, qw] = *target;
+    cdpm_core::Pose {
+        position: nalgebra::Vector3::new(x, y, z),
+        orientation: nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            qw, qx, qy, qz,
+        )),
+    }
+}
+
+/// How far `lengths` are from the IK of `target` with carriages at `heights` (largest gap, m).
+fn ik_error(robot: &Robot, target: &Target, heights: &[f64], lengths: &[f64]) -> f64 {
+    cdpm_core::CableGeometry::compute(robot, &pose_of(target), heights)
+        .lengths
+        .iter()
+        .zip(lengths)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+}
+
+fn stamp_ns(message: &Value) -> i64 {
+    let stamp = &message["header"]["stamp"];
+    stamp["sec"].as_i64().unwrap() * 1_000_000_000 + stamp["nanosec"].as_i64().unwrap()
+}
+
+fn target_of(pose_cmd: &Value) -> Target {
+    let (p, q) = (
+        &pose_cmd["pose"]["position"],
+        &pose_cmd["pose"]["orientation"],
+    );
+    [
+        &p["x"], &p["y"], &p["z"], &q["x"], &q["y"], &q["z"], &q["w"],
+    ]
+    .map(|v| v.as_f64().unwrap())
+}
+
+/// `launch_scripts/operator.yaml` with an independent operator on the graph
+/// (`tests/interop/cyclone_operator.py`, Cyclone DDS): it reads joint_states and the commands
+/// during the run, and its target poses drive the platform: every winch command is the IK of
+/// its pose with the commanded carriages (to 1e-9). A NaN, an out-of-box and a too-fast target
+/// are refused with the reason on /rosout while the nodes keep serving; the e-stop holds the
+/// plant and releasing it lets the platform go on to the next target.
+#[test]
+fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled() {
+    if rerun_isolated(
+        "an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled",
+        "",
+    ) {
+        return;
+    }
+    let robot = thesis_robot();
+    let dir = tempfile::tempdir().unwrap();
+    // The operator's file, for 150 ticks (15 s at 10 Hz) instead of until Ctrl-C.
+    let file = edited_launch_file(dir.path(), "operator", |text| {
+        text.replace("ticks: 0", "ticks: 150")
+            .replace("timeout_s: 0", "timeout_s: 120")
+    });
+    let yaw = |angle: f64| [0.0, 0.0, (angle / 2.0).sin(), (angle / 2.0).cos()];
+    let a1: Target = [3.02, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let [_, _, qz, qw] = yaw(0.02);
+    let a2: Target = [3.04, 3.52, 4.02, 0.0, 0.0, qz, qw];
+    let a3: Target = [3.06, 3.52, 4.02, 0.0, 0.0, qz, qw];
+    let a4: Target = [3.1, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let json = |t: &Target| format!("{t:?}");
+    let plan = format!(
+        r#"[{{"after_s": 0.0, "target": {}}},
+            {{"after_s": 1.0, "target": {}}},
+            {{"after_s": 2.0, "target": [NaN, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0]}},
+            {{"after_s": 2.5, "target": [3.04, 3.52, 7.9, 0.0, 0.0, 0.0, 1.0]}},
+            {{"after_s": 3.0, "target": [4.04, 3.52, 4.02, 0.0, 0.0, {qz}, {qw}]}},
+            {{"after_s": 3.5, "target": {}}},
+            {{"after_s": 4.5, "estop": true}},
+            {{"after_s": 5.0, "target": {}}},
+            {{"after_s": 6.5, "estop": false}}]"#,
+        json(&a1),
+        json(&a2),
+        json(&a3),
+        json(&a4)
+    );
+    std::fs::write(dir.path().join("plan.json"), plan).unwrap();
+
+    let launcher = launcher_for(&file, dir.path(), "74").spawn().unwrap();
+    let mut operator = python::command();
+    operator
+        .arg(repo().join("tests/interop/cyclone_operator.py"))
+        .args([
+            "--domain",
+            "74",
+            "--until-stamp-ns",
+            "14500000000",
+            "--plan",
+        ])
+        .arg(dir.path().join("plan.json"));
+    let lines = peer_lines(launcher, &mut operator);
+    let on = |topic: &str| -> Vec<&Value> {
+        lines
+            .iter()
+            .filter(|l| l["topic"] == topic)
+            .map(|l| &l["message"])
+            .collect()
+    };
+    let by_stamp = |topic: &str| -> std::collections::BTreeMap<i64, &Value> {
+        on(topic).into_iter().map(|m| (stamp_ns(m), m)).collect()
+    };
+    let joint_states = by_stamp("joint_states");
+    assert!(
+        joint_states.len() >= 60,
+        "the operator read {} joint_states",
+        joint_states.len()
+    );
+    assert!(
+        joint_states
+            .values()
+            .all(|m| m["name"].as_array().unwrap().len() == 16)
+    );
+    let (poses, rails, winches) = (
+        by_stamp("pose_cmd"),
+        by_stamp("rail_cmd"),
+        by_stamp("winch_cmd"),
+    );
+
+    // Every winch command for a good target is its IK with that tick's carriages; a refused
+    // target leaves the last good lengths.
+    let good = [a1, a2, a3, a4];
+    let mut driven = [0; 4];
+    let mut last_good: Option<usize> = None;
+    let mut stood = 0;
+    for (stamp, winch) in &winches {
+        let lengths = floats(&winch["length"]);
+        let (Some(pose), Some(rail)) = (poses.get(stamp), rails.get(stamp)) else {
+            continue;
+        };
+        let commanded = target_of(pose);
+        let found = good
+            .iter()
+            .position(|g| g.iter().zip(&commanded).all(|(a, b)| (a - b).abs() < 1e-12));
+        // A refused target (out of the box, too fast) keeps the platform at the last good one,
+        // with this tick's carriages.
+        let Some(i) = found.or(last_good) else {
+            continue;
+        };
+        let error = ik_error(&robot, &good[i], &floats(&rail["height"]), &lengths);
+        assert!(
+            error <= 1e-9,
+            "tick at {stamp} ns, commanded {commanded:?}: winch lengths off the IK of target {} by \
+             {error:e} m",
+            i + 1
+        );
+        if found.is_some() {
+            driven[i] += 1;
+            last_good = found;
+        } else {
+            stood += 1;
+        }
+    }
+    assert!(stood >= 5, "{stood} ticks checked with a refused target");
+    // Our CableTensions, decoded by Cyclone DDS: one per cable, feasible wherever the target
+    // was a good one.
+    let allocations = by_stamp("tensions");
+    assert!(
+        allocations.len() >= 60,
+        "{} tensions read",
+        allocations.len()
+    );
+    for (stamp, allocation) in &allocations {
+        assert_eq!(allocation["tension"].as_array().unwrap().len(), 8);
+        let good_target = poses.get(stamp).is_some_and(|pose| {
+            let commanded = target_of(pose);
+            good.iter()
+                .any(|g| g.iter().zip(&commanded).all(|(a, b)| (a - b).abs() < 1e-12))
+        });
+        if good_target {
+            assert_eq!(allocation["feasible"], true, "at {stamp} ns: {allocation}");
+        }
+    }
+    assert!(
+        driven.iter().all(|n| *n > 0),
+        "winch commands per good target: {driven:?}"
+    );
+
+    let logs: Vec<(String, String)> = on("/rosout")
+        .iter()
+        .map(|l| {
+            (
+                l["name"].as_str().unwrap().to_owned(),
+                l["msg"].as_str().unwrap().to_owned(),
+            )
+        })
+        .collect();
+    let logged = |node: &str, text: &str| {
+        logs.iter()
+            .any(|(n, m)| n.ends_with(node) && m.contains(text))
+    };
+    assert!(
+        logged(
+            "cdpm_trajectory",
+            "target_pose refused: position.x is not finite"
+        ),
+        "{logs:?}"
+    );
+    assert!(
+        logged("cdpm_kinematics", "is outside the workspace box"),
+        "{logs:?}"
+    );
+    assert!(
+        logged("cdpm_kinematics", "faster than winch_max_speed"),
+        "{logs:?}"
+    );
+
+    // The e-stop: every tick the plant says it held, nothing moved.
+    let held: Vec<i64> = logs
+        .iter()
+        .filter(|(n, m)| n.ends_with("cdpm_plant") && m.ends_with("stopped: estop"))
+        .map(|(_, m)| {
+            m.trim_start_matches("tick ")
+                .split(':')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap()
+        })
+        .collect();
+    assert!(
+        held.len() >= 15,
+        "held for {} ticks of the 2 s e-stop",
+        held.len()
+    );
+    for tick in &held {
+        let (before, after) = (
+            joint_states.get(&(tick * 100_000_000)),
+            joint_states.get(&((tick + 1) * 100_000_000)),
+        );
+        if let (Some(before), Some(after)) = (before, after) {
+            assert_eq!(
+                before["position"], after["position"],
+                "moved during the e-stop at tick {tick}"
+            );
+        }
+    }
+    // Released, the platform went on to the last target: the final lengths are its IK.
+    let (_, last) = joint_states.last_key_value().unwrap();
+    let measured = floats(&last["position"]);
+    let (measured, heights) = measured.split_at(8);
+    let error = ik_error(&robot, &a4, heights, measured);
+    assert!(
+        error <= 1e-9,
+        "the platform did not reach the last target: {error:e} m"
+    );
+}
+
+/// An operator's target stream over a lossy, bursty link (`tests/interop/lossy_relay.py`, a
+/// Cyclone DDS peer republishing best effort): samples dropped at random, duplicated, delayed
+/// past the trajectory node's `target_timeout_s` and, after blackouts, released in a burst newest
+/// first. The graph keeps running to the scenario's end, and a target is commanded only while
+/// fresh on the graph's clock, never after a newer one: every change of `pose_cmd` is to a target
+/// stamped at most `target_timeout_s` before the tick and newer than the one before.
+#[test]
+fn a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target() {
+    if rerun_isolated(
+        "a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target",
+        "",
+    ) {
+        return;
+    }
+    const TIMEOUT_NS: i64 = 300_000_000;
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "operator", |text| {
+        text.replace("ticks: 0", "ticks: 110")
+            .replace("timeout_s: 0", "timeout_s: 120")
+            .replace(
+                "trajectory_file: \"\"",
+                "trajectory_file: \"\"\n      target_timeout_s: 0.3",
+            )
+    });
+    assert!(
+        std::fs::read_to_string(&file)
+            .unwrap()
+            .contains("target_timeout_s: 0.3")
+    );
+    // A target moving 2 cm/s along x, re-sent every 50 ms, stamped with the graph's clock.
+    let start: Target = [3.0, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let plan =
+        format!(r#"[{{"after_s": 0.0, "target": {start:?}, "velocity": [0.02, 0.0, 0.0]}}]"#);
+    std::fs::write(dir.path().join("plan.json"), plan).unwrap();
+
+    let launcher = launcher_for(&file, dir.path(), "75").spawn().unwrap();
+    let relay = python::command()
+        .arg(repo().join("tests/interop/lossy_relay.py"))
+        .args(["--domain", "75", "--from", "/cdpm/operator_target"])
+        .args([
+            "--to",
+            "/cdpm/target_pose",
+            "--duration",
+            "16",
+            "--seed",
+            "7",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("the relay: {} ({e})", python::hint()));
+    let mut operator = python::command();
+    operator
+        .arg(repo().join("tests/interop/cyclone_operator.py"))
+        .args(["--domain", "75", "--until-stamp-ns", "10000000000"])
+        .args(["--target-topic", "operator_target", "--period", "0.05"])
+        .args(["--stamp", "--log-sent", "--plan"])
+        .arg(dir.path().join("plan.json"));
+    let lines = peer_lines(launcher, &mut operator);
+    let relayed = relay.wait_with_output().unwrap();
+    assert!(
+        relayed.status.success(),
+        "the relay failed: {}",
+        String::from_utf8_lossy(&relayed.stderr)
+    );
+    let relay_lines: Vec<Value> = String::from_utf8_lossy(&relayed.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+
+    // The link really was lossy, duplicating, reordering and late.
+    let stats = &relay_lines.last().unwrap()["stats"];
+    for fault in ["dropped", "duplicated", "reordered", "held_in_blackouts"] {
+        assert!(stats[fault].as_u64().unwrap() > 0, "no {fault}: {stats}");
+    }
+    let late = relay_lines
+        .iter()
+        .filter(|l| l["delay_s"].as_f64().is_some_and(|d| d > 0.3))
+        .count();
+    assert!(
+        late > 5,
+        "only {late} samples relayed later than the timeout"
+    );
+
+    // The stamp of each target sent, by its x (the target moves along x).
+    let sent: Vec<(i64, f64)> = lines
+        .iter()
+        .filter_map(|l| {
+            let sent = l.get("sent")?;
+            Some((sent["stamp_ns"].as_i64()?, sent["target"][0].as_f64()?))
+        })
+        .collect();
+    assert!(sent.len() > 100, "{} targets sent", sent.len());
+    let poses: std::collections::BTreeMap<i64, f64> = lines
+        .iter()
+        .filter(|l| l["topic"] == "pose_cmd")
+        .map(|l| (stamp_ns(&l["message"]), target_of(&l["message"])[0]))
+        .collect();
+    assert!(poses.len() >= 80, "{} pose_cmd read", poses.len());
+    let mut previous: Option<(f64, i64)> = None;
+    let mut changes = 0;
+    for (&tick, &x) in &poses {
+        if previous.is_some_and(|(last_x, _)| last_x == x) || (previous.is_none() && x == start[0])
+        {
+            continue; // the pose stands
+        }
+        let stamp = sent
+            .iter()
+            .filter(|(_, sent_x)| *sent_x == x)
+            .map(|(stamp, _)| *stamp)
+            .min()
+            .unwrap_or_else(|| panic!("pose_cmd at {tick} ns: x = {x} was never sent"));
+        assert!(
+            tick - stamp <= TIMEOUT_NS,
+            "pose_cmd at {tick} ns commands a target stamped {stamp} ns: older than the timeout"
+        );
+        if let Some((_, last_stamp)) = previous {
+            assert!(
+                stamp > last_stamp,
+                "pose_cmd at {tick} ns goes back to an older target"
+            );
+        }
+        previous = Some((x, stamp));
+        changes += 1;
+    }
+    // The platform kept following through the faults.
+    assert!(changes >= 30, "only {changes} fresh targets commanded");
+}
+
+/// ROS 2's default middleware on the other side: a C++ peer on eProsima Fast DDS
+/// (`tests/interop/fastdds/`: types from IDL written for the ROS 2 names, built by `build.sh`
+/// against the Debian packages) publishes a target pose and reads joint_states and our
+/// `cdpm_msgs/CableTensions` during an `operator.yaml` run. The platform reaches its target (the
+/// lengths it reads are the IK of its pose, to 1e-9), and every allocation it decodes is
+/// feasible, one tension per cable within the robot's limits.
+#[test]
+fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
+    if rerun_isolated(
+        "a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions",
+        "",
+    ) {
+        return;
+    }
+    let built = Command::new(repo().join("tests/interop/fastdds/build.sh"))
+        .status()
+        .expect("bash");
+    assert!(
+        built.success(),
+        "the Fast DDS peer did not build: apt-get install fastdds-tools libfastrtps-dev fastddsgen g++"
+    );
+    let robot = thesis_robot();
+    let dir = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(dir.path(), "operator", |text| {
+        text.replace("ticks: 0", "ticks: 100")
+            .replace("timeout_s: 0", "timeout_s: 120")
+    });
+    let launcher = launcher_for(&file, dir.path(), "80").spawn().unwrap();
+    let target: Target = [3.05, 3.48, 4.02, 0.0, 0.0, 0.0, 1.0];
+    let mut peer = Command::new(repo().join("target/fastdds_peer/fastdds_peer"));
+    peer.args(["--domain", "80", "--joint-states", "40", "--tensions", "30"])
+        .args(["--target", &target.map(|v| v.to_string()).join(",")]);
+    let lines = peer_lines(launcher, &mut peer);
+    let states: Vec<&Value> = lines
+        .iter()
+        .filter(|l| l["topic"] == "joint_states")
+        .collect();
+    let tensions: Vec<&Value> = lines.iter().filter(|l| l["topic"] == "tensions").collect();
+    assert!(states.len() >= 40 && tensions.len() >= 30);
+    assert!(
+        states
+            .iter()
+            .all(|s| s["name"].as_array().unwrap().len() == 16)
+    );
+    let last = floats(&states.last().unwrap()["position"]);
+    let (lengths, heights) = last.split_at(8);
+    let error = ik_error(&robot, &target, heights, lengths);
+    assert!(
+        error <= 1e-9,
+        "the platform is {error:e} m (in length) off the peer's target"
+    );
+    let names: Vec<Value> = robot
+        .cables
+        .iter()
+        .map(|c| Value::from(c.name.clone()))
+        .collect();
+    for allocation in tensions {
+        assert_eq!(allocation["feasible"], true, "{allocation}");
+        assert_eq!(allocation["name"].as_array().unwrap(), &names);
+        for (t, cable) in floats(&allocation["tension"]).iter().zip(&robot.cables) {
+            let limits = cable.tension_limits;
+            assert!(
+                (limits.min - 1e-9..=limits.max + 1e-9).contains(t),
+                "{} at {t} N",
+                cable.name
+            );
+        }
+    }
+}

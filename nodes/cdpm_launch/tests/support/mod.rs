@@ -1,0 +1,97 @@
+//! Helpers shared by the graph's tests: the launcher (its node binaries checked fresh once per
+//! test binary), launch files edited for a test, the robot of every launch file, and what the
+//! independent MCAP readers find in a run's recording.
+
+#![allow(dead_code)] // each test binary uses its own subset
+
+use std::path::Path;
+use std::process::Command;
+
+use cdpm_core::Robot;
+use cdpm_launch::launch_file::EXECUTABLES;
+use cdpm_test_harness::python;
+use serde_json::Value;
+
+/// The launcher, once the node binaries it starts are known to be built from today's sources.
+fn launcher() -> &'static str {
+    static CHECKED: std::sync::Once = std::sync::Once::new();
+    let launcher = env!("CARGO_BIN_EXE_cdpm_launch");
+    CHECKED.call_once(|| {
+        cdpm_test_harness::binaries::assert_fresh_beside(
+            launcher,
+            EXECUTABLES,
+            "cargo test --workspace --no-run",
+        );
+    });
+    launcher
+}
+
+pub fn repo() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+/// The robot of every launch file.
+pub fn thesis_robot() -> Robot {
+    Robot::load(repo().join("params/robots/thesis_8cable.yaml")).unwrap()
+}
+
+/// `launch_scripts/<name>.yaml` with `edit` applied, written to `dir`.
+pub fn edited_launch_file(
+    dir: &Path,
+    name: &str,
+    edit: impl Fn(String) -> String,
+) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(repo().join(format!("launch_scripts/{name}.yaml"))).unwrap();
+    let path = dir.join(format!("{name}.yaml"));
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+pub fn launcher_for(file: &Path, runs: &Path, domain: &str) -> Command {
+    let mut command = Command::new(launcher());
+    command
+        .current_dir(repo())
+        .arg(file)
+        .arg("--runs")
+        .arg(runs)
+        .env("ROS_DOMAIN_ID", domain)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    command
+}
+
+/// What the independent MCAP readers find in `path`.
+pub fn read_mcap(path: &Path) -> Value {
+    let output = python::command()
+        .arg(repo().join("tests/interop/read_mcap.py"))
+        .arg(path)
+        .output()
+        .unwrap_or_else(|e| panic!("{} ({e})", python::hint()));
+    assert!(
+        output.status.success(),
+        "read_mcap.py failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
+/// The plant's last `/diagnostics` values in a run's MCAP file.
+pub fn last_plant_status(mcap: &Path) -> Value {
+    let found = read_mcap(mcap);
+    found["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .rfind(|s| s[0] == "cdpm/cdpm_plant")
+        .map(|s| s[3].clone())
+        .expect("no plant diagnostics recorded")
+}
+
+pub fn floats(value: &Value) -> Vec<f64> {
+    value
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
