@@ -1,7 +1,8 @@
 //! CDR bytes as a node receives them: the first byte picks the type, the rest is decoded, and
-//! what decodes goes through the checks the subscribing node applies (joint_states read by name,
-//! poses converted and validated, commands checked, winch lengths stepped through the plant).
-//! Nothing may panic.
+//! what decodes goes through the tick of the node that subscribes to it (joint_states through
+//! the collision monitor, poses through the kinematics' command checks, winch and rail commands
+//! through the plant's step, clearances through the reconfiguration rule, pause requests and
+//! stop notices through the trajectory). Nothing may panic.
 #![no_main]
 
 use std::sync::OnceLock;
@@ -19,9 +20,15 @@ use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
+use cdpm_core::Pose;
+use cdpm_core::simulate::Policy;
+use cdpm_core::reconfig::ThesisRuleConfig;
+use cdpm_msgs::std_msgs::Header;
+use cdpm_nodes::collision_monitor::{CollisionConfig, CollisionTick};
 use cdpm_nodes::kinematics::Winches;
-use cdpm_nodes::plant::{Carriages, Plant};
-use cdpm_nodes::rails::RailModel;
+use cdpm_nodes::plant::{PlantConfig, PlantTick};
+use cdpm_nodes::reconfiguration::{MotionAhead, ReconfigurationTick, Reconfigurator};
+use cdpm_nodes::trajectory::{Source, TrajectoryConfig, TrajectoryTick};
 use libfuzzer_sys::fuzz_target;
 
 fn robot() -> &'static Robot {
@@ -33,6 +40,28 @@ fn robot() -> &'static Robot {
         ))
         .expect("the thesis robot file")
     })
+}
+
+/// Tick 0's commanded pose, at the box centre, and the robot at rest there.
+fn at_rest(robot: &Robot) -> (PoseStamped, JointState) {
+    let pose = Pose::from_position(robot.workspace_box.center());
+    let heights = robot.home_heights();
+    let lengths = cdpm_core::CableGeometry::compute(robot, &pose, &heights).lengths;
+    let n = robot.cable_count();
+    let state = cdpm_nodes::joints::joint_state(
+        Header::new(Time::default(), ""),
+        &cdpm_nodes::joints::joint_names(robot),
+        &lengths,
+        &vec![0.0; n],
+        &vec![0.0; n],
+        &heights,
+        &vec![0.0; n],
+    );
+    let pose = PoseStamped {
+        header: Header::new(Time::default(), "world"),
+        pose: cdpm_nodes::pose_to_msg(&pose),
+    };
+    (pose, state)
 }
 
 fn decode<M: serde::de::DeserializeOwned>(bytes: &[u8]) -> Option<M> {
@@ -49,7 +78,9 @@ fuzz_target!(|data: &[u8]| {
     match kind % 14 {
         0 => {
             if let Some(state) = decode::<JointState>(bytes) {
-                let _ = cdpm_nodes::joints::measured(robot, &state);
+                let (pose, _) = at_rest(robot);
+                let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
+                let _ = monitor.tick(state.header.stamp, &pose, &state);
             }
         }
         1 => {
@@ -61,21 +92,22 @@ fuzz_target!(|data: &[u8]| {
                 let _ = winches.tick(robot, 100_000_000, &pose, &robot.home_heights());
             }
         }
-        2 => {
-            if let Some(rail) = decode::<RailCommand>(bytes) {
-                let _ = robot.check_heights(&rail.height);
-            }
-        }
-        3 => {
-            if let Some(winch) = decode::<WinchCommand>(bytes)
-                && winch.length.len() == robot.cable_count()
-            {
-                let start = cdpm_core::Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
-                let heights = robot.home_heights();
-                if let Ok(mut plant) = Plant::new(robot, RailModel::Ideal, start, &heights) {
-                    let _ = plant.step(0.1, &winch.length, Carriages::Follow(&heights));
+        2 | 3 => {
+            let config = PlantConfig {
+                initial_pose: Pose::from_position(robot.workspace_box.center()),
+                ..PlantConfig::default()
+            };
+            let mut plant = PlantTick::new(robot.clone(), &config).expect("the plant at rest");
+            let now = std::time::Instant::now();
+            if kind % 14 == 2 {
+                if let Some(rail) = decode::<RailCommand>(bytes) {
+                    let _ = plant.rail(rail);
                 }
+            } else if let Some(winch) = decode::<WinchCommand>(bytes) {
+                let _ = plant.winch(winch, now, 0);
             }
+            let _ = plant.step(now);
+            let _ = plant.outputs();
         }
         4 => {
             let _ = decode::<std_msgs::Bool>(bytes);
@@ -84,10 +116,26 @@ fuzz_target!(|data: &[u8]| {
             let _ = decode::<Clock>(bytes);
         }
         6 => {
-            let _ = decode::<MotionHold>(bytes);
+            if let Some(hold) = decode::<MotionHold>(bytes) {
+                let config = TrajectoryConfig::default();
+                let source = Source::of(&config).expect("an operator source");
+                let mut trajectory = TrajectoryTick::new(source, &config);
+                let now = std::time::Instant::now();
+                trajectory.tick_heard(Time::default(), now);
+                trajectory.plant_hold(&hold);
+                trajectory.motion_hold(&hold);
+                trajectory.tick_heard(Time::from_nanos(100_000_000), now);
+                let _ = trajectory.commands(now);
+            }
         }
         7 => {
-            let _ = decode::<Clearance>(bytes);
+            if let Some(clearance) = decode::<Clearance>(bytes) {
+                let (pose, state) = at_rest(robot);
+                let policy = Policy::Thesis(ThesisRuleConfig::new(0.132));
+                let rule = Reconfigurator::new(&policy, 0.01, MotionAhead::Velocity(None), 0.1);
+                let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
+                let _ = node.tick(clearance.header.stamp, &pose, &state, &clearance);
+            }
         }
         8 => {
             let _ = decode::<CableTensions>(bytes);

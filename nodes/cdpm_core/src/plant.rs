@@ -156,6 +156,12 @@ impl Plant {
         &self.state
     }
 
+    /// Whether the plant is stopped: until a step is carried out, only a command for where the
+    /// platform stands moves it (while the patience lasts).
+    pub fn is_stopped(&self) -> bool {
+        self.resume_patience_s.is_some()
+    }
+
     /// Brakes for one tick: nothing moves.
     pub fn brake(&mut self) {
         self.state.length_rates.fill(0.0);

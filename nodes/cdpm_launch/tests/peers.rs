@@ -14,20 +14,46 @@ use support::{edited_launch_file, floats, launcher_for, repo, thesis_robot};
 /// Runs `peer` beside the started `launcher` and returns the JSON lines it printed: both must
 /// succeed (the nodes kept serving to the end of the scenario).
 fn peer_lines(launcher: std::process::Child, peer: &mut Command) -> Vec<Value> {
+    peer_lines_ending(launcher, peer, RunEnd::ByItself)
+}
+
+/// How the run of [`peer_lines_ending`] ends.
+enum RunEnd {
+    /// The scenario ends it (the plant's `ticks`): the launcher must succeed.
+    ByItself,
+    /// It runs until the peer has what it needs, then Ctrl-C ends it: the launcher must exit
+    /// 130, as an interrupted command does, so that no run length races discovery.
+    AfterThePeer,
+}
+
+/// The same, with the run ending as `end` says.
+fn peer_lines_ending(launcher: std::process::Child, peer: &mut Command, end: RunEnd) -> Vec<Value> {
     let peer = peer.output().unwrap_or_else(|e| {
         panic!(
             "the peer did not start ({e}): {}; or tests/interop/fastdds/build.sh for Fast DDS",
             python::hint()
         )
     });
+    if let RunEnd::AfterThePeer = end {
+        let interrupted = Command::new("kill")
+            .args(["-INT", &launcher.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(interrupted.success());
+    }
     let launched = launcher.wait_with_output().unwrap();
     assert!(
         peer.status.success(),
         "the peer failed: {}",
         String::from_utf8_lossy(&peer.stderr)
     );
-    assert!(
-        launched.status.success(),
+    let expected = match end {
+        RunEnd::ByItself => Some(0),
+        RunEnd::AfterThePeer => Some(130),
+    };
+    assert_eq!(
+        launched.status.code(),
+        expected,
         "the launcher failed: {}",
         String::from_utf8_lossy(&launched.stderr)
     );
@@ -442,16 +468,16 @@ fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
     );
     let robot = thesis_robot();
     let dir = tempfile::tempdir().unwrap();
+    // The operator's run goes on until the peer has read what it reads (or its own 60 s pass).
     let file = edited_launch_file(dir.path(), "operator", |text| {
-        text.replace("ticks: 0", "ticks: 100")
-            .replace("timeout_s: 0", "timeout_s: 120")
+        text.replace("timeout_s: 0", "timeout_s: 120")
     });
     let launcher = launcher_for(&file, dir.path(), "80").spawn().unwrap();
     let target: Target = [3.05, 3.48, 4.02, 0.0, 0.0, 0.0, 1.0];
     let mut peer = Command::new(repo().join("target/fastdds_peer/fastdds_peer"));
     peer.args(["--domain", "80", "--joint-states", "40", "--tensions", "30"])
         .args(["--target", &target.map(|v| v.to_string()).join(",")]);
-    let lines = peer_lines(launcher, &mut peer);
+    let lines = peer_lines_ending(launcher, &mut peer, RunEnd::AfterThePeer);
     let states: Vec<&Value> = lines
         .iter()
         .filter(|l| l["topic"] == "joint_states")

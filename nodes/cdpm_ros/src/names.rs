@@ -85,12 +85,12 @@ pub const MOTION_HOLD: TopicSpec = topic(
     Purpose::Lockstep,
     "asks the trajectory to time-scale to a stop while carriages move",
 );
-/// The plant's holds, for the trajectory to pause on.
+/// The plant's stops, for the trajectory to pause on.
 pub const PLANT_HOLD: TopicSpec = topic(
     "plant_hold",
     "cdpm_msgs/msg/MotionHold",
     Purpose::Latched,
-    "the plant starts or stops holding (on change); while holding, the stamp is the tick whose command the platform stands at",
+    "the plant becomes stopped or moves again (on change); while stopped, the stamp is the tick whose command the platform stands at",
 );
 /// Commanded cable lengths.
 pub const WINCH_CMD: TopicSpec = topic(
@@ -118,7 +118,7 @@ pub const ESTOP: TopicSpec = topic(
     "estop",
     "std_msgs/msg/Bool",
     Purpose::Command,
-    "true: the plant brakes and holds",
+    "true: the plant stops",
 );
 /// The robot file, for late joiners.
 pub const ROBOT_DESCRIPTION: TopicSpec = topic(

@@ -6,17 +6,23 @@
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
-/// The folders whose sources the node binaries are built from.
-const NODE_SOURCES: [&str; 5] = [
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The crates every node binary is built from.
+const SHARED_SOURCES: [&str; 4] = [
     "nodes/cdpm_core",
     "nodes/cdpm_ros",
-    "nodes/cdpm_nodes",
     "nodes/cdpm_description",
     "msgs",
 ];
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+/// The folders whose sources `executable` is built from: the shared crates, and for the
+/// graph's nodes (all but `cdpm_description`) `cdpm_nodes` too.
+fn sources_of(executable: &str) -> impl Iterator<Item = &'static str> {
+    let nodes = (executable != "cdpm_description").then_some("nodes/cdpm_nodes");
+    SHARED_SOURCES.into_iter().chain(nodes)
 }
 
 /// The newest `.rs` or `Cargo.toml` under `dir` and when it changed, leaving out what the
@@ -51,12 +57,12 @@ fn newest_source(dir: &Path, newest: &mut Option<(SystemTime, PathBuf)>) {
 /// built from, naming the command that builds them.
 pub fn assert_fresh_beside(launcher: &str, executables: &[&str], build: &str) {
     let folder = Path::new(launcher).parent().expect("the launcher's folder");
-    let mut newest = None;
-    for dir in NODE_SOURCES {
-        newest_source(&repo().join(dir), &mut newest);
-    }
-    let (changed, source) = newest.expect("the node sources");
     for executable in executables {
+        let mut newest = None;
+        for dir in sources_of(executable) {
+            newest_source(&repo().join(dir), &mut newest);
+        }
+        let (changed, source) = newest.expect("the node sources");
         let binary = folder.join(executable);
         let built = std::fs::metadata(&binary).and_then(|m| m.modified());
         match built {

@@ -1,4 +1,4 @@
-//! `cdpm_tension --ros-args -r __ns:=/cdpm -p robot_file:=FILE …` (parameters: README).
+//! `cdpm_tension --ros-args -r __ns:=/cdpm -p robot_file:=FILE …` (parameters: the node table in README.md; the command line: docs/ros2-interface.md).
 
 use std::process::ExitCode;
 

@@ -41,16 +41,21 @@ impl Default for StopNotice {
 
 impl StopNotice {
     /// The `plant_hold` message for tick `tick`'s `outcome` on the first tick and whenever the
-    /// plant becomes stopped, moves again or is stopped for another reason (a refused tick
-    /// counts as moving). While stopped, the stamp is `standing_at`: the tick of the last
-    /// command it carried out, where the platform stands (none yet: the start, time zero).
+    /// plant becomes stopped, moves again or is stopped for another reason. A refused tick
+    /// counts as moving, unless the plant is `still_stopped` (a stop goes on until a step is
+    /// carried out). While stopped, the stamp is `standing_at`: the tick of the last command it
+    /// carried out, where the platform stands (none yet: the start, time zero).
     pub(crate) fn notice(
         &mut self,
         tick: Time,
         standing_at: Option<Time>,
         outcome: &TickOutcome,
+        still_stopped: bool,
     ) -> Option<MotionHold> {
         let stop = outcome.stop_kind();
+        if stop.is_none() && still_stopped {
+            return None;
+        }
         let now = stop.map_or(Announced::Moving, Announced::Stopped);
         if self.announced == now {
             return None;
@@ -94,10 +99,12 @@ mod tests {
     fn plant_hold_is_said_on_change_with_where_the_platform_stands() {
         let mut notice = StopNotice::default();
         let tick = |k: i64| Time::from_nanos(k * 100_000_000);
-        let start = notice.notice(tick(0), None, &TickOutcome::Moved).unwrap();
+        let start = notice
+            .notice(tick(0), None, &TickOutcome::Moved, false)
+            .unwrap();
         assert!(!start.hold, "the first tick says it moves");
         assert_eq!(
-            notice.notice(tick(1), Some(tick(0)), &TickOutcome::Moved),
+            notice.notice(tick(1), Some(tick(0)), &TickOutcome::Moved, false),
             None
         );
         // An infeasible command only refuses its tick: not a stop.
@@ -105,12 +112,13 @@ mod tests {
             notice.notice(
                 tick(2),
                 Some(tick(1)),
-                &TickOutcome::Refused(Refusal::Infeasible)
+                &TickOutcome::Refused(Refusal::Infeasible),
+                false
             ),
             None
         );
         let lost = TickOutcome::Stopped(StopCause::LostCommands { age_s: 0.6 });
-        let first = notice.notice(tick(9), Some(tick(3)), &lost).unwrap();
+        let first = notice.notice(tick(9), Some(tick(3)), &lost, false).unwrap();
         assert!(first.hold);
         assert_eq!(
             first.header.stamp,
@@ -122,12 +130,13 @@ mod tests {
             "stopped: the last winch command is 0.600 s old"
         );
         let older = TickOutcome::Stopped(StopCause::LostCommands { age_s: 0.7 });
-        assert_eq!(notice.notice(tick(10), Some(tick(3)), &older), None);
+        assert_eq!(notice.notice(tick(10), Some(tick(3)), &older, false), None);
         let estop = notice
             .notice(
                 tick(11),
                 Some(tick(3)),
                 &TickOutcome::Stopped(StopCause::Estop),
+                false,
             )
             .unwrap();
         assert_eq!(
@@ -136,22 +145,45 @@ mod tests {
         );
         let away = TickOutcome::Refused(Refusal::AwayFromStand { away_m: 0.2 });
         assert!(
-            notice.notice(tick(12), Some(tick(3)), &away).unwrap().hold,
+            notice
+                .notice(tick(12), Some(tick(3)), &away, false)
+                .unwrap()
+                .hold,
             "still stopped"
         );
         let moving = notice
-            .notice(tick(13), Some(tick(13)), &TickOutcome::Moved)
+            .notice(tick(13), Some(tick(13)), &TickOutcome::Moved, false)
             .unwrap();
         assert!(!moving.hold);
         assert_eq!(moving.header.stamp, tick(13));
         assert_eq!(
-            notice.notice(tick(14), Some(tick(14)), &TickOutcome::Moved),
+            notice.notice(tick(14), Some(tick(14)), &TickOutcome::Moved, false),
             None
         );
+        // A tick refused while the plant is still stopped does not end the stop.
+        let mut stopped = StopNotice::default();
+        let lost = TickOutcome::Stopped(StopCause::LostCommands { age_s: 0.6 });
+        assert!(
+            stopped
+                .notice(tick(5), Some(tick(3)), &lost, true)
+                .is_some()
+        );
+        let infeasible = TickOutcome::Refused(Refusal::Infeasible);
+        assert_eq!(
+            stopped.notice(tick(6), Some(tick(3)), &infeasible, true),
+            None
+        );
+        let resumed = stopped.notice(tick(7), Some(tick(7)), &TickOutcome::Moved, false);
+        assert!(!resumed.unwrap().hold);
         // Stopped before any command was carried out: the platform stands at the start.
         let mut at_start = StopNotice::default();
         let held = at_start
-            .notice(tick(0), None, &TickOutcome::Stopped(StopCause::Estop))
+            .notice(
+                tick(0),
+                None,
+                &TickOutcome::Stopped(StopCause::Estop),
+                false,
+            )
             .unwrap();
         assert_eq!(held.header.stamp, Time::default());
     }

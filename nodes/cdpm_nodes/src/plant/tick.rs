@@ -217,7 +217,9 @@ impl PlantTick {
             self.misses += 1;
         }
         let outcome = self.apply(stamp, now);
-        let notice = self.notice.notice(stamp, self.carried_out, &outcome);
+        let notice = self
+            .notice
+            .notice(stamp, self.carried_out, &outcome, self.plant.is_stopped());
         let k = self.k;
         let (level, message) = match outcome {
             TickOutcome::Moved | TickOutcome::NoCommand => (Level::Ok, format!("tick {k}")),
