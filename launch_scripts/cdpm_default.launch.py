@@ -15,6 +15,9 @@ BIN = "target/release/"
 
 
 def node(executable, **params):
+    # A realtime run is on the system clock: nobody publishes /clock (cdpm_launch sets the
+    # same; a lockstep launch would set use_sim_time true for every node).
+    params.setdefault("use_sim_time", False)
     args = [BIN + executable, "--ros-args", "-r", "__ns:=/cdpm"]
     for name, value in params.items():
         if isinstance(value, list):

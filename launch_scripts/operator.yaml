@@ -1,7 +1,7 @@
 # An operator drives the platform: the trajectory node forwards the newest `target_pose`
 # (geometry_msgs/PoseStamped on /cdpm/target_pose) each tick while it is fresh (at most its
-# `target_timeout_s`, 0.5 s, old; stamp it with the graph's /clock to have late or reordered
-# samples left out), in real time at 10 Hz, until Ctrl-C. Poses that are not finite, outside the workspace box, wrench-infeasible or too fast
+# `target_timeout_s`, 0.5 s, old; stamp it with the system clock, as ROS nodes do, to have
+# late or reordered samples left out), in real time at 10 Hz on the system clock, until Ctrl-C. Poses that are not finite, outside the workspace box, wrench-infeasible or too fast
 # for the winches are refused with a logged reason and the last good command stands;
 # `/cdpm/estop` (std_msgs/Bool) holds the plant. The thesis rule keeps the cables apart.
 namespace: /cdpm

@@ -97,7 +97,7 @@ fuzz_target!(|data: &[u8]| {
                 initial_pose: Pose::from_position(robot.workspace_box.center()),
                 ..PlantConfig::default()
             };
-            let mut plant = PlantTick::new(robot.clone(), &config).expect("the plant at rest");
+            let mut plant = PlantTick::new(robot.clone(), &config, Time::default()).expect("the plant at rest");
             let now = std::time::Instant::now();
             if kind % 14 == 2 {
                 if let Some(rail) = decode::<RailCommand>(bytes) {
@@ -106,7 +106,7 @@ fuzz_target!(|data: &[u8]| {
             } else if let Some(winch) = decode::<WinchCommand>(bytes) {
                 let _ = plant.winch(winch, now, 0);
             }
-            let _ = plant.step(now);
+            let _ = plant.step(now, plant.next_on_schedule());
             let _ = plant.outputs();
         }
         4 => {

@@ -5,7 +5,8 @@ whether the file is complete (summary and footer written), message counts per to
 count of every joint_states message, each joint_states and winch_cmd stamp, the platform's
 position on every `pose` message (stamp, x, y, z), every `plant_hold` (stamp, hold, reason),
 every /diagnostics status (name, level, message, values), every /rosout line (logger, text), the
-schema encodings and the metadata records.
+schema encodings, the metadata records' keys and the run's time base; and the clocks: each joint_states, /rosout and
+/diagnostics message's stamp beside the recorder's log time (ns).
 
 A file that a killed writer left without its summary and footer is read record by record up to
 the cut.
@@ -31,7 +32,7 @@ def read(path):
         with open(path, "rb") as stream:
             reader = make_reader(stream, decoder_factories=[DecoderFactory()])
             messages = list(reader.iter_decoded_messages())
-            metadata = {record.name: sorted(record.metadata) for record in reader.iter_metadata()}
+            metadata = {record.name: dict(record.metadata) for record in reader.iter_metadata()}
             return reader.get_header().profile, messages, metadata, True
     except McapError:
         pass  # no summary or footer: read it as a stream
@@ -51,7 +52,7 @@ def read(path):
     with open(path, "rb") as stream:
         try:
             for record in NonSeekingReader(stream).iter_metadata():
-                metadata[record.name] = sorted(record.metadata)
+                metadata[record.name] = dict(record.metadata)
         except McapError:
             pass
     return profile, messages, metadata, False
@@ -66,6 +67,8 @@ def main(path):
     plant_holds = []
     statuses = []
     rosout = []
+    # [stamp, log time] per message, and the logger of each /rosout line.
+    times = {"joint_states": [], "rosout": [], "diagnostics": []}
     encodings = {}
     profile, messages, metadata, complete = read(path)
     for schema, channel, message, decoded in messages:
@@ -75,6 +78,7 @@ def main(path):
             joints.append(len(decoded.name))
             assert len(decoded.position) == len(decoded.velocity) == len(decoded.effort) == len(decoded.name)
             stamps.append(nanos(decoded.header.stamp))
+            times["joint_states"].append([nanos(decoded.header.stamp), message.log_time])
         elif channel.topic.endswith("/winch_cmd"):
             winch_stamps.append(nanos(decoded.header.stamp))
         elif channel.topic.endswith("/pose"):
@@ -84,15 +88,19 @@ def main(path):
             plant_holds.append([nanos(decoded.header.stamp), decoded.hold, decoded.reason])
         elif channel.topic == "/rosout":
             rosout.append([decoded.name, decoded.msg])
+            times["rosout"].append([nanos(decoded.stamp), message.log_time, decoded.name])
         elif channel.topic == "/diagnostics":
+            times["diagnostics"].append([nanos(decoded.header.stamp), message.log_time])
             for status in decoded.status:
                 values = {kv.key: kv.value for kv in status.values}
                 statuses.append([status.name, status.level, status.message, values])
     print(json.dumps({"profile": profile, "complete": complete, "counts": counts, "joints": joints,
                       "joint_state_stamps": stamps, "winch_cmd_stamps": winch_stamps,
                       "poses": poses, "plant_holds": plant_holds,
-                      "diagnostics": statuses, "rosout": rosout, "encodings": encodings,
-                      "metadata": metadata}))
+                      "diagnostics": statuses, "rosout": rosout, "times": times,
+                      "encodings": encodings,
+                      "metadata": {name: sorted(values) for name, values in metadata.items()},
+                      "time_base": metadata.get("cdpm_run", {}).get("time_base")}))
 
 
 if __name__ == "__main__":

@@ -132,12 +132,13 @@ impl Floor {
         let running = stop.clone();
         let sleeper = std::thread::spawn(move || {
             let mut lateness = Vec::new();
-            let mut next = Instant::now() + period;
+            let mut start = Instant::now();
             while !running.load(Ordering::Relaxed) {
-                std::thread::sleep(next.saturating_duration_since(Instant::now()));
+                let scheduled = start + period;
+                std::thread::sleep(scheduled.saturating_duration_since(Instant::now()));
                 let now = Instant::now();
-                lateness.push(now - next);
-                next = cdpm_nodes::plant::next_period_start(next, period, now);
+                lateness.push(now - scheduled);
+                start = cdpm_nodes::plant::tick_start(scheduled, period, now);
             }
             lateness
         });

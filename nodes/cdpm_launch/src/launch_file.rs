@@ -17,6 +17,8 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use cdpm_core::choice::Choice;
+use cdpm_nodes::plant::PlantMode;
 use cdpm_ros::args::{ParamRule, Remap, RosArgs, Scoped};
 use cdpm_ros::params::ParamValue;
 use serde::Deserialize;
@@ -117,9 +119,83 @@ impl LaunchFile {
                 e.inner()
             )
         })?;
+        let mut file = file;
         file.check()
+            .and_then(|()| file.set_time_base())
             .map_err(|e| format!("launch file {}: {e}", path.display()))?;
         Ok(file)
+    }
+
+    /// The plant's `mode` (lockstep unless it says otherwise).
+    pub fn plant_mode(&self) -> Result<PlantMode, String> {
+        let plant = self.nodes.iter().position(|n| n.executable == "cdpm_plant");
+        let Some((i, mode)) = plant.and_then(|i| Some((i, self.nodes[i].params.get("mode")?)))
+        else {
+            return Ok(PlantMode::Lockstep);
+        };
+        let name = mode
+            .as_str()
+            .ok_or_else(|| format!("nodes[{i}].params.mode: expected a string"))?;
+        PlantMode::from_name(name).map_err(|e| format!("nodes[{i}].params.mode: {e}"))
+    }
+
+    /// For a run as processes: a realtime plant waits before its first tick until every reader
+    /// of `joint_states` the launch file starts (as the tick contract lists them) and the
+    /// recorder have matched, so that nobody hears the first ticks late from the history. The
+    /// launch file's own `wait_for_readers` stands.
+    pub fn wait_for_readers(&mut self) -> Result<(), String> {
+        if self.plant_mode()? != PlantMode::Realtime {
+            return Ok(());
+        }
+        let readers: usize = self
+            .nodes
+            .iter()
+            .filter_map(|n| cdpm_ros::contract::of(&n.executable))
+            .map(|row| {
+                let reads = row.inputs.iter();
+                reads
+                    .filter(|i| i.topic == cdpm_ros::names::JOINT_STATES)
+                    .count()
+            })
+            .sum();
+        let recorder = 1;
+        if let Some(plant) = self.nodes.iter_mut().find(|n| n.executable == "cdpm_plant") {
+            plant
+                .params
+                .entry("wait_for_readers".to_owned())
+                .or_insert_with(|| serde_norway::Value::from(readers + recorder));
+        }
+        Ok(())
+    }
+
+    /// One time base for every node: sim time (`use_sim_time`, on the plant's `/clock`) in a
+    /// lockstep run, the system clock in a realtime one, where nobody publishes `/clock`. A
+    /// node whose own `use_sim_time` says otherwise would stamp its log and diagnostics on
+    /// another clock than the ticks: refused.
+    fn set_time_base(&mut self) -> Result<(), String> {
+        let sim_time = self.plant_mode()? == PlantMode::Lockstep;
+        for (i, node) in self.nodes.iter_mut().enumerate() {
+            let key = cdpm_ros::params::USE_SIM_TIME;
+            match node.params.get(key) {
+                Some(given) if given.as_bool() != Some(sim_time) => {
+                    return Err(format!(
+                        "nodes[{i}].params.{key}: {} contradicts the plant's mode: a {} run is on {}",
+                        serde_norway::to_string(given).unwrap_or_default().trim(),
+                        if sim_time { "lockstep" } else { "realtime" },
+                        if sim_time {
+                            "sim time (use_sim_time: true)"
+                        } else {
+                            "the system clock (use_sim_time: false)"
+                        }
+                    ));
+                }
+                _ => {
+                    node.params
+                        .insert(key.to_owned(), serde_norway::Value::Bool(sim_time));
+                }
+            }
+        }
+        Ok(())
     }
 
     fn check(&self) -> Result<(), String> {
@@ -270,7 +346,8 @@ mod tests {
         let entry = &launch.nodes[0];
         let parsed = cdpm_ros::args::parse(entry.command_line(&launch.namespace)).unwrap();
         assert_eq!(parsed.ros, entry.ros_args(&launch.namespace));
-        assert_eq!(parsed.ros.param_rules.len(), 4);
+        // Its four parameters and the time base the launcher adds (lockstep: sim time).
+        assert_eq!(parsed.ros.param_rules.len(), 5);
         assert_eq!(entry.node_name(), "plant2");
     }
 
@@ -301,6 +378,49 @@ mod tests {
         assert_eq!(
             no_end,
             "launch file F: scenario.ends_with: no node runs \"cdpm_tension\""
+        );
+    }
+
+    #[test]
+    fn every_node_runs_on_the_plants_time_base() {
+        let plant = |mode: &str, extra: &str| {
+            format!(
+                "nodes:\n  - executable: cdpm_plant\n    params: {{mode: {mode}}}\n  - executable: cdpm_tension\n{extra}scenario: {{ends_with: cdpm_plant}}\n"
+            )
+        };
+        let sim_time = |launch: &LaunchFile| -> Vec<Option<bool>> {
+            launch
+                .nodes
+                .iter()
+                .map(|n| n.params.get("use_sim_time").and_then(|v| v.as_bool()))
+                .collect()
+        };
+        let lockstep = parse(&plant("lockstep", "")).unwrap();
+        assert_eq!(sim_time(&lockstep), [Some(true), Some(true)]);
+        let realtime = parse(&plant("realtime", "")).unwrap();
+        assert_eq!(sim_time(&realtime), [Some(false), Some(false)]);
+        assert!(
+            realtime.nodes[1]
+                .command_line("/cdpm")
+                .contains(&"use_sim_time:=false".to_owned())
+        );
+        let mut processes = realtime.clone();
+        processes.wait_for_readers().unwrap();
+        // The tension node's one reader of joint_states, and the recorder's.
+        assert_eq!(
+            processes.nodes[0].params["wait_for_readers"],
+            serde_norway::Value::from(2_u64)
+        );
+        let agrees = parse(&plant("realtime", "    params: {use_sim_time: false}\n")).unwrap();
+        assert_eq!(sim_time(&agrees), [Some(false), Some(false)]);
+        assert_eq!(
+            parse(&plant("realtime", "    params: {use_sim_time: true}\n")).unwrap_err(),
+            "launch file F: nodes[1].params.use_sim_time: true contradicts the plant's mode: \
+             a realtime run is on the system clock (use_sim_time: false)"
+        );
+        assert_eq!(
+            parse(&plant("fast", "")).unwrap_err(),
+            "launch file F: nodes[0].params.mode: \"fast\" is not one of lockstep, realtime"
         );
     }
 }

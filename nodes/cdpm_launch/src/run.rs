@@ -209,6 +209,12 @@ fn run_metadata(launch_path: &Path, launch: &LaunchFile, mode: Mode) -> Metadata
     run.insert("launch_file_text".to_owned(), read(launch_path));
     run.insert("mode".to_owned(), format!("{mode:?}").to_lowercase());
     run.insert("namespace".to_owned(), launch.namespace.clone());
+    // What the stamps are: sim time from zero on the plant's /clock, or the system clock.
+    let time_base = match launch.plant_mode() {
+        Ok(cdpm_nodes::plant::PlantMode::Realtime) => "system_clock",
+        _ => "sim_time",
+    };
+    run.insert("time_base".to_owned(), time_base.to_owned());
     let mut robot = BTreeMap::new();
     if let Some(path) = launch
         .nodes
@@ -247,7 +253,10 @@ fn run_metadata(launch_path: &Path, launch: &LaunchFile, mode: Mode) -> Metadata
 /// Runs `launch_path` in `mode`, writing `<name>/run.mcap` and `<name>/summary.json` under
 /// `runs_root`.
 pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<Outcome, String> {
-    let launch = LaunchFile::load(launch_path)?;
+    let mut launch = LaunchFile::load(launch_path)?;
+    if mode == Mode::Processes {
+        launch.wait_for_readers()?;
+    }
     let robot = robot_of(&launch)?;
     let name = launch_path
         .file_stem()

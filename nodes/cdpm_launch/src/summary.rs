@@ -31,13 +31,14 @@ impl InOrder {
     }
 }
 
-/// How far the platform the plant reached at tick k+1 is from the pose commanded at tick k.
-/// Each side waits for the other in a map; a side whose match never comes is dropped once
-/// more than [`cdpm_nodes::pairing::MAX_WAITING`] are waiting, so memory stays bounded.
+/// How far the platform the plant reached at the next tick is from the pose commanded at
+/// this one. Ticks are matched by order, not by a period: a realtime run's ticks are not
+/// always one period apart (a late tick starts when it really does). Poses arrive in stamp
+/// order, so the first one recorded after a command's stamp is the next tick's. Each side waits
+/// for the other in a map; a side whose match never comes is dropped once more than
+/// [`cdpm_nodes::pairing::MAX_WAITING`] are waiting, so memory stays bounded.
 #[derive(Debug, Clone, Default, PartialEq)]
 struct Deviation {
-    /// The tick period, once two `joint_states` gave it.
-    dt_ns: Option<i64>,
     commanded: BTreeMap<Time, [f64; 3]>,
     reached: BTreeMap<Time, [f64; 3]>,
     max_m: f64,
@@ -55,9 +56,11 @@ impl Deviation {
     }
 
     fn reached(&mut self, pose: &PoseStamped) {
-        Self::wait(&mut self.reached, pose.header.stamp, Self::position(pose));
-        if let Some(dt) = self.dt_ns {
-            self.settle(Time::from_nanos(pose.header.stamp.to_nanos() - dt));
+        let stamp = pose.header.stamp;
+        Self::wait(&mut self.reached, stamp, Self::position(pose));
+        let waiting: Vec<Time> = self.commanded.range(..stamp).map(|(t, _)| *t).collect();
+        for commanded in waiting {
+            self.settle(commanded);
         }
     }
 
@@ -68,28 +71,19 @@ impl Deviation {
         }
     }
 
-    /// The tick period is known: pairs everything waiting.
-    fn period(&mut self, dt_ns: i64) {
-        self.dt_ns = Some(dt_ns);
-        let waiting: Vec<Time> = self.commanded.keys().copied().collect();
-        for stamp in waiting {
-            self.settle(stamp);
-        }
-    }
-
-    /// Compares the command of tick `stamp` with the pose of the next tick, if both are in.
+    /// Compares the command of tick `stamp` with the pose of the tick after it, if both are in.
     fn settle(&mut self, stamp: Time) {
-        let Some(dt) = self.dt_ns else {
+        use std::ops::Bound::{Excluded, Unbounded};
+        let Some(c) = self.commanded.get(&stamp) else {
             return;
         };
-        let next = Time::from_nanos(stamp.to_nanos() + dt);
-        if let (Some(c), Some(r)) = (self.commanded.get(&stamp), self.reached.get(&next)) {
-            let gap =
-                ((c[0] - r[0]).powi(2) + (c[1] - r[1]).powi(2) + (c[2] - r[2]).powi(2)).sqrt();
-            self.max_m = self.max_m.max(gap);
-            self.commanded.remove(&stamp);
-            self.reached.remove(&next);
-        }
+        let Some((&next, r)) = self.reached.range((Excluded(stamp), Unbounded)).next() else {
+            return;
+        };
+        let gap = ((c[0] - r[0]).powi(2) + (c[1] - r[1]).powi(2) + (c[2] - r[2]).powi(2)).sqrt();
+        self.max_m = self.max_m.max(gap);
+        self.commanded.remove(&stamp);
+        self.reached.remove(&next);
     }
 }
 
@@ -162,18 +156,10 @@ impl Recording {
 
     /// A `joint_states` message.
     pub fn joint_states(&mut self, message: JointState) {
-        let previous = self.joint_states.last;
         if !self.joint_states.admit(message.header.stamp) {
             return;
         }
         self.ticks += 1;
-        // The tick period: the shortest step between ticks, should the recorder miss one.
-        if let Some(previous) = previous {
-            let step = message.header.stamp.to_nanos() - previous.to_nanos();
-            if self.deviation.dt_ns.is_none_or(|dt| step < dt) {
-                self.deviation.period(step);
-            }
-        }
         if self.first_joint_state.is_none() {
             self.first_joint_state = Some(message);
         }
@@ -291,9 +277,12 @@ fn index_of(robot: &Robot, name: &str) -> Result<usize, String> {
         .ok_or_else(|| format!("unknown cable {name}"))
 }
 
-fn event(robot: &Robot, message: &ReconfigurationEvent) -> Result<Event, String> {
+/// The event of `message`, at its time since the run's first tick, stamped `start`.
+fn event(robot: &Robot, message: &ReconfigurationEvent, start: Time) -> Result<Event, String> {
     Ok(Event {
-        t: stamp::seconds(message.header.stamp),
+        t: stamp::seconds(Time::from_nanos(
+            message.header.stamp.to_nanos() - start.to_nanos(),
+        )),
         kind: "cable_cable",
         pair: [
             index_of(robot, &message.cable_a)?,
@@ -318,9 +307,8 @@ pub fn summarize(
     let ticks = recording.ticks;
     let last = recording.joint_states.last.unwrap_or(first.header.stamp);
     let dt = if ticks > 1 {
-        cdpm_core::round_to_nano(
-            (stamp::seconds(last) - stamp::seconds(first.header.stamp)) / (ticks - 1) as f64,
-        )
+        let run_ns = last.to_nanos() - first.header.stamp.to_nanos();
+        cdpm_core::round_to_nano(run_ns as f64 / 1e9 / (ticks - 1) as f64)
     } else {
         0.0
     };
@@ -337,9 +325,9 @@ pub fn summarize(
     let mut at_limit = Vec::new();
     for message in moved {
         if message.kind == ReconfigurationEvent::MOVED {
-            events.push(event(robot, message)?);
+            events.push(event(robot, message, first.header.stamp)?);
         } else {
-            at_limit.push(event(robot, message)?);
+            at_limit.push(event(robot, message, first.header.stamp)?);
         }
     }
     let final_z = recording
@@ -520,9 +508,13 @@ mod tests {
     #[test]
     fn unmatched_poses_stay_bounded_over_a_long_run() {
         let mut recording = Recording::new(8);
-        for tick in 0..(3 * cdpm_nodes::pairing::MAX_WAITING as i64) {
-            recording.pose_cmd(pose(tick, 0.0, 0.0));
+        let many = 3 * cdpm_nodes::pairing::MAX_WAITING as i64;
+        // Poses that no command comes before, then commands that no pose comes after.
+        for tick in 0..many {
             recording.pose(pose(tick, 0.0, 0.0));
+        }
+        for tick in many..2 * many {
+            recording.pose_cmd(pose(tick, 0.0, 0.0));
         }
         assert_eq!(
             recording.deviation.commanded.len(),
@@ -531,6 +523,50 @@ mod tests {
         assert_eq!(
             recording.deviation.reached.len(),
             cdpm_nodes::pairing::MAX_WAITING
+        );
+    }
+
+    #[test]
+    fn a_realtime_run_reads_as_its_lockstep_twin() {
+        let robot = thesis();
+        let z0 = robot.home_heights();
+        // Ticks on the system clock; tick 2 started 30 ms late, and the schedule went on
+        // from there.
+        let start = 1_766_000_000_250_000_000_i64;
+        let stamps = [0, 100, 230, 330].map(|ms| Time::from_nanos(start + ms * 1_000_000));
+        let mut recording = Recording::new(8);
+        for (k, stamp) in stamps.iter().enumerate() {
+            let mut state = joint_states(&robot, 0, &z0);
+            state.header.stamp = *stamp;
+            recording.joint_states(state);
+            let mut commanded = pose(0, 3.0 + k as f64 * 0.1, 3.5);
+            commanded.header.stamp = *stamp;
+            recording.pose_cmd(commanded);
+            // The platform reaches each command to 1 mm, at the next tick.
+            let mut reached = pose(0, 3.0 + (k as f64 - 1.0) * 0.1 + 0.001, 3.5);
+            reached.header.stamp = *stamp;
+            recording.pose(reached);
+        }
+        recording.event(ReconfigurationEvent {
+            header: Header::new(stamps[2], ""),
+            kind: ReconfigurationEvent::MOVED,
+            cable_a: robot.cables[0].name.clone(),
+            cable_b: robot.cables[1].name.clone(),
+            moved: robot.cables[0].name.clone(),
+            ..ReconfigurationEvent::default()
+        });
+        let summary = summarize(&robot, "thesis", &recording).unwrap();
+        assert_eq!(summary.ticks, 4);
+        assert_eq!(summary.dt, 0.11, "the mean period, 0.33 s over three");
+        assert_eq!(summary.events[0].t, 0.23, "since the first tick");
+        assert!(
+            (summary.trajectory.max_deviation_m - 0.001).abs() < 1e-9,
+            "the late tick's pose is compared too: {}",
+            summary.trajectory.max_deviation_m
+        );
+        assert!(
+            recording.deviation.commanded.len() <= 1,
+            "only the last waits"
         );
     }
 

@@ -5,12 +5,13 @@ mod support;
 use cdpm_core::trajectory::Trajectory;
 use cdpm_test_harness::isolation::rerun_isolated;
 use serde_json::Value;
-use support::{last_plant_status, launcher_for, repo};
+use support::{last_plant_status, launcher_for, read_mcap, repo};
 
 /// The README's main command: `launch_scripts/default.yaml` runs in real time (the 20 s
 /// trajectory takes at least 20 s of wall clock) with second-order carriages, and the platform
 /// still follows the commanded trajectory exactly: the winch lengths fit the carriages the plant
-/// has, the plant holds only after a late tick, and every tick is wrench-feasible.
+/// has, the plant holds only after a late tick, and every tick is wrench-feasible. It runs on
+/// the system clock: no `/clock`, and every tick, log line and status stamped on it.
 #[test]
 fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     if rerun_isolated(
@@ -50,7 +51,9 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     // The thesis rule reacts after the fact, and lagging carriages a little later still.
     let closest = summary["clearance"]["cable_cable_min_m"].as_f64().unwrap();
     assert!(closest >= 0.13, "cables came within {closest} m");
-    let plant = last_plant_status(&runs.path().join("default/run.mcap"));
+    let mcap = runs.path().join("default/run.mcap");
+    assert_on_the_system_clock(&read_mcap(&mcap));
+    let plant = last_plant_status(&mcap);
     let count = |key: &str| plant[key].as_str().unwrap().parse::<u64>().unwrap();
     // A late tick whose carriages were moving can leave lengths and carriages apart by up to a
     // tick of carriage motion, and the plant then holds for a tick: every hold is such a one.
@@ -77,4 +80,80 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
         "the platform left the trajectory by {deviation} m ({} ticks late)",
         plant["missed_ticks"]
     );
+}
+
+/// Most a tick's stamp (when it started) may be from the recorder's log time of it (ms).
+const TICK_STAMP_TOLERANCE_MS: f64 = 50.0;
+
+/// `found` (read_mcap.py's view of a realtime run) is on one clock, the system's: nobody
+/// published `/clock`; each tick was stamped when it started, within
+/// [`TICK_STAMP_TOLERANCE_MS`] of when the recorder logged it; `/rosout` and `/diagnostics` were
+/// stamped on the same clock.
+fn assert_on_the_system_clock(found: &Value) {
+    assert_eq!(found["time_base"], "system_clock");
+    let counts = found["counts"].as_object().unwrap();
+    assert!(
+        !counts.contains_key("/clock"),
+        "/clock was published: {counts:?}"
+    );
+    let pairs = |topic: &str| -> Vec<(f64, f64)> {
+        found["times"][topic]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| (t[0].as_f64().unwrap(), t[1].as_f64().unwrap()))
+            .collect()
+    };
+    let ticks = pairs("joint_states");
+    assert_eq!(ticks.len(), 200);
+    let mut worst = (0, 0.0_f64);
+    for (k, (stamp, logged)) in ticks.iter().enumerate() {
+        let apart_ms = (logged - stamp) / 1e6;
+        assert!(
+            apart_ms.abs() <= TICK_STAMP_TOLERANCE_MS,
+            "tick {k} stamped {stamp} ns, logged {logged} ns: {apart_ms:.1} ms apart"
+        );
+        if apart_ms.abs() > worst.1 {
+            worst = (k, apart_ms.abs());
+        }
+    }
+    eprintln!(
+        "tick stamps within {:.2} ms of the recorder's log time (the farthest: tick {})",
+        worst.1, worst.0
+    );
+    // Ticks 10 Hz apart, on schedule unless one started late.
+    for pair in ticks.windows(2) {
+        let gap_ms = (pair[1].0 - pair[0].0) / 1e6;
+        assert!(gap_ms >= 100.0 - 1e-6, "ticks {gap_ms} ms apart");
+    }
+    let (first_tick, last_tick) = (ticks[0].0, ticks[ticks.len() - 1].0);
+    // A clock from zero (sim time) would be decades off; lines logged before the recorder
+    // matched are logged (replayed) later than stamped, never earlier.
+    for topic in ["rosout", "diagnostics"] {
+        let stamped = pairs(topic);
+        assert!(!stamped.is_empty(), "no {topic} recorded");
+        for (stamp, logged) in stamped {
+            let behind_s = (logged - stamp) / 1e9;
+            assert!(
+                (-TICK_STAMP_TOLERANCE_MS / 1e3..60.0).contains(&behind_s),
+                "{topic} stamped {stamp} ns, logged {behind_s} s later"
+            );
+        }
+    }
+    // The plant's last line comes right after its last tick.
+    let rosout = found["times"]["rosout"].as_array().unwrap();
+    let done = rosout
+        .iter()
+        .zip(found["rosout"].as_array().unwrap())
+        .rfind(|(_, line)| {
+            line[0] == "cdpm.cdpm_plant" && line[1].as_str().unwrap().starts_with("ran 200 ticks")
+        })
+        .map(|(t, _)| t[0].as_f64().unwrap())
+        .expect("the plant's summary line on /rosout");
+    let after_s = (done - last_tick) / 1e9;
+    assert!(
+        (0.0..0.2 + TICK_STAMP_TOLERANCE_MS / 1e3).contains(&after_s),
+        "the plant's last line is stamped {after_s} s after its last tick"
+    );
+    assert!(done > first_tick);
 }

@@ -26,10 +26,22 @@ fn topic(name: &str) -> String {
     }
 }
 
+/// How a node is run for its check.
+#[derive(Clone, Copy, PartialEq)]
+enum Run {
+    Lockstep,
+    Realtime,
+}
+
 /// `executable` started alone on `domain`, with what it needs to run and wait for its inputs.
-fn start(executable: &str, binary: &str, domain: u16) -> Child {
+fn start(executable: &str, binary: &str, domain: u16, run: Run) -> Child {
     let robot = repo().join("params/robots/thesis_8cable.yaml");
     let parameters = match executable {
+        "cdpm_plant" if run == Run::Realtime => vec![
+            format!("robot_file:={}", robot.display()),
+            "mode:=realtime".to_owned(),
+            "ticks:=0".to_owned(),
+        ],
         // The plant would abort a lockstep run whose commands do not come.
         "cdpm_plant" => vec![
             format!("robot_file:={}", robot.display()),
@@ -54,11 +66,14 @@ fn start(executable: &str, binary: &str, domain: u16) -> Child {
 }
 
 /// Runs `executable` and compares what it offers with its row of the table.
-fn check(executable: &str, binary: &str, domain: u16) {
+fn check(executable: &str, binary: &str, domain: u16, run: Run) {
     let row =
         contract::of(executable).unwrap_or_else(|| panic!("{executable} is not in the table"));
-    let mut node = start(executable, binary, domain);
-    let outputs = row.outputs.iter().chain(EVERY_NODE_OUTPUTS);
+    let mut node = start(executable, binary, domain, run);
+    let outputs =
+        row.outputs.iter().chain(EVERY_NODE_OUTPUTS).filter(|o| {
+            run == Run::Lockstep || !contract::LOCKSTEP_ONLY_OUTPUTS.contains(&o.topic)
+        });
     let publications: BTreeSet<String> = outputs.clone().map(|o| topic(o.topic.name)).collect();
     let inputs = row.inputs.iter().chain(EVERY_NODE_INPUTS);
     let subscriptions: BTreeSet<String> = inputs.map(|i| topic(i.topic.name)).collect();
@@ -110,7 +125,7 @@ macro_rules! contract_tests {
                 if rerun_isolated(stringify!($test), "") {
                     return;
                 }
-                check($executable, &$binary, $domain);
+                check($executable, &$binary, $domain, Run::Lockstep);
             }
         )*
 
@@ -155,4 +170,19 @@ contract_tests! {
         "cdpm_tension" at env!("CARGO_BIN_EXE_cdpm_tension"), on 45,
     the_description_offers_what_the_contract_says:
         "cdpm_description" at description_binary(), on 46,
+}
+
+/// A realtime run is on the system clock: the plant publishes no `/clock`, the rest as in
+/// lockstep.
+#[test]
+fn the_realtime_plant_offers_the_same_but_no_clock() {
+    if rerun_isolated("the_realtime_plant_offers_the_same_but_no_clock", "") {
+        return;
+    }
+    check(
+        "cdpm_plant",
+        env!("CARGO_BIN_EXE_cdpm_plant"),
+        47,
+        Run::Realtime,
+    );
 }

@@ -3,7 +3,7 @@
 //! compares what it really publishes and subscribes, as an independent DDS peer discovers it,
 //! with the table (`nodes/cdpm_nodes/tests/contract.rs`).
 //!
-//! Tick k is the plant's: it publishes `/clock` and `joint_states(k)`, and every node's output
+//! Tick k is the plant's: it publishes `joint_states(k)` (and `/clock`, in lockstep), and every node's output
 //! for tick k is stamped with tick k's time and computed only from inputs stamped k (or k − 1
 //! where the table says so), so a lockstep run does not depend on timing.
 
@@ -89,6 +89,10 @@ pub const EVERY_NODE_OUTPUTS: &[Output] = &[
     output(names::ROSOUT, EverySample),
     output(names::DIAGNOSTICS, EverySample),
 ];
+
+/// What a node of the table writes only in a lockstep run: `/clock`, the sim time every node
+/// follows there. A realtime run is on the system clock, and nobody publishes `/clock`.
+pub const LOCKSTEP_ONLY_OUTPUTS: &[TopicSpec] = &[names::CLOCK];
 
 /// What every node reads: sim time, which its clock follows under `use_sim_time`.
 pub const EVERY_NODE_INPUTS: &[Input] = &[input(names::CLOCK, Latest, Content)];

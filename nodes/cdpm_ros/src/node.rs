@@ -335,6 +335,16 @@ impl<C: NodeConfig> RosNode<C> {
         Ok((topic, name.to_string()))
     }
 
+    /// How many readers of `spec`'s topic (as this node resolves it) other participants have
+    /// announced, as discovery found them so far.
+    pub fn discovered_readers(&self, spec: &TopicSpec) -> Result<usize, StartError> {
+        let name = self
+            .names
+            .resolve_name(spec.name)
+            .map_err(StartError::Name)?;
+        Ok(self.node.subscription_count(&name.to_string()))
+    }
+
     /// A publisher on `spec`'s topic with its purpose's QoS.
     pub fn publisher<M: RosMessage>(
         &mut self,

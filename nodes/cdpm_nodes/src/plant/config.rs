@@ -49,6 +49,10 @@ pub struct PlantConfig {
     pub initial_pose: Pose,
     /// Initial carriage heights, m (empty: the robot file's home heights).
     pub initial_heights: Vec<f64>,
+    /// Realtime: how many readers in other processes `joint_states` waits for before the
+    /// first tick (at most [`super::READERS_WAIT`]), so that the graph and a recorder hear every
+    /// tick when it happens.
+    pub wait_for_readers: i64,
 }
 
 impl Default for PlantConfig {
@@ -63,6 +67,7 @@ impl Default for PlantConfig {
             rail_model: RailModelKind::Ideal,
             initial_pose: Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]),
             initial_heights: Vec::new(),
+            wait_for_readers: 0,
         }
     }
 }
@@ -112,6 +117,12 @@ impl NodeConfig for PlantConfig {
                 "initial carriage heights, m (empty: home heights)",
             )
             .double_range(-1e7, 1e7),
+            ParamSpec::new(
+                "wait_for_readers",
+                ParamValue::Integer(self.wait_for_readers),
+                "realtime: readers of joint_states in other processes to wait for before the first tick (at most 10 s; cdpm_launch sets it)",
+            )
+            .integer_range(0, 1000),
         ]
     }
 
@@ -126,6 +137,7 @@ impl NodeConfig for PlantConfig {
             rail_model: params::choice_param(p, "rail_model")?,
             initial_pose: params::pose_param(p, "initial_pose")?,
             initial_heights: p.doubles("initial_heights")?,
+            wait_for_readers: p.integer("wait_for_readers")?,
         })
     }
 

@@ -2,9 +2,9 @@
 //! `winch_max_speed`; carriages follow their set-points ideally (`rail_model: ideal`) or as
 //! second-order drives with speed, acceleration and mechanical limits ([`cdpm_core::plant`]).
 //!
-//! Each tick the plant publishes `/clock` and `joint_states`, then applies that tick's winch and
-//! rail commands ([`PlantTick`]): it *stops* on an e-stop or lost commands and says so on
-//! `plant_hold`, and *refuses* a tick's command it cannot carry out.
+//! Each tick the plant publishes `joint_states` (and `/clock`, in lockstep), then applies that
+//! tick's winch and rail commands ([`PlantTick`]): it *stops* on an e-stop or lost commands and
+//! says so on `plant_hold`, and *refuses* a tick's command it cannot carry out.
 
 mod config;
 mod inputs;
@@ -15,6 +15,9 @@ mod serve;
 mod tick;
 
 pub use config::{PlantConfig, PlantMode};
-pub use pacer::next_period_start;
+pub use pacer::tick_start;
 pub use serve::serve;
 pub use tick::{PlantStep, PlantTick, StopCause, TickOutcome};
+
+/// Longest a realtime plant waits for `wait_for_readers` before its first tick.
+pub const READERS_WAIT: std::time::Duration = std::time::Duration::from_secs(10);

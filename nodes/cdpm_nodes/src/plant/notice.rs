@@ -44,11 +44,11 @@ impl StopNotice {
     /// plant becomes stopped, moves again or is stopped for another reason. A refused tick
     /// counts as moving, unless the plant is `still_stopped` (a stop goes on until a step is
     /// carried out). While stopped, the stamp is `standing_at`: the tick of the last command it
-    /// carried out, where the platform stands (none yet: the start, time zero).
+    /// carried out, where the platform stands (none carried out yet: the first tick's).
     pub(crate) fn notice(
         &mut self,
         tick: Time,
-        standing_at: Option<Time>,
+        standing_at: Time,
         outcome: &TickOutcome,
         still_stopped: bool,
     ) -> Option<MotionHold> {
@@ -63,7 +63,7 @@ impl StopNotice {
         self.announced = now;
         Some(match stop {
             Some(_) => MotionHold {
-                header: Header::new(standing_at.unwrap_or_default(), ""),
+                header: Header::new(standing_at, ""),
                 hold: true,
                 reason: outcome.to_string(),
             },
@@ -100,25 +100,25 @@ mod tests {
         let mut notice = StopNotice::default();
         let tick = |k: i64| Time::from_nanos(k * 100_000_000);
         let start = notice
-            .notice(tick(0), None, &TickOutcome::Moved, false)
+            .notice(tick(0), tick(0), &TickOutcome::Moved, false)
             .unwrap();
         assert!(!start.hold, "the first tick says it moves");
         assert_eq!(
-            notice.notice(tick(1), Some(tick(0)), &TickOutcome::Moved, false),
+            notice.notice(tick(1), tick(0), &TickOutcome::Moved, false),
             None
         );
         // An infeasible command only refuses its tick: not a stop.
         assert_eq!(
             notice.notice(
                 tick(2),
-                Some(tick(1)),
+                tick(1),
                 &TickOutcome::Refused(Refusal::Infeasible),
                 false
             ),
             None
         );
         let lost = TickOutcome::Stopped(StopCause::LostCommands { age_s: 0.6 });
-        let first = notice.notice(tick(9), Some(tick(3)), &lost, false).unwrap();
+        let first = notice.notice(tick(9), tick(3), &lost, false).unwrap();
         assert!(first.hold);
         assert_eq!(
             first.header.stamp,
@@ -130,11 +130,11 @@ mod tests {
             "stopped: the last winch command is 0.600 s old"
         );
         let older = TickOutcome::Stopped(StopCause::LostCommands { age_s: 0.7 });
-        assert_eq!(notice.notice(tick(10), Some(tick(3)), &older, false), None);
+        assert_eq!(notice.notice(tick(10), tick(3), &older, false), None);
         let estop = notice
             .notice(
                 tick(11),
-                Some(tick(3)),
+                tick(3),
                 &TickOutcome::Stopped(StopCause::Estop),
                 false,
             )
@@ -145,46 +145,25 @@ mod tests {
         );
         let away = TickOutcome::Refused(Refusal::AwayFromStand { away_m: 0.2 });
         assert!(
-            notice
-                .notice(tick(12), Some(tick(3)), &away, false)
-                .unwrap()
-                .hold,
+            notice.notice(tick(12), tick(3), &away, false).unwrap().hold,
             "still stopped"
         );
         let moving = notice
-            .notice(tick(13), Some(tick(13)), &TickOutcome::Moved, false)
+            .notice(tick(13), tick(13), &TickOutcome::Moved, false)
             .unwrap();
         assert!(!moving.hold);
         assert_eq!(moving.header.stamp, tick(13));
         assert_eq!(
-            notice.notice(tick(14), Some(tick(14)), &TickOutcome::Moved, false),
+            notice.notice(tick(14), tick(14), &TickOutcome::Moved, false),
             None
         );
         // A tick refused while the plant is still stopped does not end the stop.
         let mut stopped = StopNotice::default();
         let lost = TickOutcome::Stopped(StopCause::LostCommands { age_s: 0.6 });
-        assert!(
-            stopped
-                .notice(tick(5), Some(tick(3)), &lost, true)
-                .is_some()
-        );
+        assert!(stopped.notice(tick(5), tick(3), &lost, true).is_some());
         let infeasible = TickOutcome::Refused(Refusal::Infeasible);
-        assert_eq!(
-            stopped.notice(tick(6), Some(tick(3)), &infeasible, true),
-            None
-        );
-        let resumed = stopped.notice(tick(7), Some(tick(7)), &TickOutcome::Moved, false);
+        assert_eq!(stopped.notice(tick(6), tick(3), &infeasible, true), None);
+        let resumed = stopped.notice(tick(7), tick(7), &TickOutcome::Moved, false);
         assert!(!resumed.unwrap().hold);
-        // Stopped before any command was carried out: the platform stands at the start.
-        let mut at_start = StopNotice::default();
-        let held = at_start
-            .notice(
-                tick(0),
-                None,
-                &TickOutcome::Stopped(StopCause::Estop),
-                false,
-            )
-            .unwrap();
-        assert_eq!(held.header.stamp, Time::default());
     }
 }

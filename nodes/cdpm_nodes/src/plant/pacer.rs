@@ -1,54 +1,77 @@
-//! The plant's timing policy: when a realtime tick ends.
+//! The plant's timing policy: when a realtime tick starts, and its stamp on the system clock.
+
+use std::time::{Duration, Instant};
+
+use cdpm_msgs::builtin_interfaces::Time;
+
+/// A tick that starts later than this after its scheduled start (or a period, if shorter)
+/// starts when it really does, and the schedule goes on from there: a tick's stamp is never
+/// further than this from when it began, and late ticks are skipped rather than bunched.
+pub const LATE_START: Duration = Duration::from_millis(5);
 
 /// Realtime ticks from a thread of its own: tokio's timers round to whole milliseconds, too
-/// coarse at 1 kHz, where `thread::sleep` keeps to tens of microseconds. The first tick comes
-/// after one period, so tick 0 lasts as long as any other; a late tick delays the next ones.
-/// In lockstep there is none and no tick ever ends.
+/// coarse at 1 kHz, where `thread::sleep` keeps to tens of microseconds. Each tick's start is
+/// sent as ROS time from the system clock; the first tick starts when the pacer does, the
+/// next one period later. A plant still busy when a tick starts takes the newest start, and
+/// the ticks between are merged into its step. In lockstep there is none and no tick ends.
 pub(crate) struct Pacer {
-    ticks: Option<tokio::sync::mpsc::Receiver<()>>,
+    starts: Option<tokio::sync::watch::Receiver<Time>>,
 }
 
-/// When the period after the one that started at `start` begins, woken at `now`: one period
-/// on, or, if that is already past (the thread woke late), a period from now, so that late
-/// ticks are skipped rather than bunched.
-pub fn next_period_start(
-    start: std::time::Instant,
-    period: std::time::Duration,
-    now: std::time::Instant,
-) -> std::time::Instant {
-    if start + period < now {
-        now + period
+/// When the tick scheduled at `scheduled` starts, woken at `woke`: on schedule, or, if the
+/// thread woke later than [`LATE_START`] (or `period`, if shorter), when it woke.
+pub fn tick_start(scheduled: Instant, period: Duration, woke: Instant) -> Instant {
+    if woke > scheduled + LATE_START.min(period) {
+        woke
     } else {
-        start + period
+        scheduled
     }
+}
+
+/// The system clock's time at `at`, from one reading of it at `origin`: monotonic through
+/// the run, whatever the system clock does meanwhile.
+fn stamp_at(origin: (Instant, Time), at: Instant) -> Time {
+    let since =
+        i64::try_from(at.saturating_duration_since(origin.0).as_nanos()).unwrap_or(i64::MAX);
+    Time::from_nanos(origin.1.to_nanos().saturating_add(since))
 }
 
 impl Pacer {
-    pub(crate) fn start(period: std::time::Duration, realtime: bool) -> Self {
+    /// Starts ticking every `period` (realtime) or not at all (lockstep); the first tick's
+    /// stamp: now on the system clock, or zero in lockstep (sim time starts there).
+    pub(crate) fn start(period: Duration, realtime: bool) -> (Self, Time) {
         if !realtime {
-            return Self { ticks: None };
+            return (Self { starts: None }, Time::default());
         }
-        let (sender, ticks) = tokio::sync::mpsc::channel(1);
+        let origin = (Instant::now(), cdpm_ros::clock::wall_time());
+        let (sender, starts) = tokio::sync::watch::channel(origin.1);
         std::thread::spawn(move || {
-            let mut next = std::time::Instant::now() + period;
+            let mut start = origin.0;
             loop {
-                std::thread::sleep(next.saturating_duration_since(std::time::Instant::now()));
-                match sender.try_send(()) {
-                    Err(tokio::sync::mpsc::error::TrySendError::Closed(())) => return,
-                    // Full: the plant is still on the last tick; this one is merged into it.
-                    Ok(()) | Err(tokio::sync::mpsc::error::TrySendError::Full(())) => {}
+                let scheduled = start + period;
+                std::thread::sleep(scheduled.saturating_duration_since(Instant::now()));
+                start = tick_start(scheduled, period, Instant::now());
+                if sender.send(stamp_at(origin, start)).is_err() {
+                    return; // the plant has ended
                 }
-                next = next_period_start(next, period, std::time::Instant::now());
             }
         });
-        Self { ticks: Some(ticks) }
+        (
+            Self {
+                starts: Some(starts),
+            },
+            origin.1,
+        )
     }
 
-    /// The end of the current tick.
-    pub(crate) async fn tick(&mut self) {
-        match &mut self.ticks {
-            // The sender lives as long as this receiver.
-            Some(ticks) => drop(ticks.recv().await),
+    /// The stamp of the next tick, once it starts (realtime); never, in lockstep.
+    pub(crate) async fn next_start(&mut self) -> Time {
+        match &mut self.starts {
+            // The sender ends only when this receiver is dropped.
+            Some(starts) => {
+                drop(starts.changed().await);
+                *starts.borrow_and_update()
+            }
             None => futures::future::pending().await,
         }
     }
@@ -57,17 +80,49 @@ impl Pacer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::time::{Duration, Instant};
 
     #[test]
-    fn a_late_wake_up_skips_to_a_period_from_now_instead_of_bunching_ticks() {
-        let start = Instant::now();
-        let period = Duration::from_millis(10);
+    fn a_tick_starts_on_schedule_unless_it_wakes_late_then_when_it_woke() {
+        let scheduled = Instant::now();
+        let period = Duration::from_millis(100);
+        let on_time = scheduled + Duration::from_micros(80);
+        assert_eq!(tick_start(scheduled, period, on_time), scheduled);
+        let late = scheduled + Duration::from_millis(30);
+        assert_eq!(tick_start(scheduled, period, late), late);
+        // At 1 kHz a period is shorter than LATE_START: late by more than a period.
+        let fast = Duration::from_millis(1);
+        let late = scheduled + Duration::from_micros(1_500);
+        assert_eq!(tick_start(scheduled, fast, late), late);
         assert_eq!(
-            next_period_start(start, period, start + Duration::from_millis(3)),
-            start + period
+            tick_start(scheduled, fast, scheduled + Duration::from_micros(900)),
+            scheduled
         );
-        let late = start + Duration::from_millis(25);
-        assert_eq!(next_period_start(start, period, late), late + period);
+    }
+
+    #[test]
+    fn stamps_are_the_system_clock_read_once_plus_the_monotonic_time_since() {
+        let origin = (Instant::now(), Time::from_nanos(1_766_000_000_123_456_789));
+        let at = origin.0 + Duration::from_millis(2_500);
+        assert_eq!(
+            stamp_at(origin, at),
+            Time::from_nanos(1_766_000_002_623_456_789)
+        );
+        assert_eq!(stamp_at(origin, origin.0), origin.1);
+    }
+
+    #[tokio::test]
+    async fn realtime_ticks_come_a_period_apart_on_the_system_clock() {
+        let before = cdpm_ros::clock::wall_time();
+        let (mut pacer, first) = Pacer::start(Duration::from_millis(20), true);
+        assert!(
+            first >= before,
+            "the first tick is stamped when the pacer starts"
+        );
+        let second = pacer.next_start().await;
+        // Either on schedule, exactly a period on, or late by more than LATE_START.
+        let gap = second.to_nanos() - first.to_nanos();
+        assert!(gap == 20_000_000 || gap > 25_000_000, "gap {gap} ns");
+        let (_, lockstep) = Pacer::start(Duration::from_millis(20), false);
+        assert_eq!(lockstep, Time::default());
     }
 }

@@ -1,5 +1,10 @@
-//! The plant on DDS: `/clock` and `joint_states` each tick, then the tick's commands applied
-//! once they are in (lockstep) or when the tick's period ends (realtime).
+//! The plant on DDS: `joint_states` each tick (and `/clock`, in lockstep), then the tick's
+//! commands applied once they are in (lockstep) or when the next tick starts (realtime).
+//!
+//! A lockstep run is on sim time: tick k is stamped k periods from zero and published on
+//! `/clock`, which every node follows under `use_sim_time`. A realtime run is on the system
+//! clock: each tick is stamped when it started, nobody publishes `/clock`, and a tick that
+//! started late is integrated over the time that really passed.
 
 use std::time::{Duration, Instant};
 
@@ -20,8 +25,12 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
-    let mut tick = PlantTick::new(robot, &config)?;
-    let clock = node.publisher::<Clock>(&names::CLOCK)?;
+    let lockstep = config.mode == PlantMode::Lockstep;
+    // A realtime run's clock is the system's: a /clock here would clash with a simulator's.
+    let clock = match lockstep {
+        true => Some(node.publisher::<Clock>(&names::CLOCK)?),
+        false => None,
+    };
     let joint_states = node.publisher::<JointState>(&names::JOINT_STATES)?;
     let plant_hold = node.publisher::<MotionHold>(&names::PLANT_HOLD)?;
     node.publishers_ready().await?;
@@ -34,14 +43,34 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let mut rail = std::pin::pin!(rail.decoded(&log));
     let mut estop = std::pin::pin!(estop.decoded(&log));
     let mut pose_cmd = std::pin::pin!(pose_cmd.decoded(&log));
-    let lockstep = config.mode == PlantMode::Lockstep;
+    if !lockstep && config.wait_for_readers > 0 {
+        let wanted = usize::try_from(config.wait_for_readers).unwrap_or(usize::MAX);
+        let waited = Instant::now();
+        loop {
+            let matched = node.discovered_readers(&names::JOINT_STATES)?;
+            if matched >= wanted {
+                break;
+            }
+            if waited.elapsed() >= super::READERS_WAIT {
+                log.warn(format!(
+                    "starting with {matched} of the {wanted} readers of joint_states awaited"
+                ));
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+    }
     let period = Duration::from_nanos(crate::stamp::tick_nanos(config.rate_hz).unsigned_abs());
-    let mut pacer = Pacer::start(period, !lockstep);
+    let (mut pacer, start) = Pacer::start(period, !lockstep);
+    let mut tick = PlantTick::new(robot, &config, start)?;
     let mut updates = node.config_updates();
     loop {
         let (clock_now, state) = tick.outputs();
-        crate::publish(&clock, "/clock", clock_now, &log);
+        if let Some(clock) = &clock {
+            crate::publish(clock, "/clock", clock_now, &log);
+        }
         crate::publish(&joint_states, "joint_states", state, &log);
+        let mut next = tick.next_on_schedule();
 
         // Wait for this tick's commands (lockstep) or for the next tick (realtime).
         let deadline = tokio::time::sleep(Duration::from_secs_f64(config.lockstep_timeout_s));
@@ -70,7 +99,10 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                     Some((message, _)) => tick.estop(message.data),
                     None => return Err("estop subscription ended".into()),
                 },
-                _ = pacer.tick() => break,
+                started = pacer.next_start() => {
+                    next = started;
+                    break;
+                }
                 _ = &mut deadline, if lockstep => {
                     return Err(format!(
                         "lockstep: no {} for tick {} (t = {} s) within {} s; aborting the run",
@@ -84,7 +116,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         }
 
         crate::apply_updates(&mut updates, &mut tick);
-        let step = tick.step(Instant::now());
+        let step = tick.step(Instant::now(), next);
         if let Some(notice) = step.notice {
             crate::publish(&plant_hold, "plant_hold", notice, &log);
         }

@@ -1,6 +1,8 @@
 //! The plant's step, no DDS: the commands received in; each tick's `/clock` and `joint_states`,
 //! the outcome of applying the tick's commands, `plant_hold` when it changes, and the node's
-//! status out. Wall time is passed in.
+//! status out. Wall time and the ticks' stamps are passed in: a lockstep run's ticks are a
+//! period apart on sim time from zero, a realtime run's are when each tick started on the
+//! system clock, and each step integrates the time from its tick's stamp to the next's.
 //!
 //! The rule that matters most for safety lives here: an e-stop or a lost command stream
 //! *stops* the plant (announced on `plant_hold`; it moves again only on a command for where the
@@ -85,6 +87,9 @@ pub struct PlantTick {
     plant: Plant,
     mode: PlantMode,
     dt_ns: i64,
+    /// The first tick's stamp, and the stamp of the tick being run.
+    start: Time,
+    stamp: Time,
     command_timeout_s: f64,
     joint_names: Vec<String>,
     inputs: Inputs,
@@ -102,8 +107,9 @@ pub struct PlantTick {
 }
 
 impl PlantTick {
-    /// The plant of `config`, at rest at its initial pose and heights (checked here).
-    pub fn new(robot: Robot, config: &PlantConfig) -> Result<Self, String> {
+    /// The plant of `config`, at rest at its initial pose and heights (checked here), its
+    /// first tick stamped `start`.
+    pub fn new(robot: Robot, config: &PlantConfig, start: Time) -> Result<Self, String> {
         let heights = if config.initial_heights.is_empty() {
             robot.home_heights()
         } else {
@@ -121,6 +127,8 @@ impl PlantTick {
             plant,
             mode: config.mode,
             dt_ns: crate::stamp::tick_nanos(config.rate_hz),
+            start,
+            stamp: start,
             command_timeout_s: config.command_timeout_s,
             inputs: Inputs::default(),
             latency: CommandLatency::new(),
@@ -136,7 +144,13 @@ impl PlantTick {
 
     /// The time of the tick being run.
     pub fn stamp(&self) -> Time {
-        Time::from_nanos(self.k * self.dt_ns)
+        self.stamp
+    }
+
+    /// The stamp of the tick after this one if it starts on schedule, a period on: every
+    /// lockstep tick's.
+    pub fn next_on_schedule(&self) -> Time {
+        Time::from_nanos(self.stamp.to_nanos() + self.dt_ns)
     }
 
     /// Ticks run so far.
@@ -209,17 +223,22 @@ impl PlantTick {
             .collect()
     }
 
-    /// Applies the tick's commands at wall time `now` and moves on to the next tick.
-    pub fn step(&mut self, now: Instant) -> PlantStep {
+    /// Applies the tick's commands at wall time `now` over the time until the next tick,
+    /// stamped `next`, and moves on to it.
+    pub fn step(&mut self, now: Instant, next: Time) -> PlantStep {
         let stamp = self.stamp();
         let lockstep = self.mode == PlantMode::Lockstep;
         if !lockstep && !self.ready() {
             self.misses += 1;
         }
-        let outcome = self.apply(stamp, now);
+        // From the nanoseconds: seconds of the system clock (1.8e9) keep only 0.2 µs in an f64.
+        let dt = (next.to_nanos() - stamp.to_nanos()) as f64 / 1e9;
+        let outcome = self.apply(stamp, dt, now);
+        // Stopped before any command was carried out: the platform stands where it started.
+        let standing_at = self.carried_out.unwrap_or(self.start);
         let notice = self
             .notice
-            .notice(stamp, self.carried_out, &outcome, self.plant.is_stopped());
+            .notice(stamp, standing_at, &outcome, self.plant.is_stopped());
         let k = self.k;
         let (level, message) = match outcome {
             TickOutcome::Moved | TickOutcome::NoCommand => (Level::Ok, format!("tick {k}")),
@@ -250,6 +269,7 @@ impl PlantTick {
             ]);
         }
         self.k += 1;
+        self.stamp = next;
         PlantStep {
             tick: k,
             outcome,
@@ -258,8 +278,8 @@ impl PlantTick {
         }
     }
 
-    /// The tick's commands applied to the plant.
-    fn apply(&mut self, stamp: Time, now: Instant) -> TickOutcome {
+    /// The tick's commands applied to the plant for `dt` s.
+    fn apply(&mut self, stamp: Time, dt: f64, now: Instant) -> TickOutcome {
         if self.inputs.estop {
             return TickOutcome::Stopped(StopCause::Estop);
         }
@@ -271,7 +291,7 @@ impl PlantTick {
         let age_s = now
             .saturating_duration_since(*received)
             .as_secs_f64()
-            .max(crate::stamp::seconds(stamp) - crate::stamp::seconds(command.header.stamp));
+            .max((stamp.to_nanos() - command.header.stamp.to_nanos()) as f64 / 1e9);
         if self.mode == PlantMode::Realtime && age_s > self.command_timeout_s {
             return TickOutcome::Stopped(StopCause::LostCommands { age_s });
         }
@@ -284,7 +304,6 @@ impl PlantTick {
             _ => CarriageMotion::Brake,
         };
         self.last_applied = Some(command.header.stamp);
-        let dt = self.dt_ns as f64 / 1e9;
         match self.plant.step(dt, &command.length, carriages) {
             Ok(()) => {
                 self.carried_out = Some(command.header.stamp);
@@ -321,6 +340,12 @@ mod tests {
     use crate::Reconfigure;
     use crate::test_files::{repo, thesis};
     use std::time::Duration;
+
+    /// A realtime run's first tick, on the system clock.
+    const START: Time = Time {
+        sec: 1_766_000_000,
+        nanosec: 250_000_000,
+    };
 
     fn realtime() -> PlantConfig {
         PlantConfig {
@@ -362,10 +387,13 @@ mod tests {
     #[test]
     fn commands_older_than_the_live_timeout_stop_the_plant_and_say_so() {
         let start = Instant::now();
-        let mut tick = PlantTick::new(thesis(), &realtime()).unwrap();
+        let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
         stand_still(&mut tick, start);
-        assert_eq!(tick.step(start).outcome, TickOutcome::Moved);
-        let late = tick.step(start + Duration::from_millis(600));
+        assert_eq!(
+            tick.step(start, tick.next_on_schedule()).outcome,
+            TickOutcome::Moved
+        );
+        let late = tick.step(start + Duration::from_millis(600), tick.next_on_schedule());
         assert!(
             matches!(late.outcome, TickOutcome::Stopped(StopCause::LostCommands { age_s }) if age_s > 0.5),
             "{late:?}"
@@ -374,14 +402,17 @@ mod tests {
         assert_eq!(late.status.level, Level::Error);
 
         // The same, with command_timeout_s raised to 1 s while running: it moves on.
-        let mut tick = PlantTick::new(thesis(), &realtime()).unwrap();
+        let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
         tick.reconfigure(&PlantConfig {
             command_timeout_s: 1.0,
             ..realtime()
         });
         stand_still(&mut tick, start);
-        assert_eq!(tick.step(start).outcome, TickOutcome::Moved);
-        let late = tick.step(start + Duration::from_millis(600));
+        assert_eq!(
+            tick.step(start, tick.next_on_schedule()).outcome,
+            TickOutcome::Moved
+        );
+        let late = tick.step(start + Duration::from_millis(600), tick.next_on_schedule());
         assert_eq!(late.outcome, TickOutcome::Moved, "{late:?}");
     }
 
@@ -392,16 +423,133 @@ mod tests {
             mode: PlantMode::Lockstep,
             ..realtime()
         };
-        let mut tick = PlantTick::new(thesis(), &lockstep).unwrap();
+        let mut tick = PlantTick::new(thesis(), &lockstep, Time::default()).unwrap();
         assert!(!tick.ready());
         assert_eq!(tick.missing(), ["winch_cmd", "rail_cmd"]);
         stand_still(&mut tick, now);
         assert!(tick.ready() && tick.missing().is_empty());
         tick.estop(true);
-        let stopped = tick.step(now);
+        let stopped = tick.step(now, tick.next_on_schedule());
         assert_eq!(stopped.outcome, TickOutcome::Stopped(StopCause::Estop));
         assert_eq!(stopped.notice.unwrap().reason, "stopped: estop");
         assert_eq!(tick.stamp(), Time::from_nanos(100_000_000), "on to tick 1");
         assert!(!tick.ready(), "tick 1's commands have not come");
+    }
+
+    /// Lengths for the platform at `position`, the carriages at home.
+    fn lengths_at(position: [f64; 3]) -> Vec<f64> {
+        let robot = thesis();
+        let mut geometry = cdpm_core::CableGeometry::new(&robot);
+        let pose = cdpm_core::Pose::from_xyz_rpy(position, [0.0; 3]);
+        geometry.update(&robot, &pose, &robot.home_heights());
+        geometry.lengths.clone()
+    }
+
+    /// The largest winch travel of a tick ending at `next` that commands the platform 2 m
+    /// along x, from rest at the start.
+    fn winch_travel_until(next: Time) -> f64 {
+        let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+        let now = Instant::now();
+        stand_still(&mut tick, now);
+        let (_, before) = tick.outputs();
+        let far = lengths_at([5.0, 3.5, 4.0]);
+        let names = thesis().cables.iter().map(|c| c.name.clone()).collect();
+        tick.winch(
+            WinchCommand {
+                header: Header::new(tick.stamp(), ""),
+                name: names,
+                velocity: vec![0.0; far.len()],
+                length: far,
+            },
+            now,
+            0,
+        )
+        .unwrap();
+        assert_eq!(tick.step(now, next).outcome, TickOutcome::Moved);
+        assert_eq!(tick.stamp(), next, "on to the tick stamped `next`");
+        let (_, after) = tick.outputs();
+        (0..8)
+            .map(|i| (after.position[i] - before.position[i]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn a_realtime_tick_integrates_the_time_until_the_next_tick_started() {
+        // The move needs more winch travel than a tick allows at 5 m/s, even a late one.
+        let needed = (0..8)
+            .map(|i| (lengths_at([5.0, 3.5, 4.0])[i] - lengths_at([3.0, 3.5, 4.0])[i]).abs())
+            .fold(0.0, f64::max);
+        assert!(needed > 0.8, "{needed}");
+        let on_time = Time::from_nanos(START.to_nanos() + 100_000_000);
+        let late = Time::from_nanos(START.to_nanos() + 150_000_000);
+        // At 5 m/s: at most 0.5 m in a tick on time; in a late one, more than a period
+        // allows, up to 0.75 m in the 0.15 s that really passed.
+        let on_time = winch_travel_until(on_time);
+        let late = winch_travel_until(late);
+        assert!(
+            on_time <= 0.5 * (1.0 + 1e-9) && on_time > 0.4,
+            "{on_time} m"
+        );
+        assert!(late <= 0.75 * (1.0 + 1e-9) && late > 0.6, "{late} m");
+    }
+
+    #[test]
+    fn an_estop_before_any_command_says_the_platform_stands_at_the_first_tick() {
+        let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+        assert_eq!(tick.stamp(), START);
+        let (clock, state) = tick.outputs();
+        assert_eq!((clock.clock, state.header.stamp), (START, START));
+        tick.estop(true);
+        let now = Instant::now();
+        let first = tick.step(now, tick.next_on_schedule()).notice.unwrap();
+        assert!(first.hold);
+        assert_eq!(
+            first.header.stamp, START,
+            "not time zero: the run's first tick"
+        );
+    }
+
+    /// Five ticks of second-order carriages climbing 3 cm with the lengths held, from `start`.
+    fn climbing_from(start: Time) -> Vec<Vec<f64>> {
+        let config = PlantConfig {
+            rail_model: cdpm_core::carriages::RailModelKind::SecondOrder,
+            ..realtime()
+        };
+        let mut tick = PlantTick::new(thesis(), &config, start).unwrap();
+        let robot = thesis();
+        let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
+        let now = Instant::now();
+        let mut states = Vec::new();
+        for _ in 0..5 {
+            let (_, state) = tick.outputs();
+            let header = Header::new(tick.stamp(), "");
+            let height = robot.home_heights().iter().map(|z| z + 0.03).collect();
+            tick.rail(RailCommand {
+                header: header.clone(),
+                name: names.clone(),
+                height,
+            })
+            .unwrap();
+            let length = state.position[..8].to_vec();
+            let velocity = vec![0.0; 8];
+            let command = WinchCommand {
+                header,
+                name: names.clone(),
+                length,
+                velocity,
+            };
+            tick.winch(command, now, 0).unwrap();
+            assert_eq!(
+                tick.step(now, tick.next_on_schedule()).outcome,
+                TickOutcome::Moved
+            );
+            states.push([state.position, state.velocity].concat());
+        }
+        states
+    }
+
+    #[test]
+    fn on_the_system_clock_the_plant_moves_exactly_as_from_time_zero() {
+        assert_eq!(climbing_from(START), climbing_from(Time::default()));
     }
 }

@@ -39,6 +39,8 @@ pub struct ReconfigurationTick {
     /// The cables at the tick's pose, for the reported pairs' segment parameters.
     geometry: CableGeometry,
     pairs: Vec<PairDistance>,
+    /// The rule runs on the run's time, from its first tick.
+    clock: crate::stamp::RunClock,
     moves: u64,
     held: u64,
 }
@@ -52,6 +54,7 @@ impl ReconfigurationTick {
             rule,
             geometry: CableGeometry::new(&robot),
             pairs: Vec::new(),
+            clock: crate::stamp::RunClock::default(),
             moves: 0,
             held: 0,
             robot,
@@ -75,7 +78,7 @@ impl ReconfigurationTick {
         let robot = &self.robot;
         let outcome = self.rule.tick(
             robot,
-            crate::stamp::seconds(stamp),
+            self.clock.tick(stamp),
             &pose,
             &measured.heights,
             &self.pairs,
@@ -251,16 +254,20 @@ mod tests {
     use cdpm_core::simulate::{Policy, simulate};
     use cdpm_core::trajectory::Trajectory;
 
-    /// Tick k's inputs with the carriages measured at `heights` (ideal rails: the last
-    /// set-points), and the collision monitor's `clearance(k)` of them.
+    /// A realtime run's first tick, on the system clock (ns).
+    const SYSTEM_CLOCK_START: i64 = 1_766_000_000_250_000_000;
+
+    /// Tick k of a run that started at `start_ns`: its inputs with the carriages measured at
+    /// `heights` (ideal rails: the last set-points), and the collision monitor's
+    /// `clearance(k)` of them.
     fn inputs(
         robot: &Robot,
         monitor: &mut CollisionTick,
-        k: i64,
+        (start_ns, k): (i64, i64),
         pose: &Pose,
         heights: &[f64],
     ) -> (Time, PoseStamped, JointState, Clearance) {
-        let stamp = Time::from_nanos(k * 100_000_000);
+        let stamp = Time::from_nanos(start_ns + k * 100_000_000);
         let pose = PoseStamped {
             header: Header::new(stamp, "world"),
             pose: crate::pose_to_msg(pose),
@@ -280,12 +287,14 @@ mod tests {
     }
 
     /// The run of `policy` along `trajectory` through the collision monitor's and this node's
-    /// ticks, with ideal rails: each tick's set-points and whether it paused the motion.
+    /// ticks from `start_ns` on, with ideal rails: each tick's set-points and whether it paused
+    /// the motion.
     fn run(
         robot: &Robot,
         trajectory: &Trajectory,
         policy: &Policy,
         motion: MotionAhead,
+        start_ns: i64,
     ) -> Vec<(Vec<f64>, bool)> {
         let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
         let rule = Reconfigurator::new(policy, 0.01, motion, 0.1);
@@ -293,8 +302,13 @@ mod tests {
         let mut measured = robot.home_heights();
         let mut ticks = Vec::new();
         for (k, sample) in trajectory.samples.iter().enumerate() {
-            let (stamp, pose, state, clearance) =
-                inputs(robot, &mut monitor, k as i64, &sample.pose, &measured);
+            let (stamp, pose, state, clearance) = inputs(
+                robot,
+                &mut monitor,
+                (start_ns, k as i64),
+                &sample.pose,
+                &measured,
+            );
             let output = node.tick(stamp, &pose, &state, &clearance).unwrap();
             // Ideal rails: the next measurement is this set-point.
             measured.clone_from(&output.rail.height);
@@ -309,7 +323,7 @@ mod tests {
         let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
         let policy = Policy::Thesis(ThesisRuleConfig::new(0.132));
         let offline = simulate(&robot, &trajectory, &policy, &robot.home_heights());
-        let ticks = run(&robot, &trajectory, &policy, MotionAhead::Velocity(None));
+        let ticks = run(&robot, &trajectory, &policy, MotionAhead::Velocity(None), 0);
         for ((heights, hold), record) in ticks.iter().zip(&offline.ticks) {
             assert_eq!(heights, &record.heights, "t = {}", record.t);
             assert!(!hold, "ideal rails never lag");
@@ -323,12 +337,18 @@ mod tests {
         let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
         let policy = Policy::Predictive(PredictiveConfig::new(0.132));
         let offline = simulate(&robot, &trajectory, &policy, &robot.home_heights());
-        let motion = MotionAhead::file(Player::new(&trajectory, 1.0));
-        let ticks = run(&robot, &trajectory, &policy, motion);
-        for (k, ((heights, hold), record)) in ticks.iter().zip(&offline.ticks).enumerate() {
-            assert_eq!(heights, &record.heights, "t = {}", record.t);
-            // The circular start is too close: the carriages move before the platform does.
-            assert_eq!(*hold, k == 0, "tick {k}");
+        for start_ns in [0, SYSTEM_CLOCK_START] {
+            let motion = MotionAhead::file(Player::new(&trajectory, 1.0));
+            let ticks = run(&robot, &trajectory, &policy, motion, start_ns);
+            for (k, ((heights, hold), record)) in ticks.iter().zip(&offline.ticks).enumerate() {
+                assert_eq!(
+                    heights, &record.heights,
+                    "t = {}, from {start_ns} ns",
+                    record.t
+                );
+                // The circular start is too close: the carriages move before the platform does.
+                assert_eq!(*hold, k == 0, "tick {k}");
+            }
         }
     }
 
@@ -341,7 +361,7 @@ mod tests {
         let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
         let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
         let (stamp, pose, state, clearance) =
-            inputs(&robot, &mut monitor, 0, &pose, &robot.home_heights());
+            inputs(&robot, &mut monitor, (0, 0), &pose, &robot.home_heights());
         let mut short = clearance.clone();
         short.pairs.pop();
         assert_eq!(

@@ -6,9 +6,10 @@ use cdpm_msgs::builtin_interfaces::Time;
 /// An operator's `target_pose` stream, filtered: a target is commanded only while fresh, and
 /// never one older than a target already taken. Times are the graph's (tick stamps).
 ///
-/// A stamped target is ordered and aged by its stamp, which must be on the graph's clock (a
-/// publisher on `/clock` with `use_sim_time`); a duplicate or one that arrives after a newer
-/// one (reordered, or replayed by a relay) is ignored. An unstamped target (stamp zero, as
+/// A stamped target is ordered and aged by its stamp, which must be on the graph's clock: the
+/// system clock in a realtime run, as any ROS node stamps by default, or sim time in a lockstep
+/// one (a publisher with `use_sim_time`). A duplicate or one that arrives after a newer one
+/// (reordered, or replayed by a relay) is ignored. An unstamped target (stamp zero, as
 /// `ros2 topic pub` sends) ages from its arrival, and so does one stamped ahead of the graph's
 /// clock (another clock: its stamps still order it). Once the newest target is older than the
 /// timeout, the last commanded pose stands until a fresh one comes.
@@ -58,8 +59,8 @@ impl OperatorTarget {
         self.timeout_ns = cdpm_core::nanos(timeout_s);
     }
 
-    /// Takes a target stamped `stamp` that arrived when the graph's clock was at `now` (the
-    /// newest tick seen); false if it is ignored as a duplicate or older than one taken.
+    /// Takes a target stamped `stamp` that arrived when the graph's clock was at `now`;
+    /// false if it is ignored as a duplicate or older than one taken.
     pub fn receive(&mut self, pose: Pose, stamp: Time, now: Time) -> bool {
         let since = if stamp == Time::default() {
             now.to_nanos()

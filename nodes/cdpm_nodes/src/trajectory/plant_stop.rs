@@ -9,6 +9,8 @@ use cdpm_core::player::{Player, TickHistory};
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::MotionHold;
 
+use crate::stamp::RunClock;
+
 /// The pose of the tick a stopped plant stands at, as far as the commanded poses tell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum StandPose {
@@ -50,11 +52,13 @@ impl PlantStop {
     }
 
     /// Whether the plant is stopped for tick `stamp`; on the first such tick, `player` (a file
-    /// being played) goes back to where the platform stands, and what is done is said.
+    /// being played) goes back to where the platform stands, and what is done is said (in the
+    /// run's time of `clock`).
     pub(crate) fn pauses(
         &mut self,
         stamp: Time,
         player: Option<&mut Player>,
+        clock: &RunClock,
         warnings: &mut Vec<String>,
     ) -> bool {
         let Some((at, reason)) = &self.stopped_at else {
@@ -68,7 +72,7 @@ impl PlantStop {
             if let Some(player) = player {
                 player.rewind_to(at.to_nanos());
             }
-            let tick_s = crate::stamp::seconds(*at);
+            let tick_s = clock.since_start(*at);
             warnings.push(match stand {
                 Some(_) => format!("plant {reason}: pausing at the pose of tick {tick_s} s, where the platform stands"),
                 None => format!("plant {reason}: pausing; tick {tick_s} s, where the platform stands, is older than the poses kept"),
@@ -119,7 +123,12 @@ mod tests {
         ticks
             .map(|k| {
                 let stamp = Time::from_nanos(k * 100_000_000);
-                let paused = stop.pauses(stamp, Some(&mut *player), &mut warnings);
+                let paused = stop.pauses(
+                    stamp,
+                    Some(&mut *player),
+                    &RunClock::default(),
+                    &mut warnings,
+                );
                 stop.command(stamp, player.tick(stamp.to_nanos(), paused))
             })
             .collect()

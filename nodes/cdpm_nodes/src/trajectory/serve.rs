@@ -41,7 +41,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
                 None => return Ok(()),
             },
             target = targets.next() => match target {
-                Some((target, _)) => tick.target(&target),
+                Some((target, _)) => tick.target(&target, node.clock().now()),
                 None => return Ok(()),
             },
         }

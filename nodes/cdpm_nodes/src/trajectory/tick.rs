@@ -69,6 +69,8 @@ pub struct TrajectoryTick {
     last_tick: Option<Time>,
     /// The newest tick seen: the graph's clock as this node knows it.
     newest_tick: Time,
+    /// The run's time, for what the node says.
+    clock: crate::stamp::RunClock,
     plant_stop: PlantStop,
     refused_targets: u64,
     stale_ticks: u64,
@@ -87,6 +89,7 @@ impl TrajectoryTick {
             pause_requests: BTreeMap::new(),
             last_tick: None,
             newest_tick: Time::default(),
+            clock: crate::stamp::RunClock::default(),
             plant_stop: PlantStop::default(),
             refused_targets: 0,
             stale_ticks: 0,
@@ -97,6 +100,7 @@ impl TrajectoryTick {
     /// A tick, heard by its `joint_states` at `now`.
     pub fn tick_heard(&mut self, stamp: Time, now: Instant) {
         self.newest_tick = self.newest_tick.max(stamp);
+        self.clock.tick(stamp);
         self.waiting.push_back((stamp, now));
     }
 
@@ -111,11 +115,13 @@ impl TrajectoryTick {
         self.plant_stop.heard(message);
     }
 
-    /// A `target_pose`.
-    pub fn target(&mut self, target: &PoseStamped) {
+    /// A `target_pose`, come when the node's clock read `now` (the system clock in a realtime
+    /// run, sim time in a lockstep one: the ticks' clock either way).
+    pub fn target(&mut self, target: &PoseStamped, now: Time) {
         match (&mut self.source, crate::pose_from_msg(&target.pose)) {
             (Source::Operator(operator), Ok(pose)) => {
-                operator.receive(pose, target.header.stamp, self.newest_tick);
+                // Not before the newest tick: sim time may lag the ticks by one.
+                operator.receive(pose, target.header.stamp, now.max(self.newest_tick));
             }
             (Source::Operator(_), Err(e)) => {
                 self.refused_targets += 1;
@@ -150,7 +156,7 @@ impl TrajectoryTick {
                 Some(PauseRequest::NeverCame(previous)) => {
                     self.warnings.push(format!(
                         "motion_hold for {} s never came; pausing",
-                        crate::stamp::seconds(previous)
+                        self.clock.since_start(previous)
                     ));
                     true
                 }
@@ -171,7 +177,9 @@ impl TrajectoryTick {
             Source::File(player) => Some(player),
             Source::Operator(_) => None,
         };
-        let plant_stopped = self.plant_stop.pauses(stamp, player, &mut self.warnings);
+        let plant_stopped = self
+            .plant_stop
+            .pauses(stamp, player, &self.clock, &mut self.warnings);
         let pause = asked || plant_stopped;
         self.pause_requests = self.pause_requests.split_off(&stamp);
         let (pose, status) = match &mut self.source {
@@ -336,10 +344,13 @@ mod tests {
         node.tick_heard(tick(0), now);
         node.commands(now);
         let target = Pose::from_xyz_rpy([3.6, 3.5, 4.0], [0.0; 3]);
-        node.target(&PoseStamped {
-            header: Header::new(tick(0), "world"),
-            pose: crate::pose_to_msg(&target),
-        });
+        node.target(
+            &PoseStamped {
+                header: Header::new(tick(0), "world"),
+                pose: crate::pose_to_msg(&target),
+            },
+            tick(0),
+        );
         node.tick_heard(tick(4), now);
         let fresh = node.commands(now);
         assert_eq!(
@@ -354,5 +365,43 @@ mod tests {
         let stale = node.commands(now);
         assert_eq!(stale[0].status.message, "target_pose 0.500 s old: standing");
         assert_eq!(stale[0].status.level, Level::Warn);
+    }
+
+    #[test]
+    fn on_the_system_clock_targets_are_aged_by_their_stamps_and_unstamped_ones_by_arrival() {
+        let config = TrajectoryConfig {
+            wait_for_motion_hold: false,
+            ..TrajectoryConfig::default()
+        };
+        let mut node = TrajectoryTick::new(Source::of(&config).unwrap(), &config);
+        let start = 1_766_000_000_250_000_000_i64;
+        let at = |ms: i64| Time::from_nanos(start + ms * 1_000_000);
+        let target = |stamp: Time, x: f64| PoseStamped {
+            header: Header::new(stamp, "world"),
+            pose: crate::pose_to_msg(&Pose::from_xyz_rpy([x, 3.5, 4.0], [0.0; 3])),
+        };
+        let now = Instant::now();
+        let command = |node: &mut TrajectoryTick, ms: i64| {
+            node.tick_heard(at(ms), now);
+            let commanded = node.commands(now).remove(0);
+            (commanded.pose.pose.position.x, commanded.status.message)
+        };
+        // Unstamped, before the first tick: aged from when it came by the node's clock.
+        node.target(&target(Time::default(), 3.1), at(0));
+        assert_eq!(
+            command(&mut node, 100),
+            (3.1, "forwarding target_pose".into())
+        );
+        // Stamped 0.7 s before it came: already older than target_timeout_s (0.5 s).
+        node.target(&target(at(-600), 3.2), at(150));
+        assert_eq!(
+            command(&mut node, 200),
+            (3.1, "target_pose 0.800 s old: standing".into())
+        );
+        node.target(&target(at(250), 3.3), at(260));
+        assert_eq!(
+            command(&mut node, 300),
+            (3.3, "forwarding target_pose".into())
+        );
     }
 }
