@@ -9,11 +9,16 @@ The plan is a JSON list of steps, each `{"after_s": t, "target": [x, y, z, qx, q
 (optionally with `"velocity": [vx, vy, vz]`, m/s: the target then moves on from there) or
 `{"after_s": t, "estop": true}`, with t counted from the first joint_states read; the current
 target and e-stop are re-sent every `--period` s, as an operator's device streams them. Targets
-are unstamped, or with `--stamp` stamped with the newest joint_states stamp read (the graph's
-clock); with `--log-sent` each target written is printed as `{"sent": {"stamp_ns", "target"}}`.
+are unstamped (`--stamp none`), stamped with the newest joint_states stamp read (`graph`), or
+with this machine's system clock as any ROS node stamps them (`system`); a target step's
+`"stamp_age_s": a` stamps it `a` s before it is sent. With `--log-sent` each target written is
+printed as `{"sent": {"stamp_ns", "target"}}`.
+
+The readers are transient-local, so the first joint_states read is the plant's first tick, kept
+in its history; the peer exits once it reads one `--until-run-ns` after it.
 
   python3 tests/interop/cyclone_operator.py --domain 74 --namespace /cdpm --plan plan.json \
-      --until-stamp-ns 9000000000
+      --until-run-ns 9000000000
 """
 import argparse
 import json
@@ -123,14 +128,14 @@ def main():
     parser.add_argument("--domain", type=int, default=0)
     parser.add_argument("--namespace", default="/cdpm")
     parser.add_argument("--plan", required=True, help="JSON file with the steps")
-    parser.add_argument("--until-stamp-ns", type=int, required=True,
-                        help="exit after a joint_states stamped at or past this")
+    parser.add_argument("--until-run-ns", type=int, required=True,
+                        help="exit after a joint_states stamped this long after the first")
     parser.add_argument("--timeout", type=float, default=120.0)
     parser.add_argument("--interface", default="lo")
     parser.add_argument("--peer", default="127.0.0.1")
     parser.add_argument("--target-topic", default="target_pose")
     parser.add_argument("--period", type=float, default=0.1)
-    parser.add_argument("--stamp", action="store_true")
+    parser.add_argument("--stamp", choices=["none", "graph", "system"], default="none")
     parser.add_argument("--log-sent", action="store_true")
     args = parser.parse_args()
     with open(args.plan) as f:
@@ -138,13 +143,16 @@ def main():
 
     reliable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1000),
                    Policy.DataRepresentation(use_cdrv0_representation=True))
+    kept = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1000),
+               Policy.Durability.TransientLocal,
+               Policy.DataRepresentation(use_cdrv0_representation=True))
     participant = DomainParticipant(args.domain)
 
     def topic(name, kind):
         full = name if name.startswith("/") else f"{args.namespace}/{name}"
         return Topic(participant, "rt" + full, kind)
 
-    readers = {name: DataReader(participant, topic(name, kind), qos=reliable) for name, kind in [
+    readers = {name: DataReader(participant, topic(name, kind), qos=kept) for name, kind in [
         ("joint_states", JointState), ("pose_cmd", PoseStamped), ("rail_cmd", RailCommand),
         ("winch_cmd", WinchCommand), ("tensions", CableTensions), ("/rosout", Log)]}
     targets = DataWriter(participant, topic(args.target_topic, PoseStamped), qos=reliable)
@@ -152,7 +160,9 @@ def main():
     print(json.dumps({"ready": True}), flush=True)
 
     started = None
+    first_ns = None
     newest_stamp = Time(sec=0, nanosec=0)
+    stamp_age_s = 0.0
     step, target, stopped, velocity, moving_since = -1, None, False, None, 0.0
     last_sent = 0.0
     deadline = time.monotonic() + args.timeout
@@ -167,7 +177,8 @@ def main():
                     started = started or time.monotonic()
                     if stamp_ns(sample.header) > stamp_ns(Header(stamp=newest_stamp, frame_id="")):
                         newest_stamp = sample.header.stamp
-                    done = done or stamp_ns(sample.header) >= args.until_stamp_ns
+                    first_ns = first_ns if first_ns is not None else stamp_ns(sample.header)
+                    done = done or stamp_ns(sample.header) - first_ns >= args.until_run_ns
                 else:
                     print(json.dumps({"topic": name, "message": plain(sample)}), flush=True)
         now = time.monotonic()
@@ -176,6 +187,7 @@ def main():
             if "target" in plan[step]:
                 target = plan[step]["target"]
                 velocity, moving_since = plan[step].get("velocity"), now
+                stamp_age_s = plan[step].get("stamp_age_s", 0.0)
             if "estop" in plan[step]:
                 stopped = plan[step]["estop"]
             print(json.dumps({"step": step, "at_s": now - started}), flush=True)
@@ -186,7 +198,13 @@ def main():
                 x, y, z, qx, qy, qz, qw = target
                 if velocity is not None:
                     x, y, z = (c + v * (now - moving_since) for c, v in zip((x, y, z), velocity))
-                stamp = newest_stamp if args.stamp else Time(sec=0, nanosec=0)
+                if args.stamp == "graph":
+                    stamp = newest_stamp
+                elif args.stamp == "system":
+                    ns = time.time_ns() - round(stamp_age_s * 1e9)
+                    stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+                else:
+                    stamp = Time(sec=0, nanosec=0)
                 targets.write(PoseStamped(
                     header=Header(stamp=stamp, frame_id="world"),
                     pose=Pose(position=Point(x=x, y=y, z=z),
@@ -198,7 +216,7 @@ def main():
                 estop.write(Bool(data=stopped))
         time.sleep(0.01)
     if not done:
-        print(f"cyclone operator: no joint_states stamped {args.until_stamp_ns} ns within "
+        print(f"cyclone operator: no joint_states {args.until_run_ns} ns after the first within "
               f"{args.timeout} s", file=sys.stderr)
         sys.exit(1)
 

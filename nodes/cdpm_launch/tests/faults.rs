@@ -11,7 +11,10 @@ use cdpm_launch::launch_file::EXECUTABLES;
 use cdpm_test_harness::isolation::rerun_isolated;
 use nalgebra::Vector3;
 use serde_json::Value;
-use support::{edited_launch_file, last_plant_status, launcher_for, read_mcap, repo};
+use support::{
+    assert_every_tick, edited_launch_file, last_plant_status, launcher_for, read_mcap, repo,
+    tick_of, tick_stamps,
+};
 
 /// Runs `file`, SIGKILLs `node` 3 s in (this test's PID namespace holds only our nodes), and
 /// returns the launcher's outcome and what the independent reader finds in the MCAP file.
@@ -74,13 +77,13 @@ fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
         if matches!(node, "cdpm_description" | "cdpm_plant") {
             continue; // not on the way to the winches, or the plant itself
         }
-        let last_command_tick = found["winch_cmd_stamps"]
+        let last_command = found["winch_cmd_stamps"]
             .as_array()
             .unwrap()
             .last()
             .and_then(Value::as_i64)
-            .unwrap_or_else(|| panic!("{node}: no winch command recorded before the kill"))
-            / 100_000_000;
+            .unwrap_or_else(|| panic!("{node}: no winch command recorded before the kill"));
+        let last_command_tick = tick_of(&tick_stamps(&found), last_command) as i64;
         let first_hold_tick = first_stale_hold(&found)
             .unwrap_or_else(|| panic!("{node}: the plant never held: {}", found["diagnostics"]));
         // Ticks come no faster than every 0.1 s: 0.5 s is 5 ticks, one more for the tick that
@@ -141,9 +144,11 @@ fn resumes_after_a_respawn(runs: &Path, node: &str) {
         .filter_map(Value::as_i64)
         .max()
         .unwrap();
+    let ticks = tick_stamps(&found);
+    let last_command_tick = tick_of(&ticks, last_command);
     assert!(
-        last_command >= 19_000_000_000,
-        "{node}: winch commands stopped at {last_command} ns"
+        last_command_tick >= 190,
+        "{node}: winch commands stopped at tick {last_command_tick}"
     );
     // The plant says it moves (on its first tick), stops, and moves again.
     let holds = found["plant_holds"].as_array().unwrap();
@@ -176,15 +181,15 @@ fn resumes_after_a_respawn(runs: &Path, node: &str) {
     // what the trajectory plays speeding up from a stop (0.1 s of the file); cutting across, it
     // would skip everything played from the last command carried out to the restart, 0.6 s or
     // more (0.8 s seen).
-    let tick_ns = 100_000_000;
     let file_time_from = |stamp: i64| along_file.range(stamp..).next().unwrap().1.1;
+    let after = |stamp: i64, n: usize| ticks[tick_of(&ticks, stamp) + n];
     let stood_at = holds[stop][0].as_i64().unwrap();
     let released = holds[stop..]
         .iter()
         .find(|h| h[1] == false)
         .and_then(|h| h[0].as_i64())
         .unwrap();
-    let moved_on = file_time_from(released + 3 * tick_ns) - file_time_from(stood_at + tick_ns);
+    let moved_on = file_time_from(after(released, 3)) - file_time_from(after(stood_at, 1));
     assert!(
         moved_on < 0.3,
         "{node}: the platform skipped {moved_on} s of its trajectory over the hold"
@@ -254,16 +259,11 @@ fn a_killed_launcher_leaves_a_readable_recording() {
     let found = read_mcap(&runs.path().join("default/run.mcap"));
     assert_eq!(found["complete"], false, "a killed writer wrote no footer");
     assert_eq!(found["profile"], "ros2");
-    let stamps: Vec<i64> = found["joint_state_stamps"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s.as_i64().unwrap())
-        .collect();
+    let stamps = tick_stamps(&found);
     // 6 s at 10 Hz, less the start-up (slow on a loaded machine) and the last unflushed second.
     assert!(stamps.len() >= 20, "{} ticks kept", stamps.len());
-    let expected: Vec<i64> = (0..stamps.len() as i64).map(|k| k * 100_000_000).collect();
-    assert_eq!(stamps, expected, "every tick up to the cut, in order");
+    // Every tick up to the cut, in order.
+    assert_every_tick(&stamps, 100_000_000);
     assert!(
         found["metadata"]["cdpm_run"]
             .as_array()

@@ -151,13 +151,7 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
     let mut operator = python::command();
     operator
         .arg(repo().join("tests/interop/cyclone_operator.py"))
-        .args([
-            "--domain",
-            "74",
-            "--until-stamp-ns",
-            "14500000000",
-            "--plan",
-        ])
+        .args(["--domain", "74", "--until-run-ns", "14500000000", "--plan"])
         .arg(dir.path().join("plan.json"));
     let lines = peer_lines(launcher, &mut operator);
     let on = |topic: &str| -> Vec<&Value> {
@@ -293,11 +287,11 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
         "held for {} ticks of the 2 s e-stop",
         held.len()
     );
-    for tick in &held {
-        let (before, after) = (
-            joint_states.get(&(tick * 100_000_000)),
-            joint_states.get(&((tick + 1) * 100_000_000)),
-        );
+    // The operator reads every tick from the first (transient-local): tick k is the k-th.
+    let ticks: Vec<&Value> = joint_states.values().copied().collect();
+    for &tick in &held {
+        let tick = usize::try_from(tick).unwrap();
+        let (before, after) = (ticks.get(tick), ticks.get(tick + 1));
         if let (Some(before), Some(after)) = (before, after) {
             assert_eq!(
                 before["position"], after["position"],
@@ -314,6 +308,27 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
         error <= 1e-9,
         "the platform did not reach the last target: {error:e} m"
     );
+}
+
+/// The stamp and x of each target the operator peer sent (`--log-sent`): its targets move or
+/// differ along x.
+fn sent_targets(lines: &[Value]) -> Vec<(i64, f64)> {
+    lines
+        .iter()
+        .filter_map(|l| {
+            let sent = l.get("sent")?;
+            Some((sent["stamp_ns"].as_i64()?, sent["target"][0].as_f64()?))
+        })
+        .collect()
+}
+
+/// The x of each `pose_cmd` the peer read, by its stamp.
+fn commanded_x(lines: &[Value]) -> std::collections::BTreeMap<i64, f64> {
+    lines
+        .iter()
+        .filter(|l| l["topic"] == "pose_cmd")
+        .map(|l| (stamp_ns(&l["message"]), target_of(&l["message"])[0]))
+        .collect()
 }
 
 /// An operator's target stream over a lossy, bursty link (`tests/interop/lossy_relay.py`, a
@@ -370,9 +385,9 @@ fn a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target() {
     let mut operator = python::command();
     operator
         .arg(repo().join("tests/interop/cyclone_operator.py"))
-        .args(["--domain", "75", "--until-stamp-ns", "10000000000"])
+        .args(["--domain", "75", "--until-run-ns", "10000000000"])
         .args(["--target-topic", "operator_target", "--period", "0.05"])
-        .args(["--stamp", "--log-sent", "--plan"])
+        .args(["--stamp", "graph", "--log-sent", "--plan"])
         .arg(dir.path().join("plan.json"));
     let lines = peer_lines(launcher, &mut operator);
     let relayed = relay.wait_with_output().unwrap();
@@ -401,19 +416,9 @@ fn a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target() {
     );
 
     // The stamp of each target sent, by its x (the target moves along x).
-    let sent: Vec<(i64, f64)> = lines
-        .iter()
-        .filter_map(|l| {
-            let sent = l.get("sent")?;
-            Some((sent["stamp_ns"].as_i64()?, sent["target"][0].as_f64()?))
-        })
-        .collect();
+    let sent = sent_targets(&lines);
     assert!(sent.len() > 100, "{} targets sent", sent.len());
-    let poses: std::collections::BTreeMap<i64, f64> = lines
-        .iter()
-        .filter(|l| l["topic"] == "pose_cmd")
-        .map(|l| (stamp_ns(&l["message"]), target_of(&l["message"])[0]))
-        .collect();
+    let poses = commanded_x(&lines);
     assert!(poses.len() >= 80, "{} pose_cmd read", poses.len());
     let mut previous: Option<(f64, i64)> = None;
     let mut changes = 0;
@@ -443,6 +448,75 @@ fn a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target() {
     }
     // The platform kept following through the faults.
     assert!(changes >= 30, "only {changes} fresh targets commanded");
+}
+
+/// An operator's device on the same host stamps its `target_pose` with the system clock, as a
+/// ROS node does by default, and a realtime run is on that clock too: during `operator.yaml`, a
+/// Cyclone DDS peer sends a fresh target, then one stamped 1 s in the past (older than
+/// `target_timeout_s`, 0.5 s, when it arrives), then a fresh one. The fresh ones are commanded
+/// within the timeout of their stamps, by the ticks' own stamps; the old one never is, and the
+/// platform stands at the first meanwhile.
+#[test]
+fn targets_stamped_on_the_system_clock_are_aged_by_their_stamps() {
+    if rerun_isolated(
+        "targets_stamped_on_the_system_clock_are_aged_by_their_stamps",
+        "",
+    ) {
+        return;
+    }
+    const TIMEOUT_NS: i64 = 500_000_000;
+    let dir = tempfile::tempdir().unwrap();
+    let file = repo().join("launch_scripts/operator.yaml");
+    let fresh: Target = [3.03, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let old: Target = [3.06, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let again: Target = [3.09, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let plan = format!(
+        r#"[{{"after_s": 0.0, "target": {fresh:?}}},
+            {{"after_s": 2.0, "target": {old:?}, "stamp_age_s": 1.0}},
+            {{"after_s": 4.0, "target": {again:?}}}]"#
+    );
+    std::fs::write(dir.path().join("plan.json"), plan).unwrap();
+    let launcher = launcher_for(&file, dir.path(), "76").spawn().unwrap();
+    let mut operator = python::command();
+    operator
+        .arg(repo().join("tests/interop/cyclone_operator.py"))
+        .args(["--domain", "76", "--until-run-ns", "8000000000"])
+        .args(["--stamp", "system", "--log-sent", "--plan"])
+        .arg(dir.path().join("plan.json"));
+    let lines = peer_lines_ending(launcher, &mut operator, RunEnd::AfterThePeer);
+
+    let sent = sent_targets(&lines);
+    let poses: Vec<(i64, f64)> = commanded_x(&lines).into_iter().collect();
+    assert!(poses.len() >= 60, "{} pose_cmd read", poses.len());
+    let commanded = |x: f64| poses.iter().filter(move |(_, p)| *p == x).map(|(t, _)| *t);
+    assert!(
+        commanded(old[0]).next().is_none(),
+        "the target stamped 1 s old was commanded"
+    );
+    for target in [fresh, again] {
+        let first_tick = commanded(target[0])
+            .min()
+            .unwrap_or_else(|| panic!("{target:?} was never commanded"));
+        // The newest sample of that target sent by then: its stamp is on the ticks' clock.
+        let stamp = sent
+            .iter()
+            .filter(|(stamp, x)| *x == target[0] && *stamp <= first_tick)
+            .map(|(stamp, _)| *stamp)
+            .max()
+            .unwrap_or_else(|| {
+                panic!("{target:?} commanded at {first_tick} ns before it was sent")
+            });
+        assert!(
+            first_tick - stamp <= TIMEOUT_NS,
+            "{target:?} commanded at {first_tick} ns, stamped {stamp} ns"
+        );
+    }
+    // While the old target streamed, the platform stood at the fresh one.
+    let old_sent = sent.iter().filter(|(_, x)| *x == old[0]).count();
+    assert!(old_sent >= 10, "{old_sent} old targets sent");
+    let again_from = commanded(again[0]).min().unwrap();
+    let stood = commanded(fresh[0]).filter(|t| *t < again_from).count();
+    assert!(stood >= 30, "the first target commanded for {stood} ticks");
 }
 
 /// ROS 2's default middleware on the other side: a C++ peer on eProsima Fast DDS

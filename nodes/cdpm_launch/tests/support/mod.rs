@@ -95,3 +95,36 @@ pub fn floats(value: &Value) -> Vec<f64> {
         .map(|v| v.as_f64().unwrap())
         .collect()
 }
+
+/// The `joint_states` stamps a run recorded, in order: tick k's is the k-th.
+pub fn tick_stamps(found: &Value) -> Vec<i64> {
+    found["joint_state_stamps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_i64().unwrap())
+        .collect()
+}
+
+/// The tick stamped `stamp` among `ticks` (a realtime run's ticks are on the system clock:
+/// their stamps are not multiples of the period).
+pub fn tick_of(ticks: &[i64], stamp: i64) -> usize {
+    ticks
+        .binary_search(&stamp)
+        .unwrap_or_else(|_| panic!("no tick is stamped {stamp} ns"))
+}
+
+/// `stamps` hold every tick of a realtime run at `period_ns`, in order: each a period after the
+/// one before, or more when the tick started late (by more than the plant's 5 ms); a gap of a
+/// whole number of periods is a tick the recording lost.
+pub fn assert_every_tick(stamps: &[i64], period_ns: i64) {
+    for (k, pair) in stamps.windows(2).enumerate() {
+        let gap = pair[1] - pair[0];
+        let late_start = gap > period_ns + 5_000_000 && gap % period_ns != 0;
+        assert!(
+            gap == period_ns || late_start,
+            "ticks {k} and {} are {gap} ns apart",
+            k + 1
+        );
+    }
+}

@@ -20,17 +20,16 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     let mut updates = node.config_updates();
     let mut tick = CollisionTick::new(robot, &config);
     let mut ticks = std::pin::pin!(crate::pairing::matched(&poses, &states, log.clone()));
+    let mut clock = crate::stamp::RunClock::default();
     while let Some((stamp, pose, state)) = ticks.next().await {
+        let t = clock.tick(stamp);
         crate::apply_updates(&mut updates, &mut tick);
         match tick.tick(stamp, &pose, &state) {
             Ok((message, status)) => {
                 crate::publish(&clearance, "clearance", message, &log);
                 node.diagnostics().update(status);
             }
-            Err(e) => log.warn(format!(
-                "tick at {} s dropped: {e}",
-                crate::stamp::seconds(stamp)
-            )),
+            Err(e) => log.warn(format!("tick at {t} s dropped: {e}")),
         }
     }
     Ok(())

@@ -174,6 +174,8 @@ pub struct KinematicsTick {
     fk: ForwardKinematics,
     fk_options: FkOptions,
     warm_start: Pose,
+    /// The run's time, for what the node says.
+    clock: crate::stamp::RunClock,
 }
 
 impl KinematicsTick {
@@ -187,6 +189,7 @@ impl KinematicsTick {
             fk: ForwardKinematics::new(&robot),
             fk_options: FkOptions::new(&robot),
             warm_start: Pose::from_position(robot.workspace_box.center()),
+            clock: crate::stamp::RunClock::default(),
             robot,
         }
     }
@@ -200,7 +203,7 @@ impl KinematicsTick {
         rail: &RailCommand,
         state: &JointState,
     ) -> Result<WinchOutput, String> {
-        let t = crate::stamp::seconds(stamp);
+        let t = self.clock.tick(stamp);
         let pose = crate::pose_from_msg(&pose.pose)
             .map_err(|e| format!("pose_cmd at {t} s refused: {e}"))?;
         let heights = crate::carriages::after_tick(&mut self.prediction, &self.robot, rail, state)

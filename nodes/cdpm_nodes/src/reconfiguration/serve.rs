@@ -38,10 +38,7 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
         let output = match tick.tick(stamp, &pose, &state, &clearance) {
             Ok(output) => output,
             Err(e) => {
-                log.warn(format!(
-                    "tick at {} s dropped: {e}",
-                    crate::stamp::seconds(stamp)
-                ));
+                log.warn(format!("tick at {} s dropped: {e}", tick.run_time(stamp)));
                 continue;
             }
         };

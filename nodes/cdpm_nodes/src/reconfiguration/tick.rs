@@ -61,6 +61,11 @@ impl ReconfigurationTick {
         }
     }
 
+    /// Seconds from the run's first tick (as this node heard it) to `stamp`.
+    pub fn run_time(&self, stamp: Time) -> f64 {
+        self.clock.since_start(stamp)
+    }
+
     /// Tick `stamp`'s outputs, or why its inputs cannot be used (the tick is dropped).
     pub fn tick(
         &mut self,

@@ -26,6 +26,8 @@ pub struct TensionTick {
     allocator: TensionAllocator,
     geometry: CableGeometry,
     infeasible: u64,
+    /// The run's time, for what the node says.
+    clock: crate::stamp::RunClock,
 }
 
 impl TensionTick {
@@ -39,6 +41,7 @@ impl TensionTick {
             allocator: TensionAllocator::new(&robot, config.objective),
             geometry: CableGeometry::new(&robot),
             infeasible: 0,
+            clock: crate::stamp::RunClock::default(),
             robot,
         }
     }
@@ -52,7 +55,7 @@ impl TensionTick {
         rail: &RailCommand,
         state: &JointState,
     ) -> Result<(CableTensions, Status), String> {
-        let t = crate::stamp::seconds(stamp);
+        let t = self.clock.tick(stamp);
         let pose = crate::pose_from_msg(&pose.pose)
             .map_err(|e| format!("pose_cmd at {t} s dropped: {e}"))?;
         let heights = crate::carriages::after_tick(&mut self.prediction, &self.robot, rail, state)
