@@ -146,14 +146,17 @@ mod tests {
     }
 
     #[test]
-    fn a_rail_command_outside_the_limits_skips_the_tick() {
+    fn a_rail_command_outside_the_limits_skips_the_tick_named_by_its_run_time() {
         let robot = thesis();
         let (stamp, pose, mut rail, state) = inputs(&robot);
-        rail.height[0] = 100.0;
         let mut tick = TensionTick::new(robot, &TensionConfig::default());
-        let error = tick.tick(stamp, &pose, &rail, &state).unwrap_err();
+        tick.tick(stamp, &pose, &rail, &state).unwrap();
+        // Two ticks later, counted from the first.
+        let later = Time::from_nanos(stamp.to_nanos() + 200_000_000);
+        rail.height[0] = 100.0;
+        let error = tick.tick(later, &pose, &rail, &state).unwrap_err();
         assert!(
-            error.starts_with("tick at 0.1 s skipped: rail_cmd:"),
+            error.starts_with("tick at 0.2 s skipped: rail_cmd:"),
             "{error}"
         );
     }
