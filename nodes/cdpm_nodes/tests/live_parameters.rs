@@ -1,7 +1,9 @@
 //! A live parameter set over DDS while a node runs, as `ros2 param set` does, takes effect at the
-//! node's next tick: the collision monitor's `threshold_m` (carried in every `clearance` pair)
-//! and the tension node's `method` (carried in every `tensions`). The ticks' own tests show each
-//! live parameter's effect; this shows that the nodes' DDS layer hands the change to them.
+//! node's next tick: the collision monitor's `threshold_m` (carried in every `clearance` pair; a
+//! safety parameter, so named in `live_parameters` at start) and the tension node's `method`
+//! (carried in every `tensions`). The ticks' own tests show each live parameter's effect; this
+//! shows that the nodes' DDS layer hands the change to them. A safety parameter not so named,
+//! the plant's `command_timeout_s`, is refused, and so is one beyond its hard bounds.
 
 use std::time::Duration;
 
@@ -12,6 +14,7 @@ use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_nodes::collision_monitor::{self, CollisionConfig};
+use cdpm_nodes::plant::PlantConfig;
 use cdpm_nodes::tension::{self, TensionConfig};
 use cdpm_ros::args::RosArgs;
 use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
@@ -80,13 +83,21 @@ fn a_live_parameter_set_over_dds_takes_effect_at_the_next_tick() {
         let context = || RosContext::new(environment).unwrap();
         let args = RosArgs::in_namespace("/cdpm")
             .with_param("robot_file", ParamValue::String(ROBOT.into()))
-            .with_param("threshold_m", ParamValue::Double(0.1));
+            .with_param("threshold_m", ParamValue::Double(0.1))
+            .with_param(
+                "live_parameters",
+                ParamValue::StringArray(vec!["threshold_m".into()]),
+            );
         let mut monitor: RosNode<CollisionConfig> =
             RosNode::start(&context(), "cdpm_collision_monitor", &args).unwrap();
         let args = RosArgs::in_namespace("/cdpm")
             .with_param("robot_file", ParamValue::String(ROBOT.into()));
         let mut allocation: RosNode<TensionConfig> =
             RosNode::start(&context(), "cdpm_tension", &args).unwrap();
+        let args = RosArgs::in_namespace("/cdpm")
+            .with_param("robot_file", ParamValue::String(ROBOT.into()));
+        // Only asked about its parameters, which its services answer: it need not tick.
+        let _plant: RosNode<PlantConfig> = RosNode::start(&context(), "cdpm_plant", &args).unwrap();
         tokio::spawn(async move { collision_monitor::serve(&mut monitor).await });
         tokio::spawn(async move { tension::serve(&mut allocation).await });
 
@@ -142,6 +153,32 @@ fn a_live_parameter_set_over_dds_takes_effect_at_the_next_tick() {
                 .unwrap_err()
                 .contains("fixed while /cdpm/cdpm_tension runs")
         );
+        // A safety parameter not named live at start is refused, naming why; beyond its hard
+        // bounds, a named one is refused too.
+        let an_hour = || WireValue::Double(3600.0);
+        let refused = parameters::set(
+            tool.inner(),
+            "/cdpm/cdpm_plant",
+            "command_timeout_s",
+            an_hour(),
+        )
+        .await
+        .unwrap_err();
+        assert!(
+            refused.contains(
+                "'command_timeout_s' is a safety parameter, fixed while /cdpm/cdpm_plant runs"
+            ),
+            "{refused}"
+        );
+        let beyond = parameters::set(
+            tool.inner(),
+            "/cdpm/cdpm_collision_monitor",
+            "threshold_m",
+            an_hour(),
+        )
+        .await
+        .unwrap_err();
+        assert!(beyond.contains("3600 is outside [0.01, 2]"), "{beyond}");
 
         send(1);
         let after = next(&mut clearances).await;

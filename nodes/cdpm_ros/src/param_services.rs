@@ -105,6 +105,13 @@ impl<C: NodeConfig> ParameterState<C> {
                     self.node
                 ));
             }
+            if parameters.is_safety(name) && !parameters.is_live(name) {
+                return Err(format!(
+                    "parameter '{name}' is a safety parameter, fixed while {} runs; to change it \
+                     live, name it in live_parameters at start",
+                    self.node
+                ));
+            }
             if !parameters.is_live(name) {
                 return Err(format!(
                     "parameter '{name}' is fixed while {} runs; set it at start (-p or --params-file)",
@@ -209,6 +216,10 @@ impl<C: NodeConfig> ParameterState<C> {
                 match spec {
                     None if name == crate::params::USE_SIM_TIME => {
                         descriptor.description = "run on /clock instead of wall time".to_owned();
+                    }
+                    None if name == crate::params::LIVE_PARAMETERS => {
+                        descriptor.description =
+                            "the safety parameters that may change while the node runs".to_owned();
                     }
                     None => {}
                     Some(spec) => {
@@ -541,17 +552,105 @@ mod tests {
         let all = state.list(&[], 0);
         assert_eq!(
             all.names,
-            ["cables", "io.retries", "mode", "rate_hz", "use_sim_time"]
+            [
+                "cables",
+                "io.retries",
+                "live_parameters",
+                "mode",
+                "rate_hz",
+                "use_sim_time"
+            ]
         );
         assert_eq!(all.prefixes, ["io"]);
         assert_eq!(
             state.list(&[], 1).names,
-            ["cables", "mode", "rate_hz", "use_sim_time"]
+            [
+                "cables",
+                "live_parameters",
+                "mode",
+                "rate_hz",
+                "use_sim_time"
+            ]
         );
         // rclcpp counts the `.` after the prefix: depth 2 reaches `io.retries`, 1 and 0 do not.
         assert_eq!(state.list(&["io".into()], 2).names, ["io.retries"]);
         assert!(state.list(&["io".into()], 1).names.is_empty());
         assert!(state.list(&["io".into()], 0).names.is_empty());
         assert_eq!(state.list(&["mode".into()], 0).names, ["mode"]);
+    }
+
+    /// A node with one safety parameter.
+    #[derive(Clone, Debug, Default, PartialEq)]
+    struct Guarded {
+        timeout_s: f64,
+    }
+
+    impl NodeConfig for Guarded {
+        fn declare(&self) -> Vec<crate::params::ParamSpec> {
+            vec![
+                crate::params::ParamSpec::new("timeout_s", ParamValue::Double(0.5), "timeout, s")
+                    .double_range(0.01, 2.0)
+                    .safety(),
+            ]
+        }
+
+        fn from_parameters(p: &Parameters) -> Result<Self, crate::params::ParamError> {
+            Ok(Self {
+                timeout_s: p.double("timeout_s")?,
+            })
+        }
+    }
+
+    fn guarded(live: &[&str]) -> (ParameterState<Guarded>, watch::Receiver<Guarded>) {
+        let mut parameters = Parameters::defaults(Guarded::default().declare());
+        let named = ParamValue::StringArray(live.iter().map(|n| n.to_string()).collect());
+        parameters
+            .set("-p", "/g", "live_parameters", named)
+            .unwrap();
+        let config = Guarded::from_parameters(&parameters).unwrap();
+        let (tx, rx) = watch::channel(config);
+        (
+            ParameterState::new("/cdpm/guard", parameters, tx, RosClock::new(false)),
+            rx,
+        )
+    }
+
+    #[test]
+    fn a_safety_parameter_changes_live_only_when_named_at_start_and_within_its_hard_bounds() {
+        let (fixed, config) = guarded(&[]);
+        let refused = fixed.set(&[change("timeout_s", ParamValue::Double(1.0))]);
+        assert_eq!(
+            refused[0].reason,
+            "parameter 'timeout_s' is a safety parameter, fixed while /cdpm/guard runs; to \
+             change it live, name it in live_parameters at start"
+        );
+        assert!(fixed.describe(&["timeout_s".into()])[0].read_only);
+        assert_eq!(config.borrow().timeout_s, 0.5);
+        let (named, config) = guarded(&["timeout_s"]);
+        assert!(!named.describe(&["timeout_s".into()])[0].read_only);
+        let accepted = named.set(&[change("timeout_s", ParamValue::Double(1.0))]);
+        assert!(accepted[0].successful, "{}", accepted[0].reason);
+        assert_eq!(config.borrow().timeout_s, 1.0);
+        let too_long = named.set(&[change("timeout_s", ParamValue::Double(3600.0))]);
+        assert_eq!(
+            too_long[0].reason,
+            "parameter service: parameter 'timeout_s': 3600 is outside [0.01, 2]"
+        );
+        // live_parameters itself is fixed, and names only safety parameters.
+        let widen = named.set(&[change(
+            "live_parameters",
+            ParamValue::StringArray(vec!["timeout_s".into()]),
+        )]);
+        assert!(!widen[0].successful);
+        let mut parameters = Parameters::defaults(Demo::default().declare());
+        let not_safety = ParamValue::StringArray(vec!["rate_hz".into()]);
+        assert_eq!(
+            parameters
+                .set("-p", "/d", "live_parameters", not_safety)
+                .unwrap_err()
+                .to_string(),
+            "-p: parameter 'live_parameters': 'rate_hz' is not a safety parameter of this node \
+             (they are: none)"
+        );
     }
 }

@@ -32,10 +32,10 @@ impl NodeConfig for CollisionConfig {
             ParamSpec::new(
                 "threshold_m",
                 ParamValue::Double(self.threshold_m),
-                "pair distance below which cables are too close, m",
+                "pair distance below which cables are too close, m (safety: live only when named in live_parameters)",
             )
-            .double_range(0.0, 10.0)
-            .live(),
+            .double_range(0.01, 2.0)
+            .safety(),
             params::frame_id_spec(&self.frame_id),
         ]
     }

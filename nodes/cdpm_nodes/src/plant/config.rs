@@ -97,10 +97,10 @@ impl NodeConfig for PlantConfig {
             ParamSpec::new(
                 "command_timeout_s",
                 ParamValue::Double(self.command_timeout_s),
-                "realtime: winch commands older than this stop the plant; after a stop, how long commands from elsewhere are refused, s",
+                "realtime: winch commands older than this stop the plant; after a stop, how long commands from elsewhere are refused, s (safety: live only when named in live_parameters)",
             )
-            .double_range(0.001, 3600.0)
-            .live(),
+            .double_range(0.001, 2.0)
+            .safety(),
             params::rail_model_spec(
                 self.rail_model,
                 "ideal carriages, or second-order drives with the robot file's dynamics and limits",

@@ -74,10 +74,10 @@ impl NodeConfig for TrajectoryConfig {
             ParamSpec::new(
                 "target_timeout_s",
                 ParamValue::Double(self.target_timeout_s),
-                "a target_pose older than this (by its stamp on the graph's clock, else since it came) is not commanded, s",
+                "a target_pose older than this (by its stamp on the graph's clock, else since it came) is not commanded, s (safety: live only when named in live_parameters)",
             )
-            .double_range(0.001, 3600.0)
-            .live(),
+            .double_range(0.001, 2.0)
+            .safety(),
             params::frame_id_spec(&self.frame_id),
         ]
     }

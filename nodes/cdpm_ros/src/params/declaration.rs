@@ -1,7 +1,7 @@
 //! What a node declares about each parameter (default, meaning, bounds, choices, whether it may
 //! change live), the check of a value against it, and what makes a parameter name.
 
-use super::{ParamError, ParamValue, USE_SIM_TIME};
+use super::{LIVE_PARAMETERS, ParamError, ParamValue, USE_SIM_TIME};
 
 /// Inclusive numeric bounds of a parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,6 +37,8 @@ pub struct ParamSpec {
     pub choices: Vec<&'static str>,
     /// Whether it may change while the node runs (through the parameter services).
     pub live: bool,
+    /// A safety parameter: live only when named in `live_parameters` at start.
+    pub safety: bool,
 }
 
 impl ParamSpec {
@@ -49,6 +51,7 @@ impl ParamSpec {
             range: None,
             choices: Vec::new(),
             live: false,
+            safety: false,
         }
     }
 
@@ -79,6 +82,17 @@ impl ParamSpec {
     /// Allows live changes.
     pub fn live(self) -> Self {
         Self { live: true, ..self }
+    }
+
+    /// Marks a safety parameter (a timeout, a threshold): within its bounds, which are the
+    /// hard limits of what is safe, and fixed while the node runs unless named in
+    /// `live_parameters` at start, so that no peer on the network can loosen it unasked.
+    pub fn safety(self) -> Self {
+        Self {
+            live: true,
+            safety: true,
+            ..self
+        }
     }
 
     /// `value` as this parameter's type, within its bounds.
@@ -123,8 +137,8 @@ fn check_double(v: f64, min: f64, max: f64) -> Result<(), String> {
     }
 }
 
-/// Checks a node's declarations once: every name valid and unique, not `use_sim_time` (every
-/// node has it), and every default within its own bounds.
+/// Checks a node's declarations once: every name valid and unique, not `use_sim_time` or
+/// `live_parameters` (every node has them), and every default within its own bounds.
 pub fn check_declarations(specs: &[ParamSpec]) -> Result<(), ParamError> {
     let declared = |name: &str, reason: String| ParamError::Invalid {
         origin: "declaration".to_owned(),
@@ -135,7 +149,8 @@ pub fn check_declarations(specs: &[ParamSpec]) -> Result<(), ParamError> {
         if let Some(reason) = param_name_error(spec.name) {
             return Err(declared(spec.name, reason.to_owned()));
         }
-        if spec.name == USE_SIM_TIME || specs[..index].iter().any(|s| s.name == spec.name) {
+        let builtin = [USE_SIM_TIME, LIVE_PARAMETERS].contains(&spec.name);
+        if builtin || specs[..index].iter().any(|s| s.name == spec.name) {
             return Err(declared(spec.name, "declared twice".to_owned()));
         }
         spec.check(spec.default.clone())

@@ -24,6 +24,10 @@ pub use value::ParamValue;
 /// `use_sim_time` is on every ROS 2 node; ros2-client declares it, we read it.
 pub const USE_SIM_TIME: &str = "use_sim_time";
 
+/// On every cdpm node: the safety parameters ([`ParamSpec::safety`]) that may change while it
+/// runs, named at start. Fixed itself.
+pub const LIVE_PARAMETERS: &str = "live_parameters";
+
 /// A parameter that cannot be used, with the reason and the source of the value.
 #[derive(Debug, Error, PartialEq)]
 pub enum ParamError {

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{ParamError, ParamSpec, ParamValue, USE_SIM_TIME};
+use super::{LIVE_PARAMETERS, ParamError, ParamSpec, ParamValue, USE_SIM_TIME};
 
 /// The resolved parameter values of one node.
 #[derive(Clone, Debug, PartialEq)]
@@ -11,6 +11,8 @@ pub struct Parameters {
     specs: Vec<ParamSpec>,
     values: BTreeMap<&'static str, ParamValue>,
     use_sim_time: bool,
+    /// The safety parameters named live at start.
+    live_safety: Vec<String>,
 }
 
 impl Parameters {
@@ -21,6 +23,7 @@ impl Parameters {
             specs,
             values,
             use_sim_time: false,
+            live_safety: Vec::new(),
         }
     }
 
@@ -55,6 +58,9 @@ impl Parameters {
                 }),
             };
         }
+        if name == LIVE_PARAMETERS {
+            return self.name_live_safety(source, value);
+        }
         let Some(spec) = self.specs.iter().find(|s| s.name == name) else {
             let known: Vec<&str> = self.specs.iter().map(|s| s.name).collect();
             return Err(ParamError::Unknown {
@@ -73,24 +79,70 @@ impl Parameters {
         Ok(())
     }
 
-    /// The value of `name` (`use_sim_time` included), if declared.
-    pub fn value(&self, name: &str) -> Option<ParamValue> {
-        if name == USE_SIM_TIME {
-            return Some(ParamValue::Bool(self.use_sim_time));
+    /// `live_parameters`: each name a safety parameter of this node.
+    fn name_live_safety(&mut self, source: &str, value: ParamValue) -> Result<(), ParamError> {
+        let invalid = |reason: String| ParamError::Invalid {
+            origin: source.to_owned(),
+            name: LIVE_PARAMETERS.to_owned(),
+            reason,
+        };
+        let names = ParamSpec::new(LIVE_PARAMETERS, ParamValue::StringArray(Vec::new()), "")
+            .check(value)
+            .map_err(invalid)?;
+        let ParamValue::StringArray(names) = names else {
+            unreachable!("checked as a string array")
+        };
+        let safety: Vec<&str> = self
+            .specs
+            .iter()
+            .filter(|s| s.safety)
+            .map(|s| s.name)
+            .collect();
+        if let Some(other) = names.iter().find(|n| !safety.contains(&n.as_str())) {
+            return Err(invalid(format!(
+                "'{other}' is not a safety parameter of this node (they are: {})",
+                if safety.is_empty() {
+                    "none".to_owned()
+                } else {
+                    safety.join(", ")
+                }
+            )));
         }
-        self.values.get(name).cloned()
+        self.live_safety = names;
+        Ok(())
     }
 
-    /// Every declared name, `use_sim_time` included, sorted.
+    /// The value of `name` (`use_sim_time` and `live_parameters` included), if declared.
+    pub fn value(&self, name: &str) -> Option<ParamValue> {
+        match name {
+            USE_SIM_TIME => Some(ParamValue::Bool(self.use_sim_time)),
+            LIVE_PARAMETERS => Some(ParamValue::StringArray(self.live_safety.clone())),
+            _ => self.values.get(name).cloned(),
+        }
+    }
+
+    /// Every declared name, `use_sim_time` and `live_parameters` included, sorted.
     pub fn names(&self) -> Vec<&str> {
-        let mut names: Vec<&str> = self.values.keys().copied().chain([USE_SIM_TIME]).collect();
+        let builtin = [USE_SIM_TIME, LIVE_PARAMETERS];
+        let mut names: Vec<&str> = self.values.keys().copied().chain(builtin).collect();
         names.sort_unstable();
         names
     }
 
-    /// Whether `name` may change while the node runs.
+    /// Whether `name` may change while the node runs: declared live, and if a safety
+    /// parameter, named in `live_parameters`.
     pub fn is_live(&self, name: &str) -> bool {
-        name == USE_SIM_TIME || self.specs.iter().any(|s| s.name == name && s.live)
+        name == USE_SIM_TIME
+            || self.specs.iter().any(|s| {
+                s.name == name
+                    && s.live
+                    && (!s.safety || self.live_safety.iter().any(|n| n == name))
+            })
+    }
+
+    /// Whether `name` is a safety parameter.
+    pub fn is_safety(&self, name: &str) -> bool {
+        self.specs.iter().any(|s| s.name == name && s.safety)
     }
 
     fn get(&self, name: &str) -> Result<&ParamValue, ParamError> {
