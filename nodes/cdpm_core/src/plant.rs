@@ -64,6 +64,42 @@ pub enum Refusal {
         /// How far, m (position plus orientation in rad).
         away_m: f64,
     },
+    /// The tick's carriage set-points are not finite, outside their z-limits or closer than
+    /// the carriages' gap.
+    RailSetpoints,
+    /// Two different commands came for the tick on one topic: someone else writes it too, and
+    /// neither is trusted.
+    Contested {
+        /// The topic.
+        topic: &'static str,
+    },
+}
+
+impl Refusal {
+    /// Every kind's name, as [`Refusal::kind`] gives it.
+    pub const KINDS: [&'static str; 5] = [
+        "infeasible",
+        "unfittable",
+        "away_from_stand",
+        "rail_setpoints",
+        "contested",
+    ];
+
+    /// The kind of refusal, for counts by reason: its place in [`Refusal::KINDS`].
+    pub fn kind_index(&self) -> usize {
+        match self {
+            Self::Infeasible => 0,
+            Self::Unfittable { .. } => 1,
+            Self::AwayFromStand { .. } => 2,
+            Self::RailSetpoints => 3,
+            Self::Contested { .. } => 4,
+        }
+    }
+
+    /// The kind of refusal's name.
+    pub fn kind(&self) -> &'static str {
+        Self::KINDS[self.kind_index()]
+    }
 }
 
 impl std::fmt::Display for Refusal {
@@ -77,6 +113,14 @@ impl std::fmt::Display for Refusal {
             Self::AwayFromStand { away_m } => write!(
                 f,
                 "refused: the command is {away_m:.3} m from where the platform stands, and after a stop only one from there moves it"
+            ),
+            Self::RailSetpoints => write!(
+                f,
+                "refused: the rail_cmd set-points are not finite, outside the z-limits or closer than the gap"
+            ),
+            Self::Contested { topic } => write!(
+                f,
+                "refused: two different {topic} came for this tick, so another writer is on the topic"
             ),
         }
     }

@@ -41,6 +41,17 @@ pub struct Summary {
     pub tension: TensionSummary,
     /// Trajectory fidelity.
     pub trajectory: TrajectorySummary,
+    /// Ticks the plant refused to carry out, by the kind of refusal
+    /// ([`crate::plant::Refusal::KINDS`]); none offline, where no plant refuses.
+    pub refused_ticks: std::collections::BTreeMap<&'static str, u64>,
+}
+
+/// No tick refused, of any kind.
+pub fn no_refused_ticks() -> std::collections::BTreeMap<&'static str, u64> {
+    crate::plant::Refusal::KINDS
+        .iter()
+        .map(|kind| (*kind, 0))
+        .collect()
 }
 
 /// Carriage heights over the run (m), in cable order.
@@ -537,6 +548,7 @@ pub fn simulate(
             trajectory: TrajectorySummary {
                 max_deviation_m: max_deviation,
             },
+            refused_ticks: no_refused_ticks(),
         },
         ticks: records,
     }

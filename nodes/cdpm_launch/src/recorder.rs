@@ -139,7 +139,7 @@ pub async fn record(
         keep::<Clock>(node, &names::CLOCK, r(), None)?,
         keep::<TFMessage>(node, &names::TF, r(), None)?,
         keep::<TFMessage>(node, &names::TF_STATIC, r(), None)?,
-        keep::<DiagnosticArray>(node, &names::DIAGNOSTICS, r(), None)?,
+        keep::<DiagnosticArray>(node, &names::DIAGNOSTICS, r(), Some(Recording::diagnostics))?,
         keep::<Log>(node, &names::ROSOUT, r(), None)?,
     ];
     futures::future::join_all(tasks).await;

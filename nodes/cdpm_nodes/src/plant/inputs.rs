@@ -1,12 +1,17 @@
-//! The commands the plant has received, no DDS.
+//! The commands the plant has received, no DDS. Whatever sent them, a rail command must be
+//! within the robot's carriage limits, and a tick has one command per topic: a second,
+//! different one for the same tick means another writer is on the topic, and that tick is
+//! refused rather than either command trusted.
 
 use std::collections::VecDeque;
 use std::time::Instant;
 
+use cdpm_core::Robot;
+use cdpm_core::plant::Refusal;
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{RailCommand, WinchCommand};
 
-/// Rail commands kept to find the one of a winch command's tick.
+/// Rail commands kept to find the one of a winch command's tick, and ticks refused kept.
 const RAIL_COMMANDS_KEPT: usize = 16;
 
 /// The latest commands the plant has received.
@@ -16,6 +21,8 @@ pub(crate) struct Inputs {
     pub(crate) winch: Option<(WinchCommand, Instant)>,
     /// The latest rail commands, oldest first.
     rails: VecDeque<RailCommand>,
+    /// The latest ticks whose commands are refused whatever else comes, and why.
+    refused: VecDeque<(Time, Refusal)>,
     /// Whether `estop` is true.
     pub(crate) estop: bool,
 }
@@ -32,21 +39,51 @@ impl Inputs {
             ),
             (
                 "rail_cmd",
-                self.rails.iter().any(|r| r.header.stamp == stamp),
+                self.rails.iter().any(|r| r.header.stamp == stamp) || self.refusal(stamp).is_some(),
             ),
         ]
+    }
+
+    /// Why the commands of tick `stamp` are refused, if they are.
+    pub(crate) fn refusal(&self, stamp: Time) -> Option<Refusal> {
+        self.refused
+            .iter()
+            .find(|(tick, _)| *tick == stamp)
+            .map(|(_, refusal)| *refusal)
+    }
+
+    fn refuse(&mut self, stamp: Time, refusal: Refusal) {
+        if self.refusal(stamp).is_none() {
+            if self.refused.len() == RAIL_COMMANDS_KEPT {
+                self.refused.pop_front();
+            }
+            self.refused.push_back((stamp, refusal));
+        }
     }
 
     pub(crate) fn ready_for(&self, stamp: Time) -> bool {
         self.arrived(stamp).iter().all(|(_, arrived)| *arrived)
     }
 
-    pub(crate) fn add_rail(&mut self, command: RailCommand, cables: usize) -> Result<(), String> {
-        if command.height.len() != cables {
+    /// Keeps a rail command for its tick; one outside `robot`'s carriage limits, or a second,
+    /// different one for a tick, refuses that tick, and the error says why.
+    pub(crate) fn add_rail(&mut self, command: RailCommand, robot: &Robot) -> Result<(), String> {
+        let stamp = command.header.stamp;
+        if let Err(e) = robot.check_heights(&command.height) {
+            self.refuse(stamp, Refusal::RailSetpoints);
             return Err(format!(
-                "{} heights for {cables} cables",
-                command.height.len()
+                "{e}: tick {} s refused",
+                crate::stamp::seconds(stamp)
             ));
+        }
+        if let Some(taken) = self.rails.iter().find(|r| r.header.stamp == stamp) {
+            if taken.height == command.height {
+                return Ok(()); // the same command again (a replay)
+            }
+            self.refuse(stamp, Refusal::Contested { topic: "rail_cmd" });
+            return Err(
+                "a second, different rail_cmd for the same tick: the tick is refused".into(),
+            );
         }
         if self.rails.len() == RAIL_COMMANDS_KEPT {
             self.rails.pop_front();
@@ -79,10 +116,22 @@ impl Inputs {
                 crate::stamp::seconds(now)
             ));
         }
-        if let Some((newest, _)) = &self.winch
-            && command.header.stamp < newest.header.stamp
-        {
-            return Ok(false);
+        if let Some((newest, _)) = &self.winch {
+            if command.header.stamp < newest.header.stamp {
+                return Ok(false);
+            }
+            if command.header.stamp == newest.header.stamp {
+                if command.length == newest.length && command.velocity == newest.velocity {
+                    return Ok(false); // the same command again (a replay)
+                }
+                let stamp = command.header.stamp;
+                self.refuse(stamp, Refusal::Contested { topic: "winch_cmd" });
+                return Err(
+                    "a second, different winch_cmd for the same tick: the tick is refused, \
+                     not the first command replaced"
+                        .into(),
+                );
+            }
         }
         self.winch = Some((command, arrived));
         Ok(true)

@@ -79,13 +79,13 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             tokio::select! {
                 received = winch.next() => match received {
                     Some((command, _)) => if let Err(e) = tick.winch(command, Instant::now(), wall_time().to_nanos()) {
-                        log.warn(format!("winch_cmd dropped: {e}"));
+                        log.warn(format!("winch_cmd refused: {e}"));
                     },
                     None => return Err("winch_cmd subscription ended".into()),
                 },
                 received = rail.next() => match received {
                     Some((command, _)) => if let Err(e) = tick.rail(command) {
-                        log.warn(format!("rail_cmd dropped: {e}"));
+                        log.warn(format!("rail_cmd refused: {e}"));
                     },
                     None => return Err("rail_cmd subscription ended".into()),
                 },

@@ -1,0 +1,303 @@
+use super::*;
+use crate::Reconfigure;
+use crate::test_files::{repo, thesis};
+use std::time::Duration;
+
+/// A realtime run's first tick, on the system clock.
+const START: Time = Time {
+    sec: 1_766_000_000,
+    nanosec: 250_000_000,
+};
+
+fn realtime() -> PlantConfig {
+    PlantConfig {
+        robot_file: repo("params/robots/thesis_8cable.yaml"),
+        mode: PlantMode::Realtime,
+        ..PlantConfig::default()
+    }
+}
+
+/// Tick 0's commands, to stand where the plant is.
+fn stand_still(tick: &mut PlantTick, arrived: Instant) {
+    let (_, state) = tick.outputs();
+    let robot = thesis();
+    let n = robot.cable_count();
+    let names = robot
+        .cables
+        .iter()
+        .map(|c| c.name.clone())
+        .collect::<Vec<_>>();
+    tick.rail(RailCommand {
+        header: Header::new(tick.stamp(), ""),
+        name: names.clone(),
+        height: robot.home_heights(),
+    })
+    .unwrap();
+    tick.winch(
+        WinchCommand {
+            header: Header::new(tick.stamp(), ""),
+            name: names,
+            length: state.position[..n].to_vec(),
+            velocity: vec![0.0; n],
+        },
+        arrived,
+        0,
+    )
+    .unwrap();
+}
+
+#[test]
+fn commands_older_than_the_live_timeout_stop_the_plant_and_say_so() {
+    let start = Instant::now();
+    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    stand_still(&mut tick, start);
+    assert_eq!(
+        tick.step(start, tick.next_on_schedule()).outcome,
+        TickOutcome::Moved
+    );
+    let late = tick.step(start + Duration::from_millis(600), tick.next_on_schedule());
+    assert!(
+        matches!(late.outcome, TickOutcome::Stopped(StopCause::LostCommands { age_s }) if age_s > 0.5),
+        "{late:?}"
+    );
+    assert_eq!(late.notice.unwrap().reason, late.outcome.to_string());
+    assert_eq!(late.status.level, Level::Error);
+
+    // The same, with command_timeout_s raised to 1 s while running: it moves on.
+    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    tick.reconfigure(&PlantConfig {
+        command_timeout_s: 1.0,
+        ..realtime()
+    });
+    stand_still(&mut tick, start);
+    assert_eq!(
+        tick.step(start, tick.next_on_schedule()).outcome,
+        TickOutcome::Moved
+    );
+    let late = tick.step(start + Duration::from_millis(600), tick.next_on_schedule());
+    assert_eq!(late.outcome, TickOutcome::Moved, "{late:?}");
+}
+
+#[test]
+fn an_estop_stops_the_plant_and_a_lockstep_tick_waits_for_both_commands() {
+    let now = Instant::now();
+    let lockstep = PlantConfig {
+        mode: PlantMode::Lockstep,
+        ..realtime()
+    };
+    let mut tick = PlantTick::new(thesis(), &lockstep, Time::default()).unwrap();
+    assert!(!tick.ready());
+    assert_eq!(tick.missing(), ["winch_cmd", "rail_cmd"]);
+    stand_still(&mut tick, now);
+    assert!(tick.ready() && tick.missing().is_empty());
+    tick.estop(true);
+    let stopped = tick.step(now, tick.next_on_schedule());
+    assert_eq!(stopped.outcome, TickOutcome::Stopped(StopCause::Estop));
+    assert_eq!(stopped.notice.unwrap().reason, "stopped: estop");
+    assert_eq!(tick.stamp(), Time::from_nanos(100_000_000), "on to tick 1");
+    assert!(!tick.ready(), "tick 1's commands have not come");
+}
+
+/// Lengths for the platform at `position`, the carriages at home.
+fn lengths_at(position: [f64; 3]) -> Vec<f64> {
+    let robot = thesis();
+    let mut geometry = cdpm_core::CableGeometry::new(&robot);
+    let pose = cdpm_core::Pose::from_xyz_rpy(position, [0.0; 3]);
+    geometry.update(&robot, &pose, &robot.home_heights());
+    geometry.lengths.clone()
+}
+
+/// The largest winch travel of a tick ending at `next` that commands the platform 2 m
+/// along x, from rest at the start.
+fn winch_travel_until(next: Time) -> f64 {
+    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    let now = Instant::now();
+    let (_, before) = tick.outputs();
+    let far = lengths_at([5.0, 3.5, 4.0]);
+    let names: Vec<String> = thesis().cables.iter().map(|c| c.name.clone()).collect();
+    let height = thesis().home_heights();
+    let header = Header::new(tick.stamp(), "");
+    tick.rail(RailCommand {
+        header,
+        name: names.clone(),
+        height,
+    })
+    .unwrap();
+    tick.winch(
+        WinchCommand {
+            header: Header::new(tick.stamp(), ""),
+            name: names,
+            velocity: vec![0.0; far.len()],
+            length: far,
+        },
+        now,
+        0,
+    )
+    .unwrap();
+    assert_eq!(tick.step(now, next).outcome, TickOutcome::Moved);
+    assert_eq!(tick.stamp(), next, "on to the tick stamped `next`");
+    let (_, after) = tick.outputs();
+    (0..8)
+        .map(|i| (after.position[i] - before.position[i]).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_realtime_tick_integrates_the_time_until_the_next_tick_started() {
+    // The move needs more winch travel than a tick allows at 5 m/s, even a late one.
+    let needed = (0..8)
+        .map(|i| (lengths_at([5.0, 3.5, 4.0])[i] - lengths_at([3.0, 3.5, 4.0])[i]).abs())
+        .fold(0.0, f64::max);
+    assert!(needed > 0.8, "{needed}");
+    let on_time = Time::from_nanos(START.to_nanos() + 100_000_000);
+    let late = Time::from_nanos(START.to_nanos() + 150_000_000);
+    // At 5 m/s: at most 0.5 m in a tick on time; in a late one, more than a period
+    // allows, up to 0.75 m in the 0.15 s that really passed.
+    let on_time = winch_travel_until(on_time);
+    let late = winch_travel_until(late);
+    assert!(
+        on_time <= 0.5 * (1.0 + 1e-9) && on_time > 0.4,
+        "{on_time} m"
+    );
+    assert!(late <= 0.75 * (1.0 + 1e-9) && late > 0.6, "{late} m");
+}
+
+#[test]
+fn an_estop_before_any_command_says_the_platform_stands_at_the_first_tick() {
+    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    assert_eq!(tick.stamp(), START);
+    let (clock, state) = tick.outputs();
+    assert_eq!((clock.clock, state.header.stamp), (START, START));
+    tick.estop(true);
+    let now = Instant::now();
+    let first = tick.step(now, tick.next_on_schedule()).notice.unwrap();
+    assert!(first.hold);
+    assert_eq!(
+        first.header.stamp, START,
+        "not time zero: the run's first tick"
+    );
+}
+
+/// Five ticks of second-order carriages climbing 3 cm with the lengths held, from `start`.
+fn climbing_from(start: Time) -> Vec<Vec<f64>> {
+    let config = PlantConfig {
+        rail_model: cdpm_core::carriages::RailModelKind::SecondOrder,
+        ..realtime()
+    };
+    let mut tick = PlantTick::new(thesis(), &config, start).unwrap();
+    let robot = thesis();
+    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
+    let now = Instant::now();
+    let mut states = Vec::new();
+    for _ in 0..5 {
+        let (_, state) = tick.outputs();
+        let header = Header::new(tick.stamp(), "");
+        let height = robot.home_heights().iter().map(|z| z + 0.03).collect();
+        tick.rail(RailCommand {
+            header: header.clone(),
+            name: names.clone(),
+            height,
+        })
+        .unwrap();
+        let length = state.position[..8].to_vec();
+        let velocity = vec![0.0; 8];
+        let command = WinchCommand {
+            header,
+            name: names.clone(),
+            length,
+            velocity,
+        };
+        tick.winch(command, now, 0).unwrap();
+        assert_eq!(
+            tick.step(now, tick.next_on_schedule()).outcome,
+            TickOutcome::Moved
+        );
+        states.push([state.position, state.velocity].concat());
+    }
+    states
+}
+
+#[test]
+fn on_the_system_clock_the_plant_moves_exactly_as_from_time_zero() {
+    assert_eq!(climbing_from(START), climbing_from(Time::default()));
+}
+
+fn value<'a>(step: &'a PlantStep, key: &str) -> &'a str {
+    let found = step.status.values.iter().find(|v| v.key == key);
+    &found.unwrap_or_else(|| panic!("no {key}")).value
+}
+
+#[test]
+fn rail_set_points_outside_the_carriage_limits_refuse_their_tick() {
+    let lockstep = PlantConfig {
+        mode: PlantMode::Lockstep,
+        ..realtime()
+    };
+    let robot = thesis();
+    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
+    let home = robot.home_heights();
+    let too_high = home.iter().map(|z| z + 100.0).collect::<Vec<_>>();
+    let mut nan = home.clone();
+    nan[3] = f64::NAN;
+    for heights in [too_high, nan] {
+        let mut tick = PlantTick::new(thesis(), &lockstep, Time::default()).unwrap();
+        let (_, before) = tick.outputs();
+        let error = tick
+            .rail(RailCommand {
+                header: Header::new(tick.stamp(), ""),
+                name: names.clone(),
+                height: heights,
+            })
+            .unwrap_err();
+        assert!(error.contains("z_limits"), "{error}");
+        // The legitimate-looking winch command of that tick does not make it move.
+        let n = robot.cable_count();
+        let command = WinchCommand {
+            header: Header::new(tick.stamp(), ""),
+            name: names.clone(),
+            length: before.position[..n].to_vec(),
+            velocity: vec![0.0; n],
+        };
+        tick.winch(command, Instant::now(), 0).unwrap();
+        assert!(tick.ready(), "a refused tick does not stall a lockstep run");
+        let step = tick.step(Instant::now(), tick.next_on_schedule());
+        assert_eq!(step.outcome, TickOutcome::Refused(Refusal::RailSetpoints));
+        assert_eq!(value(&step, "refused_rail_setpoints"), "1");
+        assert_eq!(tick.outputs().1.position, before.position, "nothing moved");
+    }
+}
+
+#[test]
+fn a_second_different_command_for_a_tick_refuses_it_and_replaces_nothing() {
+    let now = Instant::now();
+    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    stand_still(&mut tick, now);
+    let (_, before) = tick.outputs();
+    let robot = thesis();
+    let n = robot.cable_count();
+    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
+    let forged = WinchCommand {
+        header: Header::new(tick.stamp(), ""),
+        name: names.clone(),
+        length: lengths_at([5.0, 3.5, 4.0]),
+        velocity: vec![0.0; n],
+    };
+    let error = tick.winch(forged, now, 0).unwrap_err();
+    assert!(error.contains("second, different winch_cmd"), "{error}");
+    let step = tick.step(now, tick.next_on_schedule());
+    assert_eq!(
+        step.outcome,
+        TickOutcome::Refused(Refusal::Contested { topic: "winch_cmd" })
+    );
+    assert_eq!(value(&step, "refused_contested"), "1");
+    assert_eq!(tick.outputs().1.position, before.position, "nothing moved");
+    // The same command again (a replay) is not a second writer.
+    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    stand_still(&mut tick, now);
+    stand_still(&mut tick, now);
+    assert_eq!(
+        tick.step(now, tick.next_on_schedule()).outcome,
+        TickOutcome::Moved
+    );
+    assert_eq!(Refusal::Contested { topic: "rail_cmd" }.kind(), "contested");
+}
