@@ -121,7 +121,7 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
     // The operator's file, for 150 ticks (15 s at 10 Hz) instead of until Ctrl-C.
     let file = edited_launch_file(dir.path(), "operator", |text| {
         text.replace("ticks: 0", "ticks: 150")
-            .replace("timeout_s: 0", "timeout_s: 120")
+            .replace("  timeout_s: 0\n", "  timeout_s: 120\n")
     });
     let yaw = |angle: f64| [0.0, 0.0, (angle / 2.0).sin(), (angle / 2.0).cos()];
     let a1: Target = [3.02, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
@@ -349,7 +349,7 @@ fn a_lossy_bursty_target_stream_never_commands_a_stale_or_older_target() {
     let dir = tempfile::tempdir().unwrap();
     let file = edited_launch_file(dir.path(), "operator", |text| {
         text.replace("ticks: 0", "ticks: 110")
-            .replace("timeout_s: 0", "timeout_s: 120")
+            .replace("  timeout_s: 0\n", "  timeout_s: 120\n")
             .replace(
                 "trajectory_file: \"\"",
                 "trajectory_file: \"\"\n      target_timeout_s: 0.3",
@@ -544,7 +544,7 @@ fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
     let dir = tempfile::tempdir().unwrap();
     // The operator's run goes on until the peer has read what it reads (or its own 60 s pass).
     let file = edited_launch_file(dir.path(), "operator", |text| {
-        text.replace("timeout_s: 0", "timeout_s: 120")
+        text.replace("  timeout_s: 0\n", "  timeout_s: 120\n")
     });
     let launcher = launcher_for(&file, dir.path(), "80").spawn().unwrap();
     let target: Target = [3.05, 3.48, 4.02, 0.0, 0.0, 0.0, 1.0];
