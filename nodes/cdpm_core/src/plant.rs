@@ -64,6 +64,11 @@ pub enum Refusal {
         /// How far, m (position plus orientation in rad).
         away_m: f64,
     },
+    /// The commanded lengths put the platform outside the workspace box.
+    OutsideWorkspace {
+        /// Where, m.
+        position: [f64; 3],
+    },
     /// The tick's carriage set-points are not finite, outside their z-limits or closer than
     /// the carriages' gap.
     RailSetpoints,
@@ -77,10 +82,11 @@ pub enum Refusal {
 
 impl Refusal {
     /// Every kind's name, as [`Refusal::kind`] gives it.
-    pub const KINDS: [&'static str; 5] = [
+    pub const KINDS: [&'static str; 6] = [
         "infeasible",
         "unfittable",
         "away_from_stand",
+        "outside_workspace",
         "rail_setpoints",
         "contested",
     ];
@@ -91,8 +97,9 @@ impl Refusal {
             Self::Infeasible => 0,
             Self::Unfittable { .. } => 1,
             Self::AwayFromStand { .. } => 2,
-            Self::RailSetpoints => 3,
-            Self::Contested { .. } => 4,
+            Self::OutsideWorkspace { .. } => 3,
+            Self::RailSetpoints => 4,
+            Self::Contested { .. } => 5,
         }
     }
 
@@ -113,6 +120,12 @@ impl std::fmt::Display for Refusal {
             Self::AwayFromStand { away_m } => write!(
                 f,
                 "refused: the command is {away_m:.3} m from where the platform stands, and after a stop only one from there moves it"
+            ),
+            Self::OutsideWorkspace {
+                position: [x, y, z],
+            } => write!(
+                f,
+                "refused: the commanded lengths put the platform at ({x:.3}, {y:.3}, {z:.3}), outside the workspace box"
             ),
             Self::RailSetpoints => write!(
                 f,
@@ -267,6 +280,13 @@ impl Plant {
                 residual_m: target.residual_norm,
             });
         }
+        let (p, workspace) = (target.pose.position, &robot.workspace_box);
+        if (0..3).any(|i| !(workspace.min[i]..=workspace.max[i]).contains(&p[i])) {
+            self.brake();
+            return Err(Refusal::OutsideWorkspace {
+                position: [p.x, p.y, p.z],
+            });
+        }
         if let Some(patience_s) = self.resume_patience_s.filter(|p| *p > PATIENCE_SPENT_S) {
             let away = target.pose.distance_to(&self.state.pose);
             if away > RESUME_TOLERANCE {
@@ -397,6 +417,36 @@ mod tests {
             .step(0.1, &lengths_at(3.6), CarriageMotion::Follow(&heights))
             .unwrap();
         assert!((plant.state().pose.position.x - 3.6).abs() < 1e-9);
+    }
+
+    #[test]
+    fn lengths_that_put_the_platform_outside_the_workspace_box_are_refused() {
+        let robot = thesis();
+        let heights = robot.home_heights();
+        let mut plant = Plant::new(&robot, RailModel::Ideal, start(), &heights).unwrap();
+        let lengths_at = |z: f64| {
+            let pose = Pose::from_xyz_rpy([3.5, 3.5, z], [0.0; 3]);
+            CableGeometry::compute(&robot, &pose, &heights).lengths
+        };
+        // Up to 6 m (above, the platform is no longer wrench-feasible), then lengths that a
+        // pose 0.1 m above the box (7.5 m) fits.
+        for z in [5.0, 6.0] {
+            plant
+                .step(10.0, &lengths_at(z), CarriageMotion::Follow(&heights))
+                .unwrap_or_else(|e| panic!("to z = {z}: {e}"));
+        }
+        let before = plant.state().clone();
+        match plant.step(10.0, &lengths_at(7.6), CarriageMotion::Follow(&heights)) {
+            Err(Refusal::OutsideWorkspace { position }) => {
+                assert!((position[2] - 7.6).abs() < 1e-6, "{position:?}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(plant.state().pose, before.pose, "nothing moved");
+        assert_eq!(
+            Refusal::OutsideWorkspace { position: [0.0; 3] }.kind(),
+            "outside_workspace"
+        );
     }
 
     #[test]
