@@ -45,18 +45,8 @@ fn robot() -> &'static Robot {
 /// Tick 0's commanded pose, at the box centre, and the robot at rest there.
 fn at_rest(robot: &Robot) -> (PoseStamped, JointState) {
     let pose = Pose::from_position(robot.workspace_box.center());
-    let heights = robot.home_heights();
-    let lengths = cdpm_core::CableGeometry::compute(robot, &pose, &heights).lengths;
-    let n = robot.cable_count();
-    let state = cdpm_nodes::joints::joint_state(
-        Header::new(Time::default(), ""),
-        &cdpm_nodes::joints::joint_names(robot),
-        &lengths,
-        &vec![0.0; n],
-        &vec![0.0; n],
-        &heights,
-        &vec![0.0; n],
-    );
+    let header = Header::new(Time::default(), "");
+    let state = cdpm_nodes::joints::at_rest(robot, header, &pose, &robot.home_heights());
     let pose = PoseStamped {
         header: Header::new(Time::default(), "world"),
         pose: cdpm_nodes::pose_to_msg(&pose),

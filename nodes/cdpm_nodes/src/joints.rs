@@ -115,21 +115,36 @@ pub fn measured(robot: &Robot, message: &JointState) -> Result<Measured, String>
     })
 }
 
-/// A `joint_states` of tick `stamp` with the robot at rest: home carriages, the cables at the
-/// lengths of the box centre (what the ticks' tests feed their nodes).
-#[cfg(test)]
-pub(crate) fn test_state(robot: &Robot, stamp: cdpm_msgs::builtin_interfaces::Time) -> JointState {
-    let heights = robot.home_heights();
-    let pose = cdpm_core::Pose::from_position(robot.workspace_box.center());
-    let lengths = cdpm_core::CableGeometry::compute(robot, &pose, &heights).lengths;
+/// The `joint_states` of the robot standing still at `pose` with its carriages at `heights`:
+/// the cables at the lengths that pose needs, nothing moving, no tension measured.
+pub fn at_rest(
+    robot: &Robot,
+    header: Header,
+    pose: &cdpm_core::Pose,
+    heights: &[f64],
+) -> JointState {
+    let lengths = cdpm_core::CableGeometry::compute(robot, pose, heights).lengths;
     let n = robot.cable_count();
     joint_state(
-        Header::new(stamp, ""),
+        header,
         &joint_names(robot),
         &lengths,
         &vec![0.0; n],
         &vec![0.0; n],
-        &heights,
+        heights,
         &vec![0.0; n],
+    )
+}
+
+/// A `joint_states` of tick `stamp` with the robot at rest at the box centre, home carriages
+/// (what the ticks' tests feed their nodes).
+#[cfg(test)]
+pub(crate) fn test_state(robot: &Robot, stamp: cdpm_msgs::builtin_interfaces::Time) -> JointState {
+    let centre = cdpm_core::Pose::from_position(robot.workspace_box.center());
+    at_rest(
+        robot,
+        Header::new(stamp, ""),
+        &centre,
+        &robot.home_heights(),
     )
 }

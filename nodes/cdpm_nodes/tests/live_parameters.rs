@@ -44,17 +44,7 @@ fn tick(robot: &Robot, k: i64) -> (PoseStamped, JointState, RailCommand) {
     let stamp = Time::from_nanos(k * 100_000_000);
     let heights = robot.home_heights();
     let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
-    let lengths = cdpm_core::CableGeometry::compute(robot, &pose, &heights).lengths;
-    let n = robot.cable_count();
-    let state = cdpm_nodes::joints::joint_state(
-        Header::new(stamp, ""),
-        &cdpm_nodes::joints::joint_names(robot),
-        &lengths,
-        &vec![0.0; n],
-        &vec![0.0; n],
-        &heights,
-        &vec![0.0; n],
-    );
+    let state = cdpm_nodes::joints::at_rest(robot, Header::new(stamp, ""), &pose, &heights);
     let rail = RailCommand {
         header: Header::new(stamp, ""),
         name: robot.cables.iter().map(|c| c.name.clone()).collect(),
