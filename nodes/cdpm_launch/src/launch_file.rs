@@ -126,10 +126,15 @@ impl LaunchFile {
         Ok(file)
     }
 
+    /// Where the plant is among the nodes, if the file runs one.
+    pub fn plant_index(&self) -> Option<usize> {
+        self.nodes.iter().position(|n| n.executable == "cdpm_plant")
+    }
+
     /// The plant's `mode` (lockstep unless it says otherwise).
     pub fn plant_mode(&self) -> Result<PlantMode, String> {
-        let plant = self.nodes.iter().position(|n| n.executable == "cdpm_plant");
-        let Some((i, mode)) = plant.and_then(|i| Some((i, self.nodes[i].params.get("mode")?)))
+        let plant = self.plant_index();
+        let Some((i, mode)) = plant.and_then(|i| self.nodes[i].params.get("mode").map(|m| (i, m)))
         else {
             return Ok(PlantMode::Lockstep);
         };
@@ -159,8 +164,8 @@ impl LaunchFile {
             })
             .sum();
         let recorder = 1;
-        if let Some(plant) = self.nodes.iter_mut().find(|n| n.executable == "cdpm_plant") {
-            plant
+        if let Some(i) = self.plant_index() {
+            self.nodes[i]
                 .params
                 .entry("wait_for_readers".to_owned())
                 .or_insert_with(|| serde_norway::Value::from(readers + recorder));

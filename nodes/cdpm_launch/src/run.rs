@@ -174,9 +174,8 @@ fn stop(processes: &mut [Process]) -> Result<(), String> {
 /// The robot file the plant runs on (its `robot_file` parameter).
 fn robot_of(launch: &LaunchFile) -> Result<cdpm_core::Robot, String> {
     let plant = launch
-        .nodes
-        .iter()
-        .find(|n| n.executable == "cdpm_plant")
+        .plant_index()
+        .map(|i| &launch.nodes[i])
         .ok_or("the launch file has no cdpm_plant: nothing to summarise")?;
     let path = plant
         .params
