@@ -12,7 +12,8 @@ use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, ReconfigurationEven
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
-use cdpm_nodes::{joints, stamp};
+use cdpm_nodes::joints;
+use cdpm_nodes::stamp::RunClock;
 use std::collections::BTreeMap;
 
 /// A topic's messages in stamp order, each tick once. Messages from one writer arrive in
@@ -299,12 +300,10 @@ fn index_of(robot: &Robot, name: &str) -> Result<usize, String> {
         .ok_or_else(|| format!("unknown cable {name}"))
 }
 
-/// The event of `message`, at its time since the run's first tick, stamped `start`.
-fn event(robot: &Robot, message: &ReconfigurationEvent, start: Time) -> Result<Event, String> {
+/// The event of `message`, at its time on the run's `clock` (since its first tick).
+fn event(robot: &Robot, message: &ReconfigurationEvent, clock: &RunClock) -> Result<Event, String> {
     Ok(Event {
-        t: stamp::seconds(Time::from_nanos(
-            message.header.stamp.to_nanos() - start.to_nanos(),
-        )),
+        t: clock.since_start(message.header.stamp),
         kind: "cable_cable",
         pair: [
             index_of(robot, &message.cable_a)?,
@@ -328,9 +327,10 @@ pub fn summarize(
         .ok_or("no joint_states recorded")?;
     let ticks = recording.ticks;
     let last = recording.joint_states.last.unwrap_or(first.header.stamp);
+    let mut clock = RunClock::default();
+    clock.tick(first.header.stamp);
     let dt = if ticks > 1 {
-        let run_ns = last.to_nanos() - first.header.stamp.to_nanos();
-        cdpm_core::round_to_nano(run_ns as f64 / 1e9 / (ticks - 1) as f64)
+        cdpm_core::round_to_nano(clock.since_start(last) / (ticks - 1) as f64)
     } else {
         0.0
     };
@@ -347,9 +347,9 @@ pub fn summarize(
     let mut at_limit = Vec::new();
     for message in moved {
         if message.kind == ReconfigurationEvent::MOVED {
-            events.push(event(robot, message, first.header.stamp)?);
+            events.push(event(robot, message, &clock)?);
         } else {
-            at_limit.push(event(robot, message, first.header.stamp)?);
+            at_limit.push(event(robot, message, &clock)?);
         }
     }
     let final_z = recording
