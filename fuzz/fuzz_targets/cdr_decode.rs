@@ -89,6 +89,7 @@ fuzz_target!(|data: &[u8]| {
             };
             let mut plant = PlantTick::new(robot.clone(), &config, Time::default()).expect("the plant at rest");
             let now = std::time::Instant::now();
+            plant.reset_estop(now).expect("nothing holds the e-stop");
             if kind % 14 == 2 {
                 if let Some(rail) = decode::<RailCommand>(bytes) {
                     let _ = plant.rail(rail);

@@ -7,7 +7,9 @@ JSON line `{"topic": ..., "message": ...}`; each plan step as `{"step": i, ...}`
 
 The plan is a JSON list of steps, each `{"after_s": t, "target": [x, y, z, qx, qy, qz, qw]}`
 (optionally with `"velocity": [vx, vy, vz]`, m/s: the target then moves on from there) or
-`{"after_s": t, "estop": true}`, with t counted from the first joint_states read; the current
+`{"after_s": t, "estop": true}` or `{"after_s": t, "reset": true}` (a std_srvs/Trigger request to
+the plant's `~/reset_estop`, its answer printed with topic "reset_estop"), with t counted from
+the first joint_states read; the current
 target and e-stop are re-sent every `--period` s, as an operator's device streams them. Targets
 are unstamped (`--stamp none`), stamped with the newest joint_states stamp read (`graph`), or
 with this machine's system clock as any ROS node stamps them (`system`); a target step's
@@ -70,6 +72,17 @@ class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
 @dataclass
 class Bool(IdlStruct, typename="std_msgs::msg::dds_::Bool_"):
     data: bool
+
+
+@dataclass
+class TriggerRequest(IdlStruct, typename="std_srvs::srv::dds_::Trigger_Request_"):
+    structure_needs_at_least_one_member: uint8
+
+
+@dataclass
+class TriggerResponse(IdlStruct, typename="std_srvs::srv::dds_::Trigger_Response_"):
+    success: bool
+    message: str
 
 
 @dataclass
@@ -137,6 +150,7 @@ def main():
     parser.add_argument("--period", type=float, default=0.1)
     parser.add_argument("--stamp", choices=["none", "graph", "system"], default="none")
     parser.add_argument("--log-sent", action="store_true")
+    parser.add_argument("--plant", default="cdpm_plant", help="the plant's node name")
     args = parser.parse_args()
     with open(args.plan) as f:
         plan = json.load(f)
@@ -157,6 +171,13 @@ def main():
         ("winch_cmd", WinchCommand), ("tensions", CableTensions), ("/rosout", Log)]}
     targets = DataWriter(participant, topic(args.target_topic, PoseStamped), qos=reliable)
     estop = DataWriter(participant, topic("estop", Bool), qos=reliable)
+    # The service in the request-reply mapping of ROS 2's default middleware: plain payloads on
+    # rq/<service>Request and rr/<service>Reply.
+    service = f"{args.namespace}/{args.plant}/reset_estop"
+    resets = DataWriter(participant, Topic(participant, f"rq{service}Request", TriggerRequest),
+                        qos=reliable)
+    readers["reset_estop"] = DataReader(
+        participant, Topic(participant, f"rr{service}Reply", TriggerResponse), qos=reliable)
     print(json.dumps({"ready": True}), flush=True)
 
     started = None
@@ -190,6 +211,8 @@ def main():
                 stamp_age_s = plan[step].get("stamp_age_s", 0.0)
             if "estop" in plan[step]:
                 stopped = plan[step]["estop"]
+            if plan[step].get("reset"):
+                resets.write(TriggerRequest(structure_needs_at_least_one_member=0))
             print(json.dumps({"step": step, "at_s": now - started}), flush=True)
             last_sent = 0.0
         if started is not None and now - last_sent >= args.period:

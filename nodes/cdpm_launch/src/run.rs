@@ -310,6 +310,30 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         }
     }
 
+    let plant = launch
+        .plant_index()
+        .map(|i| &launch.nodes[i])
+        .ok_or("the launch file has no cdpm_plant")?;
+    let plant = NodeSetup::<plant::PlantConfig>::resolve(
+        &plant.executable,
+        &plant.ros_args(&launch.namespace),
+    )
+    .map_err(|e| format!("{}: {e}", plant.node_name()))?
+    .fully_qualified_name();
+    let namespace = launch.namespace.clone();
+    let reset = tokio::spawn(async move {
+        match crate::estop_reset::reset_estop(&namespace, &plant).await {
+            Ok(done) => {
+                eprintln!(
+                    "cdpm_launch: the plant starts with its e-stop latched; cdpm_launch reset it: {done}"
+                )
+            }
+            Err(e) => eprintln!(
+                "cdpm_launch: the plant's e-stop was not reset ({e}): it stays stopped until `ros2 service call {plant}/reset_estop std_srvs/srv/Trigger`"
+            ),
+        }
+    });
+
     let deadline = match launch.scenario.timeout_s {
         0.0 => futures::future::pending().left_future(),
         limit => tokio::time::sleep(Duration::from_secs_f64(limit)).right_future(),
@@ -419,6 +443,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
             _ = &mut recording_task => {}
         }
     }
+    reset.abort();
     drop(composed_nodes);
     // With the recording task go its subscriptions and its senders to the file.
     drop(recording_task);

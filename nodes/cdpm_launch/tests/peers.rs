@@ -106,8 +106,9 @@ fn target_of(pose_cmd: &Value) -> Target {
 /// (`tests/interop/cyclone_operator.py`, Cyclone DDS): it reads joint_states and the commands
 /// during the run, and its target poses drive the platform: every winch command is the IK of
 /// its pose with the commanded carriages (to 1e-9). A NaN, an out-of-box and a too-fast target
-/// are refused with the reason on /rosout while the nodes keep serving; the e-stop holds the
-/// plant and releasing it lets the platform go on to the next target.
+/// are refused with the reason on /rosout while the nodes keep serving; the e-stop latches: a
+/// reset while it is still true is refused, releasing it (`estop` false) moves nothing, and only
+/// the peer's `~/reset_estop` call (std_srvs/Trigger) lets the platform go on to the next target.
 #[test]
 fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled() {
     if rerun_isolated(
@@ -139,7 +140,9 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
             {{"after_s": 3.5, "target": {}}},
             {{"after_s": 4.5, "estop": true}},
             {{"after_s": 5.0, "target": {}}},
-            {{"after_s": 6.5, "estop": false}}]"#,
+            {{"after_s": 5.5, "reset": true}},
+            {{"after_s": 6.5, "estop": false}},
+            {{"after_s": 8.0, "reset": true}}]"#,
         json(&a1),
         json(&a2),
         json(&a3),
@@ -282,10 +285,31 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
                 .unwrap()
         })
         .collect();
+    // Pressed at 4.5 s, released at 6.5 s, reset at 8 s: held for about 35 ticks, not 20.
     assert!(
-        held.len() >= 15,
-        "held for {} ticks of the 2 s e-stop",
+        held.len() >= 30,
+        "held for {} ticks of the 3.5 s from the e-stop to its reset",
         held.len()
+    );
+    let answers: Vec<(bool, &str)> = on("reset_estop")
+        .iter()
+        .map(|a| {
+            (
+                a["success"].as_bool().unwrap(),
+                a["message"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        answers,
+        [
+            (
+                false,
+                "estop is still true: release it (publish false), then reset"
+            ),
+            (true, "released (latched by estop)"),
+        ],
+        "the plant's answers to the peer's resets"
     );
     // The operator reads every tick from the first (transient-local): tick k is the k-th.
     let ticks: Vec<&Value> = joint_states.values().copied().collect();

@@ -26,6 +26,7 @@ use crate::logging::NodeLog;
 use crate::names::{self, NameResolver, TopicSpec};
 use crate::param_services::{ParameterServices, ParameterState};
 use crate::params::{NodeConfig, ParamError, Parameters};
+use crate::qos::Purpose;
 
 /// How often the diagnostics status is published when nothing changes.
 pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
@@ -364,7 +365,18 @@ impl<C: NodeConfig> RosNode<C> {
         &mut self,
         spec: &TopicSpec,
     ) -> Result<Subscription<M>, StartError> {
-        let qos = spec.purpose.subscription();
+        self.subscription_as(spec, spec.purpose)
+    }
+
+    /// A subscription to `spec`'s topic with the QoS of `purpose`: a second one with another
+    /// durability also hears publishers the first cannot match (a transient-local e-stop that
+    /// was published before this node started).
+    pub fn subscription_as<M: RosMessage>(
+        &mut self,
+        spec: &TopicSpec,
+        purpose: Purpose,
+    ) -> Result<Subscription<M>, StartError> {
+        let qos = purpose.subscription();
         let (topic, name) = self.topic::<M>(spec, qos.clone())?;
         let dds = self
             .node
@@ -374,10 +386,58 @@ impl<C: NodeConfig> RosNode<C> {
             dds,
             &self.context.bus,
             &name,
-            spec.purpose,
+            purpose,
             self.context.participant,
         )
         .map_err(StartError::Name)
+    }
+
+    /// A client of the service `service` (fully qualified), in the mapping of [`RosNode::service`].
+    pub fn client<
+        Req: ros2_client::Message + Clone + 'static,
+        Resp: ros2_client::Message + 'static,
+    >(
+        &mut self,
+        service: &str,
+        type_name: &ros2_client::ServiceTypeName,
+    ) -> Result<ros2_client::dds::Client<Req, Resp>, StartError> {
+        let name = ros2_client::Name::parse(service)
+            .map_err(|e| StartError::Name(format!("{service}: {e:?}")))?;
+        let qos = Purpose::Status.publisher();
+        self.node
+            .create_client(
+                ros2_client::ServiceMapping::Enhanced,
+                &name,
+                type_name,
+                qos.clone(),
+                qos,
+            )
+            .map_err(|e| StartError::Dds(format!("client of {service}: {e}")))
+    }
+
+    /// A server of the node's own service `~/<service>` of type `type_name`, in the request–reply
+    /// mapping `ros2 service call` uses with Fast DDS, ROS 2's default middleware.
+    pub fn service<
+        Req: ros2_client::Message + Clone + 'static,
+        Resp: ros2_client::Message + 'static,
+    >(
+        &mut self,
+        service: &str,
+        type_name: &ros2_client::ServiceTypeName,
+    ) -> Result<ros2_client::dds::Server<Req, Resp>, StartError> {
+        let fqn = self.node.fully_qualified_name();
+        let name = ros2_client::Name::new(&fqn, service)
+            .map_err(|e| StartError::Name(format!("~/{service}: {e:?}")))?;
+        let qos = Purpose::Status.publisher();
+        self.node
+            .create_server(
+                ros2_client::ServiceMapping::Enhanced,
+                &name,
+                type_name,
+                qos.clone(),
+                qos,
+            )
+            .map_err(|e| StartError::Dds(format!("service ~/{service}: {e}")))
     }
 
     /// The underlying ros2-client node, for what this crate does not wrap.

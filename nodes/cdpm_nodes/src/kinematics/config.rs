@@ -1,6 +1,6 @@
 //! Parameters of `cdpm_kinematics`.
 
-use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, Parameters};
+use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
 
 use crate::carriages::PlantCarriages;
 use crate::params;
@@ -14,6 +14,9 @@ pub struct KinematicsConfig {
     pub frame_id: String,
     /// The plant's carriages, for their prediction.
     pub carriages: PlantCarriages,
+    /// The interlock's hard limit: no winch motion for a tick whose `clearance` has a person
+    /// this close to a cable, m (below the collision monitor's threshold, where the rule acts).
+    pub human_hard_limit_m: f64,
 }
 
 impl Default for KinematicsConfig {
@@ -22,6 +25,7 @@ impl Default for KinematicsConfig {
             robot_file: String::new(),
             frame_id: "world".into(),
             carriages: PlantCarriages::default(),
+            human_hard_limit_m: 0.05,
         }
     }
 }
@@ -31,6 +35,13 @@ impl NodeConfig for KinematicsConfig {
         [
             params::robot_file_spec(&self.robot_file),
             params::frame_id_spec(&self.frame_id),
+            ParamSpec::new(
+                "human_hard_limit_m",
+                ParamValue::Double(self.human_hard_limit_m),
+                "interlock: no winch motion for a tick whose clearance has a person this close to a cable, m (below the collision monitor's threshold_m; safety: live only when named in live_parameters)",
+            )
+            .double_range(0.0, 2.0)
+            .safety(),
         ]
         .into_iter()
         .chain(self.carriages.declare())
@@ -42,6 +53,7 @@ impl NodeConfig for KinematicsConfig {
             robot_file: params::robot_file_param(p)?,
             frame_id: p.string("frame_id")?,
             carriages: PlantCarriages::from_parameters(p)?,
+            human_hard_limit_m: p.double("human_hard_limit_m")?,
         })
     }
 }

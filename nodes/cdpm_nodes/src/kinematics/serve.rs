@@ -52,6 +52,7 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let clearances = node.subscription::<Clearance>(&names::CLEARANCE)?;
     let allocations = node.subscription::<CableTensions>(&names::TENSIONS)?;
     let mut tick = KinematicsTick::new(robot, &config);
+    let mut updates = node.config_updates();
     let mut commands = std::pin::pin!(
         tick_inputs(
             &poses,
@@ -67,8 +68,9 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     loop {
         futures::select! {
             inputs = commands.next() => {
-                let Some((stamp, (pose, rail, state), _verdicts)) = inputs else { return Ok(()) };
-                match tick.command(stamp, &pose, &rail, &state) {
+                let Some((stamp, (pose, rail, state), (clearance, tensions))) = inputs else { return Ok(()) };
+                crate::apply_updates(&mut updates, &mut tick);
+                match tick.command(stamp, (&pose, &rail, &state), (&clearance, &tensions)) {
                     Ok(output) => {
                         if let Some(refused) = &output.refused {
                             log.warn(refused);

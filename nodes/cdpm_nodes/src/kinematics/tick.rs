@@ -8,7 +8,7 @@ use cdpm_core::fk::{FkOptions, ForwardKinematics};
 use cdpm_core::tension::{Objective, TensionAllocator};
 use cdpm_core::{CableGeometry, Pose, Robot};
 use cdpm_msgs::builtin_interfaces::Time;
-use cdpm_msgs::cdpm::{RailCommand, WinchCommand};
+use cdpm_msgs::cdpm::{CableTensions, Clearance, ClearancePair, RailCommand, WinchCommand};
 use cdpm_msgs::diagnostic_msgs::KeyValue;
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
@@ -70,6 +70,20 @@ impl Winches {
         pose: &Pose,
         heights: &[f64],
     ) -> Option<WinchLengths> {
+        self.tick_unless(robot, t_ns, pose, heights, None)
+    }
+
+    /// The same, but a pose the checks accept is not moved to when `stopped` says why not:
+    /// nothing moves ([`Winches::hold`]). A pose they refuse stands at the last good one, as
+    /// always.
+    pub fn tick_unless(
+        &mut self,
+        robot: &Robot,
+        t_ns: i64,
+        pose: &Pose,
+        heights: &[f64],
+        stopped: Option<String>,
+    ) -> Option<WinchLengths> {
         let checked = command_check::check(
             robot,
             &mut self.geometry,
@@ -80,6 +94,7 @@ impl Winches {
             self.last.as_ref(),
         );
         match checked {
+            Ok(()) if stopped.is_some() => self.hold(t_ns, stopped.unwrap_or_default()),
             Ok(()) => {
                 let lengths = self.geometry.lengths.clone();
                 let rates = match &self.last {
@@ -100,51 +115,75 @@ impl Winches {
             }
             Err(reason) => {
                 self.refused += 1;
-                let (last, last_pose) = (self.last.as_ref()?, self.last_pose?);
-                if t_ns <= last.t_ns {
-                    // A repeated or earlier stamp: the last command stands as it is.
-                    return Some(WinchLengths {
-                        lengths: last.lengths.clone(),
-                        rates: vec![0.0; last.lengths.len()],
-                        refused: Some(reason),
-                    });
-                }
-                // The platform stays at the last good pose, with this tick's carriages (they may
-                // move meanwhile): the lengths for that, if they pass the same checks.
-                let stand = command_check::check(
-                    robot,
-                    &mut self.geometry,
-                    &mut self.allocator,
-                    t_ns,
-                    &last_pose,
-                    heights,
-                    Some(last),
-                );
-                let (lengths, stood_heights, refused) = match stand {
-                    Ok(()) => (self.geometry.lengths.clone(), heights.to_vec(), reason),
-                    Err(also) => (
-                        last.lengths.clone(),
-                        last.heights.clone(),
-                        format!(
-                            "{reason}; the last good pose with these carriages fails too \
-                             ({also}), so the last lengths stand"
-                        ),
-                    ),
-                };
-                let command = WinchLengths {
-                    rates: rates_since(last, t_ns, &lengths),
-                    lengths,
-                    refused: Some(refused),
-                };
-                // Commanded now: the next pose must be reachable from it within one tick.
-                self.last = Some(Accepted {
-                    t_ns,
-                    lengths: command.lengths.clone(),
-                    heights: stood_heights,
-                });
-                Some(command)
+                self.stand(robot, t_ns, heights, reason)
             }
         }
+    }
+
+    /// The command at `t_ns` that keeps the platform at the last good pose with carriages
+    /// `heights`, `reason` being why it does not go on; `None` with no good command yet.
+    pub fn stand(
+        &mut self,
+        robot: &Robot,
+        t_ns: i64,
+        heights: &[f64],
+        reason: String,
+    ) -> Option<WinchLengths> {
+        let (last, last_pose) = (self.last.as_ref()?, self.last_pose?);
+        if t_ns <= last.t_ns {
+            // A repeated or earlier stamp: the last command stands as it is.
+            return Some(WinchLengths {
+                lengths: last.lengths.clone(),
+                rates: vec![0.0; last.lengths.len()],
+                refused: Some(reason),
+            });
+        }
+        // The platform stays at the last good pose, with this tick's carriages (they may
+        // move meanwhile): the lengths for that, if they pass the same checks.
+        let stand = command_check::check(
+            robot,
+            &mut self.geometry,
+            &mut self.allocator,
+            t_ns,
+            &last_pose,
+            heights,
+            Some(last),
+        );
+        let (lengths, stood_heights, refused) = match stand {
+            Ok(()) => (self.geometry.lengths.clone(), heights.to_vec(), reason),
+            Err(also) => (
+                last.lengths.clone(),
+                last.heights.clone(),
+                format!(
+                    "{reason}; the last good pose with these carriages fails too \
+                     ({also}), so the last lengths stand"
+                ),
+            ),
+        };
+        let command = WinchLengths {
+            rates: rates_since(last, t_ns, &lengths),
+            lengths,
+            refused: Some(refused),
+        };
+        // Commanded now: the next pose must be reachable from it within one tick.
+        self.last = Some(Accepted {
+            t_ns,
+            lengths: command.lengths.clone(),
+            heights: stood_heights,
+        });
+        Some(command)
+    }
+
+    /// The command at `t_ns` that moves no winch: the last lengths as they are, for the
+    /// carriages they were computed for. `None` with no command yet.
+    pub fn hold(&mut self, t_ns: i64, reason: String) -> Option<WinchLengths> {
+        let last = self.last.as_mut()?;
+        last.t_ns = last.t_ns.max(t_ns);
+        Some(WinchLengths {
+            lengths: last.lengths.clone(),
+            rates: vec![0.0; last.lengths.len()],
+            refused: Some(reason),
+        })
     }
 
     /// Poses refused so far.
@@ -176,6 +215,8 @@ pub struct KinematicsTick {
     warm_start: Pose,
     /// The run's time, for what the node says.
     clock: crate::stamp::RunClock,
+    /// The interlock's hard limit for people, m.
+    human_hard_limit_m: f64,
 }
 
 impl KinematicsTick {
@@ -190,38 +231,100 @@ impl KinematicsTick {
             fk_options: FkOptions::new(&robot),
             warm_start: Pose::from_position(robot.workspace_box.center()),
             clock: crate::stamp::RunClock::default(),
+            human_hard_limit_m: config.human_hard_limit_m,
             robot,
         }
     }
 
+    /// Why the interlock keeps tick k's commanded pose from being moved to, if it does: its
+    /// tension allocation is not feasible (or cannot be read).
+    fn infeasible(&self, tensions: &CableTensions) -> Option<String> {
+        let cables = self.robot.cable_count();
+        if tensions.tension.len() != cables {
+            return Some(format!(
+                "tensions has {} values for {cables} cables",
+                tensions.tension.len()
+            ));
+        }
+        (!tensions.feasible)
+            .then(|| format!("tensions is not feasible (margin {:.3} N)", tensions.margin))
+    }
+
+    /// Why the interlock stops every winch for tick k, if it does: its clearance has a person
+    /// inside the hard limit (or cannot be read).
+    fn person_too_close(&self, clearance: &Clearance) -> Option<String> {
+        for pair in &clearance.pairs {
+            match pair.kind {
+                ClearancePair::CABLE_CABLE => {}
+                // Not `distance < limit`: a NaN distance stops the winches too.
+                ClearancePair::CABLE_HUMAN if pair.distance >= self.human_hard_limit_m => {}
+                ClearancePair::CABLE_HUMAN => {
+                    return Some(format!(
+                        "clearance has {} ({}) {:.3} m from {}, inside the hard limit of {} m",
+                        pair.person,
+                        pair.limb,
+                        pair.distance,
+                        pair.cable_a,
+                        self.human_hard_limit_m
+                    ));
+                }
+                kind => return Some(format!("clearance has a pair of unknown kind {kind}")),
+            }
+        }
+        None
+    }
+
     /// `winch_cmd(k)` from tick k's commanded pose, rail command and measured state (the
-    /// carriages predicted from it), or why the tick gives no command.
+    /// carriages predicted from it), as the interlock's verdicts on it allow, or why the tick
+    /// gives no command. A person inside the hard limit stops every winch; an infeasible
+    /// allocation keeps the platform from the pose (a pose the checks refuse anyway stands at
+    /// the last good one, which they found feasible).
     pub fn command(
         &mut self,
         stamp: Time,
-        pose: &PoseStamped,
-        rail: &RailCommand,
-        state: &JointState,
+        (pose, rail, state): (&PoseStamped, &RailCommand, &JointState),
+        (clearance, tensions): (&Clearance, &CableTensions),
     ) -> Result<WinchOutput, String> {
         let t = self.clock.tick(stamp);
+        if let Some(reason) = self.person_too_close(clearance) {
+            let held = self
+                .winches
+                .hold(stamp.to_nanos(), reason.clone())
+                .ok_or_else(|| format!("tick at {t} s: interlock: {reason}, and no command yet"))?;
+            return Ok(WinchOutput {
+                command: self.winch_command(stamp, held.lengths, held.rates),
+                refused: Some(format!(
+                    "tick at {t} s: interlock: {reason}; no winch moves"
+                )),
+            });
+        }
+        let infeasible = self
+            .infeasible(tensions)
+            .map(|reason| format!("interlock: {reason}"));
         let pose = crate::pose_from_msg(&pose.pose)
             .map_err(|e| format!("pose_cmd at {t} s refused: {e}"))?;
         let heights = crate::carriages::after_tick(&mut self.prediction, &self.robot, rail, state)
             .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
         let lengths = self
             .winches
-            .tick(&self.robot, stamp.to_nanos(), &pose, heights)
+            .tick_unless(&self.robot, stamp.to_nanos(), &pose, heights, infeasible)
             .ok_or_else(|| format!("pose_cmd at {t} s refused and no earlier command stands"))?;
         let refused = lengths.refused.map(|reason| {
             format!("pose_cmd at {t} s refused: {reason}; the platform stays at the last good pose")
         });
-        let command = WinchCommand {
+        Ok(WinchOutput {
+            command: self.winch_command(stamp, lengths.lengths, lengths.rates),
+            refused,
+        })
+    }
+
+    fn winch_command(&self, stamp: Time, length: Vec<f64>, velocity: Vec<f64>) -> WinchCommand {
+        WinchCommand {
             header: Header::new(stamp, self.frame_id.clone()),
             name: self.cable_names.clone(),
-            length: lengths.lengths,
-            velocity: lengths.rates,
-        };
-        Ok(WinchOutput { command, refused })
+            length,
+            velocity,
+        }
     }
 
     /// `pose` from a measured state: the forward kinematics of its lengths and carriages, warm
@@ -261,6 +364,12 @@ impl KinematicsTick {
             pose: crate::pose_to_msg(&solution.pose),
         };
         Ok((estimate, status))
+    }
+}
+
+impl crate::Reconfigure<KinematicsConfig> for KinematicsTick {
+    fn reconfigure(&mut self, config: &KinematicsConfig) {
+        self.human_hard_limit_m = config.human_hard_limit_m;
     }
 }
 
@@ -354,5 +463,112 @@ mod tests {
             winches.tick(&robot, 0, &outside, &robot.home_heights()),
             None
         );
+    }
+}
+
+#[cfg(test)]
+mod interlock_tests {
+    use super::*;
+    use crate::test_files::thesis;
+    use cdpm_msgs::geometry_msgs::Point;
+
+    fn inputs(robot: &Robot, k: i64, x: f64) -> (PoseStamped, RailCommand, JointState) {
+        let stamp = Time::from_nanos(k * 100_000_000);
+        let heights = robot.home_heights();
+        let start = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
+        let state = crate::joints::at_rest(robot, Header::new(stamp, ""), &start, &heights);
+        let rail = RailCommand {
+            header: Header::new(stamp, ""),
+            name: robot.cables.iter().map(|c| c.name.clone()).collect(),
+            height: heights,
+        };
+        let pose = PoseStamped {
+            header: Header::new(stamp, "world"),
+            pose: crate::pose_to_msg(&Pose::from_xyz_rpy([x, 3.5, 4.0], [0.0; 3])),
+        };
+        (pose, rail, state)
+    }
+
+    fn verdicts(feasible: bool, person_at: Option<f64>, kind: u8) -> (Clearance, CableTensions) {
+        let pairs = person_at
+            .map(|distance| ClearancePair {
+                kind,
+                cable_a: "cable_1".into(),
+                person: "operator".into(),
+                limb: "right_forearm".into(),
+                distance,
+                threshold: 0.132,
+                point_a: Point::default(),
+                ..ClearancePair::default()
+            })
+            .into_iter()
+            .collect();
+        let tensions = CableTensions {
+            tension: vec![50.0; 8],
+            feasible,
+            margin: if feasible { 30.0 } else { -5.0 },
+            ..CableTensions::default()
+        };
+        (
+            Clearance {
+                pairs,
+                ..Clearance::default()
+            },
+            tensions,
+        )
+    }
+
+    /// Each reason the interlock reads stops every winch for its tick (the last lengths,
+    /// rates zero, and the reason said), and the next clear tick moves on.
+    #[test]
+    fn the_interlock_stops_the_winches_on_what_the_verdicts_say() {
+        let robot = thesis();
+        let mut tick = KinematicsTick::new(robot.clone(), &KinematicsConfig::default());
+        let clear = verdicts(true, Some(0.5), ClearancePair::CABLE_HUMAN);
+        let (p, r, s) = inputs(&robot, 0, 3.0);
+        let first = tick
+            .command(Time::default(), (&p, &r, &s), (&clear.0, &clear.1))
+            .unwrap();
+        assert!(first.refused.is_none());
+        let cases = [
+            (
+                verdicts(false, None, 0),
+                "tensions is not feasible (margin -5.000 N)",
+            ),
+            (
+                verdicts(true, Some(0.03), ClearancePair::CABLE_HUMAN),
+                "clearance has operator (right_forearm) 0.030 m from cable_1, inside the hard limit of 0.05 m",
+            ),
+            (
+                verdicts(true, Some(f64::NAN), ClearancePair::CABLE_HUMAN),
+                "clearance has operator (right_forearm) NaN m from cable_1",
+            ),
+            (
+                verdicts(true, Some(1.0), 7),
+                "clearance has a pair of unknown kind 7",
+            ),
+        ];
+        for (k, ((clearance, tensions), reason)) in (1..).zip(cases) {
+            let (p, r, s) = inputs(&robot, k, 3.0 + 0.01 * k as f64);
+            let stamp = p.header.stamp;
+            let held = tick
+                .command(stamp, (&p, &r, &s), (&clearance, &tensions))
+                .unwrap();
+            assert_eq!(
+                held.command.length, first.command.length,
+                "{reason}: no winch moves"
+            );
+            assert!(held.command.velocity.iter().all(|v| *v == 0.0));
+            let said = held.refused.unwrap();
+            assert!(said.contains(reason), "{said}");
+        }
+        // A cable–cable pair closer than the hard limit is the rule's business, not a stop.
+        let cables = verdicts(true, Some(0.01), ClearancePair::CABLE_CABLE);
+        let (p, r, s) = inputs(&robot, 5, 3.02);
+        let moved = tick
+            .command(p.header.stamp, (&p, &r, &s), (&cables.0, &cables.1))
+            .unwrap();
+        assert!(moved.refused.is_none(), "{:?}", moved.refused);
+        assert_ne!(moved.command.length, first.command.length);
     }
 }

@@ -53,6 +53,9 @@ pub struct PlantConfig {
     /// first tick (at most [`super::READERS_WAIT`]), so that the graph and a recorder hear every
     /// tick when it happens.
     pub wait_for_readers: i64,
+    /// The e-stop's dead-man: with it > 0 the plant stops when no `estop` false has come
+    /// within this long, s (0: none).
+    pub estop_heartbeat_s: f64,
 }
 
 impl Default for PlantConfig {
@@ -68,6 +71,7 @@ impl Default for PlantConfig {
             initial_pose: Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]),
             initial_heights: Vec::new(),
             wait_for_readers: 0,
+            estop_heartbeat_s: 0.0,
         }
     }
 }
@@ -123,6 +127,13 @@ impl NodeConfig for PlantConfig {
                 "realtime: readers of joint_states in other processes to wait for before the first tick (at most 10 s; cdpm_launch sets it)",
             )
             .integer_range(0, 1000),
+            ParamSpec::new(
+                "estop_heartbeat_s",
+                ParamValue::Double(self.estop_heartbeat_s),
+                "the e-stop's dead-man: with it > 0, the plant stops when no estop false has come within this long, s (0: none; safety: live only when named in live_parameters)",
+            )
+            .double_range(0.0, 10.0)
+            .safety(),
         ]
     }
 
@@ -138,6 +149,7 @@ impl NodeConfig for PlantConfig {
             initial_pose: params::pose_param(p, "initial_pose")?,
             initial_heights: p.doubles("initial_heights")?,
             wait_for_readers: p.integer("wait_for_readers")?,
+            estop_heartbeat_s: p.double("estop_heartbeat_s")?,
         })
     }
 

@@ -23,8 +23,6 @@ pub(crate) struct Inputs {
     rails: VecDeque<RailCommand>,
     /// The latest ticks whose commands are refused whatever else comes, and why.
     refused: VecDeque<(Time, Refusal)>,
-    /// Whether `estop` is true.
-    pub(crate) estop: bool,
 }
 
 impl Inputs {

@@ -4,9 +4,11 @@
 //!
 //! Each tick the plant publishes `joint_states` (and `/clock`, in lockstep), then applies that
 //! tick's winch and rail commands ([`PlantTick`]): it *stops* on an e-stop or lost commands and
-//! says so on `plant_hold`, and *refuses* a tick's command it cannot carry out.
+//! says so on `plant_hold`, and *refuses* a tick's command it cannot carry out. The e-stop
+//! latches until `~/reset_estop` (std_srvs/Trigger), and the plant starts latched.
 
 mod config;
+mod estop;
 mod inputs;
 mod latency;
 mod notice;
@@ -15,6 +17,7 @@ mod serve;
 mod tick;
 
 pub use config::{PlantConfig, PlantMode};
+pub use estop::Latched;
 pub use pacer::tick_start;
 pub use serve::serve;
 pub use tick::{PlantStep, PlantTick, StopCause, TickOutcome};

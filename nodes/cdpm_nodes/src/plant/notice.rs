@@ -81,7 +81,7 @@ impl TickOutcome {
     fn stop_kind(&self) -> Option<StopKind> {
         use cdpm_core::plant::Refusal;
         match self {
-            Self::Stopped(super::StopCause::Estop) => Some(StopKind::Estop),
+            Self::Stopped(super::StopCause::Estop(_)) => Some(StopKind::Estop),
             Self::Stopped(super::StopCause::LostCommands { .. }) => Some(StopKind::LostCommands),
             Self::Refused(Refusal::AwayFromStand { .. }) => Some(StopKind::AwayFromStand),
             Self::Moved | Self::NoCommand | Self::Refused(_) => None,
@@ -135,7 +135,7 @@ mod tests {
             .notice(
                 tick(11),
                 tick(3),
-                &TickOutcome::Stopped(StopCause::Estop),
+                &TickOutcome::Stopped(StopCause::Estop(crate::plant::Latched::Pressed)),
                 false,
             )
             .unwrap();

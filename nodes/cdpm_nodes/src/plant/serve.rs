@@ -13,12 +13,52 @@ use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Bool;
+use cdpm_msgs::std_srvs::{TriggerRequest, TriggerResponse, trigger_type};
 use cdpm_ros::clock::wall_time;
+use cdpm_ros::logging::NodeLog;
+use cdpm_ros::qos::Purpose;
 use cdpm_ros::{RosNode, names};
 use futures::StreamExt;
+use ros2_client::dds::Server;
+use ros2_client::{ReadResult, RmwRequestId};
 
 use super::pacer::Pacer;
 use super::{PlantConfig, PlantMode, PlantTick, TickOutcome};
+
+/// How often a plant waiting for its first reset says so.
+const RESET_REMINDER: Duration = Duration::from_secs(10);
+
+/// Answers a `~/reset_estop` request, and logs what it did.
+async fn answer_reset(
+    server: &Server<TriggerRequest, TriggerResponse>,
+    request: ReadResult<(RmwRequestId, TriggerRequest)>,
+    tick: &mut PlantTick,
+    log: &NodeLog,
+) {
+    let id = match request {
+        Ok((id, _)) => id,
+        Err(e) => return log.warn(format!("~/reset_estop: {e}")),
+    };
+    let response = match tick.reset_estop(Instant::now()) {
+        Ok(message) => {
+            log.info(format!("~/reset_estop: e-stop {message}"));
+            TriggerResponse {
+                success: true,
+                message,
+            }
+        }
+        Err(message) => {
+            log.warn(format!("~/reset_estop refused: {message}"));
+            TriggerResponse {
+                success: false,
+                message,
+            }
+        }
+    };
+    if let Err(e) = server.async_send_response(id, response).await {
+        log.warn(format!("~/reset_estop: the answer was not sent: {e:?}"));
+    }
+}
 
 /// Runs the plant.
 pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
@@ -36,12 +76,20 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     node.publishers_ready().await?;
     let winch = node.subscription::<WinchCommand>(&names::WINCH_CMD)?;
     let rail = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
+    // Both durabilities: a volatile subscription matches any publisher, a transient-local one
+    // also gets an e-stop published before this plant started.
     let estop = node.subscription::<Bool>(&names::ESTOP)?;
+    let standing_estop = node.subscription_as::<Bool>(&names::ESTOP, Purpose::Latched)?;
+    let reset = node.service::<TriggerRequest, TriggerResponse>("reset_estop", &trigger_type())?;
+    let mut resets = reset.receive_request_stream();
     // Only for the command latency in the diagnostics.
     let pose_cmd = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let mut winch = std::pin::pin!(winch.decoded(&log));
     let mut rail = std::pin::pin!(rail.decoded(&log));
-    let mut estop = std::pin::pin!(estop.decoded(&log));
+    let mut estop = std::pin::pin!(futures::stream::select(
+        estop.decoded(&log),
+        standing_estop.decoded(&log)
+    ));
     let mut pose_cmd = std::pin::pin!(pose_cmd.decoded(&log));
     if !lockstep && config.wait_for_readers > 0 {
         let wanted = usize::try_from(config.wait_for_readers).unwrap_or(usize::MAX);
@@ -60,9 +108,32 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
     }
+    // Stopped after power-up: the first tick waits for the first reset.
+    let mut tick = PlantTick::new(
+        robot,
+        &config,
+        cdpm_msgs::builtin_interfaces::Time::default(),
+    )?;
+    let waiting = format!(
+        "stopped until reset: call ~/reset_estop (ros2 service call {}/reset_estop std_srvs/srv/Trigger)",
+        node.fully_qualified_name()
+    );
+    log.info(&waiting);
+    let mut reminder =
+        tokio::time::interval_at(tokio::time::Instant::now() + RESET_REMINDER, RESET_REMINDER);
+    while tick.estop_latched(Instant::now()).is_some() {
+        tokio::select! {
+            _ = reminder.tick() => log.warn(&waiting),
+            received = estop.next() => match received {
+                Some((message, _)) => tick.estop(message.data, Instant::now()),
+                None => return Err("estop subscription ended".into()),
+            },
+            request = resets.select_next_some() => answer_reset(&reset, request, &mut tick, &log).await,
+        }
+    }
     let period = Duration::from_nanos(crate::stamp::tick_nanos(config.rate_hz).unsigned_abs());
     let (mut pacer, start) = Pacer::start(period, !lockstep);
-    let mut tick = PlantTick::new(robot, &config, start)?;
+    tick.restart_at(start);
     let mut updates = node.config_updates();
     loop {
         let (clock_now, state) = tick.outputs();
@@ -96,9 +167,10 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                     None => return Err("pose_cmd subscription ended".into()),
                 },
                 received = estop.next() => match received {
-                    Some((message, _)) => tick.estop(message.data),
+                    Some((message, _)) => tick.estop(message.data, Instant::now()),
                     None => return Err("estop subscription ended".into()),
                 },
+                request = resets.select_next_some() => answer_reset(&reset, request, &mut tick, &log).await,
                 started = pacer.next_start() => {
                     next = started;
                     break;

@@ -22,6 +22,7 @@ use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_ros::diagnostics::{Level, Status};
 
+use super::estop::{Estop, Latched};
 use super::inputs::Inputs;
 use super::latency::CommandLatency;
 use super::notice::StopNotice;
@@ -31,8 +32,8 @@ use super::{PlantConfig, PlantMode};
 /// where the platform stands.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum StopCause {
-    /// `estop` is true.
-    Estop,
+    /// The e-stop is latched: pressed, not reset since start, or its heartbeat lost.
+    Estop(Latched),
     /// No winch command for longer than `command_timeout_s`.
     LostCommands {
         /// The last command's age, s.
@@ -59,7 +60,7 @@ impl std::fmt::Display for TickOutcome {
             Self::Moved => write!(f, "moved"),
             Self::NoCommand => write!(f, "no winch command yet"),
             Self::Refused(refusal) => write!(f, "{refusal}"),
-            Self::Stopped(StopCause::Estop) => write!(f, "stopped: estop"),
+            Self::Stopped(StopCause::Estop(latched)) => write!(f, "stopped: {latched}"),
             Self::Stopped(StopCause::LostCommands { age_s }) => {
                 write!(f, "stopped: the last winch command is {age_s:.3} s old")
             }
@@ -93,6 +94,7 @@ pub struct PlantTick {
     command_timeout_s: f64,
     joint_names: Vec<String>,
     inputs: Inputs,
+    estop: Estop,
     latency: CommandLatency,
     notice: StopNotice,
     /// The stamp of the winch command last applied, and of the last one carried out (the
@@ -133,6 +135,7 @@ impl PlantTick {
             stamp: start,
             command_timeout_s: config.command_timeout_s,
             inputs: Inputs::default(),
+            estop: Estop::new(config.estop_heartbeat_s),
             latency: CommandLatency::new(),
             notice: StopNotice::default(),
             last_applied: None,
@@ -143,6 +146,14 @@ impl PlantTick {
             misses: 0,
             old_commands: 0,
         })
+    }
+
+    /// Runs the first tick at `start` instead: when the plant starts ticking, after its first
+    /// reset.
+    pub fn restart_at(&mut self, start: Time) {
+        debug_assert_eq!(self.k, 0, "before the first tick");
+        self.start = start;
+        self.stamp = start;
     }
 
     /// The time of the tick being run.
@@ -201,9 +212,21 @@ impl PlantTick {
         self.inputs.add_rail(command, &self.robot)
     }
 
-    /// An `estop`.
-    pub fn estop(&mut self, stop: bool) {
-        self.inputs.estop = stop;
+    /// An `estop` that came at `now`: true latches the e-stop; false releases nothing (it is
+    /// the dead-man's heartbeat).
+    pub fn estop(&mut self, stop: bool, now: Instant) {
+        self.estop.sample(stop, now);
+    }
+
+    /// `~/reset_estop` at `now`: what it did, or why it was refused.
+    pub fn reset_estop(&mut self, now: Instant) -> Result<String, String> {
+        self.estop.reset(now)
+    }
+
+    /// Why the e-stop is latched at `now`, if it is: the plant starts so, and moves only once
+    /// reset.
+    pub fn estop_latched(&mut self, now: Instant) -> Option<Latched> {
+        self.estop.latched(now)
     }
 
     /// A `pose_cmd` of tick `stamp`, published at `published_ns` (for the latency).
@@ -292,8 +315,8 @@ impl PlantTick {
 
     /// The tick's commands applied to the plant for `dt` s.
     fn apply(&mut self, stamp: Time, dt: f64, now: Instant) -> TickOutcome {
-        if self.inputs.estop {
-            return TickOutcome::Stopped(StopCause::Estop);
+        if let Some(latched) = self.estop.latched(now) {
+            return TickOutcome::Stopped(StopCause::Estop(latched));
         }
         let Some((command, received)) = &self.inputs.winch else {
             self.plant.brake();
@@ -314,8 +337,11 @@ impl PlantTick {
         // applied again (realtime, no newer one came), its carriages stop rather than move on
         // past where its lengths were computed for.
         let fresh = self.last_applied < Some(command.header.stamp);
+        // A command that keeps every winch where it is (the interlock's hold) keeps the
+        // carriages too: lengths for carriages that move would have changed with them.
+        let winches_held = command.length == self.plant.state().lengths;
         let carriages = match self.inputs.rail_for(command) {
-            Some(rail) if fresh => CarriageMotion::Follow(&rail.height),
+            Some(rail) if fresh && !winches_held => CarriageMotion::Follow(&rail.height),
             _ => CarriageMotion::Brake,
         };
         self.last_applied = Some(command.header.stamp);
@@ -346,6 +372,7 @@ impl PlantTick {
 impl crate::Reconfigure<PlantConfig> for PlantTick {
     fn reconfigure(&mut self, config: &PlantConfig) {
         self.command_timeout_s = config.command_timeout_s;
+        self.estop.set_heartbeat(config.estop_heartbeat_s);
     }
 }
 

@@ -17,6 +17,13 @@ fn realtime() -> PlantConfig {
     }
 }
 
+/// The plant of `config` from `start`, its e-stop reset (it starts latched).
+fn reset(config: &PlantConfig, start: Time) -> PlantTick {
+    let mut tick = PlantTick::new(thesis(), config, start).unwrap();
+    tick.reset_estop(Instant::now()).unwrap();
+    tick
+}
+
 /// Tick 0's commands, to stand where the plant is.
 fn stand_still(tick: &mut PlantTick, arrived: Instant) {
     let (_, state) = tick.outputs();
@@ -49,7 +56,7 @@ fn stand_still(tick: &mut PlantTick, arrived: Instant) {
 #[test]
 fn commands_older_than_the_live_timeout_stop_the_plant_and_say_so() {
     let start = Instant::now();
-    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    let mut tick = reset(&realtime(), START);
     stand_still(&mut tick, start);
     assert_eq!(
         tick.step(start, tick.next_on_schedule()).outcome,
@@ -64,7 +71,7 @@ fn commands_older_than_the_live_timeout_stop_the_plant_and_say_so() {
     assert_eq!(late.status.level, Level::Error);
 
     // The same, with command_timeout_s raised to 1 s while running: it moves on.
-    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    let mut tick = reset(&realtime(), START);
     tick.reconfigure(&PlantConfig {
         command_timeout_s: 1.0,
         ..realtime()
@@ -85,17 +92,71 @@ fn an_estop_stops_the_plant_and_a_lockstep_tick_waits_for_both_commands() {
         mode: PlantMode::Lockstep,
         ..realtime()
     };
-    let mut tick = PlantTick::new(thesis(), &lockstep, Time::default()).unwrap();
+    let mut tick = reset(&lockstep, Time::default());
     assert!(!tick.ready());
     assert_eq!(tick.missing(), ["winch_cmd", "rail_cmd"]);
     stand_still(&mut tick, now);
     assert!(tick.ready() && tick.missing().is_empty());
-    tick.estop(true);
+    tick.estop(true, now);
     let stopped = tick.step(now, tick.next_on_schedule());
-    assert_eq!(stopped.outcome, TickOutcome::Stopped(StopCause::Estop));
+    assert_eq!(
+        stopped.outcome,
+        TickOutcome::Stopped(StopCause::Estop(Latched::Pressed))
+    );
     assert_eq!(stopped.notice.unwrap().reason, "stopped: estop");
     assert_eq!(tick.stamp(), Time::from_nanos(100_000_000), "on to tick 1");
     assert!(!tick.ready(), "tick 1's commands have not come");
+}
+
+/// The plant starts latched, an e-stop latches until a reset, and a false alone releases
+/// nothing; a reset while the e-stop is still true is refused.
+#[test]
+fn the_estop_latches_from_the_start_until_reset() {
+    let now = Instant::now();
+    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    stand_still(&mut tick, now);
+    let first = tick.step(now, tick.next_on_schedule());
+    assert_eq!(
+        first.outcome,
+        TickOutcome::Stopped(StopCause::Estop(Latched::NotReset))
+    );
+    assert_eq!(
+        first.notice.unwrap().reason,
+        "stopped: estop: not reset since the plant started"
+    );
+    tick.estop(false, now);
+    stand_still(&mut tick, now);
+    assert!(matches!(
+        tick.step(now, tick.next_on_schedule()).outcome,
+        TickOutcome::Stopped(StopCause::Estop(Latched::NotReset))
+    ));
+    tick.reset_estop(now).unwrap();
+    stand_still(&mut tick, now);
+    assert_eq!(
+        tick.step(now, tick.next_on_schedule()).outcome,
+        TickOutcome::Moved
+    );
+    tick.estop(true, now);
+    assert!(
+        tick.reset_estop(now)
+            .unwrap_err()
+            .starts_with("estop is still true")
+    );
+    for _ in 0..3 {
+        stand_still(&mut tick, now);
+        let held = tick.step(now, tick.next_on_schedule());
+        assert_eq!(
+            held.outcome,
+            TickOutcome::Stopped(StopCause::Estop(Latched::Pressed))
+        );
+        tick.estop(false, now);
+    }
+    tick.reset_estop(now).unwrap();
+    stand_still(&mut tick, now);
+    assert_eq!(
+        tick.step(now, tick.next_on_schedule()).outcome,
+        TickOutcome::Moved
+    );
 }
 
 /// Lengths for the platform at `position`, the carriages at home.
@@ -110,7 +171,7 @@ fn lengths_at(position: [f64; 3]) -> Vec<f64> {
 /// The largest winch travel of a tick ending at `next` that commands the platform 2 m
 /// along x, from rest at the start.
 fn winch_travel_until(next: Time) -> f64 {
-    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    let mut tick = reset(&realtime(), START);
     let now = Instant::now();
     let (_, before) = tick.outputs();
     let far = lengths_at([5.0, 3.5, 4.0]);
@@ -164,12 +225,12 @@ fn a_realtime_tick_integrates_the_time_until_the_next_tick_started() {
 
 #[test]
 fn an_estop_before_any_command_says_the_platform_stands_at_the_first_tick() {
-    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    let mut tick = reset(&realtime(), START);
     assert_eq!(tick.stamp(), START);
     let (clock, state) = tick.outputs();
     assert_eq!((clock.clock, state.header.stamp), (START, START));
-    tick.estop(true);
     let now = Instant::now();
+    tick.estop(true, now);
     let first = tick.step(now, tick.next_on_schedule()).notice.unwrap();
     assert!(first.hold);
     assert_eq!(
@@ -184,7 +245,7 @@ fn climbing_from(start: Time) -> Vec<Vec<f64>> {
         rail_model: cdpm_core::carriages::RailModelKind::SecondOrder,
         ..realtime()
     };
-    let mut tick = PlantTick::new(thesis(), &config, start).unwrap();
+    let mut tick = reset(&config, start);
     let robot = thesis();
     let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
     let now = Instant::now();
@@ -240,7 +301,7 @@ fn rail_set_points_outside_the_carriage_limits_refuse_their_tick() {
     let mut nan = home.clone();
     nan[3] = f64::NAN;
     for heights in [too_high, nan] {
-        let mut tick = PlantTick::new(thesis(), &lockstep, Time::default()).unwrap();
+        let mut tick = reset(&lockstep, Time::default());
         let (_, before) = tick.outputs();
         let error = tick
             .rail(RailCommand {
@@ -270,7 +331,7 @@ fn rail_set_points_outside_the_carriage_limits_refuse_their_tick() {
 #[test]
 fn a_second_different_command_for_a_tick_refuses_it_and_replaces_nothing() {
     let now = Instant::now();
-    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    let mut tick = reset(&realtime(), START);
     stand_still(&mut tick, now);
     let (_, before) = tick.outputs();
     let robot = thesis();
@@ -292,7 +353,7 @@ fn a_second_different_command_for_a_tick_refuses_it_and_replaces_nothing() {
     assert_eq!(value(&step, "refused_contested"), "1");
     assert_eq!(tick.outputs().1.position, before.position, "nothing moved");
     // The same command again (a replay) is not a second writer.
-    let mut tick = PlantTick::new(thesis(), &realtime(), START).unwrap();
+    let mut tick = reset(&realtime(), START);
     stand_still(&mut tick, now);
     stand_still(&mut tick, now);
     assert_eq!(
@@ -300,4 +361,49 @@ fn a_second_different_command_for_a_tick_refuses_it_and_replaces_nothing() {
         TickOutcome::Moved
     );
     assert_eq!(Refusal::Contested { topic: "rail_cmd" }.kind(), "contested");
+}
+
+/// The interlock's hold, the last lengths again, keeps the carriages where they are even
+/// when the tick's rail command moves them: otherwise the platform would move on fixed cables.
+#[test]
+fn a_command_that_holds_every_winch_holds_the_carriages_too() {
+    let now = Instant::now();
+    let mut tick = reset(&realtime(), START);
+    stand_still(&mut tick, now);
+    assert_eq!(
+        tick.step(now, tick.next_on_schedule()).outcome,
+        TickOutcome::Moved
+    );
+    let (_, before) = tick.outputs();
+    let robot = thesis();
+    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
+    let mut raised = robot.home_heights();
+    raised[0] += 0.05;
+    tick.rail(RailCommand {
+        header: Header::new(tick.stamp(), ""),
+        name: names.clone(),
+        height: raised,
+    })
+    .unwrap();
+    let n = robot.cable_count();
+    tick.winch(
+        WinchCommand {
+            header: Header::new(tick.stamp(), ""),
+            name: names,
+            length: before.position[..n].to_vec(),
+            velocity: vec![0.0; n],
+        },
+        now,
+        0,
+    )
+    .unwrap();
+    assert_eq!(
+        tick.step(now, tick.next_on_schedule()).outcome,
+        TickOutcome::Moved
+    );
+    let (_, after) = tick.outputs();
+    assert_eq!(
+        after.position, before.position,
+        "no winch and no carriage moved"
+    );
 }
