@@ -5,8 +5,8 @@
 use std::time::Duration;
 
 use cdpm_msgs::std_srvs::{TriggerRequest, TriggerResponse, trigger_type};
+use cdpm_nodes::plant::STILL_LISTENING;
 use cdpm_ros::args::RosArgs;
-use cdpm_ros::node::NodeSetup;
 use cdpm_ros::{RosContext, RosNode};
 
 /// How long the plant's reset service may take to appear and answer.
@@ -18,39 +18,40 @@ const RESET_RETRY: Duration = Duration::from_millis(500);
 /// there was no answer.
 pub async fn reset_estop(namespace: &str, plant: &str) -> Result<String, String> {
     let context = RosContext::from_process_environment().map_err(|e| e.to_string())?;
-    // With graph events: `wait_for_service` needs them.
-    let mut node: RosNode<()> =
-        NodeSetup::resolve("cdpm_launch", &RosArgs::in_namespace(namespace))
-            .and_then(|setup| setup.graph_events(true).start(&context))
-            .map_err(|e| e.to_string())?;
+    let mut node = RosNode::<()>::start(&context, "cdpm_launch", &RosArgs::in_namespace(namespace))
+        .map_err(|e| e.to_string())?;
     let service = format!("{plant}/reset_estop");
     let client = node.client::<TriggerRequest, TriggerResponse>(&service, &trigger_type())?;
-    // A request sent while discovery is still matching the plant's reader with ours can be
-    // lost; asked again until it answers (a second reset of a released e-stop does nothing).
-    let answer = tokio::time::timeout(RESET_LIMIT, async {
-        client.wait_for_service(node.inner()).await;
+    // A request sent while discovery is still matching the plant's reader with ours is lost
+    // or refused by DDS: asked again until it answers (a second reset of a released e-stop does
+    // nothing), and again while the plant still listens for a standing e-stop.
+    let mut last_error = None;
+    let asking = async {
         loop {
             let call = client.async_call_service(TriggerRequest::default());
-            if let Ok(answer) = tokio::time::timeout(RESET_RETRY, call).await {
-                break answer;
+            match tokio::time::timeout(RESET_RETRY, call).await {
+                Ok(Ok(answer)) if !answer.message.starts_with(STILL_LISTENING) => break answer,
+                Ok(Ok(_)) => {}
+                Ok(Err(e)) => last_error = Some(format!("{e:?}")),
+                Err(_) => continue, // no answer within the retry period: ask again now
             }
+            tokio::time::sleep(RESET_RETRY).await;
         }
-    })
-    .await;
-    let result = match answer {
+    };
+    let result = match tokio::time::timeout(RESET_LIMIT, asking).await {
         Err(_) => Err(format!(
-            "{service} did not answer within {} s",
-            RESET_LIMIT.as_secs()
+            "{service} did not answer within {} s{}",
+            RESET_LIMIT.as_secs(),
+            last_error.map_or(String::new(), |e| format!(" (last error: {e})"))
         )),
-        Ok(Err(e)) => Err(format!("{service}: {e:?}")),
-        Ok(Ok(TriggerResponse {
+        Ok(TriggerResponse {
             success: true,
             message,
-        })) => Ok(message),
-        Ok(Ok(TriggerResponse {
+        }) => Ok(message),
+        Ok(TriggerResponse {
             success: false,
             message,
-        })) => Err(message),
+        }) => Err(message),
     };
     node.shutdown().await;
     result

@@ -56,6 +56,9 @@ pub struct PlantConfig {
     /// The e-stop's dead-man: with it > 0 the plant stops when no `estop` false has come
     /// within this long, s (0: none).
     pub estop_heartbeat_s: f64,
+    /// After start, how long the plant listens for a standing e-stop (published before it
+    /// started, transient-local) before it accepts a reset, s.
+    pub estop_listen_s: f64,
 }
 
 impl Default for PlantConfig {
@@ -72,6 +75,7 @@ impl Default for PlantConfig {
             initial_heights: Vec::new(),
             wait_for_readers: 0,
             estop_heartbeat_s: 0.0,
+            estop_listen_s: 1.0,
         }
     }
 }
@@ -134,6 +138,12 @@ impl NodeConfig for PlantConfig {
             )
             .double_range(0.0, 10.0)
             .safety(),
+            ParamSpec::new(
+                "estop_listen_s",
+                ParamValue::Double(self.estop_listen_s),
+                "after start, how long the plant listens for a standing e-stop (published before it started) before it accepts a reset, s",
+            )
+            .double_range(0.0, 10.0),
         ]
     }
 
@@ -150,6 +160,7 @@ impl NodeConfig for PlantConfig {
             initial_heights: p.doubles("initial_heights")?,
             wait_for_readers: p.integer("wait_for_readers")?,
             estop_heartbeat_s: p.double("estop_heartbeat_s")?,
+            estop_listen_s: p.double("estop_listen_s")?,
         })
     }
 

@@ -41,7 +41,14 @@ pub struct Estop {
     heartbeat: Option<Duration>,
     /// The last `estop` false, or the last reset: the dead-man counts from the later.
     alive_since: Option<Instant>,
+    /// Until when a reset is refused: an e-stop published before the plant started reaches it
+    /// once discovery has matched its publisher, which takes a moment.
+    listening_until: Option<Instant>,
 }
+
+/// How a reset refused while the plant still listens for a standing e-stop begins: worth
+/// asking again.
+pub const STILL_LISTENING: &str = "listening for a standing e-stop";
 
 impl Estop {
     /// Latched until reset; `heartbeat_s` > 0 needs an `estop` false at least that often.
@@ -51,9 +58,15 @@ impl Estop {
             pressed: false,
             heartbeat: None,
             alive_since: None,
+            listening_until: None,
         };
         estop.set_heartbeat(heartbeat_s);
         estop
+    }
+
+    /// Refuses resets until `until`, while the plant listens for a standing e-stop.
+    pub fn listen_until(&mut self, until: Instant) {
+        self.listening_until = Some(until);
     }
 
     /// The dead-man period from now on (0: none).
@@ -74,6 +87,12 @@ impl Estop {
     /// The reset at `now`: refused, with the reason, while `estop` is still true or the
     /// dead-man has no recent heartbeat.
     pub fn reset(&mut self, now: Instant) -> Result<String, String> {
+        if let Some(until) = self.listening_until.filter(|until| now < *until) {
+            return Err(format!(
+                "{STILL_LISTENING} for {:.3} s more: reset again then",
+                (until - now).as_secs_f64()
+            ));
+        }
         if self.pressed {
             return Err("estop is still true: release it (publish false), then reset".into());
         }
@@ -149,6 +168,20 @@ mod tests {
             estop.reset(at(t0, 6.0)),
             Ok("not latched: nothing to reset".into())
         );
+    }
+
+    #[test]
+    fn a_reset_is_refused_while_the_plant_listens_for_a_standing_estop() {
+        let t0 = Instant::now();
+        let mut estop = Estop::new(0.0);
+        estop.listen_until(at(t0, 1.0));
+        assert_eq!(
+            estop.reset(at(t0, 0.25)),
+            Err(format!(
+                "{STILL_LISTENING} for 0.750 s more: reset again then"
+            ))
+        );
+        assert!(estop.reset(at(t0, 1.0)).is_ok());
     }
 
     #[test]

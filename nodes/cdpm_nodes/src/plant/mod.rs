@@ -17,7 +17,7 @@ mod serve;
 mod tick;
 
 pub use config::{PlantConfig, PlantMode};
-pub use estop::Latched;
+pub use estop::{Latched, STILL_LISTENING};
 pub use pacer::tick_start;
 pub use serve::serve;
 pub use tick::{PlantStep, PlantTick, StopCause, TickOutcome};

@@ -114,6 +114,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         &config,
         cdpm_msgs::builtin_interfaces::Time::default(),
     )?;
+    tick.listen_for_standing_estop(Instant::now() + Duration::from_secs_f64(config.estop_listen_s));
     let waiting = format!(
         "stopped until reset: call ~/reset_estop (ros2 service call {}/reset_estop std_srvs/srv/Trigger)",
         node.fully_qualified_name()

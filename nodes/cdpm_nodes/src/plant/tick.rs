@@ -223,6 +223,12 @@ impl PlantTick {
         self.estop.reset(now)
     }
 
+    /// Refuses resets until `until`: long enough for discovery to bring an e-stop published
+    /// before the plant started.
+    pub fn listen_for_standing_estop(&mut self, until: Instant) {
+        self.estop.listen_until(until);
+    }
+
     /// Why the e-stop is latched at `now`, if it is: the plant starts so, and moves only once
     /// reset.
     pub fn estop_latched(&mut self, now: Instant) -> Option<Latched> {
