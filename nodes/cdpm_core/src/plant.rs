@@ -78,17 +78,21 @@ pub enum Refusal {
         /// The topic.
         topic: &'static str,
     },
+    /// The tick's winch command has lengths that are not finite and positive, or rates that are
+    /// not finite or beyond `winch_max_speed`.
+    WinchCommand,
 }
 
 impl Refusal {
     /// Every kind's name, as [`Refusal::kind`] gives it.
-    pub const KINDS: [&'static str; 6] = [
+    pub const KINDS: [&'static str; 7] = [
         "infeasible",
         "unfittable",
         "away_from_stand",
         "outside_workspace",
         "rail_setpoints",
         "contested",
+        "winch_command",
     ];
 
     /// The kind of refusal, for counts by reason: its place in [`Refusal::KINDS`].
@@ -100,6 +104,7 @@ impl Refusal {
             Self::OutsideWorkspace { .. } => 3,
             Self::RailSetpoints => 4,
             Self::Contested { .. } => 5,
+            Self::WinchCommand => 6,
         }
     }
 
@@ -134,6 +139,10 @@ impl std::fmt::Display for Refusal {
             Self::Contested { topic } => write!(
                 f,
                 "refused: two different {topic} came for this tick, so another writer is on the topic"
+            ),
+            Self::WinchCommand => write!(
+                f,
+                "refused: the winch_cmd lengths are not finite and positive, or its rates not finite or beyond winch_max_speed"
             ),
         }
     }

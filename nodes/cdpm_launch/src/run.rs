@@ -285,6 +285,14 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     let mut recording_task =
         Box::pin(recorder::record(&mut recorder_node, recording.clone(), mcap.sender()).fuse());
 
+    // The plant's name, from its command line alone: a bad parameter is the plant's to report.
+    let plant = launch
+        .plant_index()
+        .map(|i| &launch.nodes[i])
+        .ok_or("the launch file has no cdpm_plant")?;
+    let plant = cdpm_ros::node::node_name(&plant.executable, &plant.ros_args(&launch.namespace))
+        .map_err(|e| format!("{}: {e}", plant.node_name()))?
+        .fully_qualified_name();
     let mut processes = Vec::new();
     let mut composed_nodes: FuturesUnordered<NodeFuture<'_>> = FuturesUnordered::new();
     let binaries = std::env::current_exe()
@@ -310,16 +318,6 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         }
     }
 
-    let plant = launch
-        .plant_index()
-        .map(|i| &launch.nodes[i])
-        .ok_or("the launch file has no cdpm_plant")?;
-    let plant = NodeSetup::<plant::PlantConfig>::resolve(
-        &plant.executable,
-        &plant.ros_args(&launch.namespace),
-    )
-    .map_err(|e| format!("{}: {e}", plant.node_name()))?
-    .fully_qualified_name();
     let namespace = launch.namespace.clone();
     let reset = tokio::spawn(async move {
         match crate::estop_reset::reset_estop(&namespace, &plant).await {

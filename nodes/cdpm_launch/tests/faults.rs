@@ -16,6 +16,11 @@ use support::{
     tick_of, tick_stamps,
 };
 
+/// The two tests that run the 20 s realtime graph several times take turns: two such graphs at
+/// once on a 2-core machine start ticks late, and a late tick with second-order carriages moves
+/// them for longer than the lengths were computed for, which the path checks see.
+static ONE_LONG_REALTIME_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Runs `file`, SIGKILLs `node` 3 s in (this test's PID namespace holds only our nodes), and
 /// returns the launcher's outcome and what the independent reader finds in the MCAP file.
 fn kill_mid_run(file: &Path, runs: &Path, node: &str) -> (std::process::Output, Value) {
@@ -57,6 +62,7 @@ fn first_stale_hold(found: &Value) -> Option<i64> {
 /// command, and the hold is in the recording.
 #[test]
 fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
+    let _alone = ONE_LONG_REALTIME_RUN.lock();
     if rerun_isolated("every_node_killed_in_turn_is_named_and_the_plant_holds", "") {
         return;
     }
@@ -106,6 +112,7 @@ fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
 /// would have got to meanwhile.
 #[test]
 fn a_respawned_node_lets_a_realtime_run_resume() {
+    let _alone = ONE_LONG_REALTIME_RUN.lock();
     if rerun_isolated("a_respawned_node_lets_a_realtime_run_resume", "") {
         return;
     }

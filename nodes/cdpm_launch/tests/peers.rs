@@ -291,6 +291,7 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
         "held for {} ticks of the 3.5 s from the e-stop to its reset",
         held.len()
     );
+    // Every client of the service reads every answer: the launcher's at the start come first.
     let answers: Vec<(bool, &str)> = on("reset_estop")
         .iter()
         .map(|a| {
@@ -300,8 +301,12 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
             )
         })
         .collect();
+    let launchers = answers
+        .iter()
+        .position(|(_, message)| message.contains("not reset since the plant started"))
+        .expect("the launcher's reset at the start");
     assert_eq!(
-        answers,
+        answers[launchers + 1..],
         [
             (
                 false,

@@ -124,17 +124,25 @@ pub struct NodeSetup<C> {
     graph_events: bool,
 }
 
+/// The name of the node `default_name` started with `args` (its `__node` and `__ns` remaps
+/// applied), without resolving its parameters.
+pub fn node_name(default_name: &str, args: &RosArgs) -> Result<NodeName, StartError> {
+    let base_name = args.node_name_for(default_name).unwrap_or(default_name);
+    let namespace = args.namespace_for(default_name).unwrap_or("/");
+    NodeName::new(namespace, base_name).map_err(|e| {
+        StartError::Name(format!(
+            "node {namespace}/{base_name}: {}",
+            crate::args::describe_name_error(&e)
+        ))
+    })
+}
+
 impl<C: NodeConfig> NodeSetup<C> {
     /// Resolves the node's name, namespace, remaps and parameters.
     pub fn resolve(default_name: &str, args: &RosArgs) -> Result<Self, StartError> {
-        let base_name = args.node_name_for(default_name).unwrap_or(default_name);
-        let namespace = args.namespace_for(default_name).unwrap_or("/");
-        let node_name = NodeName::new(namespace, base_name).map_err(|e| {
-            StartError::Name(format!(
-                "node {namespace}/{base_name}: {}",
-                crate::args::describe_name_error(&e)
-            ))
-        })?;
+        let node_name = node_name(default_name, args)?;
+        let base_name = node_name.base_name();
+        let namespace = node_name.namespace();
         let (config, parameters) =
             crate::args::resolve_parameters::<C>(&node_name.fully_qualified_name(), args)?;
         let names = NameResolver::new(namespace, base_name, &args.remaps);

@@ -1,5 +1,6 @@
 //! The commands the plant has received, no DDS. Whatever sent them, a rail command must be
-//! within the robot's carriage limits, and a tick has one command per topic: a second,
+//! within the robot's carriage limits, a winch command within the winches' (finite, positive
+//! lengths; finite rates within `winch_max_speed`), and a tick has one command per topic: a second,
 //! different one for the same tick means another writer is on the topic, and that tick is
 //! refused rather than either command trusted.
 
@@ -13,6 +14,29 @@ use cdpm_msgs::cdpm::{RailCommand, WinchCommand};
 
 /// Rail commands kept to find the one of a winch command's tick, and ticks refused kept.
 const RAIL_COMMANDS_KEPT: usize = 16;
+
+/// Whether `command`'s lengths are finite and positive and its rates finite and within
+/// `winch_max_speed`, or the first that is not.
+fn within_winch_limits(command: &WinchCommand, robot: &Robot) -> Result<(), String> {
+    // The kinematics' rates are differences over a tick: the last bits may pass the limit.
+    let max_speed = robot.actuators.winch_max_speed * (1.0 + 1e-9);
+    if let Some((i, length)) =
+        (command.length.iter().enumerate()).find(|(_, l)| !(l.is_finite() && **l > 0.0))
+    {
+        return Err(format!(
+            "length[{i}] = {length} m is not a finite, positive length"
+        ));
+    }
+    if let Some((i, rate)) =
+        (command.velocity.iter().enumerate()).find(|(_, v)| !v.is_finite() || v.abs() > max_speed)
+    {
+        return Err(format!(
+            "velocity[{i}] = {rate} m/s is beyond winch_max_speed ({} m/s)",
+            robot.actuators.winch_max_speed
+        ));
+    }
+    Ok(())
+}
 
 /// The latest commands the plant has received.
 #[derive(Debug, Default)]
@@ -33,7 +57,8 @@ impl Inputs {
                 "winch_cmd",
                 self.winch
                     .as_ref()
-                    .is_some_and(|(w, _)| w.header.stamp == stamp),
+                    .is_some_and(|(w, _)| w.header.stamp == stamp)
+                    || self.refusal(stamp).is_some(),
             ),
             (
                 "rail_cmd",
@@ -97,14 +122,16 @@ impl Inputs {
     pub(crate) fn add_winch(
         &mut self,
         command: WinchCommand,
-        cables: usize,
+        robot: &Robot,
         now: Time,
         arrived: Instant,
     ) -> Result<bool, String> {
-        if command.length.len() != cables {
+        let cables = robot.cable_count();
+        if command.length.len() != cables || command.velocity.len() != cables {
             return Err(format!(
-                "{} lengths for {cables} cables",
-                command.length.len()
+                "{} lengths and {} rates for {cables} cables",
+                command.length.len(),
+                command.velocity.len()
             ));
         }
         if command.header.stamp > now {
@@ -112,6 +139,13 @@ impl Inputs {
                 "stamped {} s, after the current tick ({} s)",
                 crate::stamp::seconds(command.header.stamp),
                 crate::stamp::seconds(now)
+            ));
+        }
+        if let Err(e) = within_winch_limits(&command, robot) {
+            self.refuse(command.header.stamp, Refusal::WinchCommand);
+            return Err(format!(
+                "{e}: tick {} s refused",
+                crate::stamp::seconds(command.header.stamp)
             ));
         }
         if let Some((newest, _)) = &self.winch {

@@ -196,9 +196,11 @@ impl PlantTick {
         arrived: Instant,
         arrived_ns: i64,
     ) -> Result<(), String> {
-        let cables = self.robot.cable_count();
         let stamp = self.stamp();
-        if self.inputs.add_winch(command, cables, stamp, arrived)? {
+        if self
+            .inputs
+            .add_winch(command, &self.robot, stamp, arrived)?
+        {
             self.latency
                 .winch_received(self.inputs.newest_winch_stamp(), arrived_ns);
         } else {
@@ -323,6 +325,10 @@ impl PlantTick {
     fn apply(&mut self, stamp: Time, dt: f64, now: Instant) -> TickOutcome {
         if let Some(latched) = self.estop.latched(now) {
             return TickOutcome::Stopped(StopCause::Estop(latched));
+        }
+        // The tick's own commands refused (a winch command refused is not kept).
+        if let Some(refusal) = self.inputs.refusal(stamp) {
+            return TickOutcome::Refused(refusal);
         }
         let Some((command, received)) = &self.inputs.winch else {
             self.plant.brake();

@@ -407,3 +407,84 @@ fn a_command_that_holds_every_winch_holds_the_carriages_too() {
         "no winch and no carriage moved"
     );
 }
+
+/// Winch commands with a NaN, a negative or a huge length, or a rate beyond `winch_max_speed`,
+/// refuse their tick, which a lockstep plant does not wait for: nothing moves, and the reason
+/// names the field.
+#[test]
+fn winch_commands_beyond_the_winches_limits_refuse_their_tick() {
+    let lockstep = PlantConfig {
+        mode: PlantMode::Lockstep,
+        ..realtime()
+    };
+    let robot = thesis();
+    let n = robot.cable_count();
+    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
+    let now = Instant::now();
+    let cases: [(usize, f64, f64, &str); 4] = [
+        (
+            3,
+            f64::NAN,
+            0.0,
+            "length[3] = NaN m is not a finite, positive length",
+        ),
+        (
+            0,
+            -1.0,
+            0.0,
+            "length[0] = -1 m is not a finite, positive length",
+        ),
+        (5, f64::INFINITY, 0.0, "length[5] = inf m"),
+        (
+            2,
+            0.0,
+            7.5,
+            "velocity[2] = 7.5 m/s is beyond winch_max_speed (5 m/s)",
+        ),
+    ];
+    for (i, length, rate, reason) in cases {
+        let mut tick = reset(&lockstep, Time::default());
+        let (_, before) = tick.outputs();
+        tick.rail(RailCommand {
+            header: Header::new(tick.stamp(), ""),
+            name: names.clone(),
+            height: robot.home_heights(),
+        })
+        .unwrap();
+        let mut lengths = before.position[..n].to_vec();
+        let mut rates = vec![0.0; n];
+        if length != 0.0 {
+            lengths[i] = length;
+        }
+        rates[i] = rate;
+        let error = tick
+            .winch(
+                WinchCommand {
+                    header: Header::new(tick.stamp(), ""),
+                    name: names.clone(),
+                    length: lengths,
+                    velocity: rates,
+                },
+                now,
+                0,
+            )
+            .unwrap_err();
+        assert!(error.contains(reason), "{error}");
+        assert!(
+            tick.ready(),
+            "{reason}: a lockstep tick does not wait for a refused command"
+        );
+        let step = tick.step(now, tick.next_on_schedule());
+        assert_eq!(
+            step.outcome,
+            TickOutcome::Refused(Refusal::WinchCommand),
+            "{reason}"
+        );
+        assert_eq!(value(&step, "refused_winch_command"), "1");
+        assert_eq!(
+            tick.outputs().1.position,
+            before.position,
+            "{reason}: nothing moved"
+        );
+    }
+}
