@@ -17,6 +17,7 @@ pub mod params;
 pub mod plant;
 pub mod reconfiguration;
 pub mod stamp;
+pub mod stamp_gate;
 pub mod tension;
 pub mod trajectory;
 

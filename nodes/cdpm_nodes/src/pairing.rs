@@ -10,8 +10,11 @@ use cdpm_msgs::cdpm::{CableTensions, Clearance, MotionHold, RailCommand, WinchCo
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_ros::Subscription;
+use cdpm_ros::clock::RosClock;
 use cdpm_ros::logging::NodeLog;
 use futures::{Stream, StreamExt};
+
+use crate::stamp_gate::StampGate;
 
 /// A message that belongs to one tick.
 pub trait Stamped {
@@ -44,15 +47,18 @@ enum Either<A, B> {
     Second(B),
 }
 
-/// The decoded samples of `subscription` with their stamps (one that does not decode is
-/// logged and skipped).
+/// The decoded samples of `subscription` with their stamps (one that does not decode, or is
+/// stamped too far past `clock`, is logged and skipped: [`StampGate`]).
 fn stamped<'a, M: RosMessage + Stamped>(
     subscription: &'a Subscription<M>,
     log: NodeLog,
+    clock: &RosClock,
 ) -> impl Stream<Item = (Time, M)> + 'a {
-    subscription
-        .decoded(&log)
-        .map(|(message, _)| (message.stamp(), message))
+    let mut gate = StampGate::new(subscription.topic(), clock.clone(), log.clone());
+    subscription.decoded(&log).filter_map(move |(message, _)| {
+        let stamp = message.stamp();
+        std::future::ready(gate.admits(stamp).then_some((stamp, message)))
+    })
 }
 
 /// Two stamped streams matched by stamp, in tick order; ends when both do.
@@ -72,17 +78,22 @@ pub fn pair<'a, A: 'a, B: 'a>(
 }
 
 /// The messages of `first` and `second` matched by stamp, in tick order. A sample that does
-/// not decode is logged and skipped; the stream ends only when both subscriptions do.
+/// not decode, or is stamped too far past the node's `clock`, is logged and skipped; the stream
+/// ends only when both subscriptions do.
 pub fn matched<'a, A, B>(
     first: &'a Subscription<A>,
     second: &'a Subscription<B>,
     log: NodeLog,
+    clock: &RosClock,
 ) -> impl Stream<Item = (Time, A, B)> + 'a
 where
     A: RosMessage + Stamped,
     B: RosMessage + Stamped,
 {
-    pair(stamped(first, log.clone()), stamped(second, log))
+    pair(
+        stamped(first, log.clone(), clock),
+        stamped(second, log, clock),
+    )
 }
 
 /// The same for three subscriptions.
@@ -91,14 +102,15 @@ pub fn matched3<'a, A, B, C>(
     second: &'a Subscription<B>,
     third: &'a Subscription<C>,
     log: NodeLog,
+    clock: &RosClock,
 ) -> impl Stream<Item = (Time, A, B, C)> + 'a
 where
     A: RosMessage + Stamped,
     B: RosMessage + Stamped,
     C: RosMessage + Stamped,
 {
-    let pairs = matched(first, second, log.clone()).map(|(stamp, a, b)| (stamp, (a, b)));
-    pair(pairs, stamped(third, log)).map(|(stamp, (a, b), c)| (stamp, a, b, c))
+    let pairs = matched(first, second, log.clone(), clock).map(|(stamp, a, b)| (stamp, (a, b)));
+    pair(pairs, stamped(third, log, clock)).map(|(stamp, (a, b), c)| (stamp, a, b, c))
 }
 
 /// Most messages kept waiting per side, as many as a lockstep subscription's DDS history: a

@@ -218,7 +218,7 @@ impl<M: RosMessage> Subscription<M> {
     }
 
     /// The resolved topic name.
-    pub(crate) fn topic(&self) -> &str {
+    pub fn topic(&self) -> &str {
         &self.topic
     }
 

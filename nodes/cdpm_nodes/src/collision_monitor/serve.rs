@@ -13,13 +13,19 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
+    let node_clock = node.clock().clone();
     let clearance = node.publisher::<Clearance>(&names::CLEARANCE)?;
     node.publishers_ready().await?;
     let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
     let mut updates = node.config_updates();
     let mut tick = CollisionTick::new(robot, &config);
-    let mut ticks = std::pin::pin!(crate::pairing::matched(&poses, &states, log.clone()));
+    let mut ticks = std::pin::pin!(crate::pairing::matched(
+        &poses,
+        &states,
+        log.clone(),
+        &node_clock
+    ));
     let mut clock = crate::stamp::RunClock::default();
     while let Some((stamp, pose, state)) = ticks.next().await {
         let t = clock.tick(stamp);

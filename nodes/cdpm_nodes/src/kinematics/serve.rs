@@ -5,6 +5,7 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, WinchCommand};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_ros::clock::RosClock;
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::{RosNode, Subscription, names};
 use futures::{Stream, StreamExt};
@@ -20,6 +21,7 @@ fn tick_inputs<'a>(
     clearances: &'a Subscription<Clearance>,
     allocations: &'a Subscription<CableTensions>,
     log: &NodeLog,
+    clock: &RosClock,
 ) -> impl Stream<
     Item = (
         Time,
@@ -27,9 +29,9 @@ fn tick_inputs<'a>(
         (Clearance, CableTensions),
     ),
 > + 'a {
-    let commands = pairing::matched3(poses, rails, states, log.clone())
+    let commands = pairing::matched3(poses, rails, states, log.clone(), clock)
         .map(|(stamp, pose, rail, state)| (stamp, (pose, rail, state)));
-    let verdicts = pairing::matched(clearances, allocations, log.clone())
+    let verdicts = pairing::matched(clearances, allocations, log.clone(), clock)
         .map(|(stamp, clearance, allocation)| (stamp, (clearance, allocation)));
     pairing::pair(commands, verdicts)
 }
@@ -39,6 +41,7 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
+    let clock = node.clock().clone();
     let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
     let estimate = node.publisher::<PoseStamped>(&names::POSE)?;
     node.publishers_ready().await?;
@@ -60,7 +63,8 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
             &tick_states,
             &clearances,
             &allocations,
-            &log
+            &log,
+            &clock
         )
         .fuse()
     );

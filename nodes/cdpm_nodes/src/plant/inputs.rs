@@ -89,9 +89,22 @@ impl Inputs {
     }
 
     /// Keeps a rail command for its tick; one outside `robot`'s carriage limits, or a second,
-    /// different one for a tick, refuses that tick, and the error says why.
-    pub(crate) fn add_rail(&mut self, command: RailCommand, robot: &Robot) -> Result<(), String> {
+    /// different one for a tick, refuses that tick, and the error says why. One stamped after
+    /// the current tick `now` (no tick's yet) is dropped: it would take a later tick's place.
+    pub(crate) fn add_rail(
+        &mut self,
+        command: RailCommand,
+        robot: &Robot,
+        now: Time,
+    ) -> Result<(), String> {
         let stamp = command.header.stamp;
+        if stamp > now {
+            return Err(format!(
+                "stamped {} s, after the current tick ({} s)",
+                crate::stamp::seconds(stamp),
+                crate::stamp::seconds(now)
+            ));
+        }
         if let Err(e) = robot.check_heights(&command.height) {
             self.refuse(stamp, Refusal::RailSetpoints);
             return Err(format!(

@@ -211,7 +211,8 @@ impl PlantTick {
 
     /// A `rail_cmd`, or why it was refused.
     pub fn rail(&mut self, command: RailCommand) -> Result<(), String> {
-        self.inputs.add_rail(command, &self.robot)
+        let stamp = self.stamp();
+        self.inputs.add_rail(command, &self.robot, stamp)
     }
 
     /// An `estop` that came at `now`: true latches the e-stop; false releases nothing (it is

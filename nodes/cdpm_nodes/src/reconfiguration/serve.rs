@@ -14,6 +14,7 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
+    let node_clock = node.clock().clone();
     let rail_cmd = node.publisher::<RailCommand>(&names::RAIL_CMD)?;
     let events = node.publisher::<ReconfigurationEvent>(&names::EVENTS)?;
     let motion_hold = node.publisher::<MotionHold>(&names::MOTION_HOLD)?;
@@ -32,7 +33,8 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
         &poses,
         &states,
         &clearances,
-        log.clone()
+        log.clone(),
+        &node_clock
     ));
     while let Some((stamp, pose, state, clearance)) = ticks.next().await {
         let output = match tick.tick(stamp, &pose, &state, &clearance) {

@@ -14,6 +14,7 @@ pub async fn serve(node: &mut RosNode<TensionConfig>) -> Result<(), String> {
     let config = node.config();
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
+    let node_clock = node.clock().clone();
     let tensions = node.publisher::<CableTensions>(&names::TENSIONS)?;
     node.publishers_ready().await?;
     let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
@@ -25,7 +26,8 @@ pub async fn serve(node: &mut RosNode<TensionConfig>) -> Result<(), String> {
         &poses,
         &rails,
         &states,
-        log.clone()
+        log.clone(),
+        &node_clock
     ));
     while let Some((stamp, pose, rail, state)) = ticks.next().await {
         crate::apply_updates(&mut updates, &mut tick);

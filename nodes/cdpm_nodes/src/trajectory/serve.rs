@@ -9,6 +9,7 @@ use cdpm_ros::{RosNode, names};
 use futures::StreamExt;
 
 use super::{Source, TrajectoryConfig, TrajectoryTick};
+use crate::stamp_gate::StampGate;
 
 /// Runs the node.
 pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
@@ -21,6 +22,14 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let motion_holds = node.subscription::<MotionHold>(&names::MOTION_HOLD)?;
     let plant_holds = node.subscription::<MotionHold>(&names::PLANT_HOLD)?;
     let targets = node.subscription::<PoseStamped>(&names::TARGET_POSE)?;
+    // Each topic's stamps checked against the node's clock before they move any state.
+    let gate = |topic: &str| StampGate::new(topic, node.clock().clone(), log.clone());
+    let (mut tick_gate, mut motion_gate, mut plant_gate, mut target_gate) = (
+        gate(states.topic()),
+        gate(motion_holds.topic()),
+        gate(plant_holds.topic()),
+        gate(targets.topic()),
+    );
     let mut ticks = std::pin::pin!(states.decoded(&log).fuse());
     let mut motion_holds = std::pin::pin!(motion_holds.decoded(&log).fuse());
     let mut plant_holds = std::pin::pin!(plant_holds.decoded(&log).fuse());
@@ -29,19 +38,27 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     loop {
         futures::select! {
             state = ticks.next() => match state {
-                Some((state, _)) => tick.tick_heard(state.header.stamp, Instant::now()),
+                Some((state, _)) => if tick_gate.admits(state.header.stamp) {
+                    tick.tick_heard(state.header.stamp, Instant::now());
+                },
                 None => return Ok(()),
             },
             hold = motion_holds.next() => match hold {
-                Some((hold, _)) => tick.motion_hold(&hold),
+                Some((hold, _)) => if motion_gate.admits(hold.header.stamp) {
+                    tick.motion_hold(&hold);
+                },
                 None => return Ok(()),
             },
             hold = plant_holds.next() => match hold {
-                Some((hold, _)) => tick.plant_hold(&hold),
+                Some((hold, _)) => if plant_gate.admits(hold.header.stamp) {
+                    tick.plant_hold(&hold);
+                },
                 None => return Ok(()),
             },
             target = targets.next() => match target {
-                Some((target, _)) => tick.target(&target, node.clock().now()),
+                Some((target, _)) => if target_gate.admits(target.header.stamp) {
+                    tick.target(&target, node.clock().now());
+                },
                 None => return Ok(()),
             },
         }

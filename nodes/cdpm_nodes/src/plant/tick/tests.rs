@@ -488,3 +488,21 @@ fn winch_commands_beyond_the_winches_limits_refuse_their_tick() {
         );
     }
 }
+
+/// A `rail_cmd` stamped after the current tick is dropped: kept, it would take that later
+/// tick's place and make its real command look like a second writer's.
+#[test]
+fn a_rail_command_from_the_future_is_dropped() {
+    let mut tick = reset(&realtime(), START);
+    let robot = thesis();
+    let later = Time::from_nanos(START.to_nanos() + 1_000_000_000);
+    let error = tick
+        .rail(RailCommand {
+            header: Header::new(later, ""),
+            name: robot.cables.iter().map(|c| c.name.clone()).collect(),
+            height: robot.home_heights(),
+        })
+        .unwrap_err();
+    assert!(error.contains("after the current tick"), "{error}");
+    assert_eq!(tick.missing(), ["winch_cmd", "rail_cmd"]);
+}
