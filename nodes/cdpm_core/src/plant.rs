@@ -13,10 +13,13 @@ use crate::fk::{FkOptions, ForwardKinematics};
 use crate::tension::{Method, Objective, TensionAllocator};
 use crate::{CableGeometry, Pose, Robot};
 
-/// Largest forward-kinematics residual of a state the plant accepts (m). Commanded lengths fit
-/// the actual carriages only approximately while carriages lag their set-points; the platform
-/// then sits at the best fit. Beyond this the commanded lengths fit no pose at all (a fault).
-pub const FK_RESIDUAL_TOLERANCE_M: f64 = 0.05;
+/// The default largest forward-kinematics residual of commanded lengths the plant carries
+/// out, m: lengths that leave more fit no pose with the carriages it has. Measured, the thesis'
+/// circular run needs 3.2e-15 m at most (ideal and second-order carriages, lockstep and on
+/// time in realtime: the controllers predict the carriages the plant will have); a realtime
+/// tick started late moves second-order carriages for longer than the lengths were computed
+/// for, by up to millimetres, and is refused. (The bound was 5 cm before it was measured.)
+pub const FK_RESIDUAL_TOLERANCE_M: f64 = 1e-6;
 
 /// Relative slack on the winch speed limit, for steps that differ from it in the last bits.
 const WINCH_SPEED_SLACK: f64 = 1e-9;
@@ -120,7 +123,7 @@ impl std::fmt::Display for Refusal {
             Self::Infeasible => write!(f, "refused: the commanded state is not wrench-feasible"),
             Self::Unfittable { residual_m } => write!(
                 f,
-                "refused: forward kinematics did not converge (residual {residual_m:.3e} m)"
+                "refused: the commanded lengths fit no pose (forward kinematics residual {residual_m:.3e} m: not converged, or over fk_residual_tolerance_m)"
             ),
             Self::AwayFromStand { away_m } => write!(
                 f,
@@ -174,6 +177,10 @@ pub struct Plant {
     /// Stopped ([`Plant::stop`]): for this much longer (s), only a command for where the
     /// platform stands moves it again.
     resume_patience_s: Option<f64>,
+    /// Largest forward-kinematics residual of commanded lengths it carries out, m.
+    fk_tolerance_m: f64,
+    /// The largest residual of the lengths it carried out so far, m.
+    largest_fk_residual_m: f64,
 }
 
 impl Plant {
@@ -214,7 +221,21 @@ impl Plant {
             next_heights: vec![0.0; n],
             next_height_rates: vec![0.0; n],
             resume_patience_s: None,
+            fk_tolerance_m: FK_RESIDUAL_TOLERANCE_M,
+            largest_fk_residual_m: 0.0,
         })
+    }
+
+    /// Refuses commanded lengths whose forward kinematics leaves a residual over `tolerance_m`:
+    /// lengths that fit no pose with the carriages the plant has (none by default).
+    pub fn set_fk_tolerance(&mut self, tolerance_m: f64) {
+        self.fk_tolerance_m = tolerance_m;
+    }
+
+    /// The largest forward-kinematics residual of the lengths carried out so far, m: what a
+    /// run's commands need of the tolerance.
+    pub fn largest_fk_residual_m(&self) -> f64 {
+        self.largest_fk_residual_m
     }
 
     /// The current state.
@@ -283,7 +304,8 @@ impl Plant {
             &self.state.pose,
             &self.fk_options,
         );
-        if !target.converged || target.residual_norm > FK_RESIDUAL_TOLERANCE_M {
+        let residual = target.residual_norm;
+        if !target.converged || residual.is_nan() || residual > self.fk_tolerance_m {
             self.brake();
             return Err(Refusal::Unfittable {
                 residual_m: target.residual_norm,
@@ -369,6 +391,7 @@ impl Plant {
         state.tensions.copy_from_slice(&allocation.tensions);
         state.pose = pose;
         self.resume_patience_s = None;
+        self.largest_fk_residual_m = self.largest_fk_residual_m.max(target.residual_norm);
         Ok(())
     }
 }
@@ -456,6 +479,26 @@ mod tests {
             Refusal::OutsideWorkspace { position: [0.0; 3] }.kind(),
             "outside_workspace"
         );
+    }
+
+    /// Lengths computed for carriages 2 mm from where the plant's are fit no pose within the
+    /// default tolerance (1 µm), and are refused; with the old 5 cm they were carried out.
+    #[test]
+    fn lengths_that_fit_the_carriages_only_roughly_are_refused() {
+        let robot = thesis();
+        let mut elsewhere = robot.home_heights();
+        elsewhere[0] -= 0.002;
+        let lengths = CableGeometry::compute(&robot, &start(), &elsewhere).lengths;
+        let mut plant =
+            Plant::new(&robot, RailModel::Ideal, start(), &robot.home_heights()).unwrap();
+        match plant.step(0.1, &lengths, CarriageMotion::Brake) {
+            Err(Refusal::Unfittable { residual_m }) => assert!(residual_m > 1e-4, "{residual_m}"),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(plant.largest_fk_residual_m(), 0.0, "nothing carried out");
+        plant.set_fk_tolerance(0.05);
+        plant.step(0.1, &lengths, CarriageMotion::Brake).unwrap();
+        assert!(plant.largest_fk_residual_m() > 1e-4);
     }
 
     #[test]

@@ -203,6 +203,25 @@ fn second_order_carriages_in_lockstep_keep_the_platform_on_its_path() {
     // (A hold would have left the platform behind its commands, so there was none.)
     // The carriages did lag: the clearance history differs from the ideal run's.
     assert_ne!(summary["clearance"], offline()["clearance"]);
+    // The commanded lengths fit the lagging carriages to the forward kinematics' precision:
+    // the plant's fk_residual_tolerance_m (1e-6 m) has a margin of 1e6 at least. (Its last
+    // line says; a lockstep run is over before its diagnostics are published again.)
+    let found = read_mcap(&dir.path().join("thesis_circular/run.mcap"));
+    let last_line = found["rosout"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|line| line[0] == "cdpm.cdpm_plant")
+        .filter_map(|line| line[1].as_str())
+        .find(|m| m.starts_with("ran 200 ticks"))
+        .unwrap_or_else(|| panic!("no last line of the plant: {}", found["rosout"]));
+    let residual: f64 = last_line
+        .split("largest FK residual ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|r| r.parse().ok())
+        .unwrap_or_else(|| panic!("{last_line}"));
+    assert!(residual <= 1e-12, "largest FK residual {residual} m");
 }
 
 /// The thesis' three runs over DDS in lockstep with the plant's second-order carriages

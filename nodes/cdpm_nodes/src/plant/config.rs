@@ -59,6 +59,9 @@ pub struct PlantConfig {
     /// After start, how long the plant listens for a standing e-stop (published before it
     /// started, transient-local) before it accepts a reset, s.
     pub estop_listen_s: f64,
+    /// Commanded lengths whose forward kinematics leaves a larger residual fit no pose with
+    /// the carriages the plant has, and are refused, m.
+    pub fk_residual_tolerance_m: f64,
 }
 
 impl Default for PlantConfig {
@@ -76,6 +79,7 @@ impl Default for PlantConfig {
             wait_for_readers: 0,
             estop_heartbeat_s: 0.0,
             estop_listen_s: 1.0,
+            fk_residual_tolerance_m: cdpm_core::plant::FK_RESIDUAL_TOLERANCE_M,
         }
     }
 }
@@ -144,6 +148,13 @@ impl NodeConfig for PlantConfig {
                 "after start, how long the plant listens for a standing e-stop (published before it started) before it accepts a reset, s",
             )
             .double_range(0.0, 10.0),
+            ParamSpec::new(
+                "fk_residual_tolerance_m",
+                ParamValue::Double(self.fk_residual_tolerance_m),
+                "commanded lengths whose forward kinematics leaves a larger residual are refused, m (legitimate runs need far less: docs/graph.md)",
+            )
+            .double_range(1e-9, 0.05)
+            .safety(),
         ]
     }
 
@@ -161,6 +172,7 @@ impl NodeConfig for PlantConfig {
             wait_for_readers: p.integer("wait_for_readers")?,
             estop_heartbeat_s: p.double("estop_heartbeat_s")?,
             estop_listen_s: p.double("estop_listen_s")?,
+            fk_residual_tolerance_m: p.double("fk_residual_tolerance_m")?,
         })
     }
 

@@ -123,8 +123,9 @@ impl PlantTick {
             .check_heights(&heights)
             .map_err(|e| format!("initial_heights: {e}"))?;
         let model = RailModel::of(config.rail_model, &robot);
-        let plant = Plant::new(&robot, model, config.initial_pose, &heights)
+        let mut plant = Plant::new(&robot, model, config.initial_pose, &heights)
             .map_err(|e| format!("initial_pose: {e}"))?;
+        plant.set_fk_tolerance(config.fk_residual_tolerance_m);
         Ok(Self {
             joint_names: crate::joints::joint_names(&robot),
             robot,
@@ -298,6 +299,7 @@ impl PlantTick {
             KeyValue::new("holds", self.not_moved),
             KeyValue::new("missed_ticks", self.misses),
             KeyValue::new("old_winch_commands_ignored", self.old_commands),
+            KeyValue::new("fk_residual_max_m", self.plant.largest_fk_residual_m()),
         ];
         values.extend(
             Refusal::KINDS
@@ -367,7 +369,8 @@ impl PlantTick {
         }
     }
 
-    /// The run's last line: ticks, ticks not moved, misses and the command latency.
+    /// The run's last line: ticks, ticks not moved, misses, the largest FK residual of the
+    /// lengths carried out and the command latency.
     pub fn summary(&self) -> String {
         let timing = match self.latency.summary() {
             Some([p50, p99, max]) => format!(
@@ -376,8 +379,11 @@ impl PlantTick {
             None => String::new(),
         };
         format!(
-            "ran {} ticks; done: {} held, {} missed{timing}",
-            self.k, self.not_moved, self.misses
+            "ran {} ticks; done: {} held, {} missed; largest FK residual {:.1e} m{timing}",
+            self.k,
+            self.not_moved,
+            self.misses,
+            self.plant.largest_fk_residual_m()
         )
     }
 }
@@ -386,6 +392,7 @@ impl crate::Reconfigure<PlantConfig> for PlantTick {
     fn reconfigure(&mut self, config: &PlantConfig) {
         self.command_timeout_s = config.command_timeout_s;
         self.estop.set_heartbeat(config.estop_heartbeat_s);
+        self.plant.set_fk_tolerance(config.fk_residual_tolerance_m);
     }
 }
 
