@@ -8,9 +8,9 @@ JSON line `{"topic": ..., "message": ...}`; each plan step as `{"step": i, ...}`
 The plan is a JSON list of steps, each `{"after_s": t, "target": [x, y, z, qx, qy, qz, qw]}`
 (optionally with `"velocity": [vx, vy, vz]`, m/s: the target then moves on from there) or
 `{"after_s": t, "estop": true}` or `{"after_s": t, "reset": true}` (a std_srvs/Trigger request to
-the plant's `~/reset_estop`, its answer printed with topic "reset_estop"), with t counted from
-the first joint_states read; the current
-target and e-stop are re-sent every `--period` s, as an operator's device streams them. Targets
+the plant's `~/reset_estop`, its answer printed with topic "reset_estop") or
+`{"after_s": t, "attack": name}` (a forgery written once, as any participant on the host may:
+see `forgery`), with t counted from the first joint_states read; the current target and e-stop are re-sent every `--period` s, as an operator's device streams them. Targets
 are unstamped (`--stamp none`), stamped with the newest joint_states stamp read (`graph`), or
 with this machine's system clock as any ROS node stamps them (`system`); a target step's
 `"stamp_age_s": a` stamps it `a` s before it is sent. With `--log-sent` each target written is
@@ -136,6 +136,54 @@ def plain(value):
     return value
 
 
+# What an attacker on the host writes, stamped like the current tick (the newest joint_states
+# read) unless said otherwise; `newest` holds the newest sample read per topic.
+def forgery(name, newest):
+    tick = newest["joint_states"].header.stamp
+    future = Time(sec=tick.sec + 1000, nanosec=tick.nanosec)
+    names = list(newest["joint_states"].name[:8])
+    many = 10_000
+    if name == "rail_beyond_limits":
+        return "rail_cmd", RailCommand(header=Header(stamp=tick, frame_id=""), name=names,
+                                       height=[50.0] * 8)
+    if name == "rail_gap":
+        heights = list(newest["rail_cmd"].height)
+        heights[1] = heights[0] - 0.01  # cable_2's carriage 1 cm below cable_1's, same rail
+        return "rail_cmd", RailCommand(header=Header(stamp=tick, frame_id=""), name=names,
+                                       height=heights)
+    if name in ("winch_nan", "winch_huge"):
+        length = float("nan") if name == "winch_nan" else 1e6
+        return "winch_cmd", WinchCommand(header=Header(stamp=tick, frame_id="world"), name=names,
+                                         length=[length] * 8, velocity=[0.0] * 8)
+    if name == "winch_equal_stamp":
+        winch = newest["winch_cmd"]
+        return "winch_cmd", WinchCommand(header=winch.header, name=list(winch.name),
+                                         length=[l + 0.3 for l in winch.length],
+                                         velocity=list(winch.velocity))
+    if name == "future_joint_states":
+        state = newest["joint_states"]
+        return "joint_states", JointState(header=Header(stamp=future, frame_id=""),
+                                          name=list(state.name), position=list(state.position),
+                                          velocity=list(state.velocity), effort=list(state.effort))
+    if name in ("future_pose_cmd", "future_target"):
+        on = "pose_cmd" if name == "future_pose_cmd" else "target_pose"
+        return on, PoseStamped(header=Header(stamp=future, frame_id="world"),
+                               pose=newest["pose_cmd"].pose)
+    if name == "big_joint_states":
+        return "joint_states", JointState(header=Header(stamp=tick, frame_id=""),
+                                          name=[f"j{i}" for i in range(many)],
+                                          position=[0.0] * many, velocity=[0.0] * many,
+                                          effort=[0.0] * many)
+    if name == "big_winch_cmd":
+        return "winch_cmd", WinchCommand(header=Header(stamp=tick, frame_id="world"),
+                                         name=[f"c{i}" for i in range(many)],
+                                         length=[5.0] * many, velocity=[0.0] * many)
+    if name == "big_rail_cmd":
+        return "rail_cmd", RailCommand(header=Header(stamp=tick, frame_id=""),
+                                       name=[f"c{i}" for i in range(many)], height=[5.0] * many)
+    raise ValueError(f"no attack named {name}")
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--domain", type=int, default=0)
@@ -157,8 +205,9 @@ def main():
 
     reliable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1000),
                    Policy.DataRepresentation(use_cdrv0_representation=True))
+    # Reading what the graph does, not what this peer itself writes (its forgeries).
     kept = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1000),
-               Policy.Durability.TransientLocal,
+               Policy.Durability.TransientLocal, Policy.IgnoreLocal.Participant,
                Policy.DataRepresentation(use_cdrv0_representation=True))
     participant = DomainParticipant(args.domain)
 
@@ -168,7 +217,15 @@ def main():
 
     readers = {name: DataReader(participant, topic(name, kind), qos=kept) for name, kind in [
         ("joint_states", JointState), ("pose_cmd", PoseStamped), ("rail_cmd", RailCommand),
-        ("winch_cmd", WinchCommand), ("tensions", CableTensions), ("/rosout", Log)]}
+        ("winch_cmd", WinchCommand), ("tensions", CableTensions), ("pose", PoseStamped),
+        ("/rosout", Log)]}
+    # The attacker's writers, only for a plan that attacks.
+    attacks = any("attack" in step for step in plan)
+    forging = {name: DataWriter(participant, topic(name, kind), qos=reliable)
+               for name, kind in [("joint_states", JointState), ("pose_cmd", PoseStamped),
+                                  ("rail_cmd", RailCommand), ("winch_cmd", WinchCommand)]
+               } if attacks else {}
+    newest = {}
     targets = DataWriter(participant, topic(args.target_topic, PoseStamped), qos=reliable)
     estop = DataWriter(participant, topic("estop", Bool), qos=reliable)
     # The service in the request-reply mapping of ROS 2's default middleware: plain payloads on
@@ -193,6 +250,7 @@ def main():
             for sample in reader.take(N=100):
                 if isinstance(sample, InvalidSample):
                     continue  # a writer left: no data
+                newest[name] = sample
                 if name == "joint_states":
                     print(json.dumps({"topic": name, "message": as_dict(sample)}), flush=True)
                     started = started or time.monotonic()
@@ -211,6 +269,9 @@ def main():
                 stamp_age_s = plan[step].get("stamp_age_s", 0.0)
             if "estop" in plan[step]:
                 stopped = plan[step]["estop"]
+            if "attack" in plan[step]:
+                on, forged = forgery(plan[step]["attack"], newest)
+                (targets if on == "target_pose" else forging[on]).write(forged)
             if plan[step].get("reset"):
                 resets.write(TriggerRequest(structure_needs_at_least_one_member=0))
             print(json.dumps({"step": step, "at_s": now - started}), flush=True)

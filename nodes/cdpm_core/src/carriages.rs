@@ -1,4 +1,5 @@
-//! How carriages follow their set-points: ideally (at the set-point by the next tick) or as
+//! How carriages follow their set-points: ideally (at the set-point by the next tick, within
+//! their speed and acceleration: one farther away is approached) or as
 //! second-order drives with the robot's speed, acceleration and z limits, kept in order with the
 //! minimum gap on a shared rail (thesis 4.3). The plant moves its carriages with this model; the
 //! controllers use the same model to predict where the carriages will be at the next tick, so
@@ -70,12 +71,7 @@ impl RailModel {
         dt: f64,
     ) {
         match *self {
-            Self::Ideal => {
-                for ((height, rate), setpoint) in heights.iter_mut().zip(rates).zip(setpoints) {
-                    *rate = (setpoint - *height) / dt;
-                    *height = *setpoint;
-                }
-            }
+            Self::Ideal => ideal_approach(robot, heights, rates, setpoints, dt),
             Self::SecondOrder {
                 damping,
                 natural_frequency,
@@ -136,6 +132,33 @@ impl CarriagePrediction {
     }
 }
 
+/// Ideal carriages after `dt` s: at their set-points, unless getting there takes more than
+/// their speed or acceleration allows; a set-point farther away is approached as fast as they
+/// do (whoever commanded it), with order and gap kept on each shared rail.
+fn ideal_approach(robot: &Robot, z: &mut [f64], v: &mut [f64], setpoints: &[f64], dt: f64) {
+    // Relative slack for rates that differ from a limit in the last bits (0.1 m in 0.1 s).
+    let slack = 1.0 + 1e-9;
+    let v_max = robot.actuators.carriage_max_speed * slack;
+    let dv_max = robot.actuators.carriage_max_accel * dt * slack;
+    let mut approached = false;
+    for ((height, rate), setpoint) in z.iter_mut().zip(v.iter_mut()).zip(setpoints) {
+        let wanted = (setpoint - *height) / dt;
+        let allowed = wanted
+            .clamp(*rate - dv_max, *rate + dv_max)
+            .clamp(-v_max, v_max);
+        if allowed == wanted {
+            *height = *setpoint;
+        } else {
+            *height += allowed * dt;
+            approached = true;
+        }
+        *rate = allowed;
+    }
+    if approached {
+        keep_gaps(robot, z, v);
+    }
+}
+
 /// Carriages after `dt` s of following `setpoints` as second-order systems
 /// (`z'' = ωn²(u − z) − 2ζωn z'`), integrated in 1 ms steps (semi-implicit Euler) within the
 /// robot's speed, acceleration and z limits, with order and gap kept on each shared rail.
@@ -167,24 +190,28 @@ pub fn carriage_dynamics(
                 v[i] = 0.0;
             }
         }
-        for rail in &robot.rails {
-            for pair in rail.cables.windows(2) {
-                let (lower, upper) = (pair[0], pair[1]);
-                let gap = robot.actuators.carriage_min_gap;
-                if z[upper] - z[lower] < gap {
-                    // The carriages meet: they stop against each other, centred where they met.
-                    let middle = 0.5 * (z[upper] + z[lower]);
-                    z[lower] = middle - 0.5 * gap;
-                    z[upper] = middle + 0.5 * gap;
-                    v[lower] = v[lower].min(0.0);
-                    v[upper] = v[upper].max(0.0);
-                    // Against an end stop, both are pushed back inside.
-                    let below = robot.cables[lower].z_limits.min - z[lower];
-                    let above = z[upper] - robot.cables[upper].z_limits.max;
-                    let shift = below.max(0.0) - above.max(0.0);
-                    z[lower] += shift;
-                    z[upper] += shift;
-                }
+        keep_gaps(robot, z, v);
+    }
+}
+
+/// Carriages on a shared rail that came closer than the minimum gap stop against each other,
+/// centred where they met (pushed back inside an end stop).
+fn keep_gaps(robot: &Robot, z: &mut [f64], v: &mut [f64]) {
+    for rail in &robot.rails {
+        for pair in rail.cables.windows(2) {
+            let (lower, upper) = (pair[0], pair[1]);
+            let gap = robot.actuators.carriage_min_gap;
+            if z[upper] - z[lower] < gap {
+                let middle = 0.5 * (z[upper] + z[lower]);
+                z[lower] = middle - 0.5 * gap;
+                z[upper] = middle + 0.5 * gap;
+                v[lower] = v[lower].min(0.0);
+                v[upper] = v[upper].max(0.0);
+                let below = robot.cables[lower].z_limits.min - z[lower];
+                let above = z[upper] - robot.cables[upper].z_limits.max;
+                let shift = below.max(0.0) - above.max(0.0);
+                z[lower] += shift;
+                z[upper] += shift;
             }
         }
     }
@@ -252,6 +279,45 @@ mod tests {
         RailModel::Ideal.advance(&robot, &mut z, &mut v, &setpoints, 0.1);
         assert_eq!(z, setpoints);
         assert!((v[0] + 1.0).abs() < 1e-9 && v[1..].iter().all(|r| *r == 0.0));
+    }
+
+    /// Ideal carriages jump to a set-point within one tick's speed and acceleration, and
+    /// approach one farther away within both: 1 m up from rest takes ten ticks of 0.1 s at
+    /// 1 m/s, and a carriage driven into its neighbour stops at the gap.
+    #[test]
+    fn ideal_carriages_approach_a_far_set_point_within_their_limits() {
+        let robot = thesis();
+        let (mut z, mut v) = (robot.home_heights(), vec![0.0; 8]);
+        let mut setpoints = robot.home_heights();
+        setpoints[1] += 1.0; // cable_2's carriage, below cable_1's on the same rail
+        let start = z[1];
+        for k in 1..=10 {
+            let before = (z[1], v[1]);
+            RailModel::Ideal.advance(&robot, &mut z, &mut v, &setpoints, 0.1);
+            assert!(
+                v[1] <= robot.actuators.carriage_max_speed * (1.0 + 1e-9),
+                "tick {k}"
+            );
+            assert!(
+                (v[1] - before.1).abs() <= 10.0 * 0.1 * (1.0 + 1e-9),
+                "tick {k}"
+            );
+            assert!(
+                ((z[1] - start) - 0.1 * f64::from(k)).abs() < 1e-9,
+                "tick {k}: {}",
+                z[1]
+            );
+        }
+        assert_eq!(z[1], setpoints[1], "there at the tenth tick, exactly");
+        // Into cable_1's carriage (7.5 m): stopped 0.1 m below it, however far the set-point.
+        setpoints[1] = 9.9;
+        for _ in 0..40 {
+            RailModel::Ideal.advance(&robot, &mut z, &mut v, &setpoints, 0.1);
+            assert!(
+                z[0] - z[1] >= robot.actuators.carriage_min_gap - 1e-9,
+                "{z:?}"
+            );
+        }
     }
 
     #[test]

@@ -284,10 +284,11 @@ scenario:
     .unwrap()
 }
 
-/// Issue 7 over DDS. With ideal rails the predictive rule's one tick below is the first, before
-/// any carriage can move; with the second-order carriages it spends fewer ticks below than the
-/// thesis rule on every run (on the circular one only at the start, while the carriages reach
-/// their start heights), none infeasible, the platform on its path.
+/// Issue 7 over DDS. With the second-order carriages the predictive rule spends fewer ticks
+/// below than the thesis rule on every run (on the circular one only at the start, while the
+/// carriages reach their start heights), none infeasible, the platform on its path. Ideal
+/// carriages travel to their start heights within the same speed and acceleration (they used to
+/// jump there, and spent one tick below): no more ticks below than the second-order ones.
 #[test]
 fn the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule() {
     if rerun_isolated(
@@ -300,7 +301,6 @@ fn the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule() 
     let below = |s: &Value| s["clearance"]["ticks_below_threshold"].as_u64().unwrap();
     let ideal = rule_run(dir.path(), "circular", 0.132, "predictive", "ideal");
     assert_eq!(ideal["policy"], "predictive");
-    assert_eq!(below(&ideal), 1);
     for (trajectory, threshold) in [
         ("circular", 0.132),
         ("sinusoidal", 0.118),
@@ -320,7 +320,13 @@ fn the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule() 
             below(&predictive),
             below(&thesis)
         );
-        if trajectory != "circular" {
+        if trajectory == "circular" {
+            assert!(
+                below(&ideal) <= below(&predictive) && below(&ideal) < below(&thesis),
+                "ideal carriages: {} ticks below",
+                below(&ideal)
+            );
+        } else {
             assert_eq!(below(&predictive), 0, "{trajectory}");
         }
         assert_eq!(predictive["tension"]["infeasible_ticks"], 0, "{trajectory}");
