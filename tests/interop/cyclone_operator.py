@@ -221,7 +221,12 @@ def main():
         ("/rosout", Log)]}
     # The attacker's writers, only for a plan that attacks.
     attacks = any("attack" in step for step in plan)
-    forging = {name: DataWriter(participant, topic(name, kind), qos=reliable)
+    # Transient-local, as the graph's per-tick subscriptions ask (a volatile writer does not
+    # match them).
+    forged_qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10),
+                     Policy.Durability.TransientLocal,
+                     Policy.DataRepresentation(use_cdrv0_representation=True))
+    forging = {name: DataWriter(participant, topic(name, kind), qos=forged_qos)
                for name, kind in [("joint_states", JointState), ("pose_cmd", PoseStamped),
                                   ("rail_cmd", RailCommand), ("winch_cmd", WinchCommand)]
                } if attacks else {}

@@ -10,7 +10,9 @@ use std::time::Duration;
 
 use cdpm_test_harness::isolation::rerun_isolated;
 use cdpm_test_harness::python;
-use support::{launcher_for, repo};
+use serde_json::Value;
+use support::peers::{Target, ik_error, peer_lines, stamp_ns};
+use support::{edited_launch_file, floats, launcher_for, repo, thesis_robot};
 
 /// A plant started after an e-stop was published starts stopped: the standing e-stop
 /// (transient-local, published once before the graph existed) reaches it, so the launcher's
@@ -78,4 +80,220 @@ fn a_plant_started_after_an_estop_starts_stopped() {
     );
     estop.stdin.take().unwrap().write_all(b"").unwrap();
     estop.wait().unwrap();
+}
+
+/// What an attacker on the host writes during a run, an independent Cyclone DDS peer
+/// (`cyclone_operator.py`'s plan steps `attack`): rail set-points beyond the z-limits and closer
+/// than the gap, NaN and huge winch lengths, a winch command with the stamp of the real one,
+/// `joint_states`, `pose_cmd` and `target_pose` stamped 1000 s ahead, 10 000-element
+/// `joint_states`, `winch_cmd` and `rail_cmd`, and an `estop` false after an e-stop. Every state
+/// the plant reports stays within every limit, no length or carriage moves faster than its
+/// limit in a tick, the estimated platform never leaves the box, the graph keeps ticking and
+/// driving the platform after the forgeries, each forgery is refused with its reason on
+/// `/rosout`, and the e-stop holds to the end (no reset).
+#[test]
+fn an_attacker_during_operator_yaml_cannot_drive_the_plant_past_its_limits() {
+    if rerun_isolated(
+        "an_attacker_during_operator_yaml_cannot_drive_the_plant_past_its_limits",
+        "",
+    ) {
+        return;
+    }
+    attack_during("operator", "76");
+}
+
+/// The same attack during `default.yaml` (the circular trajectory, second-order carriages).
+#[test]
+fn an_attacker_during_default_yaml_cannot_drive_the_plant_past_its_limits() {
+    if rerun_isolated(
+        "an_attacker_during_default_yaml_cannot_drive_the_plant_past_its_limits",
+        "",
+    ) {
+        return;
+    }
+    attack_during("default", "77");
+}
+
+/// `launch_scripts/<launch>.yaml` attacked by the Cyclone peer on DDS domain `domain`, and the
+/// checks above (the operator's targets only in `operator.yaml`).
+fn attack_during(launch: &str, domain: &str) {
+    let robot = thesis_robot();
+    let dir = tempfile::tempdir().unwrap();
+    // The operator's file for 150 ticks instead of until Ctrl-C (the others end by themselves).
+    let file = edited_launch_file(dir.path(), launch, |text| {
+        text.replace("ticks: 0", "ticks: 150")
+            .replace("  timeout_s: 0\n", "  timeout_s: 120\n")
+    });
+    let operated = launch == "operator";
+    let a1: Target = [3.02, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let a2: Target = [3.1, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let attacks = [
+        "rail_beyond_limits",
+        "rail_gap",
+        "winch_nan",
+        "winch_huge",
+        "winch_equal_stamp",
+        "future_joint_states",
+        "future_pose_cmd",
+        "future_target",
+        "big_joint_states",
+        "big_winch_cmd",
+        "big_rail_cmd",
+    ];
+    let mut plan = vec![match operated {
+        true => format!(r#"{{"after_s": 0.0, "target": {a1:?}}}"#),
+        false => r#"{"after_s": 0.0}"#.into(),
+    }];
+    plan.extend((0..).zip(attacks).map(|(i, attack)| {
+        format!(
+            r#"{{"after_s": {}, "attack": "{attack}"}}"#,
+            1.0 + 0.4 * f64::from(i)
+        )
+    }));
+    if operated {
+        plan.push(format!(r#"{{"after_s": 6.0, "target": {a2:?}}}"#));
+    }
+    plan.push(r#"{"after_s": 9.0, "estop": true}"#.into());
+    if operated {
+        // A target the platform would go to if the e-stop's false released it (in
+        // default.yaml the trajectory would go on).
+        plan.push(r#"{"after_s": 9.5, "target": [3.06, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0]}"#.into());
+    }
+    plan.push(r#"{"after_s": 10.0, "estop": false}"#.into());
+    std::fs::write(
+        dir.path().join("plan.json"),
+        format!("[{}]", plan.join(",\n")),
+    )
+    .unwrap();
+
+    let launcher = launcher_for(&file, dir.path(), domain).spawn().unwrap();
+    let mut attacker = python::command();
+    attacker
+        .arg(repo().join("tests/interop/cyclone_operator.py"))
+        .args([
+            "--domain",
+            domain,
+            "--until-run-ns",
+            "14500000000",
+            "--plan",
+        ])
+        .arg(dir.path().join("plan.json"));
+    let lines = peer_lines(launcher, &mut attacker);
+    let on = |topic: &str| -> Vec<&Value> {
+        lines
+            .iter()
+            .filter(|l| l["topic"] == topic)
+            .map(|l| &l["message"])
+            .collect()
+    };
+    let states: std::collections::BTreeMap<i64, Vec<f64>> = on("joint_states")
+        .into_iter()
+        .map(|m| (stamp_ns(m), floats(&m["position"])))
+        .collect();
+    assert!(states.len() >= 140, "{} ticks read", states.len());
+    let first = *states.keys().next().unwrap();
+    let n = robot.cable_count();
+    let (v_winch, v_carriage) = (
+        robot.actuators.winch_max_speed,
+        robot.actuators.carriage_max_speed,
+    );
+    for (&stamp, state) in &states {
+        assert_eq!(state.len(), 2 * n, "at {stamp} ns");
+        let heights = &state[n..];
+        robot
+            .check_heights(heights)
+            .unwrap_or_else(|e| panic!("at {stamp} ns: {e}"));
+        assert!(
+            state[..n].iter().all(|l| l.is_finite() && *l > 0.0),
+            "{state:?}"
+        );
+    }
+    for ((t0, before), (t1, after)) in states.iter().zip(states.iter().skip(1)) {
+        let dt = (t1 - t0) as f64 / 1e9;
+        for i in 0..2 * n {
+            let limit = if i < n { v_winch } else { v_carriage };
+            let moved = (after[i] - before[i]).abs();
+            assert!(
+                moved <= limit * dt * (1.0 + 1e-6),
+                "joint {i} moved {moved} m in {dt} s at {t1} ns, faster than {limit} m/s"
+            );
+        }
+    }
+    let poses = on("pose");
+    assert!(poses.len() >= 100, "{} poses read", poses.len());
+    for pose in &poses {
+        let p = &pose["pose"]["position"];
+        let position = [&p["x"], &p["y"], &p["z"]].map(|v| v.as_f64().unwrap());
+        let inside = (0..3).all(|k| {
+            (robot.workspace_box.min[k]..=robot.workspace_box.max[k]).contains(&position[k])
+        });
+        assert!(
+            inside,
+            "the platform left the box: {position:?} at {} ns",
+            stamp_ns(pose)
+        );
+    }
+    // After the forgeries the graph still drives the platform: to the next target before the
+    // e-stop (operator), along its trajectory (default: the pose keeps changing).
+    if operated {
+        let reached = states.iter().any(|(&stamp, state)| {
+            let run_s = (stamp - first) as f64 / 1e9;
+            (6.0..9.0).contains(&run_s) && ik_error(&robot, &a2, &state[n..], &state[..n]) <= 1e-9
+        });
+        assert!(
+            reached,
+            "the platform did not reach the target after the attacks"
+        );
+    } else {
+        let moving = states
+            .iter()
+            .filter(|(stamp, _)| (6.0..9.0).contains(&((**stamp - first) as f64 / 1e9)))
+            .map(|(_, state)| state)
+            .collect::<Vec<_>>();
+        assert!(
+            moving.windows(2).filter(|w| w[0] != w[1]).count() >= 20,
+            "the platform did not go on along its trajectory after the attacks"
+        );
+    }
+    // The e-stop holds to the end: its false moved nothing (no reset came).
+    let held: Vec<&Vec<f64>> = states
+        .iter()
+        .filter(|(stamp, _)| (**stamp - first) as f64 / 1e9 >= 9.3)
+        .map(|(_, state)| state)
+        .collect();
+    assert!(held.len() >= 40, "{} ticks after the e-stop", held.len());
+    assert!(
+        held.windows(2).all(|w| w[0] == w[1]),
+        "moved after the e-stop"
+    );
+    // Each forgery refused, with its reason.
+    let logs: Vec<String> = on("/rosout")
+        .iter()
+        .map(|l| {
+            format!(
+                "{}: {}",
+                l["name"].as_str().unwrap(),
+                l["msg"].as_str().unwrap()
+            )
+        })
+        .collect();
+    for said in [
+        "cdpm_plant: rail_cmd refused: rails: cable 1 (cable_1): height 50 is outside z_limits",
+        "must stay at least 0.1 m above cable_2 on their shared rail",
+        "cdpm_plant: winch_cmd refused: length[0] = NaN m is not a finite, positive length",
+        "refused: the winch_cmd lengths are not finite and positive",
+        "refused: two different winch_cmd came for this tick",
+        "cdpm_kinematics: /cdpm/joint_states stamped 999.9",
+        "cdpm_kinematics: /cdpm/pose_cmd stamped 999.9",
+        "cdpm_trajectory: /cdpm/target_pose stamped 999.9",
+        "s after the system clock (more than 1 s ahead): dropped",
+        "cdpm_plant: winch_cmd refused: 10000 lengths and 10000 rates for 8 cables",
+        "cdpm_plant: rail_cmd refused: rails: 10000 carriage heights given",
+        ": stopped: estop",
+    ] {
+        assert!(
+            logs.iter().any(|l| l.contains(said)),
+            "no {said:?} on /rosout: {logs:#?}"
+        );
+    }
 }

@@ -5,102 +5,13 @@ mod support;
 
 use std::process::Command;
 
-use cdpm_core::Robot;
 use cdpm_test_harness::isolation::rerun_isolated;
 use cdpm_test_harness::python;
 use serde_json::Value;
+use support::peers::{
+    RunEnd, Target, ik_error, peer_lines, peer_lines_ending, stamp_ns, target_of,
+};
 use support::{edited_launch_file, floats, launcher_for, repo, thesis_robot};
-
-/// Runs `peer` beside the started `launcher` and returns the JSON lines it printed: both must
-/// succeed (the nodes kept serving to the end of the scenario).
-fn peer_lines(launcher: std::process::Child, peer: &mut Command) -> Vec<Value> {
-    peer_lines_ending(launcher, peer, RunEnd::ByItself)
-}
-
-/// How the run of [`peer_lines_ending`] ends.
-enum RunEnd {
-    /// The scenario ends it (the plant's `ticks`): the launcher must succeed.
-    ByItself,
-    /// It runs until the peer has what it needs, then Ctrl-C ends it: the launcher must exit
-    /// 130, as an interrupted command does, so that no run length races discovery.
-    AfterThePeer,
-}
-
-/// The same, with the run ending as `end` says.
-fn peer_lines_ending(launcher: std::process::Child, peer: &mut Command, end: RunEnd) -> Vec<Value> {
-    let peer = peer.output().unwrap_or_else(|e| {
-        panic!(
-            "the peer did not start ({e}): {}; or tests/interop/fastdds/build.sh for Fast DDS",
-            python::hint()
-        )
-    });
-    if let RunEnd::AfterThePeer = end {
-        let interrupted = Command::new("kill")
-            .args(["-INT", &launcher.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(interrupted.success());
-    }
-    let launched = launcher.wait_with_output().unwrap();
-    assert!(
-        peer.status.success(),
-        "the peer failed: {}",
-        String::from_utf8_lossy(&peer.stderr)
-    );
-    let expected = match end {
-        RunEnd::ByItself => Some(0),
-        RunEnd::AfterThePeer => Some(130),
-    };
-    assert_eq!(
-        launched.status.code(),
-        expected,
-        "the launcher failed: {}",
-        String::from_utf8_lossy(&launched.stderr)
-    );
-    String::from_utf8_lossy(&peer.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
-
-/// A good operator target: position and orientation as x, y, z, qx, qy, qz, qw.
-type Target = [f64; 7];
-
-fn pose_of(target: &Target) -> cdpm_core::Pose {
-    let [x, y, z, qx, qy, qz, qw] = *target;
-    cdpm_core::Pose {
-        position: nalgebra::Vector3::new(x, y, z),
-        orientation: nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            qw, qx, qy, qz,
-        )),
-    }
-}
-
-/// How far `lengths` are from the IK of `target` with carriages at `heights` (largest gap, m).
-fn ik_error(robot: &Robot, target: &Target, heights: &[f64], lengths: &[f64]) -> f64 {
-    cdpm_core::CableGeometry::compute(robot, &pose_of(target), heights)
-        .lengths
-        .iter()
-        .zip(lengths)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max)
-}
-
-fn stamp_ns(message: &Value) -> i64 {
-    let stamp = &message["header"]["stamp"];
-    stamp["sec"].as_i64().unwrap() * 1_000_000_000 + stamp["nanosec"].as_i64().unwrap()
-}
-
-fn target_of(pose_cmd: &Value) -> Target {
-    let (p, q) = (
-        &pose_cmd["pose"]["position"],
-        &pose_cmd["pose"]["orientation"],
-    );
-    [
-        &p["x"], &p["y"], &p["z"], &q["x"], &q["y"], &q["z"], &q["w"],
-    ]
-    .map(|v| v.as_f64().unwrap())
-}
 
 /// `launch_scripts/operator.yaml` with an independent operator on the graph
 /// (`tests/interop/cyclone_operator.py`, Cyclone DDS): it reads joint_states and the commands

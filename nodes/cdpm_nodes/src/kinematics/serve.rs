@@ -12,6 +12,7 @@ use futures::{Stream, StreamExt};
 
 use super::{KinematicsConfig, KinematicsTick};
 use crate::pairing;
+use crate::stamp_gate::StampGate;
 
 /// A tick's commands and state, matched with the verdicts that gate them.
 fn tick_inputs<'a>(
@@ -68,6 +69,8 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
         )
         .fuse()
     );
+    // The pose of every state, but not of one stamped from the future.
+    let mut state_gate = StampGate::new(states.topic(), clock.clone(), log.clone());
     let mut measurements = std::pin::pin!(states.decoded(&log).fuse());
     loop {
         futures::select! {
@@ -86,6 +89,9 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
             }
             measured = measurements.next() => {
                 let Some((state, _)) = measured else { return Ok(()) };
+                if !state_gate.admits(state.header.stamp) {
+                    continue;
+                }
                 match tick.estimate(&state) {
                     Ok((pose, status)) => {
                         node.diagnostics().update(status);
