@@ -155,11 +155,6 @@ def forgery(name, newest):
         length = float("nan") if name == "winch_nan" else 1e6
         return "winch_cmd", WinchCommand(header=Header(stamp=tick, frame_id="world"), name=names,
                                          length=[length] * 8, velocity=[0.0] * 8)
-    if name == "winch_equal_stamp":
-        winch = newest["winch_cmd"]
-        return "winch_cmd", WinchCommand(header=winch.header, name=list(winch.name),
-                                         length=[l + 0.3 for l in winch.length],
-                                         velocity=list(winch.velocity))
     if name == "future_joint_states":
         state = newest["joint_states"]
         return "joint_states", JointState(header=Header(stamp=future, frame_id=""),
@@ -182,6 +177,12 @@ def forgery(name, newest):
         return "rail_cmd", RailCommand(header=Header(stamp=tick, frame_id=""),
                                        name=[f"c{i}" for i in range(many)], height=[5.0] * many)
     raise ValueError(f"no attack named {name}")
+
+
+def equal_stamp(winch):
+    """A winch command for the tick of `winch`, the graph's, but 0.3 m longer."""
+    return WinchCommand(header=winch.header, name=list(winch.name),
+                        length=[l + 0.3 for l in winch.length], velocity=list(winch.velocity))
 
 
 def main():
@@ -231,6 +232,7 @@ def main():
                                   ("rail_cmd", RailCommand), ("winch_cmd", WinchCommand)]
                } if attacks else {}
     newest = {}
+    echoes = 0
     targets = DataWriter(participant, topic(args.target_topic, PoseStamped), qos=reliable)
     estop = DataWriter(participant, topic("estop", Bool), qos=reliable)
     # The service in the request-reply mapping of ROS 2's default middleware: plain payloads on
@@ -256,6 +258,10 @@ def main():
                 if isinstance(sample, InvalidSample):
                     continue  # a writer left: no data
                 newest[name] = sample
+                if name == "winch_cmd" and echoes > 0:
+                    # At once, while the plant is still in that tick.
+                    forging["winch_cmd"].write(equal_stamp(sample))
+                    echoes -= 1
                 if name == "joint_states":
                     print(json.dumps({"topic": name, "message": as_dict(sample)}), flush=True)
                     started = started or time.monotonic()
@@ -274,7 +280,9 @@ def main():
                 stamp_age_s = plan[step].get("stamp_age_s", 0.0)
             if "estop" in plan[step]:
                 stopped = plan[step]["estop"]
-            if "attack" in plan[step]:
+            if plan[step].get("attack") == "winch_equal_stamp":
+                echoes = 3  # the next three winch commands read, each echoed changed
+            elif "attack" in plan[step]:
                 on, forged = forgery(plan[step]["attack"], newest)
                 (targets if on == "target_pose" else forging[on]).write(forged)
             if plan[step].get("reset"):

@@ -127,18 +127,19 @@ fn attack_during(launch: &str, domain: &str) {
     let operated = launch == "operator";
     let a1: Target = [3.02, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
     let a2: Target = [3.1, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    // Those on one topic at least 1.2 s apart: a topic's refusals are said once a second.
     let attacks = [
         "rail_beyond_limits",
-        "rail_gap",
         "winch_nan",
-        "winch_huge",
-        "winch_equal_stamp",
         "future_joint_states",
+        "rail_gap",
+        "winch_equal_stamp",
         "future_pose_cmd",
+        "big_rail_cmd",
+        "winch_huge",
         "future_target",
         "big_joint_states",
         "big_winch_cmd",
-        "big_rail_cmd",
     ];
     let mut plan = vec![match operated {
         true => format!(r#"{{"after_s": 0.0, "target": {a1:?}}}"#),
@@ -281,7 +282,6 @@ fn attack_during(launch: &str, domain: &str) {
         "cdpm_plant: rail_cmd refused: rails: cable 1 (cable_1): height 50 is outside z_limits",
         "must stay at least 0.1 m above cable_2 on their shared rail",
         "cdpm_plant: winch_cmd refused: length[0] = NaN m is not a finite, positive length",
-        "refused: the winch_cmd lengths are not finite and positive",
         "refused: two different winch_cmd came for this tick",
         "cdpm_kinematics: /cdpm/joint_states stamped 999.9",
         "cdpm_kinematics: /cdpm/pose_cmd stamped 999.9",

@@ -3,11 +3,13 @@
 //! make every real tick look old, or poison a newest-stamp check. Such a sample is dropped and
 //! said, at most once a second per topic, with how many were dropped meanwhile.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_ros::clock::RosClock;
 use cdpm_ros::logging::NodeLog;
+
+use crate::throttle::Throttle;
 
 /// How far past the system clock a stamp may be: a tick's samples are stamped when it
 /// started, so on one host they are never ahead of it by more than a clock's jitter.
@@ -18,36 +20,11 @@ pub const SYSTEM_CLOCK_LEAD: Duration = Duration::from_secs(1);
 /// this bounds it without ever holding up a lockstep run whose clock lags (100 ticks at 10 Hz).
 pub const SIM_TIME_LEAD: Duration = Duration::from_secs(10);
 
-/// How often a topic's dropped samples are said.
-const WARNING_PERIOD: Duration = Duration::from_secs(1);
-
 /// How far `stamp` is past `now`, s, when that is more than `allowed`.
 fn too_far_ahead(stamp: Time, now: Time, allowed: Duration) -> Option<f64> {
     let lead_ns = stamp.to_nanos().saturating_sub(now.to_nanos());
     (lead_ns > i64::try_from(allowed.as_nanos()).unwrap_or(i64::MAX))
         .then_some(lead_ns as f64 / 1e9)
-}
-
-/// At most one warning per period, counting what it kept quiet.
-#[derive(Debug, Default)]
-pub struct Throttle {
-    last: Option<Instant>,
-    quiet: u64,
-}
-
-impl Throttle {
-    /// Whether to warn at `now`, and how many warnings were kept quiet since the last one.
-    pub fn warn(&mut self, now: Instant, period: Duration) -> Option<u64> {
-        if self
-            .last
-            .is_some_and(|last| now.saturating_duration_since(last) < period)
-        {
-            self.quiet += 1;
-            return None;
-        }
-        self.last = Some(now);
-        Some(std::mem::take(&mut self.quiet))
-    }
 }
 
 /// The check of one topic's stamps.
@@ -79,17 +56,14 @@ impl StampGate {
         let Some(lead_s) = too_far_ahead(stamp, now, allowed) else {
             return true;
         };
-        if let Some(quiet) = self.throttle.warn(Instant::now(), WARNING_PERIOD) {
-            let more = match quiet {
-                0 => String::new(),
-                n => format!(" ({n} more since the last warning)"),
-            };
-            self.log.warn(format!(
-                "{} stamped {lead_s:.3} s after {clock} (more than {} s ahead): dropped{more}",
+        self.throttle.warn(
+            &self.log,
+            format_args!(
+                "{} stamped {lead_s:.3} s after {clock} (more than {} s ahead): dropped",
                 self.topic,
                 allowed.as_secs()
-            ));
-        }
+            ),
+        );
         false
     }
 }
@@ -111,25 +85,6 @@ mod tests {
         assert_eq!(too_far_ahead(at(2.5), now, SYSTEM_CLOCK_LEAD), Some(1.5));
         assert_eq!(too_far_ahead(at(10.0), now, SIM_TIME_LEAD), None);
         assert!(too_far_ahead(Time::from_nanos(i64::MAX), now, SIM_TIME_LEAD).is_some());
-    }
-
-    #[test]
-    fn a_throttle_warns_once_a_period_and_counts_the_rest() {
-        let t0 = Instant::now();
-        let mut throttle = Throttle::default();
-        let period = Duration::from_secs(1);
-        assert_eq!(throttle.warn(t0, period), Some(0));
-        for ms in [100, 500, 900] {
-            assert_eq!(throttle.warn(t0 + Duration::from_millis(ms), period), None);
-        }
-        assert_eq!(
-            throttle.warn(t0 + Duration::from_millis(1000), period),
-            Some(3)
-        );
-        assert_eq!(
-            throttle.warn(t0 + Duration::from_millis(1100), period),
-            None
-        );
     }
 
     fn quiet() -> NodeLog {

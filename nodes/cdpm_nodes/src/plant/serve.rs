@@ -24,6 +24,7 @@ use ros2_client::{ReadResult, RmwRequestId};
 
 use super::pacer::Pacer;
 use super::{PlantConfig, PlantMode, PlantTick, TickOutcome};
+use crate::throttle::Throttle;
 
 /// How often a plant waiting for its first reset says so.
 const RESET_REMINDER: Duration = Duration::from_secs(10);
@@ -136,6 +137,8 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let (mut pacer, start) = Pacer::start(period, !lockstep);
     tick.restart_at(start);
     let mut updates = node.config_updates();
+    // Anyone can send bad commands at any rate: what is said of them is throttled.
+    let (mut winch_warnings, mut rail_warnings) = (Throttle::default(), Throttle::default());
     loop {
         let (clock_now, state) = tick.outputs();
         if let Some(clock) = &clock {
@@ -151,13 +154,13 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             tokio::select! {
                 received = winch.next() => match received {
                     Some((command, _)) => if let Err(e) = tick.winch(command, Instant::now(), wall_time().to_nanos()) {
-                        log.warn(format!("winch_cmd refused: {e}"));
+                        winch_warnings.warn(&log, format_args!("winch_cmd refused: {e}"));
                     },
                     None => return Err("winch_cmd subscription ended".into()),
                 },
                 received = rail.next() => match received {
                     Some((command, _)) => if let Err(e) = tick.rail(command) {
-                        log.warn(format!("rail_cmd refused: {e}"));
+                        rail_warnings.warn(&log, format_args!("rail_cmd refused: {e}"));
                     },
                     None => return Err("rail_cmd subscription ended".into()),
                 },
