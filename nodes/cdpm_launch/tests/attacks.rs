@@ -10,8 +10,7 @@ use std::time::Duration;
 
 use cdpm_test_harness::isolation::rerun_isolated;
 use cdpm_test_harness::python;
-use serde_json::Value;
-use support::peers::{Target, ik_error, peer_lines, stamp_ns};
+use support::peers::{Target, ik_error, messages_on, peer_lines, stamp_ns};
 use support::{edited_launch_file, floats, launcher_for, repo, thesis_robot};
 
 /// A plant started after an e-stop was published starts stopped: the standing e-stop
@@ -180,13 +179,7 @@ fn attack_during(launch: &str, domain: &str) {
         ])
         .arg(dir.path().join("plan.json"));
     let lines = peer_lines(launcher, &mut attacker);
-    let on = |topic: &str| -> Vec<&Value> {
-        lines
-            .iter()
-            .filter(|l| l["topic"] == topic)
-            .map(|l| &l["message"])
-            .collect()
-    };
+    let on = |topic: &str| messages_on(&lines, topic);
     let states: std::collections::BTreeMap<i64, Vec<f64>> = on("joint_states")
         .into_iter()
         .map(|m| (stamp_ns(m), floats(&m["position"])))

@@ -9,7 +9,7 @@ use cdpm_test_harness::isolation::rerun_isolated;
 use cdpm_test_harness::python;
 use serde_json::Value;
 use support::peers::{
-    RunEnd, Target, ik_error, peer_lines, peer_lines_ending, stamp_ns, target_of,
+    RunEnd, Target, ik_error, messages_on, peer_lines, peer_lines_ending, stamp_ns, target_of,
 };
 use support::{edited_launch_file, floats, launcher_for, repo, thesis_robot};
 
@@ -68,13 +68,7 @@ fn an_operator_peer_drives_the_platform_and_its_bad_poses_and_estop_are_handled(
         .args(["--domain", "74", "--until-run-ns", "14500000000", "--plan"])
         .arg(dir.path().join("plan.json"));
     let lines = peer_lines(launcher, &mut operator);
-    let on = |topic: &str| -> Vec<&Value> {
-        lines
-            .iter()
-            .filter(|l| l["topic"] == topic)
-            .map(|l| &l["message"])
-            .collect()
-    };
+    let on = |topic: &str| messages_on(&lines, topic);
     let by_stamp = |topic: &str| -> std::collections::BTreeMap<i64, &Value> {
         on(topic).into_iter().map(|m| (stamp_ns(m), m)).collect()
     };

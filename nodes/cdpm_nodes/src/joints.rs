@@ -136,6 +136,33 @@ pub fn at_rest(
     )
 }
 
+/// Tick `stamp`'s per-tick inputs for a robot standing at `standing` with its carriages at home
+/// (`joint_states`, and a `rail_cmd` keeping them there) and commanded to `commanded`
+/// (`pose_cmd`): what a node's tests feed it.
+pub fn standing_tick(
+    robot: &Robot,
+    stamp: cdpm_msgs::builtin_interfaces::Time,
+    standing: &cdpm_core::Pose,
+    commanded: &cdpm_core::Pose,
+) -> (
+    cdpm_msgs::geometry_msgs::PoseStamped,
+    cdpm_msgs::cdpm::RailCommand,
+    JointState,
+) {
+    let heights = robot.home_heights();
+    let state = at_rest(robot, Header::new(stamp, ""), standing, &heights);
+    let rail = cdpm_msgs::cdpm::RailCommand {
+        header: Header::new(stamp, ""),
+        name: robot.cables.iter().map(|c| c.name.clone()).collect(),
+        height: heights,
+    };
+    let pose = cdpm_msgs::geometry_msgs::PoseStamped {
+        header: Header::new(stamp, "world"),
+        pose: crate::pose_to_msg(commanded),
+    };
+    (pose, rail, state)
+}
+
 /// A `joint_states` of tick `stamp` with the robot at rest at the box centre, home carriages
 /// (what the ticks' tests feed their nodes).
 #[cfg(test)]

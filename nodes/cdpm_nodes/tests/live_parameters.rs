@@ -12,7 +12,6 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
-use cdpm_msgs::std_msgs::Header;
 use cdpm_nodes::collision_monitor::{self, CollisionConfig};
 use cdpm_nodes::plant::PlantConfig;
 use cdpm_nodes::tension::{self, TensionConfig};
@@ -41,19 +40,9 @@ async fn next<M>(samples: &mut (impl Stream<Item = (M, MessageInfo)> + Unpin)) -
 
 /// Tick k's inputs for both nodes: the commanded pose, the measured state, the rail command.
 fn tick(robot: &Robot, k: i64) -> (PoseStamped, JointState, RailCommand) {
-    let stamp = Time::from_nanos(k * 100_000_000);
-    let heights = robot.home_heights();
     let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
-    let state = cdpm_nodes::joints::at_rest(robot, Header::new(stamp, ""), &pose, &heights);
-    let rail = RailCommand {
-        header: Header::new(stamp, ""),
-        name: robot.cables.iter().map(|c| c.name.clone()).collect(),
-        height: heights,
-    };
-    let pose = PoseStamped {
-        header: Header::new(stamp, "world"),
-        pose: cdpm_nodes::pose_to_msg(&pose),
-    };
+    let stamp = Time::from_nanos(k * 100_000_000);
+    let (pose, rail, state) = cdpm_nodes::joints::standing_tick(robot, stamp, &pose, &pose);
     (pose, state, rail)
 }
 

@@ -62,6 +62,15 @@ pub fn peer_lines_ending(
         .collect()
 }
 
+/// The messages a peer printed it read on `topic`.
+pub fn messages_on<'a>(lines: &'a [Value], topic: &str) -> Vec<&'a Value> {
+    lines
+        .iter()
+        .filter(|l| l["topic"] == topic)
+        .map(|l| &l["message"])
+        .collect()
+}
+
 /// A good operator target: position and orientation as x, y, z, qx, qy, qz, qw.
 pub type Target = [f64; 7];
 

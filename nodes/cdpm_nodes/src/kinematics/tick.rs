@@ -473,20 +473,9 @@ mod interlock_tests {
     use cdpm_msgs::geometry_msgs::Point;
 
     fn inputs(robot: &Robot, k: i64, x: f64) -> (PoseStamped, RailCommand, JointState) {
-        let stamp = Time::from_nanos(k * 100_000_000);
-        let heights = robot.home_heights();
         let start = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
-        let state = crate::joints::at_rest(robot, Header::new(stamp, ""), &start, &heights);
-        let rail = RailCommand {
-            header: Header::new(stamp, ""),
-            name: robot.cables.iter().map(|c| c.name.clone()).collect(),
-            height: heights,
-        };
-        let pose = PoseStamped {
-            header: Header::new(stamp, "world"),
-            pose: crate::pose_to_msg(&Pose::from_xyz_rpy([x, 3.5, 4.0], [0.0; 3])),
-        };
-        (pose, rail, state)
+        let commanded = Pose::from_xyz_rpy([x, 3.5, 4.0], [0.0; 3]);
+        crate::joints::standing_tick(robot, Time::from_nanos(k * 100_000_000), &start, &commanded)
     }
 
     fn verdicts(feasible: bool, person_at: Option<f64>, kind: u8) -> (Clearance, CableTensions) {
