@@ -140,19 +140,30 @@ fn ideal_approach(robot: &Robot, z: &mut [f64], v: &mut [f64], setpoints: &[f64]
     let slack = 1.0 + 1e-9;
     let v_max = robot.actuators.carriage_max_speed * slack;
     let dv_max = robot.actuators.carriage_max_accel * dt * slack;
+    let a_max = robot.actuators.carriage_max_accel * slack;
     let mut approached = false;
-    for ((height, rate), setpoint) in z.iter_mut().zip(v.iter_mut()).zip(setpoints) {
-        let wanted = (setpoint - *height) / dt;
-        let allowed = wanted
+    for (i, ((height, rate), setpoint)) in z.iter_mut().zip(v.iter_mut()).zip(setpoints).enumerate()
+    {
+        let remaining = setpoint - *height;
+        let wanted = remaining / dt;
+        let reachable = wanted
             .clamp(*rate - dv_max, *rate + dv_max)
             .clamp(-v_max, v_max);
-        if allowed == wanted {
+        if reachable == wanted {
             *height = *setpoint;
-        } else {
-            *height += allowed * dt;
-            approached = true;
+            *rate = wanted;
+            continue;
         }
-        *rate = allowed;
+        // Approaching: no faster than it can still brake from before the set-point, within
+        // the acceleration limit, and never past the rail's ends.
+        let braking = (2.0 * a_max * remaining.abs()).sqrt().min(v_max);
+        let approach = reachable
+            .clamp(-braking, braking)
+            .clamp(*rate - dv_max, *rate + dv_max);
+        let limits = robot.cables[i].z_limits;
+        *height = (*height + approach * dt).clamp(limits.min, limits.max);
+        *rate = approach;
+        approached = true;
     }
     if approached {
         keep_gaps(robot, z, v);
@@ -318,6 +329,24 @@ mod tests {
                 "{z:?}"
             );
         }
+    }
+
+    /// At 1 kHz a carriage sent far away arrives without passing its set-point, even one at
+    /// the end of its rail.
+    #[test]
+    fn ideal_carriages_brake_to_arrive() {
+        let robot = thesis();
+        let (mut z, mut v) = (robot.home_heights(), vec![0.0; 8]);
+        let mut setpoints = robot.home_heights();
+        setpoints[0] = robot.cables[0].z_limits.max; // cable_1's carriage, from 7.5 m to the top
+        let mut highest: f64 = 0.0;
+        for _ in 0..10_000 {
+            RailModel::Ideal.advance(&robot, &mut z, &mut v, &setpoints, 1e-3);
+            highest = highest.max(z[0]);
+            robot.check_heights(&z).unwrap();
+        }
+        assert!(highest <= setpoints[0], "{highest}");
+        assert!((z[0] - setpoints[0]).abs() < 1e-9, "arrived: {}", z[0]);
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! Lockstep inputs: a controller acts on tick k only when it has every input stamped k.
-//! Each topic arrives in order (reliable, one publisher), so matching the queue heads by stamp
-//! is enough; a head older than the other side's can never be matched and is dropped.
+//! Each topic arrives in order (reliable, one publisher): the oldest stamp both sides have is
+//! matched, and what is older on either side can never be. A message stamped ahead of its
+//! topic's (a forger's, within the stamp gate's lead) waits aside and holds nothing up.
 
-use std::collections::VecDeque;
+use std::collections::BTreeMap;
 
 use cdpm_msgs::RosMessage;
 use cdpm_msgs::builtin_interfaces::Time;
@@ -118,19 +119,20 @@ where
 /// a loaded machine at 1 kHz) loses nothing DDS would have kept.
 pub const MAX_WAITING: usize = cdpm_ros::qos::LOCKSTEP_DEPTH;
 
-/// Two input streams matched by stamp.
+/// Two input streams matched by stamp, each side's waiting messages by stamp (the first of a
+/// stamp kept).
 #[derive(Debug)]
 pub struct Pairing<A, B> {
-    first: VecDeque<(Time, A)>,
-    second: VecDeque<(Time, B)>,
+    first: BTreeMap<Time, A>,
+    second: BTreeMap<Time, B>,
     dropped: u64,
 }
 
 impl<A, B> Default for Pairing<A, B> {
     fn default() -> Self {
         Self {
-            first: VecDeque::new(),
-            second: VecDeque::new(),
+            first: BTreeMap::new(),
+            second: BTreeMap::new(),
             dropped: 0,
         }
     }
@@ -139,13 +141,13 @@ impl<A, B> Default for Pairing<A, B> {
 impl<A, B> Pairing<A, B> {
     /// Adds a message of the first stream; returns a matched pair if one is complete.
     pub fn push_first(&mut self, stamp: Time, message: A) -> Option<(Time, A, B)> {
-        push_bounded(&mut self.first, (stamp, message), &mut self.dropped);
+        push_bounded(&mut self.first, stamp, message, &mut self.dropped);
         self.matched()
     }
 
     /// Adds a message of the second stream; returns a matched pair if one is complete.
     pub fn push_second(&mut self, stamp: Time, message: B) -> Option<(Time, A, B)> {
-        push_bounded(&mut self.second, (stamp, message), &mut self.dropped);
+        push_bounded(&mut self.second, stamp, message, &mut self.dropped);
         self.matched()
     }
 
@@ -154,30 +156,36 @@ impl<A, B> Pairing<A, B> {
         self.dropped
     }
 
+    /// The oldest stamp both sides have, matched; what either side has older can never be
+    /// matched (each topic comes in order) and is dropped. A message stamped ahead of its
+    /// topic's (a forger's) waits without holding up the real ones.
     fn matched(&mut self) -> Option<(Time, A, B)> {
-        loop {
-            let (a, b) = (self.first.front()?.0, self.second.front()?.0);
-            if a == b {
-                let (stamp, first) = self.first.pop_front()?;
-                let (_, second) = self.second.pop_front()?;
-                return Some((stamp, first, second));
-            }
-            self.dropped += 1;
-            if a < b {
-                self.first.pop_front();
-            } else {
-                self.second.pop_front();
-            }
+        let stamp = match self.first.len() <= self.second.len() {
+            true => self.first.keys().find(|t| self.second.contains_key(t)),
+            false => self.second.keys().find(|t| self.first.contains_key(t)),
         }
+        .copied()?;
+        let first_kept = self.first.split_off(&stamp);
+        let second_kept = self.second.split_off(&stamp);
+        self.dropped += (self.first.len() + self.second.len()) as u64;
+        self.first = first_kept;
+        self.second = second_kept;
+        let first = self.first.remove(&stamp)?;
+        let second = self.second.remove(&stamp)?;
+        Some((stamp, first, second))
     }
 }
 
-fn push_bounded<T>(queue: &mut VecDeque<T>, item: T, dropped: &mut u64) {
+fn push_bounded<T>(queue: &mut BTreeMap<Time, T>, stamp: Time, item: T, dropped: &mut u64) {
+    if queue.contains_key(&stamp) {
+        *dropped += 1; // a second message of a stamp on one topic: the first stands
+        return;
+    }
     if queue.len() == MAX_WAITING {
-        queue.pop_front();
+        queue.pop_first();
         *dropped += 1;
     }
-    queue.push_back(item);
+    queue.insert(stamp, item);
 }
 
 #[cfg(test)]
@@ -205,6 +213,23 @@ mod tests {
         p.push_first(t(1), 1);
         assert_eq!(p.push_second(t(1), 10), Some((t(1), 1, 10)));
         assert_eq!(p.dropped(), 1);
+    }
+
+    /// A sample stamped ahead of its topic's real ones, first in its queue, does not make the
+    /// other topic's real samples look old: it is the one dropped.
+    #[test]
+    fn a_head_stamped_ahead_of_its_queue_is_dropped_not_the_real_partners() {
+        let mut p = Pairing::default();
+        assert_eq!(p.push_first(t(50), "forged"), None);
+        assert_eq!(p.push_second(t(3), "rail3"), None);
+        assert_eq!(p.push_first(t(3), "pose3"), Some((t(3), "pose3", "rail3")));
+        assert_eq!(p.push_second(t(4), "rail4"), None);
+        assert_eq!(p.push_first(t(4), "pose4"), Some((t(4), "pose4", "rail4")));
+        // The same on the other side.
+        let mut p = Pairing::default();
+        p.push_second(t(50), "forged");
+        p.push_first(t(3), "pose3");
+        assert_eq!(p.push_second(t(3), "rail3"), Some((t(3), "pose3", "rail3")));
     }
 
     #[test]

@@ -73,16 +73,16 @@ impl Winches {
         self.tick_unless(robot, t_ns, pose, heights, None)
     }
 
-    /// The same, but a pose the checks accept is not moved to when `stopped` says why not:
-    /// nothing moves ([`Winches::hold`]). A pose they refuse stands at the last good one, as
-    /// always.
+    /// The same, but a pose the checks accept is not moved to when `stopped` says why not
+    /// (with the measured lengths): nothing moves from there. A pose they refuse stands at the
+    /// last good one, as always.
     pub fn tick_unless(
         &mut self,
         robot: &Robot,
         t_ns: i64,
         pose: &Pose,
         heights: &[f64],
-        stopped: Option<String>,
+        stopped: Option<(String, &[f64])>,
     ) -> Option<WinchLengths> {
         let checked = command_check::check(
             robot,
@@ -94,7 +94,10 @@ impl Winches {
             self.last.as_ref(),
         );
         match checked {
-            Ok(()) if stopped.is_some() => self.hold(t_ns, stopped.unwrap_or_default()),
+            Ok(()) if stopped.is_some() => {
+                let (reason, measured) = stopped?;
+                self.hold(t_ns, measured, reason)
+            }
             Ok(()) => {
                 let lengths = self.geometry.lengths.clone();
                 let rates = match &self.last {
@@ -122,7 +125,7 @@ impl Winches {
 
     /// The command at `t_ns` that keeps the platform at the last good pose with carriages
     /// `heights`, `reason` being why it does not go on; `None` with no good command yet.
-    pub fn stand(
+    fn stand(
         &mut self,
         robot: &Robot,
         t_ns: i64,
@@ -174,14 +177,16 @@ impl Winches {
         Some(command)
     }
 
-    /// The command at `t_ns` that moves no winch: the last lengths as they are, for the
-    /// carriages they were computed for. `None` with no command yet.
-    pub fn hold(&mut self, t_ns: i64, reason: String) -> Option<WinchLengths> {
+    /// The command at `t_ns` that moves no winch: the `measured` lengths, where the winches
+    /// are (the plant, given lengths it has, keeps its carriages where they are too), which
+    /// the next command is checked against. `None` with no command yet.
+    fn hold(&mut self, t_ns: i64, measured: &[f64], reason: String) -> Option<WinchLengths> {
         let last = self.last.as_mut()?;
         last.t_ns = last.t_ns.max(t_ns);
+        last.lengths.copy_from_slice(measured);
         Some(WinchLengths {
-            lengths: last.lengths.clone(),
-            rates: vec![0.0; last.lengths.len()],
+            lengths: measured.to_vec(),
+            rates: vec![0.0; measured.len()],
             refused: Some(reason),
         })
     }
@@ -286,10 +291,12 @@ impl KinematicsTick {
         (clearance, tensions): (&Clearance, &CableTensions),
     ) -> Result<WinchOutput, String> {
         let t = self.clock.tick(stamp);
+        let measured = crate::joints::measured(&self.robot, state)
+            .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
         if let Some(reason) = self.person_too_close(clearance) {
             let held = self
                 .winches
-                .hold(stamp.to_nanos(), reason.clone())
+                .hold(stamp.to_nanos(), &measured.lengths, reason.clone())
                 .ok_or_else(|| format!("tick at {t} s: interlock: {reason}, and no command yet"))?;
             return Ok(WinchOutput {
                 command: self.winch_command(stamp, held.lengths, held.rates),
@@ -307,7 +314,13 @@ impl KinematicsTick {
             .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
         let lengths = self
             .winches
-            .tick_unless(&self.robot, stamp.to_nanos(), &pose, heights, infeasible)
+            .tick_unless(
+                &self.robot,
+                stamp.to_nanos(),
+                &pose,
+                heights,
+                infeasible.map(|reason| (reason, &measured.lengths[..])),
+            )
             .ok_or_else(|| format!("pose_cmd at {t} s refused and no earlier command stands"))?;
         let refused = lengths.refused.map(|reason| {
             format!("pose_cmd at {t} s refused: {reason}; the platform stays at the last good pose")

@@ -84,8 +84,9 @@ impl Estop {
         }
     }
 
-    /// The reset at `now`: refused, with the reason, while `estop` is still true or the
-    /// dead-man has no recent heartbeat.
+    /// The reset at `now`: refused, with the reason, while the plant still listens for a
+    /// standing e-stop, while `estop` is still true, or while the dead-man has no recent
+    /// heartbeat.
     pub fn reset(&mut self, now: Instant) -> Result<String, String> {
         if let Some(until) = self.listening_until.filter(|until| now < *until) {
             return Err(format!(

@@ -12,8 +12,11 @@ use cdpm_core::plant::Refusal;
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{RailCommand, WinchCommand};
 
-/// Rail commands kept to find the one of a winch command's tick, and ticks refused kept.
+/// Rail commands kept to find the one of a winch command's tick.
 const RAIL_COMMANDS_KEPT: usize = 16;
+
+/// Refusals kept: all are of the current tick, one per kind at most.
+const REFUSALS_KEPT: usize = Refusal::KINDS.len();
 
 /// Whether `command`'s lengths are finite and positive and its rates finite and within
 /// `winch_max_speed`, or the first that is not.
@@ -75,9 +78,12 @@ impl Inputs {
             .map(|(_, refusal)| *refusal)
     }
 
-    fn refuse(&mut self, stamp: Time, refusal: Refusal) {
-        if self.refusal(stamp).is_none() {
-            if self.refused.len() == RAIL_COMMANDS_KEPT {
+    /// Refuses tick `stamp` if it is the current tick, `now`: an older one has been run, and
+    /// a flood of refusals for old ticks must not push out the current tick's.
+    fn refuse(&mut self, stamp: Time, now: Time, refusal: Refusal) {
+        if stamp == now && self.refusal(stamp).is_none() {
+            self.refused.retain(|(tick, _)| *tick == now);
+            if self.refused.len() == REFUSALS_KEPT {
                 self.refused.pop_front();
             }
             self.refused.push_back((stamp, refusal));
@@ -106,7 +112,7 @@ impl Inputs {
             ));
         }
         if let Err(e) = robot.check_heights(&command.height) {
-            self.refuse(stamp, Refusal::RailSetpoints);
+            self.refuse(stamp, now, Refusal::RailSetpoints);
             return Err(format!(
                 "{e}: tick {} s refused",
                 crate::stamp::seconds(stamp)
@@ -116,10 +122,19 @@ impl Inputs {
             if taken.height == command.height {
                 return Ok(()); // the same command again (a replay)
             }
-            self.refuse(stamp, Refusal::Contested { topic: "rail_cmd" });
+            self.refuse(stamp, now, Refusal::Contested { topic: "rail_cmd" });
             return Err(
                 "a second, different rail_cmd for the same tick: the tick is refused".into(),
             );
+        }
+        // One older than the newest winch command is for a tick no command will use: kept, a
+        // flood of them would push out the current tick's.
+        if self
+            .winch
+            .as_ref()
+            .is_some_and(|(w, _)| stamp < w.header.stamp)
+        {
+            return Ok(());
         }
         if self.rails.len() == RAIL_COMMANDS_KEPT {
             self.rails.pop_front();
@@ -155,7 +170,7 @@ impl Inputs {
             ));
         }
         if let Err(e) = within_winch_limits(&command, robot) {
-            self.refuse(command.header.stamp, Refusal::WinchCommand);
+            self.refuse(command.header.stamp, now, Refusal::WinchCommand);
             return Err(format!(
                 "{e}: tick {} s refused",
                 crate::stamp::seconds(command.header.stamp)
@@ -170,7 +185,7 @@ impl Inputs {
                     return Ok(false); // the same command again (a replay)
                 }
                 let stamp = command.header.stamp;
-                self.refuse(stamp, Refusal::Contested { topic: "winch_cmd" });
+                self.refuse(stamp, now, Refusal::Contested { topic: "winch_cmd" });
                 return Err(
                     "a second, different winch_cmd for the same tick: the tick is refused, \
                      not the first command replaced"

@@ -130,7 +130,10 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                 Some((message, _)) => tick.estop(message.data, Instant::now()),
                 None => return Err("estop subscription ended".into()),
             },
-            request = resets.select_next_some() => answer_reset(&reset, request, &mut tick, &log).await,
+            request = resets.next() => match request {
+                Some(request) => answer_reset(&reset, request, &mut tick, &log).await,
+                None => return Err("~/reset_estop service ended".into()),
+            },
         }
     }
     let period = Duration::from_nanos(crate::stamp::tick_nanos(config.rate_hz).unsigned_abs());
@@ -174,7 +177,10 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                     Some((message, _)) => tick.estop(message.data, Instant::now()),
                     None => return Err("estop subscription ended".into()),
                 },
-                request = resets.select_next_some() => answer_reset(&reset, request, &mut tick, &log).await,
+                request = resets.next() => match request {
+                Some(request) => answer_reset(&reset, request, &mut tick, &log).await,
+                None => return Err("~/reset_estop service ended".into()),
+            },
                 started = pacer.next_start() => {
                     next = started;
                     break;

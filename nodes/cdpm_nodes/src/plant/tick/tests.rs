@@ -506,3 +506,40 @@ fn a_rail_command_from_the_future_is_dropped() {
     assert!(error.contains("after the current tick"), "{error}");
     assert_eq!(tick.missing(), ["winch_cmd", "rail_cmd"]);
 }
+
+/// Refusals of old ticks are not kept: a flood of bad commands stamped with old ticks cannot
+/// push out the current tick's refusal (a second writer's command would then be carried out).
+#[test]
+fn a_flood_of_old_bad_commands_does_not_undo_the_current_ticks_refusal() {
+    let now = Instant::now();
+    let mut tick = reset(&realtime(), START);
+    stand_still(&mut tick, now);
+    assert_eq!(
+        tick.step(now, tick.next_on_schedule()).outcome,
+        TickOutcome::Moved
+    );
+    stand_still(&mut tick, now);
+    let robot = thesis();
+    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
+    let (_, state) = tick.outputs();
+    let forged = WinchCommand {
+        header: Header::new(tick.stamp(), ""),
+        name: names.clone(),
+        length: state.position[..8].iter().map(|l| l + 0.3).collect(),
+        velocity: vec![0.0; 8],
+    };
+    assert!(tick.winch(forged, now, 0).is_err(), "a second writer");
+    for k in 1..40 {
+        let old = Time::from_nanos(tick.stamp().to_nanos() - k * 1_000_000);
+        let bad = RailCommand {
+            header: Header::new(old, ""),
+            name: names.clone(),
+            height: vec![50.0; 8],
+        };
+        assert!(tick.rail(bad).is_err());
+    }
+    assert_eq!(
+        tick.step(now, tick.next_on_schedule()).outcome,
+        TickOutcome::Refused(Refusal::Contested { topic: "winch_cmd" })
+    );
+}
