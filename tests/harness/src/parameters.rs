@@ -28,7 +28,12 @@ pub fn client<Req: Message + Clone + 'static, Resp: Message + 'static>(
     .unwrap_or_else(|e| panic!("a client of {service}: {e}"))
 }
 
-/// The answer to `request`, once the service is there.
+/// How long one request may go unanswered before it is sent again.
+const RETRY: Duration = Duration::from_millis(500);
+
+/// The answer to `request`, once the service is there. Matched is not enough: a request sent
+/// while discovery still completes the other side's match can be lost, so it is sent again
+/// until answered (every request here is one that may be repeated).
 pub async fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
     client: &Client<Req, Resp>,
     node: &ros2_client::Node,
@@ -36,7 +41,15 @@ pub async fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
 ) -> Resp {
     tokio::time::timeout(SERVICE_LIMIT, async {
         client.wait_for_service(node).await;
-        client.async_call_service(request).await.unwrap()
+        loop {
+            let call = client.async_call_service(request.clone());
+            match tokio::time::timeout(RETRY, call).await {
+                Ok(Ok(answer)) => break answer,
+                // Refused by DDS before the match is complete: a moment, then again.
+                Ok(Err(_)) => tokio::time::sleep(RETRY).await,
+                Err(_) => {}
+            }
+        }
     })
     .await
     .expect("service answered within 20 s")
