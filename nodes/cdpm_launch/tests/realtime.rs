@@ -96,19 +96,21 @@ fn assert_on_the_system_clock(found: &Value) {
         !counts.contains_key("/clock"),
         "/clock was published: {counts:?}"
     );
-    let pairs = |topic: &str| -> Vec<(f64, f64)> {
+    // In integer nanoseconds: a double keeps only 256 ns of the system clock's 1.8e18 ns, and
+    // rounding two stamps a period apart can take 256 ns off their difference.
+    let pairs = |topic: &str| -> Vec<(i64, i64)> {
         found["times"][topic]
             .as_array()
             .unwrap()
             .iter()
-            .map(|t| (t[0].as_f64().unwrap(), t[1].as_f64().unwrap()))
+            .map(|t| (t[0].as_i64().unwrap(), t[1].as_i64().unwrap()))
             .collect()
     };
     let ticks = pairs("joint_states");
     assert_eq!(ticks.len(), 200);
     let mut worst = (0, 0.0_f64);
     for (k, (stamp, logged)) in ticks.iter().enumerate() {
-        let apart_ms = (logged - stamp) / 1e6;
+        let apart_ms = (logged - stamp) as f64 / 1e6;
         assert!(
             apart_ms.abs() <= TICK_STAMP_TOLERANCE_MS,
             "tick {k} stamped {stamp} ns, logged {logged} ns: {apart_ms:.1} ms apart"
@@ -123,7 +125,7 @@ fn assert_on_the_system_clock(found: &Value) {
     );
     // Ticks 10 Hz apart, on schedule unless one started late.
     for pair in ticks.windows(2) {
-        let gap_ms = (pair[1].0 - pair[0].0) / 1e6;
+        let gap_ms = (pair[1].0 - pair[0].0) as f64 / 1e6;
         assert!(gap_ms >= 100.0 - 1e-6, "ticks {gap_ms} ms apart");
     }
     let (first_tick, last_tick) = (ticks[0].0, ticks[ticks.len() - 1].0);
@@ -133,7 +135,7 @@ fn assert_on_the_system_clock(found: &Value) {
         let stamped = pairs(topic);
         assert!(!stamped.is_empty(), "no {topic} recorded");
         for (stamp, logged) in stamped {
-            let behind_s = (logged - stamp) / 1e9;
+            let behind_s = (logged - stamp) as f64 / 1e9;
             assert!(
                 (-TICK_STAMP_TOLERANCE_MS / 1e3..60.0).contains(&behind_s),
                 "{topic} stamped {stamp} ns, logged {behind_s} s later"
@@ -148,9 +150,9 @@ fn assert_on_the_system_clock(found: &Value) {
         .rfind(|(_, line)| {
             line[0] == "cdpm.cdpm_plant" && line[1].as_str().unwrap().starts_with("ran 200 ticks")
         })
-        .map(|(t, _)| t[0].as_f64().unwrap())
+        .map(|(t, _)| t[0].as_i64().unwrap())
         .expect("the plant's summary line on /rosout");
-    let after_s = (done - last_tick) / 1e9;
+    let after_s = (done - last_tick) as f64 / 1e9;
     assert!(
         (0.0..0.2 + TICK_STAMP_TOLERANCE_MS / 1e3).contains(&after_s),
         "the plant's last line is stamped {after_s} s after its last tick"
