@@ -276,9 +276,10 @@ fn attack_during(launch: &str, domain: &str) {
         "must stay at least 0.1 m above cable_2 on their shared rail",
         "cdpm_plant: winch_cmd refused: length[0] = NaN m is not a finite, positive length",
         "refused: two different winch_cmd came for this tick",
-        "cdpm_kinematics: /cdpm/joint_states stamped 999.9",
-        "cdpm_kinematics: /cdpm/pose_cmd stamped 999.9",
-        "cdpm_trajectory: /cdpm/target_pose stamped 999.9",
+        // 1000 s past the newest tick the attacker read, which may be a tick old.
+        "cdpm_kinematics: /cdpm/joint_states stamped 99",
+        "cdpm_kinematics: /cdpm/pose_cmd stamped 99",
+        "cdpm_trajectory: /cdpm/target_pose stamped 99",
         "s after the system clock (more than 1 s ahead): dropped",
         "cdpm_plant: winch_cmd refused: 10000 lengths and 10000 rates for 8 cables",
         "cdpm_plant: rail_cmd refused: rails: 10000 carriage heights given",
