@@ -37,6 +37,9 @@ def main():
     parser.add_argument("--expect-sub", action="append", default=[])
     parser.add_argument("--quiet", type=float, default=2.0)
     parser.add_argument("--timeout", type=float, default=60.0)
+    # Read by cyclone_peer.configure at import: the interface and the discovery peer.
+    parser.add_argument("--interface", default="lo")
+    parser.add_argument("--peer", default="127.0.0.1")
     args = parser.parse_args()
 
     participant = DomainParticipant(args.domain)

@@ -10,55 +10,10 @@ mod support;
 
 use std::path::Path;
 
-use cdpm_core::reconfig::ThesisRuleConfig;
-use cdpm_core::simulate::{Policy, simulate};
-use cdpm_core::trajectory::Trajectory;
 use cdpm_test_harness::isolation::rerun_isolated;
 use serde_json::Value;
-use support::{edited_launch_file, floats, launcher_for, read_mcap, repo, thesis_robot};
-
-/// The offline reference: `cdpm simulate` of the circular run at 0.132 m.
-fn offline() -> Value {
-    let robot = thesis_robot();
-    let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
-    let run = simulate(
-        &robot,
-        &trajectory,
-        &Policy::Thesis(ThesisRuleConfig::new(0.132)),
-        &robot.home_heights(),
-    );
-    serde_json::to_value(&run.summary).unwrap()
-}
-
-/// Differences between two summaries: integers, strings and list lengths exactly, floats within
-/// `tolerance`.
-fn differences(a: &Value, b: &Value, path: &str, tolerance: f64, out: &mut Vec<String>) {
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => {
-            for key in x.keys().chain(y.keys().filter(|k| !x.contains_key(*k))) {
-                match (x.get(key), y.get(key)) {
-                    (Some(p), Some(q)) => {
-                        differences(p, q, &format!("{path}.{key}"), tolerance, out)
-                    }
-                    _ => out.push(format!("{path}.{key}: only on one side")),
-                }
-            }
-        }
-        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
-            for (i, (p, q)) in x.iter().zip(y).enumerate() {
-                differences(p, q, &format!("{path}[{i}]"), tolerance, out);
-            }
-        }
-        (Value::Number(p), Value::Number(q)) if p.is_f64() || q.is_f64() => {
-            let (p, q) = (p.as_f64().unwrap(), q.as_f64().unwrap());
-            if (p - q).abs() > tolerance {
-                out.push(format!("{path}: {p} vs {q}"));
-            }
-        }
-        _ if a == b => {}
-        _ => out.push(format!("{path}: {a} vs {b}")),
-    }
-}
+use support::offline::{circular_offline, differences};
+use support::{edited_launch_file, floats, launcher_for, read_mcap, repo};
 
 fn run_launch(extra: &[&str], runs: &Path, domain: &str) -> Value {
     let output = launcher_for(
@@ -140,7 +95,7 @@ fn thesis_circular_over_dds_equals_the_offline_run() {
     if rerun_isolated("thesis_circular_over_dds_equals_the_offline_run", "") {
         return;
     }
-    let reference = offline();
+    let reference = circular_offline();
     assert_eq!(reference["ticks"], 200);
     for (mode, extra) in [("processes", &[][..]), ("compose", &["--compose"][..])] {
         for attempt in 1..=2 {
@@ -202,7 +157,7 @@ fn second_order_carriages_in_lockstep_keep_the_platform_on_its_path() {
     );
     // (A hold would have left the platform behind its commands, so there was none.)
     // The carriages did lag: the clearance history differs from the ideal run's.
-    assert_ne!(summary["clearance"], offline()["clearance"]);
+    assert_ne!(summary["clearance"], circular_offline()["clearance"]);
     // The commanded lengths fit the lagging carriages to the forward kinematics' precision:
     // the plant's fk_residual_tolerance_m (1e-6 m) has a margin of 1e6 at least. (Its last
     // line says; a lockstep run is over before its diagnostics are published again.)

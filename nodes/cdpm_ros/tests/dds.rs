@@ -12,7 +12,8 @@ use cdpm_ros::args::RosArgs;
 use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
 use cdpm_ros::names::{JOINT_STATES, TopicSpec};
 use cdpm_ros::qos::Purpose;
-use cdpm_test_harness::isolation::rerun_isolated;
+use cdpm_test_harness::isolation::{FAR_HOST, rerun_isolated};
+use ros2_client::dds::rustdds::{DomainParticipantStatusEvent, StatusEvented};
 use support::{joint_state, localhost, receive, start_node, start_node_on};
 
 const PEER_TOPIC: TopicSpec = TopicSpec {
@@ -196,13 +197,6 @@ fn localhost_range_advertises_only_loopback_locators() {
     });
 }
 
-/// A second host: a network namespace behind a veth pair (10.200.0.1 here, 10.200.0.2 there),
-/// its holder's PID in `CDPM_FAR_HOST`.
-const FAR_HOST: &str = "ip link add v0 type veth peer name v1 && { unshare -n sleep 600 & } \
-    && export CDPM_FAR_HOST=$! && sleep 0.3 && ip link set v1 netns $CDPM_FAR_HOST \
-    && nsenter -t $CDPM_FAR_HOST -n sh -c 'ip link set lo up && ip addr add 10.200.0.2/24 dev v1 && ip link set v1 up' \
-    && ip addr add 10.200.0.1/24 dev v0 && ip link set v0 up";
-
 #[test]
 fn localhost_range_sends_nothing_to_another_host() {
     if rerun_isolated("localhost_range_sends_nothing_to_another_host", FAR_HOST) {
@@ -243,6 +237,47 @@ fn localhost_range_sends_nothing_to_another_host() {
             );
         }
     });
+}
+
+#[test]
+fn localhost_range_processes_nothing_from_another_host() {
+    if rerun_isolated(
+        "localhost_range_processes_nothing_from_another_host",
+        FAR_HOST,
+    ) {
+        return;
+    }
+    let far_host = std::env::var("CDPM_FAR_HOST").expect("set by the setup");
+    // A Cyclone DDS participant on the far host sends its discovery by unicast to our address on
+    // the link, as any host on the LAN may. SUBNET is the control: it takes the far participant
+    // in within the same window, so none under LOCALHOST means something.
+    for (domain_id, range, matched) in [
+        (26, DiscoveryRange::Localhost, false),
+        (27, DiscoveryRange::Subnet, true),
+    ] {
+        // The bare participant every node is built on, so that nobody else reads its events.
+        let participant = DdsEnvironment { domain_id, range }.participant().unwrap();
+        let events = participant.status_listener();
+        let far_participant = std::thread::spawn({
+            let far_host = far_host.clone();
+            move || support::far_host_discovery(&far_host, domain_id, "rt/nobody")
+        });
+        let mut discovered = Vec::new();
+        while !far_participant.is_finished() {
+            while let Some(event) = events.try_recv_status() {
+                if let DomainParticipantStatusEvent::ParticipantDiscovered { dpd } = event {
+                    discovered.push(dpd.vendor_id);
+                }
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        far_participant.join().unwrap();
+        assert_eq!(
+            !discovered.is_empty(),
+            matched,
+            "{range:?}: did our participant take in the far host's? It discovered {discovered:?}"
+        );
+    }
 }
 
 #[test]

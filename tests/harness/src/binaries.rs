@@ -11,11 +11,12 @@ fn repo() -> PathBuf {
 }
 
 /// The crates every node binary is built from.
-const SHARED_SOURCES: [&str; 4] = [
+const SHARED_SOURCES: [&str; 5] = [
     "nodes/cdpm_core",
     "nodes/cdpm_ros",
     "nodes/cdpm_description",
     "msgs",
+    "vendor/rustdds",
 ];
 
 /// The folders whose sources `executable` is built from: the shared crates, and for the

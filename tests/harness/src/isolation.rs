@@ -19,6 +19,17 @@ pub const ISOLATED_RUN_LIMIT: std::time::Duration = std::time::Duration::from_se
 /// Set in the environment of the isolated run.
 const ISOLATED: &str = "CDPM_ISOLATED_NETWORK";
 
+/// A `setup` that makes a second host: a network namespace behind a veth pair (10.200.0.1 on
+/// `v0` here, 10.200.0.2 on `v1` there), its holder's PID in `CDPM_FAR_HOST`, for
+/// `nsenter -t $CDPM_FAR_HOST -n` to run commands there. The link moves there once the holder
+/// is in its namespace (until `unshare` has run, it is still in ours).
+pub const FAR_HOST: &str = "ip link add v0 type veth peer name v1 && { unshare -n sleep 600 & } \
+    && export CDPM_FAR_HOST=$! \
+    && while [ \"$(readlink /proc/$CDPM_FAR_HOST/ns/net)\" = \"$(readlink /proc/self/ns/net)\" ]; do sleep 0.01; done \
+    && ip link set v1 netns $CDPM_FAR_HOST \
+    && nsenter -t $CDPM_FAR_HOST -n sh -c 'ip link set lo up && ip addr add 10.200.0.2/24 dev v1 && ip link set v1 up' \
+    && ip addr add 10.200.0.1/24 dev v0 && ip link set v0 up";
+
 /// Runs the test `test_name` of the current test binary again inside a new network namespace
 /// (after `ip link set lo up` and then `setup`, a shell snippet run inside it), and returns true
 /// once that run has passed; panics with its output if it failed. Inside the namespace it

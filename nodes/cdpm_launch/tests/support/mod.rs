@@ -4,6 +4,7 @@
 
 #![allow(dead_code)] // each test binary uses its own subset
 
+pub mod offline;
 pub mod peers;
 
 use std::path::Path;
@@ -26,6 +27,13 @@ fn launcher() -> &'static str {
         );
     });
     launcher
+}
+
+/// A node's executable, as the launcher would start it.
+pub fn node_binary(executable: &str) -> std::path::PathBuf {
+    Path::new(launcher())
+        .with_file_name(executable)
+        .to_path_buf()
 }
 
 pub fn repo() -> &'static Path {

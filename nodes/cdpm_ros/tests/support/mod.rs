@@ -249,6 +249,28 @@ pub fn finish_peer(mut peer: Peer) -> Vec<Value> {
     peer.lock().clone()
 }
 
+/// Whether a Cyclone DDS participant in the network namespace of `far_host` (a PID), sending its
+/// discovery to 10.200.0.1 over `v1`, learns of a subscription to `dds_topic` within 5 s.
+pub fn far_host_discovery(far_host: &str, domain: u16, dds_topic: &str) -> bool {
+    let python = cdpm_test_harness::python::interpreter().0;
+    let output = Command::new("nsenter")
+        .args(["-t", far_host, "-n"])
+        .arg(python)
+        .arg(interop_script("discovered.py"))
+        .args(["--interface", "v1", "--peer", "10.200.0.1"])
+        .args(["--domain", &domain.to_string(), "--expect-sub", dds_topic])
+        .args(["--quiet", "0", "--timeout", "5"])
+        .output()
+        .unwrap_or_else(|e| panic!("nsenter: {e}"));
+    assert!(
+        output.status.success(),
+        "discovered.py on the far host failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let found: Value = serde_json::from_slice(&output.stdout).expect("discovered.py prints JSON");
+    found["subscriptions"].get(dds_topic).is_some()
+}
+
 /// Addresses a participant advertises in its SPDP announcements.
 #[derive(Debug, Default)]
 pub struct Locators {
