@@ -10,7 +10,8 @@ The plan is a JSON list of steps, each `{"after_s": t, "target": [x, y, z, qx, q
 `{"after_s": t, "estop": true}` or `{"after_s": t, "reset": true}` (a std_srvs/Trigger request to
 the plant's `~/reset_estop`, its answer printed with topic "reset_estop") or
 `{"after_s": t, "attack": name}` (a forgery written once, as any participant on the host may:
-see `forgery`), with t counted from the first joint_states read; the current target and e-stop are re-sent every `--period` s, as an operator's device streams them. Targets
+see `forgery`; the forging writers are announced on `ros_discovery_info` as those of the nodes the
+tick contract names), with t counted from the first joint_states read; the current target and e-stop are re-sent every `--period` s, as an operator's device streams them. Targets
 are unstamped (`--stamp none`), stamped with the newest joint_states stamp read (`graph`), or
 with this machine's system clock as any ROS node stamps them (`system`); a target step's
 `"stamp_age_s": a` stamps it `a` s before it is sent. With `--log-sent` each target written is
@@ -30,7 +31,7 @@ import time
 from dataclasses import dataclass
 
 # Discovery on loopback only, and the ROS 2 header and JointState types.
-from cyclone_peer import Header, JointState, Time, as_dict
+from cyclone_peer import Header, JointState, Time, announce, as_dict
 
 from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
@@ -231,6 +232,14 @@ def main():
                for name, kind in [("joint_states", JointState), ("pose_cmd", PoseStamped),
                                   ("rail_cmd", RailCommand), ("winch_cmd", WinchCommand)]
                } if attacks else {}
+    if attacks:
+        # The strongest attacker without DDS Security: it announces each forging writer as the
+        # writer the tick contract names, so the graph takes its samples and the plant's own
+        # checks are what stops them.
+        impersonated = {"joint_states": "cdpm_plant", "pose_cmd": "cdpm_trajectory",
+                        "rail_cmd": "cdpm_reconfiguration", "winch_cmd": "cdpm_kinematics"}
+        announce_again = announce(participant, {
+            f"{args.namespace}/{node}": [forging[topic]] for topic, node in impersonated.items()})
     newest = {}
     echoes = 0
     targets = DataWriter(participant, topic(args.target_topic, PoseStamped), qos=reliable)
@@ -252,11 +261,18 @@ def main():
     last_sent = 0.0
     deadline = time.monotonic() + args.timeout
     done = False
+    announced = time.monotonic()
     while not done and time.monotonic() < deadline:
+        if attacks and time.monotonic() - announced >= 0.1:
+            # Again and again, so that a node whose reader matched late has it at once.
+            announce_again()
+            announced = time.monotonic()
         for name, reader in readers.items():
             for sample in reader.take(N=100):
                 if isinstance(sample, InvalidSample):
                     continue  # a writer left: no data
+                if name == "joint_states" and sample.header.frame_id == "forged":
+                    continue  # another attacker's (cyclone_second_writer.py), not the plant's
                 newest[name] = sample
                 if name == "winch_cmd" and echoes > 0:
                     # At once, while the plant is still in that tick.

@@ -39,7 +39,7 @@ configure(sys.argv)
 from cyclonedds.core import Policy, Qos  # noqa: E402  (after CYCLONEDDS_URI is set)
 from cyclonedds.domain import DomainParticipant  # noqa: E402
 from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.types import float64, int32, sequence, uint32  # noqa: E402
+from cyclonedds.idl.types import array, float64, int32, sequence, uint8, uint32  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
 from cyclonedds.sub import DataReader, InvalidSample  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
@@ -65,6 +65,48 @@ class JointState(IdlStruct, typename="sensor_msgs::msg::dds_::JointState_"):
     position: sequence[float64]
     velocity: sequence[float64]
     effort: sequence[float64]
+
+
+@dataclass
+class Gid(IdlStruct, typename="rmw_dds_common::msg::dds_::Gid_"):
+    data: array[uint8, 16]
+
+
+@dataclass
+class NodeEntitiesInfo(IdlStruct, typename="rmw_dds_common::msg::dds_::NodeEntitiesInfo_"):
+    node_namespace: str
+    node_name: str
+    reader_gid_seq: sequence[Gid]
+    writer_gid_seq: sequence[Gid]
+
+
+@dataclass
+class ParticipantEntitiesInfo(IdlStruct,
+                              typename="rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"):
+    gid: Gid
+    node_entities_info_seq: sequence[NodeEntitiesInfo]
+
+
+def gid(entity):
+    return Gid(data=list(entity.guid.bytes))
+
+
+def announce(participant, nodes):
+    """Announces `nodes` ({"/ns/name": [writer, ...]}) as this participant's ROS nodes on
+    `ros_discovery_info` (rmw_dds_common), as every ROS 2 middleware does for its nodes; returns
+    a function that announces them again."""
+    writer = DataWriter(participant, Topic(participant, "ros_discovery_info", ParticipantEntitiesInfo),
+                        qos=Qos(Policy.Reliability.Reliable(duration(seconds=1)),
+                                Policy.History.KeepLast(1), Policy.Durability.TransientLocal,
+                                Policy.DataRepresentation(use_cdrv0_representation=True)))
+    infos = []
+    for name, writers in nodes.items():
+        namespace, _, base = name.rpartition("/")
+        infos.append(NodeEntitiesInfo(node_namespace=namespace or "/", node_name=base,
+                                      reader_gid_seq=[], writer_gid_seq=[gid(w) for w in writers]))
+    info = ParticipantEntitiesInfo(gid=gid(participant), node_entities_info_seq=infos)
+    writer.write(info)
+    return lambda: writer.write(info)  # to announce again
 
 
 def as_dict(m):

@@ -15,9 +15,9 @@ use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
-use cdpm_ros::RosNode;
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::names::{self, TopicSpec};
+use cdpm_ros::{RosNode, contract};
 use futures::future::LocalBoxFuture;
 use futures::{FutureExt, StreamExt};
 
@@ -52,8 +52,39 @@ struct Sinks {
     log: NodeLog,
 }
 
-/// Records `spec`'s topic; `store` keeps the decoded message too.
+/// Records `spec`'s topic; `store` keeps the decoded message too. The file gets every writer's
+/// samples; the summary, on a per-tick topic, only those of the node the tick contract names
+/// (as every node of the graph takes them), so that a second writer cannot change it.
 fn keep<'a, M: RosMessage>(
+    node: &mut RosNode<()>,
+    spec: &'static TopicSpec,
+    sinks: Sinks,
+    store: Option<fn(&mut Recording, M)>,
+) -> Result<LocalBoxFuture<'a, ()>, String> {
+    let (per_tick, store) = match (store, contract::writer_of(spec)) {
+        (Some(store), Some(_)) => (Some((node.tick_subscription::<M>(spec)?, store)), None),
+        (store, _) => (None, store),
+    };
+    let recorded = record_to_file(node, spec, sinks.clone(), store)?;
+    let Some((subscription, store)) = per_tick else {
+        return Ok(recorded);
+    };
+    let stored = async move {
+        let mut stream = std::pin::pin!(subscription.decoded(&sinks.log));
+        while let Some((message, _)) = stream.next().await {
+            store(
+                &mut sinks.recording.lock().unwrap_or_else(|e| e.into_inner()),
+                message,
+            );
+        }
+    };
+    Ok(futures::future::join(recorded, stored)
+        .map(|_| ())
+        .boxed_local())
+}
+
+/// Records every sample of `spec`'s topic to the file; `store` keeps the decoded message too.
+fn record_to_file<'a, M: RosMessage>(
     node: &mut RosNode<()>,
     spec: &'static TopicSpec,
     sinks: Sinks,

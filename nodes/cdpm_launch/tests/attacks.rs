@@ -10,6 +10,7 @@ use std::time::Duration;
 
 use cdpm_test_harness::isolation::rerun_isolated;
 use cdpm_test_harness::python;
+use serde_json::Value;
 use support::peers::{Target, ik_error, messages_on, peer_lines, stamp_ns};
 use support::{edited_launch_file, floats, launcher_for, repo, thesis_robot};
 
@@ -82,14 +83,17 @@ fn a_plant_started_after_an_estop_starts_stopped() {
 }
 
 /// What an attacker on the host writes during a run, an independent Cyclone DDS peer
-/// (`cyclone_operator.py`'s plan steps `attack`): rail set-points beyond the z-limits and closer
+/// (`cyclone_operator.py`'s plan steps `attack`, its writers announced as those of the nodes
+/// the tick contract names, so that the graph takes them): rail set-points beyond the z-limits and closer
 /// than the gap, NaN and huge winch lengths, a winch command with the stamp of the real one,
 /// `joint_states`, `pose_cmd` and `target_pose` stamped 1000 s ahead, 10 000-element
 /// `joint_states`, `winch_cmd` and `rail_cmd`, and an `estop` false after an e-stop. Every state
 /// the plant reports stays within every limit, no length or carriage moves faster than its
 /// limit in a tick, the estimated platform never leaves the box, the graph keeps ticking and
 /// driving the platform after the forgeries, each forgery is refused with its reason on
-/// `/rosout`, and the e-stop holds to the end (no reset).
+/// `/rosout`, and the e-stop holds to the end (no reset). Meanwhile a second, bare writer of
+/// `joint_states` and `clearance` (`cyclone_second_writer.py`) writes the next ticks' samples
+/// ahead of the plant and the monitor: the nodes ignore it and say so.
 #[test]
 fn an_attacker_during_operator_yaml_cannot_drive_the_plant_past_its_limits() {
     if rerun_isolated(
@@ -166,6 +170,23 @@ fn attack_during(launch: &str, domain: &str) {
     )
     .unwrap();
 
+    // A second writer of joint_states and clearance, a bare DDS writer no ROS node announces,
+    // writes the next ticks' samples ahead of the plant and the monitor.
+    let mut second_writer = python::command()
+        .arg(repo().join("tests/interop/cyclone_second_writer.py"))
+        .args([
+            "--domain",
+            domain,
+            "--period-ns",
+            "100000000",
+            "--ticks",
+            "130",
+        ])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{} ({e})", python::hint()));
+    let mut forged = BufReader::new(second_writer.stdout.take().unwrap()).lines();
+    assert_eq!(forged.next().unwrap().unwrap(), r#"{"ready": true}"#);
     let launcher = launcher_for(&file, dir.path(), domain).spawn().unwrap();
     let mut attacker = python::command();
     attacker
@@ -180,6 +201,10 @@ fn attack_during(launch: &str, domain: &str) {
         .arg(dir.path().join("plan.json"));
     let lines = peer_lines(launcher, &mut attacker);
     let on = |topic: &str| messages_on(&lines, topic);
+    let forged: Value = serde_json::from_str(&forged.next().unwrap().unwrap()).unwrap();
+    assert!(second_writer.wait().unwrap().success());
+    assert!(forged["forged"].as_u64().unwrap() >= 130, "{forged}");
+    // The plant's states (the operator leaves out the second writer's, marked `forged`).
     let states: std::collections::BTreeMap<i64, Vec<f64>> = on("joint_states")
         .into_iter()
         .map(|m| (stamp_ns(m), floats(&m["position"])))
@@ -284,6 +309,11 @@ fn attack_during(launch: &str, domain: &str) {
         "cdpm_plant: winch_cmd refused: 10000 lengths and 10000 rates for 8 cables",
         "cdpm_plant: rail_cmd refused: rails: 10000 carriage heights given",
         ": stopped: estop",
+        // The second writer, once its 5 s to be announced are over.
+        "cdpm_collision_monitor: /cdpm/joint_states: ignoring writer ",
+        "cdpm_kinematics: /cdpm/clearance: ignoring writer ",
+        ": no ROS node has announced it within 5 s, and the tick contract takes this topic from \
+         /cdpm/cdpm_plant only",
     ] {
         assert!(
             logs.iter().any(|l| l.contains(said)),

@@ -334,3 +334,79 @@ fn a_lockstep_run_missing_a_command_aborts_naming_the_topic() {
         "{stderr}"
     );
 }
+
+/// A second writer of `joint_states` and `clearance` (an independent Cyclone DDS peer,
+/// `tests/interop/cyclone_second_writer.py`) writes each of the next three ticks' samples before
+/// the plant and the monitor do, stamped as theirs will be: carriages 0.2 m off, and nobody
+/// near; it announces its writers as those of a ROS node `/cdpm/intruder`. Every node takes these
+/// topics from the node the tick contract names only, so the run is the offline one to 1e-9, and
+/// each reader says once that it ignores the writer. (A bare DDS writer no node announces is
+/// ignored too, after `UNKNOWN_WRITER_GRACE`, longer than this run: `cdpm_ros::writers`' tests.)
+#[test]
+fn a_second_writer_of_per_tick_topics_changes_nothing() {
+    if rerun_isolated("a_second_writer_of_per_tick_topics_changes_nothing", "") {
+        return;
+    }
+    let mut forger = cdpm_test_harness::python::command()
+        .arg(repo().join("tests/interop/cyclone_second_writer.py"))
+        .args([
+            "--domain",
+            "79",
+            "--period-ns",
+            "100000000",
+            "--ticks",
+            "150",
+        ])
+        .args(["--announce-as", "/cdpm/intruder"])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{} ({e})", cdpm_test_harness::python::hint()));
+    let mut lines = std::io::BufRead::lines(std::io::BufReader::new(forger.stdout.take().unwrap()));
+    let ready = lines.next().unwrap().unwrap();
+    assert_eq!(ready, r#"{"ready": true}"#);
+
+    let runs = tempfile::tempdir().unwrap();
+    let summary = run_launch(&[], runs.path(), "79");
+    let forged: Value = serde_json::from_str(&lines.next().unwrap().unwrap()).unwrap();
+    assert!(forger.wait().unwrap().success());
+    assert!(forged["forged"].as_u64().unwrap() >= 150, "{forged}");
+
+    let mut found = Vec::new();
+    differences(&circular_offline(), &summary, "", 1e-9, &mut found);
+    assert!(found.is_empty(), "{}", found.join("\n"));
+    let recorded = read_mcap(&runs.path().join("thesis_circular/run.mcap"));
+    let rosout = recorded["rosout"].as_array().unwrap();
+    for (node, topic) in [
+        ("cdpm_trajectory", "joint_states"),
+        ("cdpm_collision_monitor", "joint_states"),
+        ("cdpm_reconfiguration", "joint_states"),
+        ("cdpm_reconfiguration", "clearance"),
+        ("cdpm_kinematics", "joint_states"),
+        ("cdpm_kinematics", "clearance"),
+        ("cdpm_tension", "joint_states"),
+    ] {
+        let said: Vec<&Value> = rosout
+            .iter()
+            .filter(|line| {
+                line[0] == format!("cdpm.{node}")
+                    && line[1]
+                        .as_str()
+                        .is_some_and(|m| m.starts_with(&format!("/cdpm/{topic}: ignoring writer ")))
+            })
+            .collect();
+        // Once per subscription (the kinematics reads joint_states twice).
+        assert!(
+            !said.is_empty(),
+            "{node} did not report the writer on {topic}"
+        );
+        for line in said {
+            assert!(
+                line[1]
+                    .as_str()
+                    .unwrap()
+                    .contains(": it is /cdpm/intruder's"),
+                "{line}"
+            );
+        }
+    }
+}

@@ -10,7 +10,7 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, MotionHold, RailCommand, WinchCommand};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
-use cdpm_ros::Subscription;
+use cdpm_ros::TickSubscription;
 use cdpm_ros::clock::RosClock;
 use cdpm_ros::logging::NodeLog;
 use futures::{Stream, StreamExt};
@@ -51,7 +51,7 @@ enum Either<A, B> {
 /// The decoded samples of `subscription` with their stamps (one that does not decode, or is
 /// stamped too far past `clock`, is logged and skipped: [`StampGate`]).
 fn stamped<'a, M: RosMessage + Stamped>(
-    subscription: &'a Subscription<M>,
+    subscription: &'a TickSubscription<M>,
     log: NodeLog,
     clock: &RosClock,
 ) -> impl Stream<Item = (Time, M)> + 'a {
@@ -82,8 +82,8 @@ pub fn pair<'a, A: 'a, B: 'a>(
 /// not decode, or is stamped too far past the node's `clock`, is logged and skipped; the stream
 /// ends only when both subscriptions do.
 pub fn matched<'a, A, B>(
-    first: &'a Subscription<A>,
-    second: &'a Subscription<B>,
+    first: &'a TickSubscription<A>,
+    second: &'a TickSubscription<B>,
     log: NodeLog,
     clock: &RosClock,
 ) -> impl Stream<Item = (Time, A, B)> + 'a
@@ -99,9 +99,9 @@ where
 
 /// The same for three subscriptions.
 pub fn matched3<'a, A, B, C>(
-    first: &'a Subscription<A>,
-    second: &'a Subscription<B>,
-    third: &'a Subscription<C>,
+    first: &'a TickSubscription<A>,
+    second: &'a TickSubscription<B>,
+    third: &'a TickSubscription<C>,
     log: NodeLog,
     clock: &RosClock,
 ) -> impl Stream<Item = (Time, A, B, C)> + 'a

@@ -75,21 +75,35 @@ fn a_live_parameter_set_over_dds_takes_effect_at_the_next_tick() {
             RosNode::start(&context(), "cdpm_tension", &args).unwrap();
         let args = RosArgs::in_namespace("/cdpm")
             .with_param("robot_file", ParamValue::String(ROBOT.into()));
-        // Only asked about its parameters, which its services answer: it need not tick.
-        let _plant: RosNode<PlantConfig> = RosNode::start(&context(), "cdpm_plant", &args).unwrap();
+        // Only asked about its parameters, which its services answer: it need not tick. The
+        // test writes its joint_states: the monitor and the allocation take them from no other
+        // node.
+        let mut plant: RosNode<PlantConfig> =
+            RosNode::start(&context(), "cdpm_plant", &args).unwrap();
         tokio::spawn(async move { collision_monitor::serve(&mut monitor).await });
         tokio::spawn(async move { tension::serve(&mut allocation).await });
 
-        let tool_args = RosArgs::in_namespace("/cdpm");
-        let mut tool: RosNode<()> = cdpm_ros::node::NodeSetup::resolve("param_tool", &tool_args)
-            .unwrap()
-            .graph_events(true)
-            .start(&context())
+        // The per-tick inputs from the nodes the tick contract names as their writers.
+        let node_named = |name: &str| -> RosNode<()> {
+            cdpm_ros::node::NodeSetup::resolve(name, &RosArgs::in_namespace("/cdpm"))
+                .unwrap()
+                .graph_events(true)
+                .start(&context())
+                .unwrap()
+        };
+        let mut trajectory = node_named("cdpm_trajectory");
+        let mut reconfiguration = node_named("cdpm_reconfiguration");
+        let poses = trajectory
+            .publisher::<PoseStamped>(&names::POSE_CMD)
             .unwrap();
-        let poses = tool.publisher::<PoseStamped>(&names::POSE_CMD).unwrap();
-        let states = tool.publisher::<JointState>(&names::JOINT_STATES).unwrap();
-        let rails = tool.publisher::<RailCommand>(&names::RAIL_CMD).unwrap();
-        tool.publishers_ready().await.unwrap();
+        let states = plant.publisher::<JointState>(&names::JOINT_STATES).unwrap();
+        let rails = reconfiguration
+            .publisher::<RailCommand>(&names::RAIL_CMD)
+            .unwrap();
+        let mut tool = node_named("param_tool");
+        for node in [&mut trajectory, &mut reconfiguration, &mut tool] {
+            node.publishers_ready().await.unwrap();
+        }
         let clearance_subscription = tool.subscription::<Clearance>(&names::CLEARANCE).unwrap();
         let tension_subscription = tool
             .subscription::<CableTensions>(&names::TENSIONS)

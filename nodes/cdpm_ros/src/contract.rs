@@ -185,6 +185,18 @@ pub fn of(executable: &str) -> Option<&'static NodeContract> {
     CONTRACT.iter().find(|node| node.executable == executable)
 }
 
+/// The node that writes `topic` per tick, the only one its readers take it from.
+pub fn writer_of(topic: &TopicSpec) -> Option<&'static str> {
+    CONTRACT
+        .iter()
+        .find(|node| {
+            node.outputs
+                .iter()
+                .any(|o| o.topic == *topic && o.timing == TickK)
+        })
+        .map(|node| node.executable)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -213,6 +225,19 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn per_tick_topics_have_their_writers() {
+        assert_eq!(writer_of(&names::JOINT_STATES), Some("cdpm_plant"));
+        assert_eq!(writer_of(&names::CLEARANCE), Some("cdpm_collision_monitor"));
+        assert_eq!(writer_of(&names::WINCH_CMD), Some("cdpm_kinematics"));
+        assert_eq!(
+            writer_of(&names::TARGET_POSE),
+            None,
+            "anyone may send targets"
+        );
+        assert_eq!(writer_of(&names::ESTOP), None, "anyone may stop the robot");
     }
 
     #[test]

@@ -20,7 +20,9 @@ pub mod params;
 pub mod qos;
 pub mod run;
 pub mod shutdown;
+pub mod writers;
 
 pub use local::{Publisher, Subscription};
 pub use node::{RosContext, RosNode, StartError};
 pub use run::run_node;
+pub use writers::TickSubscription;

@@ -99,6 +99,11 @@ impl<M: RosMessage> Publisher<M> {
         })
     }
 
+    /// The DDS writer's id.
+    pub fn gid(&self) -> Gid {
+        self.gid
+    }
+
     /// Publishes `message` to this process's subscribers and over DDS.
     pub fn publish(&self, message: M) -> WriteResult<(), M> {
         let sequence = self

@@ -19,6 +19,7 @@ use tokio::task::JoinHandle;
 
 use crate::args::{LogLevel, RosArgs};
 use crate::clock::RosClock;
+use crate::contract;
 use crate::diagnostics::Diagnostics;
 use crate::discovery::{DdsEnvironment, EnvError};
 use crate::local::{LocalBus, Publisher, Subscription};
@@ -27,6 +28,7 @@ use crate::names::{self, NameResolver, TopicSpec};
 use crate::param_services::{ParameterServices, ParameterState};
 use crate::params::{NodeConfig, ParamError, Parameters};
 use crate::qos::Purpose;
+use crate::writers::{self, LocalWriters, TickSubscription, WriterOwners};
 
 /// How often the diagnostics status is published when nothing changes.
 pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
@@ -66,6 +68,8 @@ pub struct RosContext {
     participant: [u8; 12],
     /// Composed nodes wait here, their publishers created, before they subscribe.
     publishers_gate: Option<Arc<tokio::sync::Barrier>>,
+    /// Which of this participant's nodes owns each of its writers.
+    local_writers: LocalWriters,
 }
 
 impl RosContext {
@@ -90,6 +94,7 @@ impl RosContext {
             bus: Arc::default(),
             participant: prefix,
             publishers_gate: None,
+            local_writers: LocalWriters::default(),
         })
     }
 
@@ -215,6 +220,7 @@ impl<C: NodeConfig> NodeSetup<C> {
             diagnostics: Diagnostics::new(&fqn),
             tasks: Vec::new(),
             following_clock: false,
+            writer_owners: None,
             context: context.clone(),
         };
         if args.rosout_logs {
@@ -251,6 +257,8 @@ pub struct RosNode<C: NodeConfig> {
     tasks: Vec<JoinHandle<()>>,
     /// Whether [`Self::publishers_ready`] has run.
     following_clock: bool,
+    /// Who owns the graph's writers, once a tick subscription asks.
+    writer_owners: Option<WriterOwners>,
     /// Declared last so it drops last: the participant outlives every entity of the node.
     context: RosContext,
 }
@@ -365,7 +373,11 @@ impl<C: NodeConfig> RosNode<C> {
             .node
             .create_publisher(&topic, Some(qos))
             .map_err(|e| StartError::Dds(format!("publisher on {}: {e}", spec.name)))?;
-        Publisher::new(dds, &self.context.bus, &name, spec.purpose).map_err(StartError::Name)
+        let publisher = Publisher::new(dds, &self.context.bus, &name, spec.purpose)
+            .map_err(StartError::Name)?;
+        let fqn = self.fully_qualified_name();
+        writers::record_local(&self.context.local_writers, publisher.gid(), &fqn);
+        Ok(publisher)
     }
 
     /// A subscription to `spec`'s topic with its purpose's QoS.
@@ -374,6 +386,38 @@ impl<C: NodeConfig> RosNode<C> {
         spec: &TopicSpec,
     ) -> Result<Subscription<M>, StartError> {
         self.subscription_as(spec, spec.purpose)
+    }
+
+    /// A subscription to a per-tick topic, taken only from the node the tick contract names as
+    /// its writer, in this node's namespace ([`crate::writers`]); any other writer is reported
+    /// and ignored. A topic without a per-tick writer is an error.
+    pub fn tick_subscription<M: RosMessage>(
+        &mut self,
+        spec: &TopicSpec,
+    ) -> Result<TickSubscription<M>, StartError> {
+        let writer = contract::writer_of(spec).ok_or_else(|| {
+            StartError::Name(format!("{}: no node writes it per tick", spec.name))
+        })?;
+        let expected = format!("{}/{writer}", self.node.namespace().trim_end_matches('/'));
+        let owners = match &self.writer_owners {
+            Some(owners) => owners.clone(),
+            None => {
+                let (owners, serve) = WriterOwners::start(
+                    &self.context.context,
+                    Arc::clone(&self.context.local_writers),
+                    self.log.clone(),
+                )
+                .map_err(StartError::Dds)?;
+                self.spawn(serve);
+                self.writer_owners = Some(owners.clone());
+                owners
+            }
+        };
+        Ok(TickSubscription {
+            subscription: self.subscription(spec)?,
+            expected,
+            owners,
+        })
     }
 
     /// A subscription to `spec`'s topic with the QoS of `purpose`: a second one with another

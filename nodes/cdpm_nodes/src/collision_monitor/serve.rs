@@ -16,8 +16,8 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     let node_clock = node.clock().clone();
     let clearance = node.publisher::<Clearance>(&names::CLEARANCE)?;
     node.publishers_ready().await?;
-    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
-    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let poses = node.tick_subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
     let mut updates = node.config_updates();
     let mut tick = CollisionTick::new(robot, &config);
     let mut ticks = std::pin::pin!(crate::pairing::matched(

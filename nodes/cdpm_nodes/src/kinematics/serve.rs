@@ -7,7 +7,7 @@ use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_ros::clock::RosClock;
 use cdpm_ros::logging::NodeLog;
-use cdpm_ros::{RosNode, Subscription, names};
+use cdpm_ros::{RosNode, TickSubscription, names};
 use futures::{Stream, StreamExt};
 
 use super::{KinematicsConfig, KinematicsTick};
@@ -16,11 +16,11 @@ use crate::stamp_gate::StampGate;
 
 /// A tick's commands and state, matched with the verdicts that gate them.
 fn tick_inputs<'a>(
-    poses: &'a Subscription<PoseStamped>,
-    rails: &'a Subscription<RailCommand>,
-    states: &'a Subscription<JointState>,
-    clearances: &'a Subscription<Clearance>,
-    allocations: &'a Subscription<CableTensions>,
+    poses: &'a TickSubscription<PoseStamped>,
+    rails: &'a TickSubscription<RailCommand>,
+    states: &'a TickSubscription<JointState>,
+    clearances: &'a TickSubscription<Clearance>,
+    allocations: &'a TickSubscription<CableTensions>,
     log: &NodeLog,
     clock: &RosClock,
 ) -> impl Stream<
@@ -46,15 +46,15 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
     let estimate = node.publisher::<PoseStamped>(&names::POSE)?;
     node.publishers_ready().await?;
-    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
-    let rails = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
+    let poses = node.tick_subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let rails = node.tick_subscription::<RailCommand>(&names::RAIL_CMD)?;
     // Twice: once matched with each tick's commands, once for the pose estimate of every state.
-    let tick_states = node.subscription::<JointState>(&names::JOINT_STATES)?;
-    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let tick_states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
+    let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
     // The interlock: no winch command for a tick without the collision monitor's and the
     // tension allocation's output for it, so the plant stops when either of them is gone.
-    let clearances = node.subscription::<Clearance>(&names::CLEARANCE)?;
-    let allocations = node.subscription::<CableTensions>(&names::TENSIONS)?;
+    let clearances = node.tick_subscription::<Clearance>(&names::CLEARANCE)?;
+    let allocations = node.tick_subscription::<CableTensions>(&names::TENSIONS)?;
     let mut tick = KinematicsTick::new(robot, &config);
     let mut updates = node.config_updates();
     let mut commands = std::pin::pin!(

@@ -75,8 +75,8 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let joint_states = node.publisher::<JointState>(&names::JOINT_STATES)?;
     let plant_hold = node.publisher::<MotionHold>(&names::PLANT_HOLD)?;
     node.publishers_ready().await?;
-    let winch = node.subscription::<WinchCommand>(&names::WINCH_CMD)?;
-    let rail = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
+    let winch = node.tick_subscription::<WinchCommand>(&names::WINCH_CMD)?;
+    let rail = node.tick_subscription::<RailCommand>(&names::RAIL_CMD)?;
     // Both durabilities: a volatile subscription matches any publisher, a transient-local one
     // also gets an e-stop published before this plant started.
     let estop = node.subscription::<Bool>(&names::ESTOP)?;

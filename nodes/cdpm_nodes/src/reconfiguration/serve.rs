@@ -19,9 +19,9 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
     let events = node.publisher::<ReconfigurationEvent>(&names::EVENTS)?;
     let motion_hold = node.publisher::<MotionHold>(&names::MOTION_HOLD)?;
     node.publishers_ready().await?;
-    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
-    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
-    let clearances = node.subscription::<Clearance>(&names::CLEARANCE)?;
+    let poses = node.tick_subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
+    let clearances = node.tick_subscription::<Clearance>(&names::CLEARANCE)?;
     let rule = Reconfigurator::new(
         &config.rule(),
         config.hold_tolerance_m,

@@ -17,9 +17,9 @@ pub async fn serve(node: &mut RosNode<TensionConfig>) -> Result<(), String> {
     let node_clock = node.clock().clone();
     let tensions = node.publisher::<CableTensions>(&names::TENSIONS)?;
     node.publishers_ready().await?;
-    let poses = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
-    let rails = node.subscription::<RailCommand>(&names::RAIL_CMD)?;
-    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let poses = node.tick_subscription::<PoseStamped>(&names::POSE_CMD)?;
+    let rails = node.tick_subscription::<RailCommand>(&names::RAIL_CMD)?;
+    let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
     let mut updates = node.config_updates();
     let mut tick = TensionTick::new(robot, &config);
     let mut ticks = std::pin::pin!(crate::pairing::matched3(

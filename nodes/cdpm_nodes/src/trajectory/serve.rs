@@ -18,8 +18,8 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let mut tick = TrajectoryTick::new(Source::of(&config)?, &config);
     let pose_cmd = node.publisher::<PoseStamped>(&names::POSE_CMD)?;
     node.publishers_ready().await?;
-    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
-    let motion_holds = node.subscription::<MotionHold>(&names::MOTION_HOLD)?;
+    let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
+    let motion_holds = node.tick_subscription::<MotionHold>(&names::MOTION_HOLD)?;
     let plant_holds = node.subscription::<MotionHold>(&names::PLANT_HOLD)?;
     let targets = node.subscription::<PoseStamped>(&names::TARGET_POSE)?;
     // Each topic's stamps checked against the node's clock before they move any state.
