@@ -12,7 +12,7 @@ use cdpm_core::simulate::Summary;
 use cdpm_nodes::{collision_monitor, kinematics, plant, reconfiguration, tension, trajectory};
 use cdpm_ros::node::NodeSetup;
 use cdpm_ros::params::NodeConfig;
-use cdpm_ros::shutdown::stop_signal;
+use cdpm_ros::shutdown::StopSignals;
 use cdpm_ros::{RosContext, RosNode};
 use futures::stream::FuturesUnordered;
 use futures::{FutureExt, StreamExt};
@@ -252,6 +252,9 @@ fn run_metadata(launch_path: &Path, launch: &LaunchFile, mode: Mode) -> Metadata
 /// Runs `launch_path` in `mode`, writing `<name>/run.mcap` and `<name>/summary.json` under
 /// `runs_root`.
 pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<Outcome, String> {
+    // Caught from here on: a Ctrl-C while the graph starts still takes it down in order.
+    let mut signals =
+        StopSignals::catch().map_err(|e| format!("cannot catch SIGINT and SIGTERM: {e}"))?;
     let mut launch = LaunchFile::load(launch_path)?;
     if mode == Mode::Processes {
         launch.wait_for_readers()?;
@@ -337,7 +340,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         limit => tokio::time::sleep(Duration::from_secs_f64(limit)).right_future(),
     };
     let mut deadline = std::pin::pin!(deadline.fuse());
-    let mut interrupt = std::pin::pin!(stop_signal().fuse());
+    let mut interrupt = std::pin::pin!(signals.next().fuse());
     // Respawning nodes waiting to be started again: when, and which.
     let mut restarts: Vec<(Instant, &NodeEntry)> = Vec::new();
     let ending = loop {

@@ -1,7 +1,8 @@
 //! Lockstep inputs: a controller acts on tick k only when it has every input stamped k.
-//! Each topic arrives in order (reliable, one publisher): the oldest stamp both sides have is
-//! matched, and what is older on either side can never be. A message stamped ahead of its
-//! topic's (a forger's, within the stamp gate's lead) waits aside and holds nothing up.
+//! Each topic arrives in order (reliable, and from one writer: [`TickSubscription`]): the
+//! oldest stamp both sides have is matched, and what is older on either side can never be. A
+//! message stamped ahead of its topic's (within the stamp gate's lead) waits aside and holds
+//! nothing up.
 
 use std::collections::BTreeMap;
 

@@ -67,10 +67,14 @@ impl NodeLog {
                 LogLevel::Error => "ERROR",
                 LogLevel::Fatal => "FATAL",
             };
-            eprintln!(
-                "[{tag}] [{}.{:09}] [{}]: {message}",
+            let line = format!(
+                "[{tag}] [{}.{:09}] [{}]: {message}\n",
                 stamp.sec, stamp.nanosec, self.name
             );
+            // One write: the nodes of a launch share one stderr pipe, and a line written in
+            // pieces (as `eprintln!` does) interleaves with another process's. A write of up to
+            // PIPE_BUF (4 KiB) bytes to a pipe is atomic.
+            std::io::Write::write_all(&mut std::io::stderr(), line.as_bytes()).ok();
         }
         if let Some(rosout) = &self.rosout {
             let level = match level {

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use crate::args::{self, CommandLine};
 use crate::node::{NodeSetup, RosContext, RosNode};
 use crate::params::NodeConfig;
-use crate::shutdown::{StopSignal, stop_signal};
+use crate::shutdown::{StopSignal, StopSignals};
 
 /// How long a stopping node waits for its last reliable samples to be delivered.
 pub const STOP_GRACE: std::time::Duration = std::time::Duration::from_millis(200);
@@ -44,6 +44,15 @@ where
         }
     };
     runtime.block_on(async move {
+        // Caught from the start: a node told to stop while it starts (a body that has not yet
+        // come to its first wait) stops in order once it does, instead of dying of the signal.
+        let mut signals = match StopSignals::catch() {
+            Ok(signals) => signals,
+            Err(e) => {
+                eprintln!("{default_name}: cannot catch SIGINT and SIGTERM: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
         // Name and parameters first: a bad value stops the node before any DDS traffic.
         let started = NodeSetup::<C>::resolve(default_name, &ros).and_then(|setup| {
             RosContext::from_process_environment().and_then(|context| setup.start(&context))
@@ -66,21 +75,13 @@ where
                     ExitCode::FAILURE
                 }
             },
-            signal = stop_signal() => {
-                match signal {
-                    Ok(StopSignal::Interrupt) => {
-                        log.info("stopping on SIGINT");
-                        ExitCode::SUCCESS
-                    }
-                    Ok(StopSignal::Terminate) => {
-                        log.info("stopping on SIGTERM");
-                        ExitCode::SUCCESS
-                    }
-                    Err(e) => {
-                        log.error(format!("cannot listen for SIGINT/SIGTERM: {e}"));
-                        ExitCode::FAILURE
-                    }
-                }
+            signal = signals.next() => {
+                let name = match signal {
+                    StopSignal::Interrupt => "SIGINT",
+                    StopSignal::Terminate => "SIGTERM",
+                };
+                log.info(format!("stopping on {name}"));
+                ExitCode::SUCCESS
             }
         };
         // Reliable samples already written (the last log lines) get a moment to reach their

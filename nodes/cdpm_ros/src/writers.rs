@@ -5,9 +5,11 @@
 //! announces its nodes and their writers on `ros_discovery_info` (`rmw_dds_common`), as
 //! `ros2 node info` reads it.
 //!
-//! A sample from a writer discovery does not know yet waits (a node's first sample may come
-//! before its announcement), for at most [`UNKNOWN_WRITER_GRACE`]; one from a writer of another
-//! node, or from a bare DDS writer no node claims, is dropped, and the writer is reported once.
+//! A sample passes when its writer is listed as the expected node's, or when its participant
+//! hosts that node but has not listed the writer yet (announcements of a participant still
+//! creating its writers lag). One of another node's writer is dropped at once; one from a writer
+//! discovery does not know yet waits (a node's first sample may come before its announcement)
+//! for at most [`UNKNOWN_WRITER_GRACE`], then is dropped. Either way the writer is reported once.
 //! Without DDS Security this is a check of what participants say, not of who they are: a
 //! participant may also announce a writer as the plant's.
 
@@ -30,7 +32,7 @@ use crate::logging::NodeLog;
 /// How long a sample of a writer no node has announced yet waits for the announcement.
 pub const UNKNOWN_WRITER_GRACE: Duration = Duration::from_secs(5);
 
-/// How often the announcements are read.
+/// How often the announcements are read (polled: two readers, drained together).
 const ANNOUNCEMENT_POLL: Duration = Duration::from_millis(20);
 
 /// How often a participant's announcement is repeated.

@@ -29,6 +29,30 @@ use crate::throttle::Throttle;
 /// How often a plant waiting for its first reset says so.
 const RESET_REMINDER: Duration = Duration::from_secs(10);
 
+/// What reaches the e-stop latch: an `estop` sample, a `~/reset_estop` request, or the end of
+/// either (which ends the run: the plant cannot be stopped or reset any more).
+enum Safety {
+    Estop(bool),
+    Reset(ReadResult<(RmwRequestId, TriggerRequest)>),
+    Ended(&'static str),
+}
+
+/// Applies `event` to the latch (answering a reset request).
+async fn on_safety(
+    event: Option<Safety>,
+    server: &Server<TriggerRequest, TriggerResponse>,
+    tick: &mut PlantTick,
+    log: &NodeLog,
+) -> Result<(), String> {
+    match event {
+        Some(Safety::Estop(stop)) => tick.estop(stop, Instant::now()),
+        Some(Safety::Reset(request)) => answer_reset(server, request, tick, log).await,
+        Some(Safety::Ended(what)) => return Err(format!("{what} ended")),
+        None => return Err("estop and ~/reset_estop ended".into()),
+    }
+    Ok(())
+}
+
 /// Answers a `~/reset_estop` request, and logs what it did.
 async fn answer_reset(
     server: &Server<TriggerRequest, TriggerResponse>,
@@ -82,15 +106,19 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let estop = node.subscription::<Bool>(&names::ESTOP)?;
     let standing_estop = node.subscription_as::<Bool>(&names::ESTOP, Purpose::Latched)?;
     let reset = node.service::<TriggerRequest, TriggerResponse>("reset_estop", &trigger_type())?;
-    let mut resets = reset.receive_request_stream();
     // Only for the command latency in the diagnostics.
     let pose_cmd = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let mut winch = std::pin::pin!(winch.decoded(&log));
     let mut rail = std::pin::pin!(rail.decoded(&log));
-    let mut estop = std::pin::pin!(futures::stream::select(
-        estop.decoded(&log),
-        standing_estop.decoded(&log)
-    ));
+    let ended = |what| futures::stream::once(async move { Safety::Ended(what) });
+    let estops = futures::stream::select(estop.decoded(&log), standing_estop.decoded(&log))
+        .map(|(message, _)| Safety::Estop(message.data))
+        .chain(ended("estop subscription"));
+    let resets = reset
+        .receive_request_stream()
+        .map(Safety::Reset)
+        .chain(ended("~/reset_estop"));
+    let mut safety = std::pin::pin!(futures::stream::select(estops, resets));
     let mut pose_cmd = std::pin::pin!(pose_cmd.decoded(&log));
     if !lockstep && config.wait_for_readers > 0 {
         let wanted = usize::try_from(config.wait_for_readers).unwrap_or(usize::MAX);
@@ -126,14 +154,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     while tick.estop_latched(Instant::now()).is_some() {
         tokio::select! {
             _ = reminder.tick() => log.warn(&waiting),
-            received = estop.next() => match received {
-                Some((message, _)) => tick.estop(message.data, Instant::now()),
-                None => return Err("estop subscription ended".into()),
-            },
-            request = resets.next() => match request {
-                Some(request) => answer_reset(&reset, request, &mut tick, &log).await,
-                None => return Err("~/reset_estop service ended".into()),
-            },
+            event = safety.next() => on_safety(event, &reset, &mut tick, &log).await?,
         }
     }
     let period = Duration::from_nanos(crate::stamp::tick_nanos(config.rate_hz).unsigned_abs());
@@ -173,14 +194,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                     },
                     None => return Err("pose_cmd subscription ended".into()),
                 },
-                received = estop.next() => match received {
-                    Some((message, _)) => tick.estop(message.data, Instant::now()),
-                    None => return Err("estop subscription ended".into()),
-                },
-                request = resets.next() => match request {
-                Some(request) => answer_reset(&reset, request, &mut tick, &log).await,
-                None => return Err("~/reset_estop service ended".into()),
-            },
+                event = safety.next() => on_safety(event, &reset, &mut tick, &log).await?,
                 started = pacer.next_start() => {
                     next = started;
                     break;
