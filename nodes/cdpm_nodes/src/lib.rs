@@ -19,7 +19,6 @@ pub mod reconfiguration;
 pub mod stamp;
 pub mod stamp_gate;
 pub mod tension;
-pub mod throttle;
 pub mod trajectory;
 
 pub use params::load_robot;

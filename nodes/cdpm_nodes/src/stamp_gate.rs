@@ -9,7 +9,7 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_ros::clock::RosClock;
 use cdpm_ros::logging::NodeLog;
 
-use crate::throttle::Throttle;
+use cdpm_ros::throttle::Throttle;
 
 /// How far past the system clock a stamp may be: a tick's samples are stamped when it
 /// started, so on one host they are never ahead of it by more than a clock's jitter.

@@ -7,6 +7,7 @@ use ros2_client::{MessageInfo, ReadError, ReadResult};
 
 use crate::local::Subscription;
 use crate::logging::NodeLog;
+use crate::throttle::Throttle;
 
 /// A sample and what DDS says of it.
 type Delivery<M> = (M, MessageInfo);
@@ -19,17 +20,19 @@ impl<M: RosMessage> Subscription<M> {
     }
 }
 
-/// `received` without the samples that do not decode, each logged at warn as a drop on `topic`.
+/// `received` without the samples that do not decode, each drop on `topic` logged at warn (at
+/// most once a second: anyone may send them at any rate).
 fn without_undecodable<'a, M: 'a>(
     received: impl FusedStream<Item = ReadResult<Delivery<M>>> + 'a,
     topic: &'a str,
     log: NodeLog,
 ) -> impl FusedStream<Item = Delivery<M>> + 'a {
+    let mut warnings = Throttle::default();
     received.filter_map(move |received| {
         std::future::ready(match received {
             Ok(delivery) => Some(delivery),
             Err(error) => {
-                log.warn(undecodable_warning(topic, &error));
+                warnings.warn(&log, undecodable_warning(topic, &error));
                 None
             }
         })

@@ -20,6 +20,7 @@ pub mod params;
 pub mod qos;
 pub mod run;
 pub mod shutdown;
+pub mod throttle;
 pub mod writers;
 
 pub use local::{Publisher, Subscription};

@@ -28,6 +28,7 @@ use tokio::sync::watch;
 
 use crate::local::Subscription;
 use crate::logging::NodeLog;
+use crate::throttle::Throttle;
 
 /// How long a sample of a writer no node has announced yet waits for the announcement.
 pub const UNKNOWN_WRITER_GRACE: Duration = Duration::from_secs(5);
@@ -402,6 +403,8 @@ fn from_writer<'a, M: 'a>(
         End,
     }
     let mut filter = OneWriter::new(topic, expected);
+    // Once per writer, and at most once a second: anyone may open writers at any rate.
+    let mut warnings = Throttle::default();
     let lookup = owners.clone();
     let announcements = every_change(owners.changes()).map(|()| Event::Announcement);
     // The announcements never end: the stream ends when the samples do.
@@ -421,7 +424,7 @@ fn from_writer<'a, M: 'a>(
                 Event::Announcement | Event::End => filter.announced(now, owner),
             };
             for report in reports {
-                log.warn(report);
+                warnings.warn(&log, report);
             }
             futures::stream::iter(passed)
         })

@@ -7,6 +7,7 @@ use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_ros::clock::RosClock;
 use cdpm_ros::logging::NodeLog;
+use cdpm_ros::throttle::Throttle;
 use cdpm_ros::{RosNode, TickSubscription, names};
 use futures::{Stream, StreamExt};
 
@@ -72,6 +73,8 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     // The pose of every state, but not of one stamped from the future.
     let mut state_gate = StampGate::new(states.topic(), clock.clone(), log.clone());
     let mut measurements = std::pin::pin!(states.decoded(&log).fuse());
+    // Said at most once a second: one per joint_states.
+    let mut state_warnings = Throttle::default();
     loop {
         futures::select! {
             inputs = commands.next() => {
@@ -97,7 +100,7 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
                         node.diagnostics().update(status);
                         crate::publish(&estimate, "pose", pose, &log);
                     }
-                    Err(e) => log.warn(e),
+                    Err(e) => state_warnings.warn(&log, e),
                 }
             }
         }

@@ -24,7 +24,7 @@ use ros2_client::{ReadResult, RmwRequestId};
 
 use super::pacer::Pacer;
 use super::{PlantConfig, PlantMode, PlantTick, TickOutcome};
-use crate::throttle::Throttle;
+use cdpm_ros::throttle::Throttle;
 
 /// How often a plant waiting for its first reset says so.
 const RESET_REMINDER: Duration = Duration::from_secs(10);
@@ -37,16 +37,18 @@ enum Safety {
     Ended(&'static str),
 }
 
-/// Applies `event` to the latch (answering a reset request).
+/// Applies `event` to the latch (answering a reset request; what is said of bad or refused
+/// requests, which anyone may send at any rate, goes through `warnings`).
 async fn on_safety(
     event: Option<Safety>,
     server: &Server<TriggerRequest, TriggerResponse>,
     tick: &mut PlantTick,
     log: &NodeLog,
+    warnings: &mut Throttle,
 ) -> Result<(), String> {
     match event {
         Some(Safety::Estop(stop)) => tick.estop(stop, Instant::now()),
-        Some(Safety::Reset(request)) => answer_reset(server, request, tick, log).await,
+        Some(Safety::Reset(request)) => answer_reset(server, request, tick, log, warnings).await,
         Some(Safety::Ended(what)) => return Err(format!("{what} ended")),
         None => return Err("estop and ~/reset_estop ended".into()),
     }
@@ -59,10 +61,11 @@ async fn answer_reset(
     request: ReadResult<(RmwRequestId, TriggerRequest)>,
     tick: &mut PlantTick,
     log: &NodeLog,
+    warnings: &mut Throttle,
 ) {
     let id = match request {
         Ok((id, _)) => id,
-        Err(e) => return log.warn(format!("~/reset_estop: {e}")),
+        Err(e) => return warnings.warn(log, format_args!("~/reset_estop: {e}")),
     };
     let response = match tick.reset_estop(Instant::now()) {
         Ok(message) => {
@@ -73,7 +76,7 @@ async fn answer_reset(
             }
         }
         Err(message) => {
-            log.warn(format!("~/reset_estop refused: {message}"));
+            warnings.warn(log, format_args!("~/reset_estop refused: {message}"));
             TriggerResponse {
                 success: false,
                 message,
@@ -81,7 +84,10 @@ async fn answer_reset(
         }
     };
     if let Err(e) = server.async_send_response(id, response).await {
-        log.warn(format!("~/reset_estop: the answer was not sent: {e:?}"));
+        warnings.warn(
+            log,
+            format_args!("~/reset_estop: the answer was not sent: {e:?}"),
+        );
     }
 }
 
@@ -149,12 +155,13 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         node.fully_qualified_name()
     );
     log.info(&waiting);
+    let mut reset_warnings = Throttle::default();
     let mut reminder =
         tokio::time::interval_at(tokio::time::Instant::now() + RESET_REMINDER, RESET_REMINDER);
     while tick.estop_latched(Instant::now()).is_some() {
         tokio::select! {
             _ = reminder.tick() => log.warn(&waiting),
-            event = safety.next() => on_safety(event, &reset, &mut tick, &log).await?,
+            event = safety.next() => on_safety(event, &reset, &mut tick, &log, &mut reset_warnings).await?,
         }
     }
     let period = Duration::from_nanos(crate::stamp::tick_nanos(config.rate_hz).unsigned_abs());
@@ -194,7 +201,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                     },
                     None => return Err("pose_cmd subscription ended".into()),
                 },
-                event = safety.next() => on_safety(event, &reset, &mut tick, &log).await?,
+                event = safety.next() => on_safety(event, &reset, &mut tick, &log, &mut reset_warnings).await?,
                 started = pacer.next_start() => {
                     next = started;
                     break;

@@ -5,6 +5,7 @@ use std::time::Instant;
 use cdpm_msgs::cdpm::MotionHold;
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_ros::throttle::Throttle;
 use cdpm_ros::{RosNode, names};
 use futures::StreamExt;
 
@@ -34,6 +35,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let mut motion_holds = std::pin::pin!(motion_holds.decoded(&log).fuse());
     let mut plant_holds = std::pin::pin!(plant_holds.decoded(&log).fuse());
     let mut targets = std::pin::pin!(targets.decoded(&log).fuse());
+    let mut target_warnings = Throttle::default();
     let mut updates = node.config_updates();
     loop {
         futures::select! {
@@ -67,8 +69,9 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
             crate::publish(&pose_cmd, "pose_cmd", commanded.pose, &log);
             node.diagnostics().update(commanded.status);
         }
+        // Targets come from anyone, at any rate.
         for warning in tick.take_warnings() {
-            log.warn(warning);
+            target_warnings.warn(&log, warning);
         }
     }
 }

@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use cdpm_ros::logging::NodeLog;
+use crate::logging::NodeLog;
 
 /// How often one warning is said at most.
 pub const WARNING_PERIOD: Duration = Duration::from_secs(1);
