@@ -24,29 +24,37 @@ fn reset(config: &PlantConfig, start: Time) -> PlantTick {
     tick
 }
 
+/// A rail command for the thesis robot's carriages, stamped `stamp`.
+fn rail_command(stamp: Time, height: Vec<f64>) -> RailCommand {
+    RailCommand {
+        header: Header::new(stamp, ""),
+        name: thesis().cables.iter().map(|c| c.name.clone()).collect(),
+        height,
+    }
+}
+
+/// A winch command for the thesis robot's cables, stamped `stamp`, every rate zero.
+fn winch_command(stamp: Time, length: Vec<f64>) -> WinchCommand {
+    WinchCommand {
+        header: Header::new(stamp, ""),
+        name: thesis().cables.iter().map(|c| c.name.clone()).collect(),
+        velocity: vec![0.0; length.len()],
+        length,
+    }
+}
+
+/// The lengths of `state`, the plant's joints (the cables' come first).
+fn cable_lengths(state: &JointState) -> Vec<f64> {
+    state.position[..thesis().cable_count()].to_vec()
+}
+
 /// Tick 0's commands, to stand where the plant is.
 fn stand_still(tick: &mut PlantTick, arrived: Instant) {
     let (_, state) = tick.outputs();
-    let robot = thesis();
-    let n = robot.cable_count();
-    let names = robot
-        .cables
-        .iter()
-        .map(|c| c.name.clone())
-        .collect::<Vec<_>>();
-    tick.rail(RailCommand {
-        header: Header::new(tick.stamp(), ""),
-        name: names.clone(),
-        height: robot.home_heights(),
-    })
-    .unwrap();
+    tick.rail(rail_command(tick.stamp(), thesis().home_heights()))
+        .unwrap();
     tick.winch(
-        WinchCommand {
-            header: Header::new(tick.stamp(), ""),
-            name: names,
-            length: state.position[..n].to_vec(),
-            velocity: vec![0.0; n],
-        },
+        winch_command(tick.stamp(), cable_lengths(&state)),
         arrived,
         0,
     )
@@ -175,26 +183,10 @@ fn winch_travel_until(next: Time) -> f64 {
     let now = Instant::now();
     let (_, before) = tick.outputs();
     let far = lengths_at([5.0, 3.5, 4.0]);
-    let names: Vec<String> = thesis().cables.iter().map(|c| c.name.clone()).collect();
-    let height = thesis().home_heights();
-    let header = Header::new(tick.stamp(), "");
-    tick.rail(RailCommand {
-        header,
-        name: names.clone(),
-        height,
-    })
-    .unwrap();
-    tick.winch(
-        WinchCommand {
-            header: Header::new(tick.stamp(), ""),
-            name: names,
-            velocity: vec![0.0; far.len()],
-            length: far,
-        },
-        now,
-        0,
-    )
-    .unwrap();
+    tick.rail(rail_command(tick.stamp(), thesis().home_heights()))
+        .unwrap();
+    tick.winch(winch_command(tick.stamp(), far), now, 0)
+        .unwrap();
     assert_eq!(tick.step(now, next).outcome, TickOutcome::Moved);
     assert_eq!(tick.stamp(), next, "on to the tick stamped `next`");
     let (_, after) = tick.outputs();
@@ -246,28 +238,13 @@ fn climbing_from(start: Time) -> Vec<Vec<f64>> {
         ..realtime()
     };
     let mut tick = reset(&config, start);
-    let robot = thesis();
-    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
     let now = Instant::now();
     let mut states = Vec::new();
     for _ in 0..5 {
         let (_, state) = tick.outputs();
-        let header = Header::new(tick.stamp(), "");
-        let height = robot.home_heights().iter().map(|z| z + 0.03).collect();
-        tick.rail(RailCommand {
-            header: header.clone(),
-            name: names.clone(),
-            height,
-        })
-        .unwrap();
-        let length = state.position[..8].to_vec();
-        let velocity = vec![0.0; 8];
-        let command = WinchCommand {
-            header,
-            name: names.clone(),
-            length,
-            velocity,
-        };
+        let height = thesis().home_heights().iter().map(|z| z + 0.03).collect();
+        tick.rail(rail_command(tick.stamp(), height)).unwrap();
+        let command = winch_command(tick.stamp(), cable_lengths(&state));
         tick.winch(command, now, 0).unwrap();
         assert_eq!(
             tick.step(now, tick.next_on_schedule()).outcome,
@@ -294,31 +271,17 @@ fn rail_set_points_outside_the_carriage_limits_refuse_their_tick() {
         mode: PlantMode::Lockstep,
         ..realtime()
     };
-    let robot = thesis();
-    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
-    let home = robot.home_heights();
+    let home = thesis().home_heights();
     let too_high = home.iter().map(|z| z + 100.0).collect::<Vec<_>>();
     let mut nan = home.clone();
     nan[3] = f64::NAN;
     for heights in [too_high, nan] {
         let mut tick = reset(&lockstep, Time::default());
         let (_, before) = tick.outputs();
-        let error = tick
-            .rail(RailCommand {
-                header: Header::new(tick.stamp(), ""),
-                name: names.clone(),
-                height: heights,
-            })
-            .unwrap_err();
+        let error = tick.rail(rail_command(tick.stamp(), heights)).unwrap_err();
         assert!(error.contains("z_limits"), "{error}");
         // The legitimate-looking winch command of that tick does not make it move.
-        let n = robot.cable_count();
-        let command = WinchCommand {
-            header: Header::new(tick.stamp(), ""),
-            name: names.clone(),
-            length: before.position[..n].to_vec(),
-            velocity: vec![0.0; n],
-        };
+        let command = winch_command(tick.stamp(), cable_lengths(&before));
         tick.winch(command, Instant::now(), 0).unwrap();
         assert!(tick.ready(), "a refused tick does not stall a lockstep run");
         let step = tick.step(Instant::now(), tick.next_on_schedule());
@@ -334,15 +297,7 @@ fn a_second_different_command_for_a_tick_refuses_it_and_replaces_nothing() {
     let mut tick = reset(&realtime(), START);
     stand_still(&mut tick, now);
     let (_, before) = tick.outputs();
-    let robot = thesis();
-    let n = robot.cable_count();
-    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
-    let forged = WinchCommand {
-        header: Header::new(tick.stamp(), ""),
-        name: names.clone(),
-        length: lengths_at([5.0, 3.5, 4.0]),
-        velocity: vec![0.0; n],
-    };
+    let forged = winch_command(tick.stamp(), lengths_at([5.0, 3.5, 4.0]));
     let error = tick.winch(forged, now, 0).unwrap_err();
     assert!(error.contains("second, different winch_cmd"), "{error}");
     let step = tick.step(now, tick.next_on_schedule());
@@ -375,28 +330,11 @@ fn a_command_that_holds_every_winch_holds_the_carriages_too() {
         TickOutcome::Moved
     );
     let (_, before) = tick.outputs();
-    let robot = thesis();
-    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
-    let mut raised = robot.home_heights();
+    let mut raised = thesis().home_heights();
     raised[0] += 0.05;
-    tick.rail(RailCommand {
-        header: Header::new(tick.stamp(), ""),
-        name: names.clone(),
-        height: raised,
-    })
-    .unwrap();
-    let n = robot.cable_count();
-    tick.winch(
-        WinchCommand {
-            header: Header::new(tick.stamp(), ""),
-            name: names,
-            length: before.position[..n].to_vec(),
-            velocity: vec![0.0; n],
-        },
-        now,
-        0,
-    )
-    .unwrap();
+    tick.rail(rail_command(tick.stamp(), raised)).unwrap();
+    tick.winch(winch_command(tick.stamp(), cable_lengths(&before)), now, 0)
+        .unwrap();
     assert_eq!(
         tick.step(now, tick.next_on_schedule()).outcome,
         TickOutcome::Moved
@@ -417,9 +355,6 @@ fn winch_commands_beyond_the_winches_limits_refuse_their_tick() {
         mode: PlantMode::Lockstep,
         ..realtime()
     };
-    let robot = thesis();
-    let n = robot.cable_count();
-    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
     let now = Instant::now();
     let cases: [(usize, f64, f64, &str); 4] = [
         (
@@ -445,30 +380,14 @@ fn winch_commands_beyond_the_winches_limits_refuse_their_tick() {
     for (i, length, rate, reason) in cases {
         let mut tick = reset(&lockstep, Time::default());
         let (_, before) = tick.outputs();
-        tick.rail(RailCommand {
-            header: Header::new(tick.stamp(), ""),
-            name: names.clone(),
-            height: robot.home_heights(),
-        })
-        .unwrap();
-        let mut lengths = before.position[..n].to_vec();
-        let mut rates = vec![0.0; n];
+        tick.rail(rail_command(tick.stamp(), thesis().home_heights()))
+            .unwrap();
+        let mut command = winch_command(tick.stamp(), cable_lengths(&before));
         if length != 0.0 {
-            lengths[i] = length;
+            command.length[i] = length;
         }
-        rates[i] = rate;
-        let error = tick
-            .winch(
-                WinchCommand {
-                    header: Header::new(tick.stamp(), ""),
-                    name: names.clone(),
-                    length: lengths,
-                    velocity: rates,
-                },
-                now,
-                0,
-            )
-            .unwrap_err();
+        command.velocity[i] = rate;
+        let error = tick.winch(command, now, 0).unwrap_err();
         assert!(error.contains(reason), "{error}");
         assert!(
             tick.ready(),
@@ -494,14 +413,9 @@ fn winch_commands_beyond_the_winches_limits_refuse_their_tick() {
 #[test]
 fn a_rail_command_from_the_future_is_dropped() {
     let mut tick = reset(&realtime(), START);
-    let robot = thesis();
     let later = Time::from_nanos(START.to_nanos() + 1_000_000_000);
     let error = tick
-        .rail(RailCommand {
-            header: Header::new(later, ""),
-            name: robot.cables.iter().map(|c| c.name.clone()).collect(),
-            height: robot.home_heights(),
-        })
+        .rail(rail_command(later, thesis().home_heights()))
         .unwrap_err();
     assert!(error.contains("after the current tick"), "{error}");
     assert_eq!(tick.missing(), ["winch_cmd", "rail_cmd"]);
@@ -519,24 +433,13 @@ fn a_flood_of_old_bad_commands_does_not_undo_the_current_ticks_refusal() {
         TickOutcome::Moved
     );
     stand_still(&mut tick, now);
-    let robot = thesis();
-    let names: Vec<String> = robot.cables.iter().map(|c| c.name.clone()).collect();
     let (_, state) = tick.outputs();
-    let forged = WinchCommand {
-        header: Header::new(tick.stamp(), ""),
-        name: names.clone(),
-        length: state.position[..8].iter().map(|l| l + 0.3).collect(),
-        velocity: vec![0.0; 8],
-    };
+    let longer = cable_lengths(&state).iter().map(|l| l + 0.3).collect();
+    let forged = winch_command(tick.stamp(), longer);
     assert!(tick.winch(forged, now, 0).is_err(), "a second writer");
     for k in 1..40 {
         let old = Time::from_nanos(tick.stamp().to_nanos() - k * 1_000_000);
-        let bad = RailCommand {
-            header: Header::new(old, ""),
-            name: names.clone(),
-            height: vec![50.0; 8],
-        };
-        assert!(tick.rail(bad).is_err());
+        assert!(tick.rail(rail_command(old, vec![50.0; 8])).is_err());
     }
     assert_eq!(
         tick.step(now, tick.next_on_schedule()).outcome,
