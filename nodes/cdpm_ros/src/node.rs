@@ -477,19 +477,8 @@ impl<C: NodeConfig> RosNode<C> {
         service: &str,
         type_name: &ros2_client::ServiceTypeName,
     ) -> Result<ros2_client::dds::Server<Req, Resp>, StartError> {
-        let fqn = self.node.fully_qualified_name();
-        let name = ros2_client::Name::new(&fqn, service)
-            .map_err(|e| StartError::Name(format!("~/{service}: {e:?}")))?;
-        let qos = Purpose::Status.publisher();
-        self.node
-            .create_server(
-                ros2_client::ServiceMapping::Enhanced,
-                &name,
-                type_name,
-                qos.clone(),
-                qos,
-            )
-            .map_err(|e| StartError::Dds(format!("service ~/{service}: {e}")))
+        crate::param_services::private_server(&mut self.node, service, type_name)
+            .map_err(StartError::Dds)
     }
 
     /// The underlying ros2-client node, for what this crate does not wrap.

@@ -253,6 +253,24 @@ impl<C: NodeConfig> ParameterState<C> {
     }
 }
 
+/// A server of `node`'s own service `~/<service>` of type `type_name`, in the request–reply
+/// mapping `ros2 service call` uses with Fast DDS, ROS 2's default middleware.
+pub(crate) fn private_server<Req, Resp>(
+    node: &mut ros2_client::Node,
+    service: &str,
+    type_name: &ServiceTypeName,
+) -> Result<Server<Req, Resp>, String>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let name = Name::new(&node.fully_qualified_name(), service)
+        .map_err(|e| format!("service ~/{service}: {e:?}"))?;
+    let qos = crate::qos::Purpose::Status.publisher();
+    node.create_server(ServiceMapping::Enhanced, &name, type_name, qos.clone(), qos)
+        .map_err(|e| format!("service ~/{service}: {e}"))
+}
+
 /// The six servers and the events publisher of one node.
 pub struct ParameterServices {
     get: Server<GetParametersRequest, GetParametersResponse>,
@@ -267,20 +285,13 @@ pub struct ParameterServices {
 impl ParameterServices {
     /// Creates the services `<node>/get_parameters` … `<node>/describe_parameters`.
     pub fn create(node: &mut ros2_client::Node, events_topic: &Topic) -> Result<Self, String> {
-        let fqn = node.fully_qualified_name();
-        let qos = crate::qos::Purpose::Status.publisher();
-        let name =
-            |service: &str| Name::new(&fqn, service).map_err(|e| format!("{service}: {e:?}"));
         macro_rules! server {
             ($service:literal, $type:literal) => {
-                node.create_server(
-                    ServiceMapping::Enhanced,
-                    &name($service)?,
+                private_server(
+                    node,
+                    $service,
                     &ServiceTypeName::new("rcl_interfaces", $type),
-                    qos.clone(),
-                    qos.clone(),
-                )
-                .map_err(|e| format!("{}: {e}", $service))?
+                )?
             };
         }
         let get = server!("get_parameters", "GetParameters");
