@@ -8,7 +8,12 @@ use std::process::Command;
 
 use cdpm_core::trajectory::Trajectory;
 use cdpm_launch::launch_file::EXECUTABLES;
+use cdpm_msgs::cdpm::WinchCommand;
+use cdpm_ros::args::RosArgs;
+use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
+use cdpm_ros::{RosContext, RosNode, names};
 use cdpm_test_harness::isolation::rerun_isolated;
+use futures::StreamExt;
 use nalgebra::Vector3;
 use serde_json::Value;
 use support::{
@@ -21,11 +26,49 @@ use support::{
 /// them for longer than the lengths were computed for, which the path checks see.
 static ONE_LONG_REALTIME_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// Runs `file`, SIGKILLs `node` 3 s in (this test's PID namespace holds only our nodes), and
-/// returns the launcher's outcome and what the independent reader finds in the MCAP file.
+/// The domain of these runs.
+const DOMAIN: u16 = 73;
+/// Winch commands the graph has sent when a node is killed: the run is well under way, with
+/// most of its 200 ticks to go.
+const COMMANDS_BEFORE_THE_KILL: usize = 20;
+
+/// Waits until the graph on [`DOMAIN`] has sent `count` winch commands, as a reader of the
+/// topic sees them. Not a fixed time: how long a graph takes to start on a loaded 2-core
+/// machine varies by seconds (a kill 3 s in once came before the first command).
+fn wait_for_winch_commands(count: usize) {
+    cdpm_test_harness::runtime().block_on(async {
+        let environment = DdsEnvironment {
+            domain_id: DOMAIN,
+            range: DiscoveryRange::Localhost,
+        };
+        let context = RosContext::new(environment).unwrap();
+        let args = RosArgs::in_namespace("/cdpm");
+        let mut watcher = RosNode::<()>::start(&context, "fault_test_watcher", &args).unwrap();
+        let commands = watcher
+            .subscription::<WinchCommand>(&names::WINCH_CMD)
+            .unwrap();
+        let seen = commands
+            .async_stream()
+            .filter(|r| std::future::ready(r.is_ok()));
+        let limit = std::time::Duration::from_secs(60);
+        let heard = tokio::time::timeout(limit, seen.take(count).count()).await;
+        assert!(
+            heard == Ok(count),
+            "the graph sent no {count} winch commands within {limit:?}"
+        );
+        drop(commands);
+        watcher.shutdown().await;
+    });
+}
+
+/// Runs `file`, SIGKILLs `node` once the graph has sent [`COMMANDS_BEFORE_THE_KILL`] winch
+/// commands (this test's PID namespace holds only our nodes), and returns the launcher's
+/// outcome and what the independent reader finds in the MCAP file.
 fn kill_mid_run(file: &Path, runs: &Path, node: &str) -> (std::process::Output, Value) {
-    let launcher = launcher_for(file, runs, "73").spawn().unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(3));
+    let launcher = launcher_for(file, runs, &DOMAIN.to_string())
+        .spawn()
+        .unwrap();
+    wait_for_winch_commands(COMMANDS_BEFORE_THE_KILL);
     // By command line: process names are cut to 15 characters.
     let pattern = format!("/{node} --ros-args");
     let killed = Command::new("pkill")
@@ -122,7 +165,7 @@ fn a_respawned_node_lets_a_realtime_run_resume() {
     }
 }
 
-/// `default.yaml` with `node` respawning, killed 3 s in: the checks above.
+/// `default.yaml` with `node` respawning, killed mid-run: the checks above.
 fn resumes_after_a_respawn(runs: &Path, node: &str) {
     let file = edited_launch_file(runs, "default", |text| {
         text.replace(
