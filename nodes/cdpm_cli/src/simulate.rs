@@ -5,10 +5,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use cdpm_core::Robot;
+use cdpm_core::carriages::RailModelKind;
 use cdpm_core::choice::Choice;
 use cdpm_core::predictive::PredictiveConfig;
 use cdpm_core::reconfig::{OnLimit, OnLimitKind, ThesisRuleConfig};
-use cdpm_core::simulate::{Policy, PolicyKind, Run, simulate};
+use cdpm_core::simulate::{Policy, PolicyKind, Run, SimOptions, simulate_with};
 use cdpm_core::trajectory::Trajectory;
 
 use crate::args::{ChoiceParser, flag, heights, load_robot};
@@ -60,6 +61,18 @@ pub struct SimulateArgs {
     /// Longest repulsive offset of the platform (m).
     #[arg(long, default_value_t = 0.05)]
     repulsive_max_offset: f64,
+    /// How the carriages follow their set-points, as the plant's `rail_model` (the predictive
+    /// rule predicts them).
+    #[arg(
+        long,
+        value_parser = ChoiceParser::new(describe_rail_model),
+        default_value = RailModelKind::Ideal.name()
+    )]
+    rail_model: RailModelKind,
+    /// How fast the trajectory slows to a stop and sets off again when the platform waits for
+    /// the carriages (1/s), as the trajectory node's `max_speed_change_per_s`.
+    #[arg(long, default_value_t = 2.0)]
+    max_speed_change: f64,
     /// Initial carriage heights z1,..,zn (m); default: the robot's home heights.
     #[arg(long, allow_hyphen_values = true)]
     rails: Option<String>,
@@ -83,6 +96,16 @@ fn describe_policy(policy: PolicyKind) -> &'static str {
         PolicyKind::Predictive => {
             "Look --horizon ahead and move either carriage of a pair that would come close, just \
              enough (plus --margin), within speed, acceleration, limits and wrench feasibility"
+        }
+    }
+}
+
+/// What each rail model does, for `--help`.
+fn describe_rail_model(model: RailModelKind) -> &'static str {
+    match model {
+        RailModelKind::Ideal => "At the set-point by the next tick (within speed and acceleration)",
+        RailModelKind::SecondOrder => {
+            "Second-order drives with the robot file's damping, natural frequency and limits"
         }
     }
 }
@@ -133,13 +156,25 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             margin_m: args.margin,
             horizon_s: args.horizon,
             return_home: args.return_home,
+            rails: args.rail_model,
         }),
     };
     policy
         .validate()
         .map_err(|e| anyhow::anyhow!("{}: {}", flag(e.field), e.reason))?;
     let initial = heights(&robot, args.rails.as_deref())?;
-    let run = simulate(&robot, &trajectory, &policy, &initial);
+    if !(args.max_speed_change.is_finite() && args.max_speed_change > 0.0) {
+        anyhow::bail!(
+            "--max-speed-change: must be a finite number > 0, got {}",
+            args.max_speed_change
+        );
+    }
+    let options = SimOptions {
+        rails: args.rail_model,
+        max_speed_change_per_s: args.max_speed_change,
+        lookahead_step_s: None,
+    };
+    let run = simulate_with(&robot, &trajectory, &policy, &initial, &options);
     let summary = serde_json::to_string_pretty(&run.summary)?;
     if let Some(path) = &args.summary {
         std::fs::write(path, format!("{summary}\n"))
@@ -222,6 +257,13 @@ fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) -> Result<()>
         s.clearance.cable_cable_min_m,
         s.clearance.ticks_below_threshold
     );
+    if s.clearance.prepositioning_s > 0.0 {
+        say!(
+            "waited {} s at the start for the carriages ({} ticks below meanwhile)",
+            s.clearance.prepositioning_s,
+            s.clearance.ticks_below_while_prepositioning
+        );
+    }
     say!(
         "wrench-feasible ticks: {}/{}",
         s.tension.feasible_ticks,

@@ -60,6 +60,18 @@ impl RailModel {
         }
     }
 
+    /// How long the carriages trail a set-point that moves at a steady speed (s): `2ζ/ωn` for
+    /// second-order drives, none for ideal ones.
+    pub fn lag_s(&self) -> f64 {
+        match *self {
+            Self::Ideal => 0.0,
+            Self::SecondOrder {
+                damping,
+                natural_frequency,
+            } => 2.0 * damping / natural_frequency,
+        }
+    }
+
     /// Carriages at `heights` moving at `rates`, after `dt` s following `setpoints`: both are
     /// updated in place (m, m/s).
     pub fn advance(

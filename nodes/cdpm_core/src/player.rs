@@ -106,6 +106,10 @@ impl Player {
             let dt_ns = (tick_ns - last).max(0);
             let dt = dt_ns as f64 / 1e9;
             let target = if pause { 0.0 } else { 1.0 };
+            // A platform that has not set off needs no slowing down: it waits where it is.
+            if pause && self.progress_ns == 0 {
+                self.speed = 0.0;
+            }
             let change = (self.max_speed_change * dt).min((target - self.speed).abs());
             // Trajectory time advances at the mean speed over the tick.
             let before = self.speed;
@@ -322,6 +326,26 @@ mod tests {
         let at = long.tick(tick(150), false);
         assert!(!long.rewind_to(tick(10)));
         assert_eq!(long.tick(tick(151), true), at);
+    }
+
+    /// Asked to wait before it has set off, the platform stays at the first sample (it is at
+    /// rest: there is nothing to slow down), then sets off speeding up within the limit.
+    #[test]
+    fn a_wait_before_setting_off_keeps_the_platform_at_its_start() {
+        let trajectory = circular();
+        let mut player = Player::new(&trajectory, 2.0);
+        let start = trajectory.samples[0].pose;
+        assert_eq!(player.tick(0, false), start);
+        for k in 1..5 {
+            assert_eq!(player.tick(k * 100_000_000, true), start, "tick {k}");
+            assert_eq!(player.speed(), 0.0);
+        }
+        player.tick(500_000_000, false);
+        assert!((player.speed() - 0.2).abs() < 1e-12);
+        assert!(
+            (player.file_time_s() - 0.01).abs() < 1e-9,
+            "half of 0.2 over 0.1 s"
+        );
     }
 
     #[test]

@@ -130,6 +130,20 @@ pub struct Decision {
     /// Offset of the platform from its commanded position (m); zero unless
     /// [`OnLimit::Repulsive`] acted.
     pub platform_offset: Vector3<f64>,
+    /// Whether the platform should wait for the carriages (the predictive rule only).
+    pub wait: Option<Wait>,
+}
+
+/// The carriages, following their set-points, would reach the heights that clear a pair only
+/// after the platform gets there: the platform should wait.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wait {
+    /// The pair `(i, j)`, 0-based, `i < j`.
+    pub pair: (usize, usize),
+    /// How far ahead along the motion it would be below the threshold (s; 0: now).
+    pub ahead_s: f64,
+    /// Its distance there with the carriages where they would be (m).
+    pub distance: f64,
 }
 
 /// The rule with its state (time of the last decision, which carriages moved in it).

@@ -1,18 +1,30 @@
-//! Offline simulation: run a commanded trajectory under a reconfiguration rule, tick by tick.
+//! Offline simulation: run a commanded trajectory under a reconfiguration rule, tick by tick,
+//! as the graph does in lockstep.
 //!
-//! Tick k uses trajectory sample k. In one tick: the platform arrives at the commanded pose with
-//! the carriages where they are; every pair is measured (that is the clearance the robot has);
-//! the rule moves carriages (ideal rails: the thesis rule when a decision is due, the
-//! predictive one every tick within the carriages' speed and acceleration) and the thesis rule
-//! may offset the platform; the resulting configuration gets its minimum-norm tensions (fast
-//! method) and margin. The predictive rule also places the carriages before the first tick.
+//! The trajectory is played as the trajectory node plays it: tick k at sample k's time while
+//! nothing holds it, slowed to a stop and set off again within `max_speed_change_per_s` when
+//! the rule asks the platform to wait (the ask of tick k holds tick k + 1). In one tick: the
+//! platform arrives at the commanded pose with the carriages where they are; every pair is
+//! measured (that is the clearance the robot has); the rule sets the carriages' set-points (the
+//! thesis rule when a decision is due, the predictive one every tick within the carriages'
+//! speed and acceleration) and the thesis rule may offset the platform; the carriages follow
+//! their set-points for one tick as the plant's `rail_model` makes them (ideal ones are there);
+//! the resulting configuration gets its minimum-norm tensions (fast method) and margin. The
+//! predictive rule chooses targets for the start before the first tick, and the platform waits
+//! at its start until the carriages are there in time.
+
+mod clearance;
+
+pub use clearance::{ClearanceSummary, ClearanceTally};
 
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use crate::carriages::{RailModel, RailModelKind};
 use crate::choice::Choice;
 use crate::distance::{PairDistance, all_cable_pairs};
-use crate::predictive::{Lookahead, PredictiveConfig, PredictiveRule};
+use crate::player::Player;
+use crate::predictive::{Carriages, Lookahead, PredictiveConfig, PredictiveRule};
 use crate::reconfig::{ConfigError, Decision, ThesisRule, ThesisRuleConfig};
 use crate::tension::{Method, Objective, TensionAllocator};
 use crate::trajectory::Trajectory;
@@ -80,17 +92,6 @@ pub struct Event {
     pub moved: usize,
     /// Its height after the decision (m).
     pub z: f64,
-}
-
-/// Clearance statistics, measured each tick at the commanded pose before any move.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ClearanceSummary {
-    /// Smallest distance between any two cables over the run (m).
-    pub cable_cable_min_m: f64,
-    /// Ticks where some pair was below the threshold.
-    pub ticks_below_threshold: usize,
-    /// Per carriage, how often it changed direction.
-    pub direction_reversals: Vec<usize>,
 }
 
 /// How far each carriage travelled and how often it turned back.
@@ -330,6 +331,8 @@ pub struct TickInput<'a> {
     pub pairs: &'a [PairDistance],
     /// The commanded motion from this tick on (only the predictive rule looks at it).
     pub ahead: Lookahead<'a>,
+    /// Where the carriages are and how fast they move (`None`: at their set-points).
+    pub carriages: Option<Carriages<'a>>,
 }
 
 impl Rule {
@@ -352,13 +355,14 @@ impl Rule {
         }
     }
 
-    /// Before the first tick: the predictive rule places the carriages for the motion `ahead`
-    /// (the platform waits); the thesis rule does nothing.
+    /// Before the first tick: the predictive rule chooses where the carriages, standing at
+    /// `heights`, go for the motion `ahead` (the platform waits for them); the thesis rule does
+    /// nothing.
     pub fn start(
         &mut self,
         robot: &Robot,
         ahead: &[Pose],
-        heights: &mut [f64],
+        heights: &[f64],
         decision: &mut Decision,
     ) {
         match self {
@@ -370,57 +374,115 @@ impl Rule {
         }
     }
 
-    /// One tick, moving `heights` in place; whether the rule decided (the thesis rule only
-    /// when a decision is due).
+    /// One tick, moving the carriage `setpoints` in place; whether the rule decided (the
+    /// thesis rule only when a decision is due).
     pub fn tick(
         &mut self,
         robot: &Robot,
         input: &TickInput<'_>,
-        heights: &mut [f64],
+        setpoints: &mut [f64],
         decision: &mut Decision,
     ) -> bool {
         match self {
             Self::Thesis(rule) => {
                 let due = rule.is_due(input.t);
                 if due {
-                    rule.decide(robot, input.t, input.pairs, heights, decision);
+                    rule.decide(robot, input.t, input.pairs, setpoints, decision);
                 }
                 due
             }
             Self::Predictive(rule) => {
-                rule.decide(robot, input.dt, &input.ahead, heights, decision);
+                let ahead = &input.ahead;
+                rule.decide(robot, input.dt, ahead, input.carriages, setpoints, decision);
                 true
             }
         }
     }
 }
 
-/// The commanded poses from sample `k` on, `count` of them (fewer at the end).
-fn poses_ahead(trajectory: &Trajectory, k: usize, count: usize, out: &mut Vec<Pose>) {
+/// How an offline run plays besides its rule: what the graph's nodes would be given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimOptions {
+    /// How the carriages follow their set-points (the plant's `rail_model`).
+    pub rails: RailModelKind,
+    /// How fast the trajectory slows to a stop and sets off again when the platform waits
+    /// (1/s; the trajectory node's `max_speed_change_per_s`).
+    pub max_speed_change_per_s: f64,
+    /// Time between the poses the predictive rule checks ahead (s; `None`: the trajectory's
+    /// sample spacing; the reconfiguration node's `lookahead_step_s`).
+    pub lookahead_step_s: Option<f64>,
+}
+
+impl Default for SimOptions {
+    /// Ideal carriages and the trajectory node's defaults.
+    fn default() -> Self {
+        Self {
+            rails: RailModelKind::Ideal,
+            max_speed_change_per_s: 2.0,
+            lookahead_step_s: None,
+        }
+    }
+}
+
+/// The longest a run may wait for its carriages (s of ticks past the trajectory's length):
+/// carriages that never arrive end the run there, rather than never.
+const MAX_WAIT_S: f64 = 60.0;
+
+/// The poses the predictive rule checks from `pose` on, where the player stands on its file:
+/// `count` of them, `spacing_s` apart along the file (as the reconfiguration node looks along
+/// it).
+fn poses_ahead(player: &Player, pose: &Pose, count: usize, spacing_s: f64, out: &mut Vec<Pose>) {
     out.clear();
-    out.extend(
-        trajectory
-            .samples
-            .iter()
-            .skip(k)
-            .take(count)
-            .map(|s| s.pose),
-    );
+    out.push(*pose);
+    let at_s = player.file_time_s();
+    out.extend((1..count).map(|k| player.pose_at(crate::nanos(at_s + k as f64 * spacing_s))));
 }
 
 /// Runs `trajectory` on `robot` from carriage heights `initial_heights` (checked by the caller
-/// with [`Robot::check_heights`]) under `policy` (validated by the caller).
+/// with [`Robot::check_heights`]) under `policy` (validated by the caller), ideal carriages.
 pub fn simulate(
     robot: &Robot,
     trajectory: &Trajectory,
     policy: &Policy,
     initial_heights: &[f64],
 ) -> Run {
+    simulate_with(
+        robot,
+        trajectory,
+        policy,
+        initial_heights,
+        &SimOptions::default(),
+    )
+}
+
+/// [`simulate`], played as `options` say.
+pub fn simulate_with(
+    robot: &Robot,
+    trajectory: &Trajectory,
+    policy: &Policy,
+    initial_heights: &[f64],
+    options: &SimOptions,
+) -> Run {
     let mut rule = Rule::new(robot, policy, initial_heights);
+    let rails = RailModel::of(options.rails, robot);
     let mut ahead = Vec::new();
     let threshold_m = policy.threshold_m();
     let dt = trajectory.mean_dt();
+    let spacing_s = options.lookahead_step_s.unwrap_or(dt);
+    let samples = &trajectory.samples;
+    // Sample k's time while the run is no longer than the file, then on at the mean spacing.
+    let tick_t = |k: usize| match samples.get(k) {
+        Some(sample) => sample.t,
+        None => samples[samples.len() - 1].t + (k + 1 - samples.len()) as f64 * dt,
+    };
+    let max_ticks = if dt > 0.0 {
+        samples.len() + (MAX_WAIT_S / dt).ceil() as usize
+    } else {
+        samples.len()
+    };
+    let mut setpoints = initial_heights.to_vec();
     let mut heights = initial_heights.to_vec();
+    let mut rates = vec![0.0; heights.len()];
     let mut travel = CarriageTravel::new(robot.cable_count());
     let mut geometry = CableGeometry::new(robot);
     let mut pairs = Vec::new();
@@ -433,9 +495,8 @@ pub fn simulate(
 
     let mut events = Vec::new();
     let mut at_limit = Vec::new();
-    let mut records = Vec::with_capacity(trajectory.samples.len());
-    let mut clearance_min = f64::INFINITY;
-    let mut ticks_below = 0;
+    let mut records = Vec::with_capacity(samples.len());
+    let mut clearance = ClearanceTally::new(threshold_m);
     let mut feasible_ticks = 0;
     let mut max_deviation: f64 = 0.0;
     let mut record_decision = |t: f64, decision: &Decision| {
@@ -448,42 +509,59 @@ pub fn simulate(
         }
     };
 
-    let wanted = rule.poses_ahead(dt);
-    if let Some(first) = trajectory.samples.first() {
-        poses_ahead(trajectory, 0, wanted, &mut ahead);
-        let before = heights.clone();
-        rule.start(robot, &ahead, &mut heights, &mut decision);
-        record_decision(first.t, &decision);
-        travel.step(&before, &heights);
+    // A trajectory has samples (its loader makes sure); without, the run has no tick.
+    let mut player = (!samples.is_empty()).then(|| {
+        (
+            samples[0].pose,
+            Player::new(trajectory, options.max_speed_change_per_s),
+        )
+    });
+    let wanted = rule.poses_ahead(spacing_s);
+    if let Some((start, player)) = &player {
+        poses_ahead(player, start, wanted, spacing_s, &mut ahead);
+        rule.start(robot, &ahead, &heights, &mut decision);
+        record_decision(samples[0].t, &decision);
     }
-    for (k, sample) in trajectory.samples.iter().enumerate() {
-        geometry.update(robot, &sample.pose, &heights);
+    let mut wait = false;
+    for k in 0..max_ticks {
+        let Some((start, player)) = player.as_mut() else {
+            break;
+        };
+        let t = tick_t(k);
+        let pose = player.tick(crate::nanos(t), wait);
+        geometry.update(robot, &pose, &heights);
         all_cable_pairs(&geometry, &mut pairs);
         let closest_pair = closest(&pairs);
-        clearance_min = clearance_min.min(closest_pair.1);
-        if closest_pair.1 < threshold_m {
-            ticks_below += 1;
-        }
-        let before = heights.clone();
-        poses_ahead(trajectory, k, wanted, &mut ahead);
+        let stamp_ns = crate::nanos(t);
+        clearance.commanded(stamp_ns, pose == *start);
+        clearance.measured(stamp_ns, closest_pair.1);
+        let before = setpoints.clone();
+        poses_ahead(player, &pose, wanted, spacing_s, &mut ahead);
         let input = TickInput {
-            t: sample.t,
+            t,
             dt,
             pairs: &pairs,
             ahead: Lookahead {
                 poses: &ahead,
-                spacing_s: dt,
+                spacing_s,
             },
+            carriages: Some(Carriages {
+                heights: &heights,
+                rates: &rates,
+            }),
         };
-        let decided = rule.tick(robot, &input, &mut heights, &mut decision);
-        if decided {
+        if rule.tick(robot, &input, &mut setpoints, &mut decision) {
             offset = decision.platform_offset;
-            record_decision(sample.t, &decision);
-            travel.step(&before, &heights);
+            wait = decision.wait.is_some();
+            record_decision(t, &decision);
         }
+        // Travel and reversals are the set-points' (the drives' own overshoot left out), as
+        // the graph's summary counts them from `rail_cmd`.
+        travel.step(&before, &setpoints);
+        rails.advance(robot, &mut heights, &mut rates, &setpoints, dt);
         let actual = Pose {
-            position: sample.pose.position + offset,
-            orientation: sample.pose.orientation,
+            position: pose.position + offset,
+            orientation: pose.orientation,
         };
         geometry.update(robot, &actual, &heights);
         let allocation = allocator.solve(&geometry.structure, Method::Fast);
@@ -507,7 +585,7 @@ pub fn simulate(
         debug_assert!(offset.norm().is_finite());
         max_deviation = max_deviation.max(offset.norm());
         records.push(TickRecord {
-            t: sample.t,
+            t,
             heights: heights.clone(),
             lengths: geometry.lengths.clone(),
             closest_pair,
@@ -516,9 +594,12 @@ pub fn simulate(
             feasible,
             deviation_m: offset.norm(),
         });
+        if player.finished() {
+            break;
+        }
     }
 
-    let ticks = trajectory.samples.len();
+    let ticks = records.len();
     Run {
         summary: Summary {
             ticks,
@@ -527,16 +608,12 @@ pub fn simulate(
             threshold_m,
             rails: RailsSummary {
                 initial_z: initial_heights.to_vec(),
-                final_z: heights,
+                final_z: setpoints,
                 travel_m: travel.rounded_travel_m(),
             },
             events,
             at_limit,
-            clearance: ClearanceSummary {
-                cable_cable_min_m: clearance_min,
-                ticks_below_threshold: ticks_below,
-                direction_reversals: travel.reversals,
-            },
+            clearance: clearance.summary(travel.reversals),
             tension: TensionSummary {
                 feasible_ticks,
                 infeasible_ticks: ticks - feasible_ticks,

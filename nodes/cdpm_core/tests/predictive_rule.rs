@@ -1,10 +1,12 @@
 //! Issue 7: the predictive rule on the thesis' three Appendix A trajectories, against the
-//! thesis rule on the same runs, and what any rule would have to travel to do better.
+//! thesis rule on the same runs, and what any rule would have to travel to do better; issue 18:
+//! the same with second-order carriages, which the rule predicts and waits for.
 
+use cdpm_core::carriages::RailModelKind;
 use cdpm_core::distance::segment_segment;
 use cdpm_core::predictive::PredictiveConfig;
 use cdpm_core::reconfig::ThesisRuleConfig;
-use cdpm_core::simulate::{Policy, Run, simulate};
+use cdpm_core::simulate::{Policy, Run, SimOptions, simulate, simulate_with};
 use cdpm_core::trajectory::Trajectory;
 use cdpm_core::{CableGeometry, Robot};
 
@@ -20,10 +22,29 @@ fn trajectory(name: &str) -> Trajectory {
     Trajectory::load(params(&format!("trajectories/{name}.csv"))).unwrap()
 }
 
-fn run(name: &str, policy: Policy) -> Run {
+/// The run of `name` under `policy` with carriages following `rails` (which the predictive
+/// rule is told).
+fn run(name: &str, policy: Policy, rails: RailModelKind) -> Run {
     let robot = robot();
-    simulate(&robot, &trajectory(name), &policy, &robot.home_heights())
+    let policy = match policy {
+        Policy::Predictive(config) => Policy::Predictive(PredictiveConfig { rails, ..config }),
+        thesis => thesis,
+    };
+    let options = SimOptions {
+        rails,
+        ..SimOptions::default()
+    };
+    simulate_with(
+        &robot,
+        &trajectory(name),
+        &policy,
+        &robot.home_heights(),
+        &options,
+    )
 }
+
+/// Both rail models.
+const RAILS: [RailModelKind; 2] = [RailModelKind::Ideal, RailModelKind::SecondOrder];
 
 fn total(travel: &[f64]) -> f64 {
     travel.iter().sum()
@@ -36,39 +57,71 @@ const RUNS: [(&str, f64); 3] = [
     ("random", 0.119),
 ];
 
+/// With ideal carriages and with second-order ones, which trail their set-points: no tick of
+/// the trajectory below, where the thesis rule has some; the circular run, whose start is below
+/// (0.1315 m), waits there for the carriages before it sets off.
 #[test]
 fn on_the_thesis_trajectories_no_tick_is_below_the_threshold_and_none_infeasible() {
-    for (name, threshold) in RUNS {
-        let thesis = run(name, Policy::Thesis(ThesisRuleConfig::new(threshold)));
-        let predictive = run(name, Policy::Predictive(PredictiveConfig::new(threshold)));
-        let (t, p) = (&thesis.summary, &predictive.summary);
-        assert!(
-            t.clearance.ticks_below_threshold > 0,
-            "{name}: the thesis rule reacts late"
-        );
-        assert_eq!(p.clearance.ticks_below_threshold, 0, "{name}");
-        assert!(p.clearance.cable_cable_min_m >= threshold, "{name}");
-        assert_eq!(p.tension.infeasible_ticks, 0, "{name}");
-        assert_eq!(p.trajectory.max_deviation_m, 0.0, "{name}");
-        assert!(
-            p.clearance.direction_reversals.iter().all(|&r| r <= 2),
-            "{name}: {:?}",
-            p.clearance.direction_reversals
-        );
-        assert!(p.at_limit.is_empty(), "{name}: {:?}", p.at_limit);
-        assert_eq!(p.policy, "predictive");
+    for rails in RAILS {
+        for (name, threshold) in RUNS {
+            let thesis = run(
+                name,
+                Policy::Thesis(ThesisRuleConfig::new(threshold)),
+                rails,
+            );
+            let predictive = run(
+                name,
+                Policy::Predictive(PredictiveConfig::new(threshold)),
+                rails,
+            );
+            let (t, p) = (&thesis.summary, &predictive.summary);
+            assert!(
+                t.clearance.ticks_below_threshold > 0,
+                "{name}, {rails:?}: the thesis rule reacts late"
+            );
+            assert_eq!(p.clearance.ticks_below_threshold, 0, "{name}, {rails:?}");
+            assert!(p.clearance.cable_cable_min_m >= threshold, "{name}");
+            assert_eq!(p.tension.infeasible_ticks, 0, "{name}, {rails:?}");
+            assert_eq!(p.trajectory.max_deviation_m, 0.0, "{name}");
+            assert!(
+                p.clearance.direction_reversals.iter().all(|&r| r <= 2),
+                "{name}, {rails:?}: {:?}",
+                p.clearance.direction_reversals
+            );
+            assert!(p.at_limit.is_empty(), "{name}: {:?}", p.at_limit);
+            assert_eq!(p.policy, "predictive");
+            let waited = p.clearance.prepositioning_s;
+            if name == "circular" {
+                assert!(
+                    waited > 0.0 && waited <= 1.0,
+                    "{rails:?}: waited {waited} s"
+                );
+            } else {
+                assert_eq!(waited, 0.0, "{name}, {rails:?}");
+            }
+        }
     }
 }
 
 #[test]
 fn on_the_circular_run_it_travels_at_most_a_tenth_more_than_the_thesis_rule() {
-    let thesis = run("circular", Policy::Thesis(ThesisRuleConfig::new(0.132)));
-    let predictive = run("circular", Policy::Predictive(PredictiveConfig::new(0.132)));
-    let (t, p) = (
-        total(&thesis.summary.rails.travel_m),
-        total(&predictive.summary.rails.travel_m),
-    );
-    assert!(p <= 1.1 * t, "predictive {p} m, thesis {t} m");
+    for rails in RAILS {
+        let thesis = run(
+            "circular",
+            Policy::Thesis(ThesisRuleConfig::new(0.132)),
+            rails,
+        );
+        let predictive = run(
+            "circular",
+            Policy::Predictive(PredictiveConfig::new(0.132)),
+            rails,
+        );
+        let (t, p) = (
+            total(&thesis.summary.rails.travel_m),
+            total(&predictive.summary.rails.travel_m),
+        );
+        assert!(p <= 1.1 * t, "{rails:?}: predictive {p} m, thesis {t} m");
+    }
 }
 
 #[test]
@@ -79,19 +132,19 @@ fn a_one_sample_trajectory_or_a_huge_horizon_is_run_not_a_panic() {
     let policy = Policy::Predictive(PredictiveConfig::new(0.132));
     let run = simulate(&robot, &one, &policy, &robot.home_heights());
     assert_eq!(run.summary.ticks, 1);
-    assert_eq!(run.summary.clearance.ticks_below_threshold, 0);
+    // One sample has no time between ticks: the carriages, which used to jump to their start
+    // heights, have none to get there, and the start (0.1315 m) stays below.
+    assert_eq!(run.summary.clearance.ticks_below_threshold, 1);
     let mut short = trajectory("circular");
     short.samples.truncate(5);
     let far = Policy::Predictive(PredictiveConfig {
         horizon_s: 1e20,
         ..PredictiveConfig::new(0.132)
     });
-    assert_eq!(
-        simulate(&robot, &short, &far, &robot.home_heights())
-            .summary
-            .ticks,
-        5
-    );
+    // The platform waits at the start for the carriages, then plays its five samples.
+    let summary = simulate(&robot, &short, &far, &robot.home_heights()).summary;
+    assert!(summary.ticks > 5 && summary.clearance.prepositioning_s > 0.0);
+    assert_eq!(summary.clearance.ticks_below_threshold, 0);
 }
 
 /// The least total travel |Δz₁| + |Δz₂| of carriages 1 and 2 (within their limits and the gap)
@@ -133,17 +186,27 @@ fn on_the_sinusoidal_run_no_tick_below_costs_more_travel_than_the_thesis_rule_ma
         .find(|s| (s.t - 15.0).abs() < 1e-9)
         .unwrap();
     let least = least_travel_to_clear(&robot, &worst.pose, 0.118);
-    let thesis = run("sinusoidal", Policy::Thesis(ThesisRuleConfig::new(0.118)));
-    let predictive = run(
-        "sinusoidal",
-        Policy::Predictive(PredictiveConfig::new(0.118)),
-    );
-    let thesis_travel = total(&thesis.summary.rails.travel_m);
-    assert!((thesis_travel - 0.4).abs() < 1e-9);
-    assert!(least > 3.0 * thesis_travel, "least {least} m");
-    let travel = total(&predictive.summary.rails.travel_m);
-    assert!(travel >= least - 0.01, "travel {travel} m, least {least} m");
-    assert!(travel <= 1.5 * least, "travel {travel} m, least {least} m");
+    for rails in RAILS {
+        let thesis = run(
+            "sinusoidal",
+            Policy::Thesis(ThesisRuleConfig::new(0.118)),
+            rails,
+        );
+        let predictive = run(
+            "sinusoidal",
+            Policy::Predictive(PredictiveConfig::new(0.118)),
+            rails,
+        );
+        let thesis_travel = total(&thesis.summary.rails.travel_m);
+        assert!((thesis_travel - 0.4).abs() < 1e-9);
+        assert!(least > 3.0 * thesis_travel, "least {least} m");
+        let travel = total(&predictive.summary.rails.travel_m);
+        assert!(travel >= least - 0.01, "travel {travel} m, least {least} m");
+        assert!(
+            travel <= 1.2 * least,
+            "{rails:?}: travel {travel} m, least {least} m"
+        );
+    }
 }
 
 mod random_trajectories {

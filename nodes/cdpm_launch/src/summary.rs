@@ -4,13 +4,12 @@
 use cdpm_core::Robot;
 use cdpm_core::plant::Refusal;
 use cdpm_core::simulate::{
-    CarriageTravel, ClearanceSummary, Event, RailsSummary, Summary, TensionSummary,
-    TrajectorySummary,
+    CarriageTravel, ClearanceTally, Event, RailsSummary, Summary, TensionSummary, TrajectorySummary,
 };
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, ReconfigurationEvent, WinchCommand};
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
-use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::geometry_msgs::{Pose, PoseStamped};
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_nodes::joints;
 use cdpm_nodes::stamp::RunClock;
@@ -104,8 +103,9 @@ pub struct Recording {
     deviation: Deviation,
     clearance: InOrder,
     threshold_m: Option<f64>,
-    clearance_min_m: f64,
-    ticks_below: usize,
+    clearance_tally: ClearanceTally,
+    /// The first commanded pose: the trajectory starts when a tick is commanded elsewhere.
+    start_pose: Option<Pose>,
     rail_cmd: InOrder,
     first_rail: Option<Vec<f64>>,
     last_rail: Option<Vec<f64>>,
@@ -133,8 +133,8 @@ impl Recording {
             deviation: Deviation::default(),
             clearance: InOrder::default(),
             threshold_m: None,
-            clearance_min_m: f64::INFINITY,
-            ticks_below: 0,
+            clearance_tally: ClearanceTally::new(f64::NAN),
+            start_pose: None,
             rail_cmd: InOrder::default(),
             first_rail: None,
             last_rail: None,
@@ -175,6 +175,10 @@ impl Recording {
     pub fn pose_cmd(&mut self, message: PoseStamped) {
         if self.pose_cmd.admit(message.header.stamp) {
             self.deviation.commanded(&message);
+            let start = self.start_pose.get_or_insert_with(|| message.pose);
+            let at_start = message.pose == *start;
+            let stamp = message.header.stamp.to_nanos();
+            self.clearance_tally.commanded(stamp, at_start);
         }
     }
 
@@ -192,14 +196,16 @@ impl Recording {
         }
         if self.threshold_m.is_none() {
             self.threshold_m = message.pairs.first().map(|p| p.threshold);
+            self.clearance_tally
+                .set_threshold(self.threshold_m.unwrap_or(f64::NAN));
         }
         let closest = message
             .pairs
             .iter()
             .map(|p| p.distance)
             .fold(f64::INFINITY, f64::min);
-        self.clearance_min_m = self.clearance_min_m.min(closest);
-        self.ticks_below += usize::from(closest < self.threshold_m.unwrap_or(f64::NAN));
+        self.clearance_tally
+            .measured(message.header.stamp.to_nanos(), closest);
     }
 
     /// A `rail_cmd` message.
@@ -368,11 +374,7 @@ pub fn summarize(
         },
         events,
         at_limit,
-        clearance: ClearanceSummary {
-            cable_cable_min_m: recording.clearance_min_m,
-            ticks_below_threshold: recording.ticks_below,
-            direction_reversals: travel.reversals,
-        },
+        clearance: recording.clearance_tally.summary(travel.reversals),
         tension: recording.tension.clone(),
         trajectory: TrajectorySummary {
             max_deviation_m: recording.deviation.max_m,

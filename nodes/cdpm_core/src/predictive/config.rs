@@ -1,5 +1,6 @@
 //! The predictive rule's parameters.
 
+use crate::carriages::RailModelKind;
 use crate::reconfig::ConfigError;
 
 /// Parameters of the predictive rule.
@@ -13,10 +14,13 @@ pub struct PredictiveConfig {
     pub horizon_s: f64,
     /// Return toward the home heights once clear of everything ahead by two margins.
     pub return_home: bool,
+    /// How the carriages follow their set-points (the plant's `rail_model`): the rule predicts
+    /// where they will really be along the motion ahead.
+    pub rails: RailModelKind,
 }
 
 impl PredictiveConfig {
-    /// Defaults for a threshold: 0.1 mm margin, 2 s ahead, no return home. The margin is small
+    /// Defaults for a threshold: 0.1 mm margin, 2 s ahead, no return home, ideal rails. The margin is small
     /// because clearance is dear: where crossed cables come close, near the platform, a metre
     /// of carriage travel buys about a millimetre (thesis robot).
     pub fn new(threshold_m: f64) -> Self {
@@ -25,6 +29,7 @@ impl PredictiveConfig {
             margin_m: 1e-4,
             horizon_s: 2.0,
             return_home: false,
+            rails: RailModelKind::Ideal,
         }
     }
 

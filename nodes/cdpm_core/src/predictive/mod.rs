@@ -18,7 +18,15 @@
 //! instead, or, if every choice is infeasible, take the least infeasible). Targets only change
 //! when a pair ahead gets close, so nothing chatters; with `return_home` the targets go back to
 //! the home heights once they clear everything ahead by two margins. Before the first tick the
-//! carriages go straight to targets for the start (the platform waits).
+//! rule chooses targets for the start.
+//!
+//! The carriages do not sit at their set-points: second-order drives trail them. The rule
+//! predicts where the carriages will really be at every pose ahead, from where they are and how
+//! fast they move (measured), with the plant's own model of the drives following the set-points
+//! it will send; feasibility is checked along that predicted path. Where the predicted carriages
+//! would leave a pair below the threshold that their targets clear, they would be late: the
+//! decision asks the platform to wait ([`crate::reconfig::Wait`]) until they will be in time.
+//! That is also how the platform waits at the start while the carriages take their places.
 //!
 //! The gradient of a pair's distance with respect to a carriage height: the closest point at
 //! parameter `s` from the carriage moves by `(1 − s)·δz·ẑ`, so `∂d/∂zᵢ = (1 − s)·n_z` and
@@ -32,6 +40,7 @@ mod search;
 
 pub use config::PredictiveConfig;
 
+use crate::carriages::RailModel;
 use crate::distance::PairDistance;
 use crate::tension::TensionAllocator;
 use crate::{CableGeometry, Pose};
@@ -47,6 +56,15 @@ pub struct Lookahead<'a> {
     pub poses: &'a [Pose],
     /// Time between them (s).
     pub spacing_s: f64,
+}
+
+/// Where the carriages are this tick and how fast they move, as measured (m, m/s).
+#[derive(Debug, Clone, Copy)]
+pub struct Carriages<'a> {
+    /// Heights.
+    pub heights: &'a [f64],
+    /// Rates.
+    pub rates: &'a [f64],
 }
 
 /// The closest approach ahead.
@@ -71,10 +89,18 @@ pub struct PredictiveRule {
     pairs: Vec<PairDistance>,
     allocator: TensionAllocator,
     candidate: Vec<f64>,
-    /// While planning: where the carriages are and the time between poses ahead (`None`
-    /// before the first tick, when they go straight to their targets).
+    /// While planning: the set-points and the time between poses ahead (`None` before the
+    /// first tick, when only where the carriages go counts, not when).
     start: Vec<f64>,
     spacing: Option<f64>,
+    /// How the carriages follow their set-points.
+    rails: RailModel,
+    /// Where the carriages are this tick and how fast they move.
+    carriages: Vec<f64>,
+    carriage_rates: Vec<f64>,
+    /// Where the carriages will be along the motion ahead: after `m` steps, the `m`-th row of
+    /// one height per carriage.
+    path: Vec<f64>,
 }
 
 /// The thesis robot, which the tests drive.

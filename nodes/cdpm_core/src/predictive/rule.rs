@@ -1,8 +1,9 @@
 //! One tick of the predictive rule: plan the targets, then move the carriages toward them.
 
-use super::{Approach, Lookahead, MAX_POSES_AHEAD, PredictiveConfig, PredictiveRule};
-use crate::distance::all_cable_pairs;
-use crate::reconfig::{Action, Decision};
+use super::{Approach, Carriages, Lookahead, MAX_POSES_AHEAD, PredictiveConfig, PredictiveRule};
+use crate::carriages::RailModel;
+use crate::distance::{PairDistance, all_cable_pairs, segment_segment};
+use crate::reconfig::{Action, Decision, Wait};
 use crate::tension::{Method, Objective, TensionAllocator};
 use crate::{CableGeometry, Pose, Robot};
 
@@ -26,6 +27,10 @@ impl PredictiveRule {
             candidate: heights.to_vec(),
             start: heights.to_vec(),
             spacing: None,
+            rails: RailModel::of(config.rails, robot),
+            carriages: heights.to_vec(),
+            carriage_rates: vec![0.0; heights.len()],
+            path: Vec::new(),
         }
     }
 
@@ -49,35 +54,54 @@ impl PredictiveRule {
         }
     }
 
-    /// Before the first tick: the carriages go straight to targets that clear `ahead` (the
-    /// plant holds the platform meanwhile). `heights` is set to them.
+    /// Before the first tick: targets for the carriages, standing at `heights`, that clear
+    /// `ahead`; they go there from the first tick on, the platform waiting for them.
     pub fn preposition(
         &mut self,
         robot: &Robot,
         ahead: &[Pose],
-        heights: &mut [f64],
+        heights: &[f64],
         decision: &mut Decision,
     ) {
         decision.actions.clear();
         decision.platform_offset = nalgebra::Vector3::zeros();
+        decision.wait = None;
+        self.carriages.copy_from_slice(heights);
+        self.carriage_rates.fill(0.0);
         self.plan(robot, ahead, heights, None, decision);
-        heights.copy_from_slice(&self.target);
-        self.velocity.fill(0.0);
     }
 
-    /// One tick of `dt` s along the commanded motion `ahead`; `heights` (where the carriages
-    /// are) becomes where they are this tick.
+    /// One tick of `dt` s along the commanded motion `ahead`, the carriages `measured` (`None`:
+    /// at `setpoints`, moving as the rule moved them): `setpoints` become this tick's.
     pub fn decide(
         &mut self,
         robot: &Robot,
         dt: f64,
         ahead: &Lookahead<'_>,
-        heights: &mut [f64],
+        measured: Option<Carriages<'_>>,
+        setpoints: &mut [f64],
         decision: &mut Decision,
     ) {
         decision.actions.clear();
         decision.platform_offset = nalgebra::Vector3::zeros();
-        self.plan(robot, ahead.poses, heights, Some(ahead.spacing_s), decision);
+        decision.wait = None;
+        match measured {
+            Some(carriages) => {
+                self.carriages.copy_from_slice(carriages.heights);
+                self.carriage_rates.copy_from_slice(carriages.rates);
+            }
+            None => {
+                self.carriages.copy_from_slice(setpoints);
+                self.carriage_rates.copy_from_slice(&self.velocity);
+            }
+        }
+        self.plan(
+            robot,
+            ahead.poses,
+            setpoints,
+            Some(ahead.spacing_s),
+            decision,
+        );
         let Some(now) = ahead.poses.first() else {
             return;
         };
@@ -88,8 +112,8 @@ impl PredictiveRule {
         // more than `a_max·dt` of speed exceeds the acceleration limit: the drive then lags.
         let mut least_bad: Option<(f64, Vec<f64>)> = None;
         for attempt in [Step::Toward, Step::Brake, Step::Hold] {
-            let carriages = self.candidate.iter_mut().zip(heights.iter());
-            for ((next, z), (v, target)) in carriages.zip(self.velocity.iter().zip(&self.target)) {
+            let profile = self.candidate.iter_mut().zip(setpoints.iter());
+            for ((next, z), (v, target)) in profile.zip(self.velocity.iter().zip(&self.target)) {
                 let v_new = match attempt {
                     Step::Toward => toward(target - z, *v, v_max, a_max, dt),
                     Step::Brake => v - v.signum() * v.abs().min(a_max * dt),
@@ -97,7 +121,7 @@ impl PredictiveRule {
                 };
                 *next = crate::round_to_nano(z + v_new * dt);
             }
-            let margin = self.step_margin(robot, now);
+            let margin = self.step_margin(robot, now, dt);
             if margin >= 0.0 {
                 least_bad = None;
                 break;
@@ -111,19 +135,21 @@ impl PredictiveRule {
             self.candidate = least_bad;
         }
         for (c, z) in self.candidate.iter().enumerate() {
-            self.velocity[c] = (z - heights[c]) / dt;
+            self.velocity[c] = (z - setpoints[c]) / dt;
         }
-        heights.copy_from_slice(&self.candidate);
+        setpoints.copy_from_slice(&self.candidate);
     }
 
-    /// The tension margin at `pose` with the candidate heights (negative: infeasible), −∞ past
-    /// a limit or a gap.
-    fn step_margin(&mut self, robot: &Robot, pose: &Pose) -> f64 {
+    /// The tension margin at `pose` with the carriages where the candidate set-points take
+    /// them in `dt` (negative: infeasible), −∞ past a limit or a gap.
+    fn step_margin(&mut self, robot: &Robot, pose: &Pose, dt: f64) -> f64 {
         if robot.check_heights(&self.candidate).is_err() {
             return f64::NEG_INFINITY;
         }
-        let candidate = self.candidate.clone();
-        self.margin_at(robot, pose, &candidate)
+        let (mut heights, mut rates) = (self.carriages.clone(), self.carriage_rates.clone());
+        self.rails
+            .advance(robot, &mut heights, &mut rates, &self.candidate, dt);
+        self.margin_at(robot, pose, &heights)
     }
 
     fn margin_at(&mut self, robot: &Robot, pose: &Pose, heights: &[f64]) -> f64 {
@@ -139,18 +165,19 @@ impl PredictiveRule {
         }
     }
 
-    /// Moves the targets until no pair ahead comes within the trigger band. `spacing` is the
-    /// time between poses ahead, to judge what the carriages at `heights` can reach in time
-    /// (`None`: anything).
+    /// Moves the targets until no pair ahead comes within the trigger band, then says whether
+    /// the platform should wait for the carriages. `setpoints` are this tick's before its step;
+    /// `spacing` is the time between poses ahead, to judge what the carriages can reach in time
+    /// (`None`: anything, and no waiting).
     fn plan(
         &mut self,
         robot: &Robot,
         ahead: &[Pose],
-        heights: &[f64],
+        setpoints: &[f64],
         spacing: Option<f64>,
         decision: &mut Decision,
     ) {
-        self.start.copy_from_slice(heights);
+        self.start.copy_from_slice(setpoints);
         self.spacing = spacing;
         let threshold = self.config.threshold_m;
         let margin = self.config.margin_m;
@@ -180,7 +207,7 @@ impl PredictiveRule {
                 break;
             }
             let pair = (approach.pair.i, approach.pair.j);
-            match self.cheapest_fix(robot, ahead, heights, spacing, &approach) {
+            match self.cheapest_fix(robot, ahead, spacing, &approach) {
                 Some(fix) => {
                     self.target[fix.cable] = fix.z;
                     decision.actions.push(Action {
@@ -206,11 +233,14 @@ impl PredictiveRule {
                 }
             }
         }
+        if let Some(spacing) = spacing {
+            decision.wait = self.late(robot, ahead, spacing);
+        }
     }
 
-    /// If a pose ahead is wrench-infeasible with the carriages at their targets, brings the
-    /// targets back toward home, as little as makes every pose ahead feasible (clearance comes
-    /// second to tensions).
+    /// If a pose ahead is wrench-infeasible on the way to the targets, brings the targets back
+    /// toward home, as little as makes every pose ahead feasible (clearance comes second to
+    /// tensions).
     fn restore_feasibility(&mut self, robot: &Robot, ahead: &[Pose]) {
         if self.margin_ahead(robot, ahead, &self.target.clone()) >= 0.0 {
             return;
@@ -229,29 +259,111 @@ impl PredictiveRule {
         }
     }
 
-    /// The smallest tension margin (N) over the poses ahead while the carriages go from where
-    /// they are to `target` as fast as they may (straight there before the first tick):
-    /// negative if a pose is wrench-infeasible on the way, −∞ if one admits no equilibrium.
-    pub(super) fn margin_ahead(&mut self, robot: &Robot, ahead: &[Pose], target: &[f64]) -> f64 {
+    /// Fills [`Self::path`] with where the carriages will be over `steps` steps ahead while
+    /// their set-points go toward `target` as fast as they may (straight there before the
+    /// first tick), the drives following them as the plant's do.
+    pub(super) fn predict(&mut self, robot: &Robot, steps: usize, target: &[f64]) {
+        self.path.clear();
+        self.path.extend_from_slice(&self.carriages);
+        let Some(spacing) = self.spacing else {
+            for _ in 0..steps {
+                self.path.extend_from_slice(target);
+            }
+            return;
+        };
         let limits = &robot.actuators;
         let (v_max, a_max) = (limits.carriage_max_speed, limits.carriage_max_accel);
-        let mut heights = self.start.clone();
-        let mut velocity = self.velocity.clone();
-        let mut smallest = f64::INFINITY;
-        for pose in ahead {
-            match self.spacing {
-                // Pose k is k steps after this tick's, which is itself one step on.
-                Some(spacing) => {
-                    for ((z, v), goal) in heights.iter_mut().zip(&mut velocity).zip(target) {
-                        *v = toward(goal - *z, *v, v_max, a_max, spacing);
-                        *z += *v * spacing;
-                    }
-                }
-                None => heights.copy_from_slice(target),
+        let (mut setpoints, mut velocity) = (self.start.clone(), self.velocity.clone());
+        let (mut heights, mut rates) = (self.carriages.clone(), self.carriage_rates.clone());
+        for _ in 0..steps {
+            for ((s, v), goal) in setpoints.iter_mut().zip(&mut velocity).zip(target) {
+                *v = toward(goal - *s, *v, v_max, a_max, spacing);
+                *s += *v * spacing;
             }
-            smallest = smallest.min(self.margin_at(robot, pose, &heights));
+            self.rails
+                .advance(robot, &mut heights, &mut rates, &setpoints, spacing);
+            self.path.extend_from_slice(&heights);
         }
+    }
+
+    /// The smallest tension margin (N) over the poses ahead while the carriages go from where
+    /// they are toward `target`: negative if a pose is wrench-infeasible on the way, −∞ if one
+    /// admits no equilibrium.
+    pub(super) fn margin_ahead(&mut self, robot: &Robot, ahead: &[Pose], target: &[f64]) -> f64 {
+        self.predict(robot, ahead.len(), target);
+        let path = std::mem::take(&mut self.path);
+        let n = self.carriages.len();
+        let mut smallest = f64::INFINITY;
+        // Pose k comes after this tick's step and k more.
+        for (pose, heights) in ahead.iter().zip(path.chunks_exact(n).skip(1)) {
+            smallest = smallest.min(self.margin_at(robot, pose, heights));
+        }
+        self.path = path;
         smallest
+    }
+
+    /// The first pair ahead that the predicted carriages would leave below the threshold
+    /// although the targets clear it there and everywhere ahead, at a pose the targets leave
+    /// no pair below at, and when: the carriages would be late for it, and waiting for them
+    /// keeps the pose clear. (Where the targets leave a pair below anyway, at a limit, waiting
+    /// would not.)
+    fn late(&mut self, robot: &Robot, ahead: &[Pose], spacing: f64) -> Option<Wait> {
+        let threshold = self.config.threshold_m;
+        let target = self.target.clone();
+        self.predict(robot, ahead.len(), &target);
+        let path = std::mem::take(&mut self.path);
+        let n = self.carriages.len();
+        let mut late = None;
+        let mut unclearable: Vec<(usize, usize)> = Vec::new();
+        // The pairs are measured at a pose with the carriages where its tick finds them.
+        'poses: for (k, (pose, heights)) in ahead.iter().zip(path.chunks_exact(n)).enumerate() {
+            self.geometry.update(robot, pose, heights);
+            all_cable_pairs(&self.geometry, &mut self.pairs);
+            let below: Vec<PairDistance> = self
+                .pairs
+                .iter()
+                .filter(|p| p.closest.distance < threshold && !unclearable.contains(&(p.i, p.j)))
+                .copied()
+                .collect();
+            if below.is_empty() {
+                continue;
+            }
+            // Waiting helps this pose only if the targets leave no pair below there.
+            self.geometry.update(robot, pose, &target);
+            all_cable_pairs(&self.geometry, &mut self.pairs);
+            if self.pairs.iter().any(|p| p.closest.distance < threshold) {
+                continue;
+            }
+            for pair in below {
+                if self.pair_clear_ahead(robot, ahead, &target, (pair.i, pair.j)) {
+                    late = Some(Wait {
+                        pair: (pair.i, pair.j),
+                        ahead_s: k as f64 * spacing,
+                        distance: pair.closest.distance,
+                    });
+                    break 'poses;
+                }
+                unclearable.push((pair.i, pair.j));
+            }
+        }
+        self.path = path;
+        late
+    }
+
+    /// Whether `pair` is at least the threshold apart at every pose ahead with the carriages
+    /// at `heights`.
+    fn pair_clear_ahead(
+        &mut self,
+        robot: &Robot,
+        ahead: &[Pose],
+        heights: &[f64],
+        (i, j): (usize, usize),
+    ) -> bool {
+        ahead.iter().all(|pose| {
+            self.geometry.update(robot, pose, heights);
+            let d = segment_segment(&self.geometry.segment(i), &self.geometry.segment(j)).distance;
+            d >= self.config.threshold_m
+        })
     }
 
     fn closest(&mut self, robot: &Robot, ahead: &[Pose], heights: &[f64]) -> Option<Approach> {
@@ -340,7 +452,8 @@ mod tests {
         let mut heights = robot.home_heights();
         let mut rule = PredictiveRule::new(&robot, PredictiveConfig::new(0.132), &heights);
         let mut decision = Decision::default();
-        rule.preposition(&robot, &[start], &mut heights, &mut decision);
+        rule.preposition(&robot, &[start], &heights, &mut decision);
+        heights.copy_from_slice(rule.targets());
         let closest = rule.closest(&robot, &[start], &heights).unwrap();
         assert!(closest.pair.closest.distance >= 0.132);
         assert!(robot.check_heights(&heights).is_ok());
@@ -363,7 +476,7 @@ mod tests {
             };
             let mut rule = PredictiveRule::new(&robot, config, &heights);
             let mut decision = Decision::default();
-            rule.preposition(&robot, &[close], &mut heights, &mut decision);
+            rule.preposition(&robot, &[close], &heights, &mut decision);
             let moved = rule.targets().to_vec();
             assert_ne!(moved, robot.home_heights());
             // Far from every close pair, twice: the first decision may return, the second
@@ -373,7 +486,7 @@ mod tests {
                     poses: &[clear],
                     spacing_s: 0.1,
                 };
-                rule.decide(&robot, 0.1, &ahead, &mut heights, &mut decision);
+                rule.decide(&robot, 0.1, &ahead, None, &mut heights, &mut decision);
             }
             let expected = if return_home {
                 robot.home_heights()

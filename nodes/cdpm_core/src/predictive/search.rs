@@ -26,7 +26,6 @@ impl PredictiveRule {
         &mut self,
         robot: &Robot,
         ahead: &[Pose],
-        heights: &[f64],
         spacing: Option<f64>,
         approach: &Approach,
     ) -> Option<Fix> {
@@ -77,8 +76,12 @@ impl PredictiveRule {
                     }
                     continue;
                 }
-                let reach = spacing.map_or(f64::INFINITY, |s| v_max * s * approach.pose as f64);
-                let late = ((z - heights[cable]).abs() - reach).max(0.0);
+                // How far the carriage can go before the pose comes, trailing its set-point.
+                let lag = self.rails.lag_s();
+                let reach = spacing.map_or(f64::INFINITY, |s| {
+                    v_max * (s * approach.pose as f64 - lag).max(0.0)
+                });
+                let late = ((z - self.carriages[cable]).abs() - reach).max(0.0);
                 let cost = (z - self.target[cable]).abs()
                     + COST_PER_MARGIN_N * (margin_before - margin_after).max(0.0)
                     + COST_PER_LATE_M * late

@@ -1,5 +1,6 @@
 //! Parameters of `cdpm_reconfiguration`.
 
+use cdpm_core::carriages::RailModelKind;
 use cdpm_core::predictive::PredictiveConfig;
 use cdpm_core::reconfig::{OnLimit, ThesisRuleConfig};
 use cdpm_core::simulate::{Policy, PolicyKind};
@@ -23,7 +24,11 @@ pub struct ReconfigurationConfig {
     pub trajectory_file: String,
     /// Time between the poses the predictive rule checks ahead, s.
     pub lookahead_step_s: f64,
-    /// Largest carriage lag behind its set-point before the trajectory is asked to pause, m.
+    /// How the plant's carriages follow their set-points: the rules expect them there, the
+    /// predictive one plans with it.
+    pub rail_model: RailModelKind,
+    /// Largest distance of a carriage from where its drive should have taken it before the
+    /// trajectory is asked to pause, m.
     pub hold_tolerance_m: f64,
     /// World frame.
     pub frame_id: String,
@@ -35,6 +40,7 @@ impl ReconfigurationConfig {
         match self.policy {
             PolicyKind::Predictive => Policy::Predictive(PredictiveConfig {
                 threshold_m: self.rule.threshold_m,
+                rails: self.rail_model,
                 ..self.predictive
             }),
             PolicyKind::Thesis => Policy::Thesis(self.rule),
@@ -51,6 +57,7 @@ impl Default for ReconfigurationConfig {
             predictive: PredictiveConfig::new(0.132),
             trajectory_file: String::new(),
             lookahead_step_s: 0.1,
+            rail_model: RailModelKind::Ideal,
             hold_tolerance_m: 0.01,
             frame_id: "world".into(),
         }
@@ -108,10 +115,15 @@ impl NodeConfig for ReconfigurationConfig {
                 "predictive rule: time between the poses checked ahead, s",
             )
             .double_range(1e-3, 10.0),
+            params::rail_model_spec(
+                self.rail_model,
+                "how the plant's carriages follow their set-points (the plant's rail_model)",
+            ),
             ParamSpec::new(
                 "hold_tolerance_m",
                 ParamValue::Double(self.hold_tolerance_m),
-                "carriage lag that pauses the trajectory, m",
+                "distance of a carriage from where its drive should have taken it that pauses \
+                 the trajectory, m",
             )
             .double_range(0.0, 10.0),
             params::frame_id_spec(&self.frame_id),
@@ -130,6 +142,7 @@ impl NodeConfig for ReconfigurationConfig {
             margin_m: p.double("margin_m")?,
             horizon_s: p.double("horizon_s")?,
             return_home: p.bool("return_home")?,
+            rails: params::choice_param(p, "rail_model")?,
         };
         Ok(Self {
             robot_file: params::robot_file_param(p)?,
@@ -138,6 +151,7 @@ impl NodeConfig for ReconfigurationConfig {
             predictive,
             trajectory_file: p.string("trajectory_file")?,
             lookahead_step_s: p.double("lookahead_step_s")?,
+            rail_model: predictive.rails,
             hold_tolerance_m: p.double("hold_tolerance_m")?,
             frame_id: p.string("frame_id")?,
         })

@@ -2,9 +2,10 @@
 //! carriages and the pairs the collision monitor measured, the carriage set-points, the rule's
 //! actions, and whether the trajectory should pause.
 
+use cdpm_core::carriages::{RailModel, RailModelKind};
 use cdpm_core::distance::PairDistance;
-use cdpm_core::predictive::Lookahead;
-use cdpm_core::reconfig::{Action, Decision};
+use cdpm_core::predictive::{Carriages, Lookahead};
+use cdpm_core::reconfig::{Action, Decision, Wait};
 use cdpm_core::simulate::{Policy, Rule, TickInput};
 use cdpm_core::{Pose, Robot};
 
@@ -17,11 +18,11 @@ pub struct Outcome<'a> {
     pub setpoints: &'a [f64],
     /// Moves and held carriages of this tick (empty when no decision was due).
     pub actions: &'a [Action],
-    /// The carriage furthest from its previous set-point, and how far (m), when past the
-    /// tolerance: the trajectory should pause.
+    /// The carriage furthest from where the drives' model put it by now, and how far (m), when
+    /// past the tolerance: a drive does not follow, and the trajectory should pause.
     pub lagging: Option<(usize, f64)>,
-    /// The carriages were just placed for the start: the trajectory should pause.
-    pub positioning: bool,
+    /// The carriages would be late for a pair ahead: the trajectory should pause.
+    pub wait: Option<Wait>,
 }
 
 /// The rule with its state.
@@ -30,7 +31,10 @@ pub struct Reconfigurator {
     policy: Policy,
     /// Made on the first tick, from the carriages where they are then.
     rule: Option<Rule>,
+    rails: RailModelKind,
     setpoints: Option<Vec<f64>>,
+    /// Where the drives' model puts the carriages at the next tick.
+    expected: Option<Vec<f64>>,
     decision: Decision,
     actions: Vec<Action>,
     hold_tolerance_m: f64,
@@ -41,10 +45,11 @@ pub struct Reconfigurator {
 }
 
 impl Reconfigurator {
-    /// The rule of `policy` (validated by the caller), looking ahead along `motion` in steps
-    /// of `lookahead_step_s`; made for a robot on its first tick.
+    /// The rule of `policy` (validated by the caller) for carriages following `rails`, looking
+    /// ahead along `motion` in steps of `lookahead_step_s`; made for a robot on its first tick.
     pub fn new(
         policy: &Policy,
+        rails: RailModelKind,
         hold_tolerance_m: f64,
         motion: MotionAhead,
         lookahead_step_s: f64,
@@ -52,7 +57,9 @@ impl Reconfigurator {
         Self {
             policy: *policy,
             rule: None,
+            rails,
             setpoints: None,
+            expected: None,
             decision: Decision::default(),
             actions: Vec::new(),
             hold_tolerance_m,
@@ -63,21 +70,21 @@ impl Reconfigurator {
         }
     }
 
-    /// Tick at time `t` (s): the commanded `pose`, the `measured` carriage heights and the cable
+    /// Tick at time `t` (s): the commanded `pose`, the `measured` carriages and the cable
     /// `pairs` the collision monitor measured there.
     pub fn tick(
         &mut self,
         robot: &Robot,
         t: f64,
         pose: &Pose,
-        measured: &[f64],
+        measured: Carriages<'_>,
         pairs: &[PairDistance],
     ) -> Outcome<'_> {
-        let lagging = self.setpoints.as_ref().and_then(|previous| {
-            previous
+        let lagging = self.expected.as_ref().and_then(|expected| {
+            expected
                 .iter()
-                .zip(measured)
-                .map(|(set, now)| (set - now).abs())
+                .zip(measured.heights)
+                .map(|(there, now)| (there - now).abs())
                 .enumerate()
                 .max_by(|a, b| a.1.total_cmp(&b.1))
                 .filter(|(_, gap)| *gap > self.hold_tolerance_m)
@@ -86,7 +93,7 @@ impl Reconfigurator {
         let policy = &self.policy;
         let rule = self
             .rule
-            .get_or_insert_with(|| Rule::new(robot, policy, measured));
+            .get_or_insert_with(|| Rule::new(robot, policy, measured.heights));
         let count = rule.poses_ahead(spacing_s);
         self.motion.fill(t, pose, count, spacing_s, &mut self.ahead);
         let dt = self
@@ -97,12 +104,13 @@ impl Reconfigurator {
         self.last_t = Some(t);
         self.actions.clear();
         let first = self.setpoints.is_none();
-        let setpoints = self.setpoints.get_or_insert_with(|| measured.to_vec());
+        let setpoints = self
+            .setpoints
+            .get_or_insert_with(|| measured.heights.to_vec());
         if first {
-            rule.start(robot, &self.ahead, setpoints, &mut self.decision);
+            rule.start(robot, &self.ahead, measured.heights, &mut self.decision);
             self.actions.extend_from_slice(&self.decision.actions);
         }
-        let positioning = first && setpoints.as_slice() != measured;
         let input = TickInput {
             t,
             dt,
@@ -111,16 +119,24 @@ impl Reconfigurator {
                 poses: &self.ahead,
                 spacing_s,
             },
+            carriages: Some(measured),
         };
         self.decision.actions.clear();
+        self.decision.wait = None;
         if rule.tick(robot, &input, setpoints, &mut self.decision) {
             self.actions.extend_from_slice(&self.decision.actions);
         }
+        let expected = self
+            .expected
+            .get_or_insert_with(|| measured.heights.to_vec());
+        expected.copy_from_slice(measured.heights);
+        let mut rates = measured.rates.to_vec();
+        RailModel::of(self.rails, robot).advance(robot, expected, &mut rates, setpoints, dt);
         Outcome {
             setpoints,
             actions: &self.actions,
             lagging,
-            positioning,
+            wait: self.decision.wait,
         }
     }
 }
@@ -130,32 +146,53 @@ mod tests {
     use super::*;
     use crate::test_files::thesis;
     use cdpm_core::distance::CablePairs;
-    use cdpm_core::reconfig::ThesisRuleConfig;
+    use cdpm_core::predictive::PredictiveConfig;
 
-    #[test]
-    fn a_lagging_carriage_asks_for_a_pause() {
+    /// Whether tick 1 asks for a pause with cable_1's carriage `short` of where the drives of
+    /// `rails` take it in a tick: tick 0, the circular run's start, which is too close, sets
+    /// the carriages moving (the predictive rule).
+    fn pauses_with(rails: RailModelKind, short: f64) -> Option<(usize, f64)> {
         let robot = thesis();
-        let mut node = Reconfigurator::new(
-            &Policy::Thesis(ThesisRuleConfig::new(0.132)),
-            0.01,
-            MotionAhead::Velocity(None),
-            0.1,
-        );
-        let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        let policy = Policy::Predictive(PredictiveConfig {
+            rails,
+            ..PredictiveConfig::new(0.132)
+        });
+        let mut node = Reconfigurator::new(&policy, rails, 0.01, MotionAhead::Velocity(None), 0.1);
+        let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
         let home = robot.home_heights();
+        let still = vec![0.0; 8];
         let mut monitor = CablePairs::new(&robot);
         let pairs = monitor.at(&robot, &pose, &home).to_vec();
-        let commanded = node
-            .tick(&robot, 0.0, &pose, &home, &pairs)
+        let at_home = Carriages {
+            heights: &home,
+            rates: &still,
+        };
+        let setpoints = node
+            .tick(&robot, 0.0, &pose, at_home, &pairs)
             .setpoints
             .to_vec();
-        // The next measurement: every carriage at its set-point but cable_3's, 4 cm short.
-        let mut lagging = commanded.clone();
-        lagging[2] -= 0.04;
-        let pairs = monitor.at(&robot, &pose, &lagging).to_vec();
-        let outcome = node.tick(&robot, 0.1, &pose, &lagging, &pairs);
-        let (cable, gap) = outcome.lagging.unwrap();
-        assert_eq!(cable, 2);
-        assert!((gap - 0.04).abs() < 1e-12);
+        assert!(setpoints[0] > home[0], "cable_1's carriage sets off up");
+        // Where the drives take the carriages in the tick, as the plant's model does.
+        let (mut heights, mut rates) = (home.clone(), still.clone());
+        RailModel::of(rails, &robot).advance(&robot, &mut heights, &mut rates, &setpoints, 0.1);
+        heights[0] -= short;
+        let pairs = monitor.at(&robot, &pose, &heights).to_vec();
+        let measured = Carriages {
+            heights: &heights,
+            rates: &rates,
+        };
+        node.tick(&robot, 0.1, &pose, measured, &pairs).lagging
+    }
+
+    /// A carriage trailing its set-point as its drive does is not lagging; one 4 cm short of
+    /// that is, with ideal and with second-order drives (which trail by far more than 4 cm).
+    #[test]
+    fn a_lagging_carriage_asks_for_a_pause() {
+        for rails in [RailModelKind::Ideal, RailModelKind::SecondOrder] {
+            assert_eq!(pauses_with(rails, 0.0), None, "{rails:?}");
+            let (cable, gap) = pauses_with(rails, 0.04).unwrap();
+            assert_eq!(cable, 0);
+            assert!((gap - 0.04).abs() < 1e-12, "{rails:?}: {gap}");
+        }
     }
 }

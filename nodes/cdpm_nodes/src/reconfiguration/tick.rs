@@ -2,6 +2,7 @@
 //! `clearance(k)` in; `rail_cmd(k)`, the decision's `events` and `motion_hold(k)` out.
 
 use cdpm_core::distance::PairDistance;
+use cdpm_core::predictive::Carriages;
 use cdpm_core::reconfig::Action;
 use cdpm_core::{CableGeometry, Robot};
 use cdpm_msgs::builtin_interfaces::Time;
@@ -81,13 +82,13 @@ impl ReconfigurationTick {
             .map_err(|e| format!("clearance: {e}"))?;
         let header = Header::new(stamp, self.frame_id.clone());
         let robot = &self.robot;
-        let outcome = self.rule.tick(
-            robot,
-            self.clock.tick(stamp),
-            &pose,
-            &measured.heights,
-            &self.pairs,
-        );
+        let carriages = Carriages {
+            heights: &measured.heights,
+            rates: &measured.height_rates,
+        };
+        let outcome = self
+            .rule
+            .tick(robot, self.clock.tick(stamp), &pose, carriages, &self.pairs);
         let mut warnings = Vec::new();
         for action in outcome.actions {
             if action.moved {
@@ -109,16 +110,29 @@ impl ReconfigurationTick {
             .iter()
             .map(|action| event_message(robot, header.clone(), action))
             .collect();
-        let (hold, reason) = match outcome.lagging {
-            _ if outcome.positioning => (true, "placing the carriages for the start".to_owned()),
-            Some((cable, gap)) => (
+        let (hold, reason) = match (outcome.lagging, outcome.wait) {
+            (Some((cable, gap)), _) => (
                 true,
                 format!(
-                    "carriage {} is {gap:.3} m from its set-point",
+                    "carriage {} is {gap:.3} m from where its drive should have taken it",
                     robot.cables[cable].name
                 ),
             ),
-            None => (false, String::new()),
+            (None, Some(wait)) => (
+                true,
+                format!(
+                    "waiting for the carriages: {}–{} would be {:.4} m apart {}",
+                    robot.cables[wait.pair.0].name,
+                    robot.cables[wait.pair.1].name,
+                    wait.distance,
+                    if wait.ahead_s > 0.0 {
+                        format!("in {:.1} s", wait.ahead_s)
+                    } else {
+                        "now".to_owned()
+                    }
+                ),
+            ),
+            (None, None) => (false, String::new()),
         };
         let rail = RailCommand {
             header: header.clone(),
@@ -253,6 +267,7 @@ mod tests {
     use crate::collision_monitor::{CollisionConfig, CollisionTick};
     use crate::test_files::{repo, thesis};
     use cdpm_core::Pose;
+    use cdpm_core::carriages::{RailModel, RailModelKind};
     use cdpm_core::player::Player;
     use cdpm_core::predictive::PredictiveConfig;
     use cdpm_core::reconfig::ThesisRuleConfig;
@@ -263,14 +278,13 @@ mod tests {
     const SYSTEM_CLOCK_START: i64 = 1_766_000_000_250_000_000;
 
     /// Tick k of a run that started at `start_ns`: its inputs with the carriages measured at
-    /// `heights` (ideal rails: the last set-points), and the collision monitor's
-    /// `clearance(k)` of them.
+    /// `heights` moving at `rates`, and the collision monitor's `clearance(k)` of them.
     fn inputs(
         robot: &Robot,
         monitor: &mut CollisionTick,
         (start_ns, k): (i64, i64),
         pose: &Pose,
-        heights: &[f64],
+        (heights, rates): (&[f64], &[f64]),
     ) -> (Time, PoseStamped, JointState, Clearance) {
         let stamp = Time::from_nanos(start_ns + k * 100_000_000);
         let pose = PoseStamped {
@@ -285,15 +299,16 @@ mod tests {
             &vec![0.0; n],
             &vec![0.0; n],
             heights,
-            &vec![0.0; n],
+            rates,
         );
         let (clearance, _) = monitor.tick(stamp, &pose, &state).unwrap();
         (stamp, pose, state, clearance)
     }
 
     /// The run of `policy` along `trajectory` through the collision monitor's and this node's
-    /// ticks from `start_ns` on, with ideal rails: each tick's set-points and whether it paused
-    /// the motion.
+    /// ticks from `start_ns` on, with ideal rails, the trajectory played as its node plays it
+    /// (paused by the `motion_hold` of the tick before): each tick's set-points and whether it
+    /// paused the motion.
     fn run(
         robot: &Robot,
         trajectory: &Trajectory,
@@ -302,22 +317,24 @@ mod tests {
         start_ns: i64,
     ) -> Vec<(Vec<f64>, bool)> {
         let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
-        let rule = Reconfigurator::new(policy, 0.01, motion, 0.1);
+        let rule = Reconfigurator::new(policy, RailModelKind::Ideal, 0.01, motion, 0.1);
         let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
-        let mut measured = robot.home_heights();
-        let mut ticks = Vec::new();
-        for (k, sample) in trajectory.samples.iter().enumerate() {
-            let (stamp, pose, state, clearance) = inputs(
-                robot,
-                &mut monitor,
-                (start_ns, k as i64),
-                &sample.pose,
-                &measured,
-            );
+        let mut player = Player::new(trajectory, 2.0);
+        let (mut heights, mut rates) = (robot.home_heights(), vec![0.0; robot.cable_count()]);
+        let mut ticks: Vec<(Vec<f64>, bool)> = Vec::new();
+        for k in 0..1000 {
+            let pause = ticks.last().is_some_and(|(_, hold)| *hold);
+            let pose = player.tick(k * 100_000_000, pause);
+            let measured = (heights.as_slice(), rates.as_slice());
+            let (stamp, pose, state, clearance) =
+                inputs(robot, &mut monitor, (start_ns, k), &pose, measured);
             let output = node.tick(stamp, &pose, &state, &clearance).unwrap();
-            // Ideal rails: the next measurement is this set-point.
-            measured.clone_from(&output.rail.height);
+            let setpoints = &output.rail.height;
+            RailModel::Ideal.advance(robot, &mut heights, &mut rates, setpoints, 0.1);
             ticks.push((output.rail.height, output.motion_hold.hold));
+            if player.finished() {
+                break;
+            }
         }
         ticks
     }
@@ -337,7 +354,8 @@ mod tests {
     }
 
     #[test]
-    fn the_predictive_rule_looking_along_the_file_makes_the_offline_moves_and_pauses_to_place() {
+    fn the_predictive_rule_looking_along_the_file_makes_the_offline_moves_and_waits_for_the_carriages()
+     {
         let robot = thesis();
         let trajectory = Trajectory::load(repo("params/trajectories/circular.csv")).unwrap();
         let policy = Policy::Predictive(PredictiveConfig::new(0.132));
@@ -345,14 +363,18 @@ mod tests {
         for start_ns in [0, SYSTEM_CLOCK_START] {
             let motion = MotionAhead::file(Player::new(&trajectory, 1.0));
             let ticks = run(&robot, &trajectory, &policy, motion, start_ns);
+            assert_eq!(ticks.len(), offline.ticks.len());
+            // The circular start is too close: the platform waits while the carriages go to
+            // their places, as long as the offline run waits.
+            let waiting = (offline.summary.clearance.prepositioning_s / 0.1).round() as usize;
+            assert!(waiting > 0);
             for (k, ((heights, hold), record)) in ticks.iter().zip(&offline.ticks).enumerate() {
                 assert_eq!(
                     heights, &record.heights,
                     "t = {}, from {start_ns} ns",
                     record.t
                 );
-                // The circular start is too close: the carriages move before the platform does.
-                assert_eq!(*hold, k == 0, "tick {k}");
+                assert_eq!(*hold, k < waiting, "tick {k}");
             }
         }
     }
@@ -362,11 +384,18 @@ mod tests {
         let robot = thesis();
         let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
         let policy = Policy::Thesis(ThesisRuleConfig::new(0.132));
-        let rule = Reconfigurator::new(&policy, 0.01, MotionAhead::Velocity(None), 0.1);
+        let rule = Reconfigurator::new(
+            &policy,
+            RailModelKind::Ideal,
+            0.01,
+            MotionAhead::Velocity(None),
+            0.1,
+        );
         let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
         let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+        let home = robot.home_heights();
         let (stamp, pose, state, clearance) =
-            inputs(&robot, &mut monitor, (0, 0), &pose, &robot.home_heights());
+            inputs(&robot, &mut monitor, (0, 0), &pose, (&home, &[0.0; 8]));
         let mut short = clearance.clone();
         short.pairs.pop();
         assert_eq!(
@@ -400,7 +429,13 @@ mod tests {
             ..first
         };
         let expected = node.tick(stamp, &pose, &state, &clearance).unwrap();
-        let rule = Reconfigurator::new(&policy, 0.01, MotionAhead::Velocity(None), 0.1);
+        let rule = Reconfigurator::new(
+            &policy,
+            RailModelKind::Ideal,
+            0.01,
+            MotionAhead::Velocity(None),
+            0.1,
+        );
         let mut fresh = ReconfigurationTick::new(robot.clone(), rule, "world");
         assert_eq!(
             fresh.tick(stamp, &pose, &state, &shuffled).unwrap().rail,

@@ -312,9 +312,15 @@ mod tests {
             node.commands(now).is_empty(),
             "tick 1 waits for motion_hold(0)"
         );
-        node.motion_hold(&motion_hold(0, true));
+        node.motion_hold(&motion_hold(0, false));
         let commanded = node.commands(now);
         assert_eq!(commanded[0].pose.header.stamp, tick(1));
+        assert_eq!(commanded[0].status.message, "playing at speed 1.00");
+        // Under way, a pause slows the platform within the limit (2/s); before it set off, it
+        // stayed where it was (the player's tests).
+        node.tick_heard(tick(2), now);
+        node.motion_hold(&motion_hold(1, true));
+        let commanded = node.commands(now);
         assert_eq!(commanded[0].status.message, "playing at speed 0.80");
     }
 
