@@ -175,7 +175,7 @@ impl Recording {
     pub fn pose_cmd(&mut self, message: PoseStamped) {
         if self.pose_cmd.admit(message.header.stamp) {
             self.deviation.commanded(&message);
-            let start = self.start_pose.get_or_insert_with(|| message.pose);
+            let start = self.start_pose.get_or_insert(message.pose);
             let at_start = message.pose == *start;
             let stamp = message.header.stamp.to_nanos();
             self.clearance_tally.commanded(stamp, at_start);
