@@ -2,8 +2,9 @@
 # 20 s trajectory takes 20 s; the carriages are second-order drives with the robot file's
 # dynamics and limits, and the kinematics and tension nodes predict where they will be each tick
 # (the winch lengths fit the carriages the plant will have). The predictive rule at 0.132 m,
-# looking 2 s ahead along the same trajectory file: it places the carriages before the platform
-# sets off (the trajectory waits for them) and moves them before cables come close.
+# looking 2 s ahead along the same trajectory file with the same carriage dynamics: it places
+# the carriages before the platform sets off (the trajectory waits until they are there) and
+# moves them early enough that the lagging carriages clear cables before they come close.
 namespace: /cdpm
 nodes:
   - executable: cdpm_plant
@@ -21,7 +22,7 @@ nodes:
   - executable: cdpm_collision_monitor
     params: {robot_file: *robot, threshold_m: 0.132}
   - executable: cdpm_reconfiguration
-    params: {robot_file: *robot, policy: predictive, threshold_m: 0.132,
+    params: {robot_file: *robot, policy: predictive, threshold_m: 0.132, rail_model: *rails,
              trajectory_file: params/trajectories/circular.csv}
   - executable: cdpm_kinematics
     params: {robot_file: *robot, rail_model: *rails, rate_hz: *rate}

@@ -51,15 +51,25 @@ fn main() -> ExitCode {
                 );
                 return ExitCode::from(INTERRUPTED);
             };
+            let clearance = &s.clearance;
+            let waited = if clearance.prepositioning_s > 0.0 {
+                format!(
+                    " after waiting {} s at the start for the carriages ({} ticks below meanwhile)",
+                    clearance.prepositioning_s, clearance.ticks_below_while_prepositioning
+                )
+            } else {
+                String::new()
+            };
             println!(
-                "{} ticks; {} moves, {} held at a limit; closest pair {:.4} m ({} ticks below {} m); \
+                "{} ticks; {} moves, {} held at a limit; closest pair {:.4} m ({} ticks below {} m{}); \
                  tensions {:.2}–{:.2} N, {} infeasible ticks; summary: {}",
                 s.ticks,
                 s.events.len(),
                 s.at_limit.len(),
-                s.clearance.cable_cable_min_m,
-                s.clearance.ticks_below_threshold,
+                clearance.cable_cable_min_m,
+                clearance.ticks_below_threshold,
                 s.threshold_m,
+                waited,
                 s.tension.min_n,
                 s.tension.max_n,
                 s.tension.infeasible_ticks,

@@ -4,12 +4,17 @@
 //! exactly, floats within 1e-9), twice in a row each; and the MCAP file decodes with the
 //! independent Python readers (`tests/interop/read_mcap.py`): one joint_states per tick, 16
 //! joints each. Second-order carriages keep the platform on its path; the predictive rule spends
-//! fewer ticks below the threshold than the thesis rule; a lockstep run missing a command aborts.
+//! no tick below the threshold, with second-order carriages too, as offline; a lockstep run missing a
+//! command aborts.
 
 mod support;
 
 use std::path::Path;
 
+use cdpm_core::carriages::RailModelKind;
+use cdpm_core::predictive::PredictiveConfig;
+use cdpm_core::simulate::{Policy, SimOptions, simulate_with};
+use cdpm_core::trajectory::Trajectory;
 use cdpm_test_harness::isolation::rerun_isolated;
 use serde_json::Value;
 use support::offline::{circular_offline, differences};
@@ -179,9 +184,14 @@ fn second_order_carriages_in_lockstep_keep_the_platform_on_its_path() {
     assert!(residual <= 1e-12, "largest FK residual {residual} m");
 }
 
-/// The thesis' three runs over DDS in lockstep with the plant's second-order carriages
-/// (composed, so quick), under the thesis rule and the predictive one.
-fn rule_run(dir: &Path, trajectory: &str, threshold: f64, policy: &str, rails: &str) -> Value {
+/// One of the thesis' three runs over DDS in lockstep, `ticks` long, with the carriages of
+/// `rails` (composed, so quick), under the thesis rule or the predictive one.
+fn rule_run(
+    dir: &Path,
+    (trajectory, threshold, ticks): (&str, f64, usize),
+    policy: &str,
+    rails: &str,
+) -> Value {
     let start: Vec<String> =
         std::fs::read_to_string(repo().join(format!("params/trajectories/{trajectory}.csv")))
             .unwrap()
@@ -205,13 +215,13 @@ fn rule_run(dir: &Path, trajectory: &str, threshold: f64, policy: &str, rails: &
 nodes:
   - executable: cdpm_plant
     params: {{robot_file: &robot params/robots/thesis_8cable.yaml, mode: lockstep, rate_hz: 10.0,
-             ticks: 200, rail_model: {rails}, initial_pose: [{start}]}}
+             ticks: {ticks}, rail_model: {rails}, initial_pose: [{start}]}}
   - executable: cdpm_trajectory
     params: {{trajectory_file: params/trajectories/{trajectory}.csv}}
   - executable: cdpm_collision_monitor
     params: {{robot_file: *robot, threshold_m: {threshold}}}
   - executable: cdpm_reconfiguration
-    params: {{robot_file: *robot, {rule}}}
+    params: {{robot_file: *robot, rail_model: {rails}, {rule}}}
   - executable: cdpm_kinematics
     params: {{robot_file: *robot, rail_model: {rails}, rate_hz: 10.0}}
   - executable: cdpm_tension
@@ -239,51 +249,68 @@ scenario:
     .unwrap()
 }
 
-/// Issue 7 over DDS. With the second-order carriages the predictive rule spends fewer ticks
-/// below than the thesis rule on every run (on the circular one only at the start, while the
-/// carriages reach their start heights), none infeasible, the platform on its path. Ideal
-/// carriages travel to their start heights within the same speed and acceleration (they used to
-/// jump there, and spent one tick below): no more ticks below than the second-order ones.
+/// The offline run of `trajectory` under the predictive rule with second-order carriages.
+fn predictive_offline(trajectory: &str, threshold: f64) -> Value {
+    let robot = support::thesis_robot();
+    let file = repo().join(format!("params/trajectories/{trajectory}.csv"));
+    let rails = RailModelKind::SecondOrder;
+    let policy = Policy::Predictive(PredictiveConfig {
+        rails,
+        ..PredictiveConfig::new(threshold)
+    });
+    let options = SimOptions {
+        rails,
+        ..SimOptions::default()
+    };
+    let trajectory = Trajectory::load(file).unwrap();
+    let run = simulate_with(
+        &robot,
+        &trajectory,
+        &policy,
+        &robot.home_heights(),
+        &options,
+    );
+    serde_json::to_value(&run.summary).unwrap()
+}
+
+/// Issues 7 and 18 over DDS. With second-order carriages the predictive rule, which predicts
+/// them, keeps every tick of the three runs clear (the circular one waits at its start for the
+/// carriages), none infeasible, the platform on its path; the run equals the offline one with
+/// `--rail-model second_order` (ticks, events exactly, floats within 1e-9). The thesis rule
+/// has ticks below on each. Ideal carriages travel to their start heights within the same
+/// speed and acceleration: no ticks below either.
 #[test]
-fn the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule() {
+fn the_predictive_rule_over_dds_keeps_every_tick_clear_and_equals_the_offline_run() {
     if rerun_isolated(
-        "the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule",
+        "the_predictive_rule_over_dds_keeps_every_tick_clear_and_equals_the_offline_run",
         "",
     ) {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
     let below = |s: &Value| s["clearance"]["ticks_below_threshold"].as_u64().unwrap();
-    let ideal = rule_run(dir.path(), "circular", 0.132, "predictive", "ideal");
+    let ideal = rule_run(dir.path(), ("circular", 0.132, 200), "predictive", "ideal");
     assert_eq!(ideal["policy"], "predictive");
+    assert_eq!(below(&ideal), 0);
     for (trajectory, threshold) in [
         ("circular", 0.132),
         ("sinusoidal", 0.118),
         ("random", 0.119),
     ] {
-        let thesis = rule_run(dir.path(), trajectory, threshold, "thesis", "second_order");
-        let predictive = rule_run(
-            dir.path(),
-            trajectory,
-            threshold,
-            "predictive",
-            "second_order",
-        );
+        let run = (trajectory, threshold, 200);
+        let thesis = rule_run(dir.path(), run, "thesis", "second_order");
         assert!(
-            below(&predictive) < below(&thesis),
-            "{trajectory}: predictive {} ticks below, thesis {}",
-            below(&predictive),
-            below(&thesis)
+            below(&thesis) > 0,
+            "{trajectory}: the thesis rule reacts late"
         );
-        if trajectory == "circular" {
-            assert!(
-                below(&ideal) <= below(&predictive) && below(&ideal) < below(&thesis),
-                "ideal carriages: {} ticks below",
-                below(&ideal)
-            );
-        } else {
-            assert_eq!(below(&predictive), 0, "{trajectory}");
-        }
+        let offline = predictive_offline(trajectory, threshold);
+        let ticks = offline["ticks"].as_u64().unwrap() as usize;
+        let run = (trajectory, threshold, ticks);
+        let predictive = rule_run(dir.path(), run, "predictive", "second_order");
+        let mut found = Vec::new();
+        differences(&offline, &predictive, "", 1e-9, &mut found);
+        assert!(found.is_empty(), "{trajectory}: {found:#?}");
+        assert_eq!(below(&predictive), 0, "{trajectory}");
         assert_eq!(predictive["tension"]["infeasible_ticks"], 0, "{trajectory}");
         let deviation = predictive["trajectory"]["max_deviation_m"]
             .as_f64()
@@ -296,6 +323,14 @@ fn the_predictive_rule_over_dds_spends_fewer_ticks_below_than_the_thesis_rule() 
         assert!(
             reversals.iter().all(|r| *r <= 2.0),
             "{trajectory}: {reversals:?}"
+        );
+        let waited = predictive["clearance"]["prepositioning_s"]
+            .as_f64()
+            .unwrap();
+        assert_eq!(
+            waited > 0.0,
+            trajectory == "circular",
+            "{trajectory}: {waited} s"
         );
     }
 }

@@ -2,6 +2,8 @@
 
 mod support;
 
+use std::path::{Path, PathBuf};
+
 use cdpm_core::trajectory::Trajectory;
 use cdpm_test_harness::isolation::rerun_isolated;
 use serde_json::Value;
@@ -10,10 +12,14 @@ use support::{last_plant_status, launcher_for, read_mcap, repo};
 /// The README's main command: `launch_scripts/default.yaml` runs in real time (the 20 s
 /// trajectory takes at least 20 s of wall clock) with second-order carriages, and the platform
 /// still follows the commanded trajectory exactly: the winch lengths fit the carriages the plant
-/// has, the plant holds only after a late tick, and every tick is wrench-feasible. It runs on
-/// the system clock: no `/clock`, and every tick, log line and status stamped on it.
+/// has, the plant holds only after a late tick, and every tick is wrench-feasible. The
+/// predictive rule, which plans with the carriages' lag, keeps every tick of the trajectory
+/// clear: the platform waits at its start until the carriages are there (it used to set off at
+/// once, and 7 ticks were below). It runs on the system clock: no `/clock`, and every tick, log
+/// line and status stamped on it.
 #[test]
 fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
+    let _alone = ONE_REALTIME_RUN.lock();
     if rerun_isolated(
         "default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics",
         "",
@@ -21,10 +27,32 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
         return;
     }
     let runs = tempfile::tempdir().unwrap();
+    let mcap = runs_in_real_time(runs.path(), "default", 10.0, 200);
+    assert_on_the_system_clock(&read_mcap(&mcap));
+}
+
+/// The same graph at 100 Hz (`launch_scripts/default_100hz.yaml`, 2000 ticks): every tick of
+/// the trajectory clear as at 10 Hz (76 were below before the rule planned with the lag).
+#[test]
+fn the_default_graph_at_100_hz_keeps_every_tick_clear_too() {
+    let _alone = ONE_REALTIME_RUN.lock();
+    if rerun_isolated("the_default_graph_at_100_hz_keeps_every_tick_clear_too", "") {
+        return;
+    }
+    let runs = tempfile::tempdir().unwrap();
+    runs_in_real_time(runs.path(), "default_100hz", 100.0, 2000);
+}
+
+/// The realtime runs take turns: two graphs at once on a 2-core machine start ticks late.
+static ONE_REALTIME_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Runs `launch_scripts/<name>.yaml`, `ticks` at `rate_hz`, and checks it as above; its
+/// recording.
+fn runs_in_real_time(runs: &Path, name: &str, rate_hz: f64, ticks: u64) -> PathBuf {
     let started = std::time::Instant::now();
     let output = launcher_for(
-        &repo().join("launch_scripts/default.yaml"),
-        runs.path(),
+        &repo().join(format!("launch_scripts/{name}.yaml")),
+        runs,
         "72",
     )
     .output()
@@ -37,22 +65,24 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     );
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
-        stdout.starts_with("200 ticks; "),
+        stdout.starts_with(&format!("{ticks} ticks; ")),
         "the summary line: {stdout}"
     );
+    let duration_s = (ticks - 1) as f64 / rate_hz;
     assert!(
-        elapsed.as_secs_f64() >= 19.9,
-        "200 ticks at 10 Hz took only {elapsed:?}"
+        elapsed.as_secs_f64() >= duration_s,
+        "{ticks} ticks at {rate_hz} Hz took only {elapsed:?}"
     );
-    let text = std::fs::read_to_string(runs.path().join("default/summary.json")).unwrap();
+    let text = std::fs::read_to_string(runs.join(format!("{name}/summary.json"))).unwrap();
     let summary: Value = serde_json::from_str(&text).unwrap();
-    assert_eq!(summary["ticks"], 200);
+    assert_eq!(summary["ticks"], ticks);
     assert_eq!(summary["tension"]["infeasible_ticks"], 0);
-    // The thesis rule reacts after the fact, and lagging carriages a little later still.
-    let closest = summary["clearance"]["cable_cable_min_m"].as_f64().unwrap();
-    assert!(closest >= 0.13, "cables came within {closest} m");
-    let mcap = runs.path().join("default/run.mcap");
-    assert_on_the_system_clock(&read_mcap(&mcap));
+    let clearance = &summary["clearance"];
+    assert_eq!(clearance["ticks_below_threshold"], 0, "{name}: {stdout}");
+    assert!(clearance["cable_cable_min_m"].as_f64().unwrap() >= 0.132);
+    let waited = clearance["prepositioning_s"].as_f64().unwrap();
+    assert!(waited > 0.0 && waited < 2.0, "{name}: waited {waited} s");
+    let mcap = runs.join(format!("{name}/run.mcap"));
     let plant = last_plant_status(&mcap);
     let count = |key: &str| plant[key].as_str().unwrap().parse::<u64>().unwrap();
     // A late tick whose carriages were moving can leave lengths and carriages apart by up to a
@@ -68,11 +98,13 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
         1e-9
     } else {
         let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
+        let sample_s = trajectory.mean_dt();
         trajectory
             .samples
             .windows(2)
             .map(|w| (w[1].pose.position - w[0].pose.position).norm())
             .fold(0.0, f64::max)
+            / (sample_s * rate_hz)
             * (1.0 + 1e-6)
     };
     assert!(
@@ -80,6 +112,7 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
         "the platform left the trajectory by {deviation} m ({} ticks late)",
         plant["missed_ticks"]
     );
+    mcap
 }
 
 /// Most a tick's stamp (when it started) may be from the recorder's log time of it (ms).
