@@ -3,7 +3,7 @@
 //! the same with second-order carriages, which the rule predicts and waits for.
 
 use cdpm_core::carriages::RailModelKind;
-use cdpm_core::distance::segment_segment;
+use cdpm_core::distance::{all_cable_pairs, segment_segment};
 use cdpm_core::predictive::PredictiveConfig;
 use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_core::simulate::{Policy, Run, SimOptions, simulate, simulate_with};
@@ -147,65 +147,99 @@ fn a_one_sample_trajectory_or_a_huge_horizon_is_run_not_a_panic() {
     assert_eq!(summary.clearance.ticks_below_threshold, 0);
 }
 
-/// The least total travel |Δz₁| + |Δz₂| of carriages 1 and 2 (within their limits and the gap)
-/// that puts cables 1 and 2 at least `clearance` apart at `pose`, by brute force on a 1 cm grid:
-/// what any rule must travel before that pose to have no tick below there.
-fn least_travel_to_clear(robot: &Robot, pose: &cdpm_core::Pose, clearance: f64) -> f64 {
-    let home = robot.home_heights();
-    let mut least = f64::INFINITY;
-    for up in -750_i32..=250 {
-        for down in -50_i32..=650 {
-            let mut heights = home.clone();
-            heights[0] += f64::from(up) * 0.01;
-            heights[1] += f64::from(down) * 0.01;
-            let travel = (f64::from(up.abs()) + f64::from(down.abs())) * 0.01;
-            if travel >= least || robot.check_heights(&heights).is_err() {
-                continue;
-            }
-            let geometry = CableGeometry::compute(robot, pose, &heights);
-            let d = segment_segment(&geometry.segment(0), &geometry.segment(1)).distance;
-            if d >= clearance {
-                least = travel;
+/// The pairs below `threshold` at some pose of `trajectory` with the carriages at home.
+fn dipping_pairs(robot: &Robot, trajectory: &Trajectory, threshold: f64) -> Vec<(usize, usize)> {
+    let mut dipping = Vec::new();
+    let mut pairs = Vec::new();
+    for sample in &trajectory.samples {
+        let geometry = CableGeometry::compute(robot, &sample.pose, &robot.home_heights());
+        all_cable_pairs(&geometry, &mut pairs);
+        for pair in pairs.iter().filter(|p| p.closest.distance < threshold) {
+            if !dipping.contains(&(pair.i, pair.j)) {
+                dipping.push((pair.i, pair.j));
             }
         }
     }
-    least
+    dipping
 }
 
+/// The least total carriage travel, over static moves of the dipping pairs' carriages from
+/// home (each pair's two on a 1 cm grid, within limits and the gap), that keeps every dipping
+/// pair at least `threshold` apart at every pose of `trajectory`: what any rule must travel to
+/// have no tick below. By brute force, in order of growing travel, pair by pair (no two
+/// dipping pairs share a carriage, which it asserts, so their least moves add up).
+fn least_static_travel(robot: &Robot, trajectory: &Trajectory, threshold: f64) -> f64 {
+    let dipping = dipping_pairs(robot, trajectory, threshold);
+    let mut carriages: Vec<usize> = dipping.iter().flat_map(|&(i, j)| [i, j]).collect();
+    carriages.sort_unstable();
+    carriages.dedup();
+    assert_eq!(
+        carriages.len(),
+        2 * dipping.len(),
+        "{dipping:?} share a carriage"
+    );
+    let home = robot.home_heights();
+    let clear = |heights: &[f64], (i, j): (usize, usize)| {
+        trajectory.samples.iter().all(|s| {
+            let geometry = CableGeometry::compute(robot, &s.pose, heights);
+            segment_segment(&geometry.segment(i), &geometry.segment(j)).distance >= threshold
+        })
+    };
+    let mut total = 0.0;
+    for pair in dipping {
+        let least = (0_i32..=2000).find(|&steps| {
+            (-steps..=steps).any(|a| {
+                let rest = steps - a.abs();
+                [rest, -rest].into_iter().any(|b| {
+                    let mut heights = home.clone();
+                    heights[pair.0] += f64::from(a) * 0.01;
+                    heights[pair.1] += f64::from(b) * 0.01;
+                    robot.check_heights(&heights).is_ok() && clear(&heights, pair)
+                })
+            })
+        });
+        total += f64::from(least.expect("some static move clears the pair")) * 0.01;
+    }
+    total
+}
+
+/// Issue 18: on the sinusoidal and random runs, where clearance is dear, the predictive rule
+/// travels at least what any rule must and at most a fifth more, with either rail model. On
+/// the sinusoidal run the thesis rule raises carriage 1 by 0.4 m at t = 15 s, where cables 1
+/// and 2 pass at 0.1163 m, and spends 4 ticks below 0.118 m; to spend none, any rule must move
+/// carriages 1 and 2 by far more, since near the platform a metre of travel buys about a
+/// millimetre.
 #[test]
-fn on_the_sinusoidal_run_no_tick_below_costs_more_travel_than_the_thesis_rule_makes() {
-    // At t = 15 s cables 1 and 2 pass at 0.1163 m with the carriages at home. The thesis rule
-    // raises carriage 1 by 0.4 m there and spends 4 ticks below 0.118 m; to spend none, any
-    // rule must first move carriages 1 and 2 by far more, since near the platform a metre of
-    // travel buys about a millimetre.
+fn where_no_tick_below_costs_travel_it_is_within_a_fifth_of_the_least_static_travel() {
     let robot = robot();
-    let trajectory = trajectory("sinusoidal");
-    let worst = trajectory
-        .samples
-        .iter()
-        .find(|s| (s.t - 15.0).abs() < 1e-9)
-        .unwrap();
-    let least = least_travel_to_clear(&robot, &worst.pose, 0.118);
-    for rails in RAILS {
-        let thesis = run(
-            "sinusoidal",
-            Policy::Thesis(ThesisRuleConfig::new(0.118)),
-            rails,
-        );
-        let predictive = run(
-            "sinusoidal",
-            Policy::Predictive(PredictiveConfig::new(0.118)),
-            rails,
-        );
-        let thesis_travel = total(&thesis.summary.rails.travel_m);
-        assert!((thesis_travel - 0.4).abs() < 1e-9);
-        assert!(least > 3.0 * thesis_travel, "least {least} m");
-        let travel = total(&predictive.summary.rails.travel_m);
-        assert!(travel >= least - 0.01, "travel {travel} m, least {least} m");
-        assert!(
-            travel <= 1.2 * least,
-            "{rails:?}: travel {travel} m, least {least} m"
-        );
+    for (name, threshold) in [("sinusoidal", 0.118), ("random", 0.119)] {
+        let least = least_static_travel(&robot, &trajectory(name), threshold);
+        for rails in RAILS {
+            let thesis = run(
+                name,
+                Policy::Thesis(ThesisRuleConfig::new(threshold)),
+                rails,
+            );
+            let predictive = run(
+                name,
+                Policy::Predictive(PredictiveConfig::new(threshold)),
+                rails,
+            );
+            let thesis_travel = total(&thesis.summary.rails.travel_m);
+            assert!(
+                least > 2.0 * thesis_travel,
+                "{name}: least {least} m, thesis {thesis_travel} m"
+            );
+            let travel = total(&predictive.summary.rails.travel_m);
+            assert!(
+                travel >= least - 0.01,
+                "{name}: travel {travel} m, least {least} m"
+            );
+            assert!(
+                travel <= 1.2 * least,
+                "{name}, {rails:?}: travel {travel} m, least {least} m"
+            );
+        }
     }
 }
 

@@ -92,20 +92,22 @@ fn runs_in_real_time(runs: &Path, name: &str, rate_hz: f64, ticks: u64) -> PathB
         "the plant held with no late tick to explain it: {plant}"
     );
     // Without a late tick the platform is on the path exactly; a tick whose commands come late
-    // (this machine runs other tests beside it) leaves it one tick's motion behind at most.
+    // (this machine runs other tests beside it) leaves it one tick's motion further behind at
+    // most (a stall of the VM makes several late in a row).
     let deviation = summary["trajectory"]["max_deviation_m"].as_f64().unwrap();
-    let bound = if plant["missed_ticks"] == "0" {
+    let missed = count("missed_ticks");
+    let bound = if missed == 0 {
         1e-9
     } else {
         let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
         let sample_s = trajectory.mean_dt();
-        trajectory
+        let per_tick = trajectory
             .samples
             .windows(2)
             .map(|w| (w[1].pose.position - w[0].pose.position).norm())
             .fold(0.0, f64::max)
-            / (sample_s * rate_hz)
-            * (1.0 + 1e-6)
+            / (sample_s * rate_hz);
+        per_tick * missed as f64 * (1.0 + 1e-6)
     };
     assert!(
         deviation <= bound,
