@@ -36,7 +36,7 @@ def generate_launch_description():
         node("cdpm_trajectory", trajectory_file="params/trajectories/circular.csv"),
         node("cdpm_collision_monitor", robot_file=ROBOT, threshold_m=0.132),
         node("cdpm_reconfiguration", robot_file=ROBOT, policy="predictive", threshold_m=0.132,
-             trajectory_file="params/trajectories/circular.csv"),
+             rail_model="second_order", trajectory_file="params/trajectories/circular.csv"),
         node("cdpm_kinematics", robot_file=ROBOT, rail_model="second_order", rate_hz=10.0),
         node("cdpm_tension", robot_file=ROBOT, rail_model="second_order", rate_hz=10.0),
         node("cdpm_description", robot_file=ROBOT),

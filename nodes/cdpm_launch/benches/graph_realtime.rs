@@ -1,5 +1,6 @@
-//! The graph in real time at a control rate: the circular trajectory three times over (60 s),
-//! second-order carriages, the thesis rule, every topic recorded, as processes and composed. It
+//! The graph in real time at a control rate: `default.yaml`'s graph (second-order carriages,
+//! the predictive rule) on the circular trajectory three times over (60 s), every topic
+//! recorded, as processes and composed. It
 //! reports the plant's deadline misses (ticks whose winch command came after the next tick
 //! started), the latency from a tick's `pose_cmd` publication to the plant's receipt of its
 //! `winch_cmd` (p50, p99, max), and each process's CPU share (of one core) and peak RSS.
@@ -57,7 +58,8 @@ nodes:
   - executable: cdpm_collision_monitor
     params: {{robot_file: {robot}, threshold_m: 0.132}}
   - executable: cdpm_reconfiguration
-    params: {{robot_file: {robot}, policy: thesis, threshold_m: 0.132, dq_m: 0.1, decision_period_s: 0.1}}
+    params: {{robot_file: {robot}, policy: predictive, threshold_m: 0.132,
+             rail_model: second_order, trajectory_file: {trajectory}}}
   - executable: cdpm_kinematics
     params: {{robot_file: {robot}, rail_model: second_order, rate_hz: {rate_hz}}}
   - executable: cdpm_tension
