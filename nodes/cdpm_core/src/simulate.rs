@@ -244,6 +244,20 @@ pub struct TensionSummary {
     pub min_margin_n: f64,
 }
 
+impl TensionSummary {
+    /// Before any tick.
+    pub fn empty() -> Self {
+        Self {
+            feasible_ticks: 0,
+            infeasible_ticks: 0,
+            min_n: f64::INFINITY,
+            max_n: f64::NEG_INFINITY,
+            max_step_n: 0.0,
+            min_margin_n: f64::INFINITY,
+        }
+    }
+}
+
 fn finite_or_null<S: serde::Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
     if value.is_finite() {
         serializer.serialize_f64(*value)

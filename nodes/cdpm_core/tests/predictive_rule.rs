@@ -43,6 +43,22 @@ fn run(name: &str, policy: Policy, rails: RailModelKind) -> Run {
     )
 }
 
+/// The runs of `name` at `threshold` under the thesis rule and the predictive one.
+fn both_rules(name: &str, threshold: f64, rails: RailModelKind) -> (Run, Run) {
+    (
+        run(
+            name,
+            Policy::Thesis(ThesisRuleConfig::new(threshold)),
+            rails,
+        ),
+        run(
+            name,
+            Policy::Predictive(PredictiveConfig::new(threshold)),
+            rails,
+        ),
+    )
+}
+
 /// Both rail models.
 const RAILS: [RailModelKind; 2] = [RailModelKind::Ideal, RailModelKind::SecondOrder];
 
@@ -64,16 +80,7 @@ const RUNS: [(&str, f64); 3] = [
 fn on_the_thesis_trajectories_no_tick_is_below_the_threshold_and_none_infeasible() {
     for rails in RAILS {
         for (name, threshold) in RUNS {
-            let thesis = run(
-                name,
-                Policy::Thesis(ThesisRuleConfig::new(threshold)),
-                rails,
-            );
-            let predictive = run(
-                name,
-                Policy::Predictive(PredictiveConfig::new(threshold)),
-                rails,
-            );
+            let (thesis, predictive) = both_rules(name, threshold, rails);
             let (t, p) = (&thesis.summary, &predictive.summary);
             assert!(
                 t.clearance.ticks_below_threshold > 0,
@@ -215,16 +222,7 @@ fn where_no_tick_below_costs_travel_it_is_within_a_fifth_of_the_least_static_tra
     for (name, threshold) in [("sinusoidal", 0.118), ("random", 0.119)] {
         let least = least_static_travel(&robot, &trajectory(name), threshold);
         for rails in RAILS {
-            let thesis = run(
-                name,
-                Policy::Thesis(ThesisRuleConfig::new(threshold)),
-                rails,
-            );
-            let predictive = run(
-                name,
-                Policy::Predictive(PredictiveConfig::new(threshold)),
-                rails,
-            );
+            let (thesis, predictive) = both_rules(name, threshold, rails);
             let thesis_travel = total(&thesis.summary.rails.travel_m);
             assert!(
                 least > 2.0 * thesis_travel,

@@ -180,14 +180,7 @@ impl<'a> Simulation<'a> {
             records: Vec::with_capacity(samples.len()),
             clearance: ClearanceTally::new(policy.threshold_m()),
             tensions: Tensions {
-                summary: TensionSummary {
-                    feasible_ticks: 0,
-                    infeasible_ticks: 0,
-                    min_n: f64::INFINITY,
-                    max_n: f64::NEG_INFINITY,
-                    max_step_n: 0.0,
-                    min_margin_n: f64::INFINITY,
-                },
+                summary: TensionSummary::empty(),
                 previous: None,
             },
             max_deviation: 0.0,

@@ -274,6 +274,17 @@ mod tests {
     use cdpm_core::simulate::{Policy, simulate};
     use cdpm_core::trajectory::Trajectory;
 
+    /// `policy` on ideal rails, looking along the commanded velocity.
+    fn ideal_rails_rule(policy: &Policy) -> Reconfigurator {
+        Reconfigurator::new(
+            policy,
+            RailModelKind::Ideal,
+            0.01,
+            MotionAhead::Velocity(None),
+            0.1,
+        )
+    }
+
     /// A realtime run's first tick, on the system clock (ns).
     const SYSTEM_CLOCK_START: i64 = 1_766_000_000_250_000_000;
 
@@ -384,13 +395,7 @@ mod tests {
         let robot = thesis();
         let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
         let policy = Policy::Thesis(ThesisRuleConfig::new(0.132));
-        let rule = Reconfigurator::new(
-            &policy,
-            RailModelKind::Ideal,
-            0.01,
-            MotionAhead::Velocity(None),
-            0.1,
-        );
+        let rule = ideal_rails_rule(&policy);
         let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
         let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
         let home = robot.home_heights();
@@ -429,13 +434,7 @@ mod tests {
             ..first
         };
         let expected = node.tick(stamp, &pose, &state, &clearance).unwrap();
-        let rule = Reconfigurator::new(
-            &policy,
-            RailModelKind::Ideal,
-            0.01,
-            MotionAhead::Velocity(None),
-            0.1,
-        );
+        let rule = ideal_rails_rule(&policy);
         let mut fresh = ReconfigurationTick::new(robot.clone(), rule, "world");
         assert_eq!(
             fresh.tick(stamp, &pose, &state, &shuffled).unwrap().rail,
