@@ -30,7 +30,7 @@ def node(executable, **params):
 
 def generate_launch_description():
     return LaunchDescription([
-        node("cdpm_plant", robot_file=ROBOT, mode="realtime", rate_hz=10.0, ticks=200,
+        node("cdpm_plant", robot_file=ROBOT, mode="realtime", rate_hz=10.0, ticks=210,
              rail_model="second_order", command_timeout_s=0.5,
              initial_pose=[3.0, 3.5, 4.0, 0.0, 0.0, 0.0]),
         node("cdpm_trajectory", trajectory_file="params/trajectories/circular.csv"),

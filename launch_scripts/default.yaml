@@ -1,5 +1,6 @@
-# The circular trajectory in real time, as on hardware: ticks at 10 Hz on the wall clock, so the
-# 20 s trajectory takes 20 s; the carriages are second-order drives with the robot file's
+# The circular trajectory in real time, as on hardware: ticks at 10 Hz on the wall clock, 210 of
+# them: the 20 s trajectory, after the platform's wait at its start for the carriages (0.6 s) and
+# its speeding up from rest; the carriages are second-order drives with the robot file's
 # dynamics and limits, and the kinematics and tension nodes predict where they will be each tick
 # (the winch lengths fit the carriages the plant will have). The predictive rule at 0.132 m,
 # looking 2 s ahead along the same trajectory file with the same carriage dynamics: it places
@@ -12,7 +13,7 @@ nodes:
       robot_file: &robot params/robots/thesis_8cable.yaml
       mode: realtime
       rate_hz: &rate 10.0
-      ticks: 200
+      ticks: 210
       rail_model: &rails second_order
       command_timeout_s: 0.5
       initial_pose: [3.0, 3.5, 4.0, 0.0, 0.0, 0.0]

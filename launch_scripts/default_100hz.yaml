@@ -1,5 +1,5 @@
 # `default.yaml` at 100 Hz: the same graph, carriages and rule, ticking at 100 Hz on the wall
-# clock (2000 ticks, the 20 s trajectory). The rule's look-ahead is in seconds (2 s ahead, poses
+# clock (2100 ticks: the 20 s trajectory after the wait at its start). The rule's look-ahead is in seconds (2 s ahead, poses
 # 0.1 s apart), so it plans as at 10 Hz while it decides every tick, ten times as often; the
 # trajectory file's 10 Hz samples are interpolated between.
 namespace: /cdpm
@@ -9,7 +9,7 @@ nodes:
       robot_file: &robot params/robots/thesis_8cable.yaml
       mode: realtime
       rate_hz: &rate 100.0
-      ticks: 2000
+      ticks: 2100
       rail_model: &rails second_order
       command_timeout_s: 0.5
       initial_pose: [3.0, 3.5, 4.0, 0.0, 0.0, 0.0]

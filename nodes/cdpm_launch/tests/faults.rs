@@ -21,7 +21,7 @@ use support::{
     tick_of, tick_stamps,
 };
 
-/// The two tests that run the 20 s realtime graph several times take turns: two such graphs at
+/// The two tests that run the 21 s realtime graph several times take turns: two such graphs at
 /// once on a 2-core machine start ticks late, and a late tick with second-order carriages moves
 /// them for longer than the lengths were computed for, which the path checks see.
 static ONE_LONG_REALTIME_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -29,7 +29,7 @@ static ONE_LONG_REALTIME_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// The domain of these runs.
 const DOMAIN: u16 = 73;
 /// Winch commands the graph has sent when a node is killed: the run is well under way, with
-/// most of its 200 ticks to go.
+/// most of its 210 ticks to go.
 const COMMANDS_BEFORE_THE_KILL: usize = 20;
 
 /// Waits until the graph on [`DOMAIN`] has sent `count` winch commands, as a reader of the
@@ -122,7 +122,7 @@ fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
             "{node}: {stderr}"
         );
         let ticks = found["counts"]["/cdpm/joint_states"].as_i64().unwrap();
-        assert!((10..200).contains(&ticks), "{node}: {ticks} ticks recorded");
+        assert!((10..210).contains(&ticks), "{node}: {ticks} ticks recorded");
         if matches!(node, "cdpm_description" | "cdpm_plant") {
             continue; // not on the way to the winches, or the plant itself
         }
@@ -182,7 +182,7 @@ fn resumes_after_a_respawn(runs: &Path, node: &str) {
         )),
         "{stderr}"
     );
-    assert_eq!(found["counts"]["/cdpm/joint_states"], 200, "{node}");
+    assert_eq!(found["counts"]["/cdpm/joint_states"], 210, "{node}");
     assert!(
         first_stale_hold(&found).is_some(),
         "{node}: the plant did not hold"
@@ -197,7 +197,7 @@ fn resumes_after_a_respawn(runs: &Path, node: &str) {
     let ticks = tick_stamps(&found);
     let last_command_tick = tick_of(&ticks, last_command);
     assert!(
-        last_command_tick >= 190,
+        last_command_tick >= 200,
         "{node}: winch commands stopped at tick {last_command_tick}"
     );
     // The plant says it moves (on its first tick), stops, and moves again.
@@ -253,7 +253,7 @@ fn resumes_after_a_respawn(runs: &Path, node: &str) {
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(runs.join("default/summary.json")).unwrap())
             .unwrap();
-    assert_eq!(summary["ticks"], 200, "one tick each, replays left out");
+    assert_eq!(summary["ticks"], 210, "one tick each, replays left out");
     let statuses = found["diagnostics"].as_array().unwrap();
     let last = statuses
         .iter()

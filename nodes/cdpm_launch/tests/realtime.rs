@@ -9,8 +9,8 @@ use cdpm_test_harness::isolation::rerun_isolated;
 use serde_json::Value;
 use support::{last_plant_status, launcher_for, read_mcap, repo};
 
-/// The README's main command: `launch_scripts/default.yaml` runs in real time (the 20 s
-/// trajectory takes at least 20 s of wall clock) with second-order carriages, and the platform
+/// The README's main command: `launch_scripts/default.yaml` runs in real time (its 210 ticks
+/// take at least 20.9 s of wall clock) with second-order carriages, and the platform
 /// still follows the commanded trajectory exactly: the winch lengths fit the carriages the plant
 /// has, the plant holds only after a late tick, and every tick is wrench-feasible. The
 /// predictive rule, which plans with the carriages' lag, keeps every tick of the trajectory
@@ -27,11 +27,11 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
         return;
     }
     let runs = tempfile::tempdir().unwrap();
-    let mcap = runs_in_real_time(runs.path(), "default", 10.0, 200);
+    let mcap = runs_in_real_time(runs.path(), "default", 10.0, 210);
     assert_on_the_system_clock(&read_mcap(&mcap));
 }
 
-/// The same graph at 100 Hz (`launch_scripts/default_100hz.yaml`, 2000 ticks): every tick of
+/// The same graph at 100 Hz (`launch_scripts/default_100hz.yaml`, 2100 ticks): every tick of
 /// the trajectory clear as at 10 Hz (76 were below before the rule planned with the lag).
 #[test]
 fn the_default_graph_at_100_hz_keeps_every_tick_clear_too() {
@@ -40,7 +40,7 @@ fn the_default_graph_at_100_hz_keeps_every_tick_clear_too() {
         return;
     }
     let runs = tempfile::tempdir().unwrap();
-    runs_in_real_time(runs.path(), "default_100hz", 100.0, 2000);
+    runs_in_real_time(runs.path(), "default_100hz", 100.0, 2100);
 }
 
 /// The realtime runs take turns: two graphs at once on a 2-core machine start ticks late.
@@ -142,7 +142,7 @@ fn assert_on_the_system_clock(found: &Value) {
             .collect()
     };
     let ticks = pairs("joint_states");
-    assert_eq!(ticks.len(), 200);
+    assert_eq!(ticks.len(), 210);
     let mut worst = (0, 0.0_f64);
     for (k, (stamp, logged)) in ticks.iter().enumerate() {
         let apart_ms = (logged - stamp) as f64 / 1e6;
@@ -183,7 +183,7 @@ fn assert_on_the_system_clock(found: &Value) {
         .iter()
         .zip(found["rosout"].as_array().unwrap())
         .rfind(|(_, line)| {
-            line[0] == "cdpm.cdpm_plant" && line[1].as_str().unwrap().starts_with("ran 200 ticks")
+            line[0] == "cdpm.cdpm_plant" && line[1].as_str().unwrap().starts_with("ran 210 ticks")
         })
         .map(|(t, _)| t[0].as_i64().unwrap())
         .expect("the plant's summary line on /rosout");

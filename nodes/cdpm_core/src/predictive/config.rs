@@ -20,9 +20,9 @@ pub struct PredictiveConfig {
 }
 
 impl PredictiveConfig {
-    /// Defaults for a threshold: 0.1 mm margin, 2 s ahead, no return home, ideal rails. The margin is small
-    /// because clearance is dear: where crossed cables come close, near the platform, a metre
-    /// of carriage travel buys about a millimetre (thesis robot).
+    /// Defaults for a threshold: 0.1 mm margin, 2 s ahead, no return home, ideal rails. The
+    /// margin is small because clearance is dear: where crossed cables come close, near the
+    /// platform, a metre of carriage travel buys about a millimetre (thesis robot).
     pub fn new(threshold_m: f64) -> Self {
         Self {
             threshold_m,

@@ -1,4 +1,4 @@
-//! One tick of the predictive rule: plan the targets, then move the carriages toward them.
+//! One tick of the predictive rule: plan the targets, then move the set-points toward them.
 
 use super::{Approach, Carriages, Lookahead, MAX_POSES_AHEAD, PredictiveConfig, PredictiveRule};
 use crate::carriages::RailModel;

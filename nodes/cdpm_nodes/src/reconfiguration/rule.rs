@@ -33,8 +33,9 @@ pub struct Reconfigurator {
     rule: Option<Rule>,
     rails: RailModelKind,
     setpoints: Option<Vec<f64>>,
-    /// Where the drives' model puts the carriages at the next tick.
-    expected: Option<Vec<f64>>,
+    /// The carriages at the last tick (heights, rates) and the set-points they were sent: the
+    /// drives' model, over the time to this tick, says where they should be now.
+    last_carriages: Option<(Vec<f64>, Vec<f64>)>,
     decision: Decision,
     actions: Vec<Action>,
     hold_tolerance_m: f64,
@@ -59,7 +60,7 @@ impl Reconfigurator {
             rule: None,
             rails,
             setpoints: None,
-            expected: None,
+            last_carriages: None,
             decision: Decision::default(),
             actions: Vec::new(),
             hold_tolerance_m,
@@ -68,6 +69,23 @@ impl Reconfigurator {
             ahead: Vec::new(),
             last_t: None,
         }
+    }
+
+    /// The carriage furthest from where the drives' model takes them in `dt` from the last
+    /// tick, toward the set-points sent then, and how far, when past the tolerance. The model
+    /// runs over the time that really passed: a late tick's carriages have moved further.
+    fn lagging(&self, robot: &Robot, measured: &[f64], dt: f64) -> Option<(usize, f64)> {
+        let (heights, rates) = self.last_carriages.as_ref()?;
+        let setpoints = self.setpoints.as_ref()?;
+        let (mut expected, mut rates) = (heights.clone(), rates.clone());
+        RailModel::of(self.rails, robot).advance(robot, &mut expected, &mut rates, setpoints, dt);
+        expected
+            .iter()
+            .zip(measured)
+            .map(|(there, now)| (there - now).abs())
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .filter(|(_, gap)| *gap > self.hold_tolerance_m)
     }
 
     /// Tick at time `t` (s): the commanded `pose`, the `measured` carriages and the cable
@@ -80,15 +98,12 @@ impl Reconfigurator {
         measured: Carriages<'_>,
         pairs: &[PairDistance],
     ) -> Outcome<'_> {
-        let lagging = self.expected.as_ref().and_then(|expected| {
-            expected
-                .iter()
-                .zip(measured.heights)
-                .map(|(there, now)| (there - now).abs())
-                .enumerate()
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .filter(|(_, gap)| *gap > self.hold_tolerance_m)
-        });
+        let dt = self
+            .last_t
+            .map(|last| t - last)
+            .filter(|dt| *dt > 0.0)
+            .unwrap_or(self.lookahead_step_s);
+        let lagging = self.lagging(robot, measured.heights, dt);
         let spacing_s = self.lookahead_step_s;
         let policy = &self.policy;
         let rule = self
@@ -96,11 +111,6 @@ impl Reconfigurator {
             .get_or_insert_with(|| Rule::new(robot, policy, measured.heights));
         let count = rule.poses_ahead(spacing_s);
         self.motion.fill(t, pose, count, spacing_s, &mut self.ahead);
-        let dt = self
-            .last_t
-            .map(|last| t - last)
-            .filter(|dt| *dt > 0.0)
-            .unwrap_or(spacing_s);
         self.last_t = Some(t);
         self.actions.clear();
         let first = self.setpoints.is_none();
@@ -126,12 +136,11 @@ impl Reconfigurator {
         if rule.tick(robot, &input, setpoints, &mut self.decision) {
             self.actions.extend_from_slice(&self.decision.actions);
         }
-        let expected = self
-            .expected
-            .get_or_insert_with(|| measured.heights.to_vec());
-        expected.copy_from_slice(measured.heights);
-        let mut rates = measured.rates.to_vec();
-        RailModel::of(self.rails, robot).advance(robot, expected, &mut rates, setpoints, dt);
+        let (heights, rates) = self.last_carriages.get_or_insert_with(Default::default);
+        heights.clear();
+        heights.extend_from_slice(measured.heights);
+        rates.clear();
+        rates.extend_from_slice(measured.rates);
         Outcome {
             setpoints,
             actions: &self.actions,
@@ -148,10 +157,10 @@ mod tests {
     use cdpm_core::distance::CablePairs;
     use cdpm_core::predictive::PredictiveConfig;
 
-    /// Whether tick 1 asks for a pause with cable_1's carriage `short` of where the drives of
-    /// `rails` take it in a tick: tick 0, the circular run's start, which is too close, sets
-    /// the carriages moving (the predictive rule).
-    fn pauses_with(rails: RailModelKind, short: f64) -> Option<(usize, f64)> {
+    /// Whether tick 1, `dt` s after tick 0, asks for a pause with cable_1's carriage `short`
+    /// of where the drives of `rails` take it in that time: tick 0, the circular run's start,
+    /// which is too close, sets the carriages moving (the predictive rule).
+    fn pauses_with(rails: RailModelKind, dt: f64, short: f64) -> Option<(usize, f64)> {
         let robot = thesis();
         let policy = Policy::Predictive(PredictiveConfig {
             rails,
@@ -174,25 +183,28 @@ mod tests {
         assert!(setpoints[0] > home[0], "cable_1's carriage sets off up");
         // Where the drives take the carriages in the tick, as the plant's model does.
         let (mut heights, mut rates) = (home.clone(), still.clone());
-        RailModel::of(rails, &robot).advance(&robot, &mut heights, &mut rates, &setpoints, 0.1);
+        RailModel::of(rails, &robot).advance(&robot, &mut heights, &mut rates, &setpoints, dt);
         heights[0] -= short;
         let pairs = monitor.at(&robot, &pose, &heights).to_vec();
         let measured = Carriages {
             heights: &heights,
             rates: &rates,
         };
-        node.tick(&robot, 0.1, &pose, measured, &pairs).lagging
+        node.tick(&robot, dt, &pose, measured, &pairs).lagging
     }
 
-    /// A carriage trailing its set-point as its drive does is not lagging; one 4 cm short of
-    /// that is, with ideal and with second-order drives (which trail by far more than 4 cm).
+    /// A carriage trailing its set-point as its drive does is not lagging, on time or a tick
+    /// late (it has moved further); one 4 cm short of that is, with ideal and with
+    /// second-order drives (which trail by far more than 4 cm).
     #[test]
     fn a_lagging_carriage_asks_for_a_pause() {
         for rails in [RailModelKind::Ideal, RailModelKind::SecondOrder] {
-            assert_eq!(pauses_with(rails, 0.0), None, "{rails:?}");
-            let (cable, gap) = pauses_with(rails, 0.04).unwrap();
-            assert_eq!(cable, 0);
-            assert!((gap - 0.04).abs() < 1e-12, "{rails:?}: {gap}");
+            for dt in [0.1, 0.2] {
+                assert_eq!(pauses_with(rails, dt, 0.0), None, "{rails:?}, {dt} s");
+                let (cable, gap) = pauses_with(rails, dt, 0.04).unwrap();
+                assert_eq!(cable, 0);
+                assert!((gap - 0.04).abs() < 1e-12, "{rails:?}: {gap}");
+            }
         }
     }
 }

@@ -319,22 +319,22 @@ mod tests {
     /// The run of `policy` along `trajectory` through the collision monitor's and this node's
     /// ticks from `start_ns` on, with ideal rails, the trajectory played as its node plays it
     /// (paused by the `motion_hold` of the tick before): each tick's set-points and whether it
-    /// paused the motion.
+    /// paused the motion, and why.
     fn run(
         robot: &Robot,
         trajectory: &Trajectory,
         policy: &Policy,
         motion: MotionAhead,
         start_ns: i64,
-    ) -> Vec<(Vec<f64>, bool)> {
+    ) -> Vec<(Vec<f64>, MotionHold)> {
         let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
         let rule = Reconfigurator::new(policy, RailModelKind::Ideal, 0.01, motion, 0.1);
         let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
         let mut player = Player::new(trajectory, 2.0);
         let (mut heights, mut rates) = (robot.home_heights(), vec![0.0; robot.cable_count()]);
-        let mut ticks: Vec<(Vec<f64>, bool)> = Vec::new();
+        let mut ticks: Vec<(Vec<f64>, MotionHold)> = Vec::new();
         for k in 0..1000 {
-            let pause = ticks.last().is_some_and(|(_, hold)| *hold);
+            let pause = ticks.last().is_some_and(|(_, hold)| hold.hold);
             let pose = player.tick(k * 100_000_000, pause);
             let measured = (heights.as_slice(), rates.as_slice());
             let (stamp, pose, state, clearance) =
@@ -342,7 +342,7 @@ mod tests {
             let output = node.tick(stamp, &pose, &state, &clearance).unwrap();
             let setpoints = &output.rail.height;
             RailModel::Ideal.advance(robot, &mut heights, &mut rates, setpoints, 0.1);
-            ticks.push((output.rail.height, output.motion_hold.hold));
+            ticks.push((output.rail.height, output.motion_hold));
             if player.finished() {
                 break;
             }
@@ -359,7 +359,7 @@ mod tests {
         let ticks = run(&robot, &trajectory, &policy, MotionAhead::Velocity(None), 0);
         for ((heights, hold), record) in ticks.iter().zip(&offline.ticks) {
             assert_eq!(heights, &record.heights, "t = {}", record.t);
-            assert!(!hold, "ideal rails never lag");
+            assert!(!hold.hold, "ideal rails never lag");
         }
         assert_eq!(ticks.len(), offline.ticks.len());
     }
@@ -385,7 +385,14 @@ mod tests {
                     "t = {}, from {start_ns} ns",
                     record.t
                 );
-                assert_eq!(*hold, k < waiting, "tick {k}");
+                assert_eq!(hold.hold, k < waiting, "tick {k}");
+                if hold.hold {
+                    assert!(
+                        hold.reason.starts_with("waiting for the carriages: cable_"),
+                        "{}",
+                        hold.reason
+                    );
+                }
             }
         }
     }
