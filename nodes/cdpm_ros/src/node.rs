@@ -377,6 +377,13 @@ impl<C: NodeConfig> RosNode<C> {
             .map_err(StartError::Name)?;
         let fqn = self.fully_qualified_name();
         writers::record_local(&self.context.local_writers, publisher.gid(), &fqn);
+        if contract::writer_of(spec).is_some() {
+            // Readers take a per-tick topic only from writers known to be the contract's
+            // node's: this participant's announcement is repeated so that every one learns it
+            // (a node that writes per-tick topics and reads none, a tool or a test's stand-in,
+            // would otherwise announce only in ros2-client's one burst at start).
+            self.writer_owners()?;
+        }
         Ok(publisher)
     }
 
@@ -399,25 +406,29 @@ impl<C: NodeConfig> RosNode<C> {
             StartError::Name(format!("{}: no node writes it per tick", spec.name))
         })?;
         let expected = format!("{}/{writer}", self.node.namespace().trim_end_matches('/'));
-        let owners = match &self.writer_owners {
-            Some(owners) => owners.clone(),
-            None => {
-                let (owners, serve) = WriterOwners::start(
-                    &self.context.context,
-                    Arc::clone(&self.context.local_writers),
-                    self.log.clone(),
-                )
-                .map_err(StartError::Dds)?;
-                self.spawn(serve);
-                self.writer_owners = Some(owners.clone());
-                owners
-            }
-        };
+        let owners = self.writer_owners()?;
         Ok(TickSubscription {
             subscription: self.subscription(spec)?,
             expected,
             owners,
         })
+    }
+
+    /// Who wrote what, from discovery, with this participant's own announcement repeated:
+    /// started by the node's first per-tick subscription or publisher.
+    fn writer_owners(&mut self) -> Result<WriterOwners, StartError> {
+        if let Some(owners) = &self.writer_owners {
+            return Ok(owners.clone());
+        }
+        let (owners, serve) = WriterOwners::start(
+            &self.context.context,
+            Arc::clone(&self.context.local_writers),
+            self.log.clone(),
+        )
+        .map_err(StartError::Dds)?;
+        self.spawn(serve);
+        self.writer_owners = Some(owners.clone());
+        Ok(owners)
     }
 
     /// A subscription to `spec`'s topic with the QoS of `purpose`: a second one with another
