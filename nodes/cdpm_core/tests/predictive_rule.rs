@@ -6,7 +6,7 @@ use cdpm_core::carriages::RailModelKind;
 use cdpm_core::distance::{all_cable_pairs, segment_segment};
 use cdpm_core::predictive::PredictiveConfig;
 use cdpm_core::reconfig::ThesisRuleConfig;
-use cdpm_core::simulate::{Policy, Run, SimOptions, simulate, simulate_with};
+use cdpm_core::simulate::{Policy, Run, SimOptions, Simulation, simulate, simulate_with};
 use cdpm_core::trajectory::Trajectory;
 use cdpm_core::{CableGeometry, Robot};
 
@@ -327,5 +327,40 @@ mod random_trajectories {
                 previous_step = Some(step);
             }
         }
+    }
+}
+
+/// Issue 18: late ticks leave no pair below. The three runs with second-order carriages, every
+/// second tick starting 0.099 s late (the carriages followed their last set-points for 0.199 s
+/// instead of 0.1 s, the trajectory is 0.099 s further on, the next tick on schedule): no tick
+/// below, none infeasible, as on schedule. Seen failing with the set-points stepped over the
+/// time to the next tick instead of the time since the last (they fell behind the clock: 2
+/// ticks below on the sinusoidal run).
+#[test]
+fn late_ticks_leave_no_pair_below() {
+    let robot = robot();
+    let rails = RailModelKind::SecondOrder;
+    let options = SimOptions {
+        rails,
+        ..SimOptions::default()
+    };
+    for (name, threshold) in RUNS {
+        let trajectory = trajectory(name);
+        let policy = Policy::Predictive(PredictiveConfig {
+            rails,
+            ..PredictiveConfig::new(threshold)
+        });
+        let heights = robot.home_heights();
+        let mut run = Simulation::new(&robot, &trajectory, &policy, &heights, &options);
+        let mut k = 0;
+        while run
+            .tick_late(if k % 2 == 1 { 0.099 } else { 0.0 })
+            .is_some()
+        {
+            k += 1;
+        }
+        let summary = run.finish().summary;
+        assert_eq!(summary.clearance.ticks_below_threshold, 0, "{name}");
+        assert_eq!(summary.tension.infeasible_ticks, 0, "{name}");
     }
 }

@@ -262,7 +262,7 @@ impl PredictiveRule {
     /// Fills [`Self::path`] with where the carriages will be over `steps` steps ahead while
     /// their set-points go toward `target` as fast as they may (straight there before the
     /// first tick), the drives following them as the plant's do.
-    pub(super) fn predict(&mut self, robot: &Robot, steps: usize, target: &[f64]) {
+    fn predict(&mut self, robot: &Robot, steps: usize, target: &[f64]) {
         self.path.clear();
         self.path.extend_from_slice(&self.carriages);
         let Some(spacing) = self.spacing else {

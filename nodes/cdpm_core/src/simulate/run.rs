@@ -108,6 +108,8 @@ pub struct Simulation<'a> {
     done: bool,
     /// The rule asked the platform to wait at the last tick.
     wait: bool,
+    /// When the last tick was (s).
+    last_t: Option<f64>,
     initial_heights: Vec<f64>,
     setpoints: Vec<f64>,
     heights: Vec<f64>,
@@ -164,6 +166,7 @@ impl<'a> Simulation<'a> {
             max_ticks,
             done: false,
             wait: false,
+            last_t: None,
             initial_heights: initial_heights.to_vec(),
             setpoints: initial_heights.to_vec(),
             heights: initial_heights.to_vec(),
@@ -222,12 +225,33 @@ impl<'a> Simulation<'a> {
 
     /// Runs the next tick; its record, or `None` once the trajectory is played to its end.
     pub fn tick(&mut self) -> Option<&TickRecord> {
+        self.tick_late(0.0)
+    }
+
+    /// Runs the next tick started `late_s` after its schedule (at most a period), as a
+    /// realtime plant's late tick: the carriages followed the last set-points that much longer,
+    /// the trajectory is that much further on, and the tick after comes on schedule.
+    pub fn tick_late(&mut self, late_s: f64) -> Option<&TickRecord> {
         let k = self.records.len();
         if self.done || k >= self.max_ticks {
             return None;
         }
-        let t = self.tick_t(k);
+        let late_s = late_s.clamp(0.0, self.dt);
+        let (t, to_next_s) = (self.tick_t(k) + late_s, self.dt - late_s);
+        // The rule steps the set-points over the time since the last tick, as the node does
+        // (it cannot know when the next one comes): after a late tick they catch up.
+        let since_last_s = self
+            .last_t
+            .map(|last| t - last)
+            .filter(|dt| *dt > 0.0)
+            .unwrap_or(self.dt);
+        self.last_t = Some(t);
         let robot = self.robot;
+        if late_s > 0.0 {
+            let (heights, rates) = (&mut self.heights, &mut self.rates);
+            self.rails
+                .advance(robot, heights, rates, &self.setpoints, late_s);
+        }
         let (start, player) = self.player.as_mut()?;
         let pose = player.tick(crate::nanos(t), self.wait);
         self.geometry.update(robot, &pose, &self.heights);
@@ -247,7 +271,7 @@ impl<'a> Simulation<'a> {
         self.done = player.finished();
         let input = TickInput {
             t,
-            dt: self.dt,
+            dt: since_last_s,
             pairs: &self.pairs,
             ahead: Lookahead {
                 poses: &self.ahead,
@@ -274,7 +298,7 @@ impl<'a> Simulation<'a> {
             &mut self.heights,
             &mut self.rates,
             &self.setpoints,
-            self.dt,
+            to_next_s,
         );
         let actual = Pose {
             position: pose.position + self.offset,
