@@ -300,13 +300,22 @@ mod random_trajectories {
             let summary = &predictive.summary;
             prop_assert_eq!(summary.tension.infeasible_ticks, 0);
             // The thesis rule does not check tensions: where it buys clearance with infeasible
-            // ticks, the predictive rule, which never does, is not held to its count.
+            // ticks, the predictive rule, which never does, is not held to its count. Where the
+            // predictive rule's platform waits, it takes more ticks over the same trajectory
+            // (a wait at the start, then speeding up from rest): the share of the trajectory's
+            // ticks below is compared.
+            let (p, t) = (&summary, &thesis.summary);
+            let trajectory_ticks =
+                |s: &cdpm_core::simulate::Summary| s.ticks - (s.clearance.prepositioning_s / DT).round() as usize;
             prop_assert!(
-                thesis.summary.tension.infeasible_ticks > 0
-                    || summary.clearance.ticks_below_threshold <= thesis.summary.clearance.ticks_below_threshold,
-                "predictive {} ticks below, thesis {}",
-                summary.clearance.ticks_below_threshold,
-                thesis.summary.clearance.ticks_below_threshold
+                t.tension.infeasible_ticks > 0
+                    || p.clearance.ticks_below_threshold * trajectory_ticks(t)
+                        <= t.clearance.ticks_below_threshold * trajectory_ticks(p),
+                "predictive {} ticks below of {}, thesis {} of {}",
+                p.clearance.ticks_below_threshold,
+                trajectory_ticks(p),
+                t.clearance.ticks_below_threshold,
+                trajectory_ticks(t)
             );
             let limits = &robot.actuators;
             let (max_step, max_change) = (
