@@ -3,11 +3,13 @@
 //! and `motion_hold`. The rule is the `policy` parameter: `thesis` (Fig. 15, eq. 4-5/4-6) or
 //! `predictive` ([`cdpm_core::predictive`]).
 //!
-//! The rule decides from the previous set-points (the carriages it commanded), with the pair
-//! distances the collision monitor measured at the measured heights; with ideal rails the two are
-//! the same, and the run is step for step that of `cdpm simulate`. While any carriage is further
-//! than `hold_tolerance_m` from its set-point, the rule asks the trajectory to pause; so it does
-//! on the first tick when the predictive rule pre-positions the carriages.
+//! The rule decides from the previous set-points (the carriages it commanded) and the carriages
+//! as measured, with the pair distances the collision monitor measured at the measured heights;
+//! given the plant's `rail_model`, the run is step for step that of `cdpm simulate
+//! --rail-model`. The trajectory is asked to pause when the predictive rule finds the carriages
+//! would be late for a pair ahead (so the platform waits at its start while they take their
+//! places), and when a carriage is further than `hold_tolerance_m` from where its drive should
+//! have taken it since the last tick.
 //!
 //! The predictive rule looks ahead along `trajectory_file` when one is given, else along the
 //! commanded velocity ([`MotionAhead`]).
