@@ -21,6 +21,7 @@ use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_core::Pose;
+use cdpm_core::carriages::RailModelKind;
 use cdpm_core::simulate::Policy;
 use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_msgs::std_msgs::Header;
@@ -123,7 +124,8 @@ fuzz_target!(|data: &[u8]| {
             if let Some(clearance) = decode::<Clearance>(bytes) {
                 let (pose, state) = at_rest(robot);
                 let policy = Policy::Thesis(ThesisRuleConfig::new(0.132));
-                let rule = Reconfigurator::new(&policy, 0.01, MotionAhead::Velocity(None), 0.1);
+                let rails = RailModelKind::SecondOrder;
+                let rule = Reconfigurator::new(&policy, rails, 0.01, MotionAhead::Velocity(None), 0.1);
                 let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
                 let _ = node.tick(clearance.header.stamp, &pose, &state, &clearance);
             }
