@@ -2,7 +2,7 @@
 
 use super::{Approach, Carriages, Lookahead, MAX_POSES_AHEAD, PredictiveConfig, PredictiveRule};
 use crate::carriages::RailModel;
-use crate::distance::{PairDistance, all_cable_pairs, segment_segment};
+use crate::distance::all_cable_pairs;
 use crate::reconfig::{Action, Decision, Wait};
 use crate::tension::{Method, Objective, TensionAllocator};
 use crate::{CableGeometry, Pose, Robot};
@@ -302,68 +302,39 @@ impl PredictiveRule {
         smallest
     }
 
-    /// The first pair ahead that the predicted carriages would leave below the threshold
-    /// although the targets clear it there and everywhere ahead, at a pose the targets leave
-    /// no pair below at, and when: the carriages would be late for it, and waiting for them
-    /// keeps the pose clear. (Where the targets leave a pair below anyway, at a limit, waiting
-    /// would not.)
+    /// The first pair ahead that the predicted carriages would leave below the threshold, and
+    /// when, where the targets keep every pair clear at every pose ahead: the carriages would
+    /// be late, and waiting for them keeps the motion clear. Where the targets leave a pair
+    /// below somewhere ahead anyway (at a limit), waiting would not: slowed down, the platform
+    /// would only spend more ticks there.
     fn late(&mut self, robot: &Robot, ahead: &[Pose], spacing: f64) -> Option<Wait> {
         let threshold = self.config.threshold_m;
         let target = self.target.clone();
+        if self
+            .closest(robot, ahead, &target)
+            .is_some_and(|a| a.pair.closest.distance < threshold)
+        {
+            return None;
+        }
         self.predict(robot, ahead.len(), &target);
         let path = std::mem::take(&mut self.path);
         let n = self.carriages.len();
         let mut late = None;
-        let mut unclearable: Vec<(usize, usize)> = Vec::new();
         // The pairs are measured at a pose with the carriages where its tick finds them.
-        'poses: for (k, (pose, heights)) in ahead.iter().zip(path.chunks_exact(n)).enumerate() {
+        for (k, (pose, heights)) in ahead.iter().zip(path.chunks_exact(n)).enumerate() {
             self.geometry.update(robot, pose, heights);
             all_cable_pairs(&self.geometry, &mut self.pairs);
-            let below: Vec<PairDistance> = self
-                .pairs
-                .iter()
-                .filter(|p| p.closest.distance < threshold && !unclearable.contains(&(p.i, p.j)))
-                .copied()
-                .collect();
-            if below.is_empty() {
-                continue;
-            }
-            // Waiting helps this pose only if the targets leave no pair below there.
-            self.geometry.update(robot, pose, &target);
-            all_cable_pairs(&self.geometry, &mut self.pairs);
-            if self.pairs.iter().any(|p| p.closest.distance < threshold) {
-                continue;
-            }
-            for pair in below {
-                if self.pair_clear_ahead(robot, ahead, &target, (pair.i, pair.j)) {
-                    late = Some(Wait {
-                        pair: (pair.i, pair.j),
-                        ahead_s: k as f64 * spacing,
-                        distance: pair.closest.distance,
-                    });
-                    break 'poses;
-                }
-                unclearable.push((pair.i, pair.j));
+            if let Some(pair) = self.pairs.iter().find(|p| p.closest.distance < threshold) {
+                late = Some(Wait {
+                    pair: (pair.i, pair.j),
+                    ahead_s: k as f64 * spacing,
+                    distance: pair.closest.distance,
+                });
+                break;
             }
         }
         self.path = path;
         late
-    }
-
-    /// Whether `pair` is at least the threshold apart at every pose ahead with the carriages
-    /// at `heights`.
-    fn pair_clear_ahead(
-        &mut self,
-        robot: &Robot,
-        ahead: &[Pose],
-        heights: &[f64],
-        (i, j): (usize, usize),
-    ) -> bool {
-        ahead.iter().all(|pose| {
-            self.geometry.update(robot, pose, heights);
-            let d = segment_segment(&self.geometry.segment(i), &self.geometry.segment(j)).distance;
-            d >= self.config.threshold_m
-        })
     }
 
     fn closest(&mut self, robot: &Robot, ahead: &[Pose], heights: &[f64]) -> Option<Approach> {
