@@ -23,8 +23,8 @@
 //! The carriages do not sit at their set-points: second-order drives trail them. The rule
 //! predicts where the carriages will really be at every pose ahead, from where they are and how
 //! fast they move (measured), with the plant's own model of the drives following the set-points
-//! it will send; feasibility is checked along that predicted path. Where the predicted carriages
-//! would leave a pair below the threshold that their targets clear, they would be late: the
+//! it will send; feasibility is checked along that predicted path. Where the targets keep every
+//! pair clear ahead but the predicted carriages would leave one below, they would be late: the
 //! decision asks the platform to wait ([`crate::reconfig::Wait`]) until they will be in time.
 //! That is also how the platform waits at the start while the carriages take their places.
 //!
