@@ -1,6 +1,5 @@
 //! Parameters of `cdpm_reconfiguration`.
 
-use cdpm_core::carriages::RailModelKind;
 use cdpm_core::predictive::PredictiveConfig;
 use cdpm_core::reconfig::{OnLimit, ThesisRuleConfig};
 use cdpm_core::simulate::{Policy, PolicyKind};
@@ -17,16 +16,14 @@ pub struct ReconfigurationConfig {
     pub policy: PolicyKind,
     /// The thesis rule's settings.
     pub rule: ThesisRuleConfig,
-    /// The predictive rule's settings (its threshold is `rule`'s).
+    /// The predictive rule's settings (its threshold is `rule`'s); its `rails`, the plant's
+    /// `rail_model`, are also where both rules expect the carriages.
     pub predictive: PredictiveConfig,
     /// The trajectory file the predictive rule looks ahead along; empty: the commanded
     /// velocity.
     pub trajectory_file: String,
     /// Time between the poses the predictive rule checks ahead, s.
     pub lookahead_step_s: f64,
-    /// How the plant's carriages follow their set-points: the rules expect them there, the
-    /// predictive one plans with it.
-    pub rail_model: RailModelKind,
     /// Largest distance of a carriage from where its drive should have taken it before the
     /// trajectory is asked to pause, m.
     pub hold_tolerance_m: f64,
@@ -40,7 +37,6 @@ impl ReconfigurationConfig {
         match self.policy {
             PolicyKind::Predictive => Policy::Predictive(PredictiveConfig {
                 threshold_m: self.rule.threshold_m,
-                rails: self.rail_model,
                 ..self.predictive
             }),
             PolicyKind::Thesis => Policy::Thesis(self.rule),
@@ -57,7 +53,6 @@ impl Default for ReconfigurationConfig {
             predictive: PredictiveConfig::new(0.132),
             trajectory_file: String::new(),
             lookahead_step_s: 0.1,
-            rail_model: RailModelKind::Ideal,
             hold_tolerance_m: 0.01,
             frame_id: "world".into(),
         }
@@ -116,7 +111,7 @@ impl NodeConfig for ReconfigurationConfig {
             )
             .double_range(1e-3, 10.0),
             params::rail_model_spec(
-                self.rail_model,
+                self.predictive.rails,
                 "how the plant's carriages follow their set-points (the plant's rail_model)",
             ),
             ParamSpec::new(
@@ -151,7 +146,6 @@ impl NodeConfig for ReconfigurationConfig {
             predictive,
             trajectory_file: p.string("trajectory_file")?,
             lookahead_step_s: p.double("lookahead_step_s")?,
-            rail_model: predictive.rails,
             hold_tolerance_m: p.double("hold_tolerance_m")?,
             frame_id: p.string("frame_id")?,
         })

@@ -24,7 +24,7 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
     let clearances = node.tick_subscription::<Clearance>(&names::CLEARANCE)?;
     let rule = Reconfigurator::new(
         &config.rule(),
-        config.rail_model,
+        config.predictive.rails,
         config.hold_tolerance_m,
         motion_ahead(&config.trajectory_file)?,
         config.lookahead_step_s,
