@@ -14,6 +14,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Clearance.msg"
   "msg/ReconfigurationEvent.msg"
   "msg/MotionHold.msg"
+  "msg/HumanJoint.msg"
+  "msg/HumanLimb.msg"
+  "msg/HumanSkeleton.msg"
+  "msg/HumanSkeletonArray.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

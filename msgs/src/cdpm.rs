@@ -85,6 +85,9 @@ pub struct Clearance {
     pub header: Header,
     /// The pairs.
     pub pairs: Vec<ClearancePair>,
+    /// Why the people beside the robot are not known now (empty: they are, or no tracker is
+    /// read); the platform holds while it is not empty.
+    pub people_unknown: String,
 }
 
 /// `cdpm_msgs/msg/ReconfigurationEvent`: one decision of the reconfiguration rule.
@@ -96,8 +99,12 @@ pub struct ReconfigurationEvent {
     pub kind: u8,
     /// The pair that came too close.
     pub cable_a: String,
-    /// The pair that came too close.
+    /// The pair that came too close (empty for a limb).
     pub cable_b: String,
+    /// The person whose limb came too close (empty for two cables).
+    pub person: String,
+    /// That limb (empty for two cables).
+    pub limb: String,
     /// Their distance when the rule fired, m.
     pub distance: f64,
     /// The cable whose carriage moved (or would have).
@@ -124,6 +131,65 @@ pub struct MotionHold {
     pub reason: String,
 }
 
+/// `cdpm_msgs/msg/HumanJoint`: one tracked joint.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HumanJoint {
+    /// Canonical joint name.
+    pub name: String,
+    /// Position, m, in the array's frame.
+    pub position: Point,
+    /// 0 … 1.
+    pub confidence: f64,
+}
+
+/// `cdpm_msgs/msg/HumanLimb`: a capsule between two joints.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HumanLimb {
+    /// Limb name.
+    pub name: String,
+    /// One end.
+    pub joint_a: String,
+    /// The other end.
+    pub joint_b: String,
+    /// Radius, m, before the tracker's uncertainty.
+    pub radius: f64,
+}
+
+/// `cdpm_msgs/msg/HumanSkeleton`: one person.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HumanSkeleton {
+    /// The tracker's id.
+    pub id: String,
+    /// The adapter that read it.
+    pub source: String,
+    /// `HumanSkeleton::TRACKING_OFF`, `TRACKING_OK` or `TRACKING_SEARCHING`.
+    pub tracking_state: u8,
+    /// 0 … 1.
+    pub confidence: f64,
+    /// The joints seen.
+    pub joints: Vec<HumanJoint>,
+    /// The limbs between them.
+    pub limbs: Vec<HumanLimb>,
+}
+
+impl HumanSkeleton {
+    /// Not tracked.
+    pub const TRACKING_OFF: u8 = 0;
+    /// Tracked.
+    pub const TRACKING_OK: u8 = 1;
+    /// Lost, being searched for.
+    pub const TRACKING_SEARCHING: u8 = 2;
+}
+
+/// `cdpm_msgs/msg/HumanSkeletonArray`: every person a tracker saw at one instant.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HumanSkeletonArray {
+    /// When the tracker saw them, and their frame.
+    pub header: Header,
+    /// The people.
+    pub people: Vec<HumanSkeleton>,
+}
+
 ros_message!(WinchCommand, "cdpm_msgs", "WinchCommand");
 ros_message!(RailCommand, "cdpm_msgs", "RailCommand");
 ros_message!(CableTensions, "cdpm_msgs", "CableTensions");
@@ -131,3 +197,7 @@ ros_message!(ClearancePair, "cdpm_msgs", "ClearancePair");
 ros_message!(Clearance, "cdpm_msgs", "Clearance");
 ros_message!(ReconfigurationEvent, "cdpm_msgs", "ReconfigurationEvent");
 ros_message!(MotionHold, "cdpm_msgs", "MotionHold");
+ros_message!(HumanJoint, "cdpm_msgs", "HumanJoint");
+ros_message!(HumanLimb, "cdpm_msgs", "HumanLimb");
+ros_message!(HumanSkeleton, "cdpm_msgs", "HumanSkeleton");
+ros_message!(HumanSkeletonArray, "cdpm_msgs", "HumanSkeletonArray");

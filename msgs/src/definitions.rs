@@ -25,6 +25,9 @@ const TRANSFORM_STAMPED: &str = "geometry_msgs/msg/TransformStamped";
 const KEY_VALUE: &str = "diagnostic_msgs/msg/KeyValue";
 const STATUS: &str = "diagnostic_msgs/msg/DiagnosticStatus";
 const CLEARANCE_PAIR: &str = "cdpm_msgs/msg/ClearancePair";
+const HUMAN_JOINT: &str = "cdpm_msgs/msg/HumanJoint";
+const HUMAN_LIMB: &str = "cdpm_msgs/msg/HumanLimb";
+const HUMAN_SKELETON: &str = "cdpm_msgs/msg/HumanSkeleton";
 
 const DEFINITIONS: &[Definition] = &[
     Definition {
@@ -159,6 +162,26 @@ const DEFINITIONS: &[Definition] = &[
         interface: "cdpm_msgs/msg/MotionHold",
         text: include_str!("../msg/MotionHold.msg"),
         uses: &[HEADER],
+    },
+    Definition {
+        interface: HUMAN_JOINT,
+        text: include_str!("../msg/HumanJoint.msg"),
+        uses: &[POINT],
+    },
+    Definition {
+        interface: HUMAN_LIMB,
+        text: include_str!("../msg/HumanLimb.msg"),
+        uses: &[],
+    },
+    Definition {
+        interface: HUMAN_SKELETON,
+        text: include_str!("../msg/HumanSkeleton.msg"),
+        uses: &[HUMAN_JOINT, HUMAN_LIMB],
+    },
+    Definition {
+        interface: "cdpm_msgs/msg/HumanSkeletonArray",
+        text: include_str!("../msg/HumanSkeletonArray.msg"),
+        uses: &[HEADER, HUMAN_SKELETON],
     },
 ];
 

@@ -128,6 +128,10 @@ fn every_message_matches_the_independent_serializer() {
         check::<cdpm::Clearance>(&fixtures),
         check::<cdpm::ReconfigurationEvent>(&fixtures),
         check::<cdpm::MotionHold>(&fixtures),
+        check::<cdpm::HumanJoint>(&fixtures),
+        check::<cdpm::HumanLimb>(&fixtures),
+        check::<cdpm::HumanSkeleton>(&fixtures),
+        check::<cdpm::HumanSkeletonArray>(&fixtures),
     ]
     .into_iter()
     .collect();

@@ -103,6 +103,12 @@ HUMAN_PAIR = {"kind": 1, "cable_a": "cable3", "cable_b": "", "person": "operator
               "limb": "right_forearm", "distance": 0.25, "threshold": 0.3,
               "point_a": point(-1.0, 0.5, 1.25), "point_b": point(-1.2, 0.5, 1.25)}
 
+JOINT = {"name": "right_wrist", "position": {"x": 6.0, "y": 0.7, "z": 1.1}, "confidence": 0.5}
+LIMB = {"name": "right_forearm", "joint_a": "right_elbow", "joint_b": "right_wrist",
+        "radius": 0.05}
+SKELETON = {"id": "1", "source": "azure_kinect", "tracking_state": 1, "confidence": 1.0,
+            "joints": [JOINT, dict(JOINT, name="right_elbow")], "limbs": [LIMB]}
+
 SAMPLES = {
     "builtin_interfaces/msg/Time": {"sec": -2, "nanosec": 999_999_999},
     "builtin_interfaces/msg/Duration": {"sec": 3, "nanosec": 250},
@@ -158,11 +164,19 @@ SAMPLES = {
                                     "feasible": True, "margin": 37.66, "method": "fast"},
     "cdpm_msgs/msg/ClearancePair": PAIR,
     "cdpm_msgs/msg/Clearance": {"header": stamp(5, 100_000_000, "world"),
-                                "pairs": [PAIR, HUMAN_PAIR]},
+                                "pairs": [PAIR, HUMAN_PAIR],
+                                "people_unknown": "no skeleton for 0.6 s"},
     "cdpm_msgs/msg/ReconfigurationEvent": {"header": stamp(0, 900_000_000, "world"), "kind": 0,
-                                           "cable_a": "cable1", "cable_b": "cable2",
-                                           "distance": 0.1315, "moved": "cable1",
+                                           "cable_a": "cable8", "cable_b": "",
+                                           "person": "3", "limb": "right_forearm",
+                                           "distance": 0.1315, "moved": "cable8",
                                            "height": 8.3},
+    "cdpm_msgs/msg/HumanJoint": JOINT,
+    "cdpm_msgs/msg/HumanLimb": LIMB,
+    "cdpm_msgs/msg/HumanSkeleton": SKELETON,
+    "cdpm_msgs/msg/HumanSkeletonArray": {"header": stamp(7, 250_000_000, "depth_camera_link"),
+                                         "people": [SKELETON, dict(SKELETON, id="2", joints=[],
+                                                                   limbs=[], tracking_state=2)]},
     "cdpm_msgs/msg/MotionHold": {"header": stamp(6, 0, "world"), "hold": True,
                                  "reason": "carriage cable7 moving"},
 }

@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use cdpm_core::Robot;
 use cdpm_core::carriages::RailModelKind;
 use cdpm_core::choice::Choice;
+use cdpm_core::human::{HumanConfig, ScriptedOperator};
 use cdpm_core::predictive::PredictiveConfig;
 use cdpm_core::reconfig::{OnLimit, OnLimitKind, ThesisRuleConfig};
 use cdpm_core::simulate::{Policy, PolicyKind, Run, SimOptions, simulate_with};
@@ -73,6 +74,16 @@ pub struct SimulateArgs {
     /// the carriages (1/s), as the trajectory node's `max_speed_change_per_s`.
     #[arg(long, default_value_t = 2.0)]
     max_speed_change: f64,
+    /// A scripted operator beside the robot (YAML, as `cdpm_human_sim`'s `operator_file`):
+    /// cables closer than --human-threshold to a limb hold the platform and move away.
+    #[arg(long)]
+    human: Option<PathBuf>,
+    /// Cables closer than this to an operator's limb are too close (m).
+    #[arg(long, default_value_t = 0.35)]
+    human_threshold: f64,
+    /// Added to every limb's radius: the tracker's uncertainty (m).
+    #[arg(long, default_value_t = 0.05)]
+    tracker_uncertainty: f64,
     /// Initial carriage heights z1,..,zn (m); default: the robot's home heights.
     #[arg(long, allow_hyphen_values = true)]
     rails: Option<String>,
@@ -169,10 +180,28 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             args.max_speed_change
         );
     }
+    let operator = args
+        .human
+        .as_ref()
+        .map(ScriptedOperator::load)
+        .transpose()?;
+    for (name, value, low) in [
+        ("--human-threshold", args.human_threshold, 0.05),
+        ("--tracker-uncertainty", args.tracker_uncertainty, 0.0),
+    ] {
+        if !(value.is_finite() && value >= low) {
+            anyhow::bail!("{name}: must be a finite number ≥ {low}, got {value}");
+        }
+    }
     let options = SimOptions {
         rails: args.rail_model,
         max_speed_change_per_s: args.max_speed_change,
         lookahead_step_s: None,
+        operator,
+        human: HumanConfig {
+            threshold_m: args.human_threshold,
+            uncertainty_m: args.tracker_uncertainty,
+        },
     };
     let run = simulate_with(&robot, &trajectory, &policy, &initial, &options);
     let summary = serde_json::to_string_pretty(&run.summary)?;
@@ -257,6 +286,17 @@ fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) -> Result<()>
         s.clearance.cable_cable_min_m,
         s.clearance.ticks_below_threshold
     );
+    if let (Some(min), Some(threshold)) =
+        (s.clearance.cable_human_min_m, s.clearance.human_threshold_m)
+    {
+        say!(
+            "min cable-human clearance: {min:.4} m; ticks below {threshold} m: {}",
+            s.clearance.cable_human_ticks_below
+        );
+    }
+    if s.hold_s > 0.0 {
+        say!("platform held {} s", s.hold_s);
+    }
     if s.clearance.prepositioning_s > 0.0 {
         say!(
             "waited {} s at the start for the carriages ({} ticks below meanwhile)",

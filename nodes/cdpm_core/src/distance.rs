@@ -171,23 +171,13 @@ impl PairDistance {
         on_first: Point3<f64>,
         on_second: Point3<f64>,
     ) -> Self {
-        let along = |cable: usize, point: &Point3<f64>| {
-            let start = geometry.carriages.column(cable);
-            let span = geometry.anchors.column(cable) - start;
-            let squared = span.norm_squared();
-            if squared > 0.0 {
-                ((point.coords - start).dot(&span) / squared).clamp(0.0, 1.0)
-            } else {
-                0.0
-            }
-        };
         Self {
             i,
             j,
             closest: ClosestPoints {
                 distance,
-                s: along(i, &on_first),
-                t: along(j, &on_second),
+                s: geometry.parameter_of(i, &on_first),
+                t: geometry.parameter_of(j, &on_second),
                 on_first,
                 on_second,
             },

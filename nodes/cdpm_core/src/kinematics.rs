@@ -92,6 +92,19 @@ impl CableGeometry {
         self.lengths.len()
     }
 
+    /// The parameter in [0, 1] along cable `cable`, from its carriage, of the point of the
+    /// cable nearest `point` (its projection, clamped to the segment).
+    pub fn parameter_of(&self, cable: usize, point: &nalgebra::Point3<f64>) -> f64 {
+        let start = self.carriages.column(cable);
+        let span = self.anchors.column(cable) - start;
+        let squared = span.norm_squared();
+        if squared > 0.0 {
+            ((point.coords - start).dot(&span) / squared).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
     /// Cable `i` as a segment from its carriage to its platform anchor.
     pub fn segment(&self, i: usize) -> crate::distance::Segment {
         crate::distance::Segment {

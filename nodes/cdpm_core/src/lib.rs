@@ -11,6 +11,7 @@ pub mod choice;
 pub mod command_check;
 pub mod distance;
 pub mod fk;
+pub mod human;
 pub mod kinematics;
 pub mod plant;
 pub mod player;

@@ -132,6 +132,10 @@ pub struct Decision {
     pub platform_offset: Vector3<f64>,
     /// Whether the platform should wait for the carriages (the predictive rule only).
     pub wait: Option<Wait>,
+    /// Carriages moved (or held at a limit) away from a person's limb this tick.
+    pub human_actions: Vec<crate::human::HumanAction>,
+    /// A cable is closer to a limb than the human threshold: the platform holds.
+    pub human_hold: Option<crate::human::HumanHold>,
 }
 
 /// The carriages, following their set-points, would reach the heights that clear a pair only

@@ -24,6 +24,7 @@ use serde::Serialize;
 
 use crate::choice::Choice;
 use crate::distance::PairDistance;
+use crate::human::{HumanAvoidance, HumanPair};
 use crate::predictive::{Carriages, Lookahead, PredictiveConfig, PredictiveRule};
 use crate::reconfig::{ConfigError, Decision, ThesisRule, ThesisRuleConfig};
 use crate::{Pose, Robot};
@@ -43,8 +44,10 @@ pub struct Summary {
     pub rails: RailsSummary,
     /// One entry per carriage move.
     pub events: Vec<Event>,
-    /// One entry per pair whose chosen carriage could not rise.
+    /// One entry per pair whose chosen carriage could not move.
     pub at_limit: Vec<Event>,
+    /// How long the platform was held: waiting for the carriages or for a person (s).
+    pub hold_s: f64,
     /// Cable–cable clearance.
     pub clearance: ClearanceSummary,
     /// Wrench feasibility.
@@ -80,16 +83,47 @@ pub struct RailsSummary {
 pub struct Event {
     /// Tick time (s).
     pub t: f64,
-    /// What triggered it: `cable_cable`.
+    /// What triggered it: `cable_cable` or `cable_human`.
     pub kind: &'static str,
-    /// The pair, 1-based.
-    pub pair: [usize; 2],
+    /// What came too close.
+    #[serde(flatten)]
+    pub trigger: Trigger,
     /// Measured distance that triggered it (m).
     pub distance: f64,
     /// The carriage chosen (1-based).
     pub moved: usize,
     /// Its height after the decision (m).
     pub z: f64,
+}
+
+impl Event {
+    /// The cable pair (1-based), if two cables came too close.
+    pub fn pair(&self) -> Option<[usize; 2]> {
+        match self.trigger {
+            Trigger::Pair { pair } => Some(pair),
+            Trigger::Human { .. } => None,
+        }
+    }
+}
+
+/// What came too close in an [`Event`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Trigger {
+    /// Two cables, 1-based.
+    Pair {
+        /// The pair.
+        pair: [usize; 2],
+    },
+    /// A cable and a person's limb.
+    Human {
+        /// The cable, 1-based.
+        cable: usize,
+        /// The person's id.
+        person: String,
+        /// The limb.
+        limb: String,
+    },
 }
 
 /// How far each carriage travelled and how often it turned back.
@@ -284,6 +318,11 @@ pub struct TickRecord {
     pub lengths: Vec<f64>,
     /// Closest pair (1-based) and its distance (m), measured before the decision.
     pub closest_pair: ([usize; 2], f64),
+    /// The closest cable to a person's limb (1-based) and its distance (m), measured before
+    /// the decision; `None` with nobody there.
+    pub closest_limb: Option<(usize, f64)>,
+    /// Where the platform was.
+    pub pose: Pose,
     /// Allocated tensions after the decision (N).
     pub tensions: Vec<f64>,
     /// Tension margin after the decision (N).
@@ -307,7 +346,24 @@ fn event(t: f64, action: &crate::reconfig::Action) -> Event {
     Event {
         t,
         kind: "cable_cable",
-        pair: [action.pair.0 + 1, action.pair.1 + 1],
+        trigger: Trigger::Pair {
+            pair: [action.pair.0 + 1, action.pair.1 + 1],
+        },
+        distance: action.distance,
+        moved: action.cable + 1,
+        z: action.z,
+    }
+}
+
+fn human_event(t: f64, action: &crate::human::HumanAction, person: &str, limb: &str) -> Event {
+    Event {
+        t,
+        kind: "cable_human",
+        trigger: Trigger::Human {
+            cable: action.cable + 1,
+            person: person.to_owned(),
+            limb: limb.to_owned(),
+        },
         distance: action.distance,
         moved: action.cable + 1,
         z: action.z,
@@ -323,12 +379,23 @@ fn closest(pairs: &[PairDistance]) -> ([usize; 2], f64) {
         })
 }
 
-/// A reconfiguration rule with its state, as its policy makes it.
+/// The predictive policy's step away from a person's limb per tick (m): the thesis' Δq, which
+/// the carriages can make in a tick (1 m/s at 10 Hz). A predictive choice of direction and size
+/// is not made yet.
+const PREDICTIVE_HUMAN_STEP_M: f64 = 0.1;
+
+/// A reconfiguration rule with its state, as its policy makes it, and the avoidance of people
+/// that goes with it.
 #[derive(Debug)]
-pub enum Rule {
-    /// The thesis' rule.
+pub struct Rule {
+    cables: CableRule,
+    human: HumanAvoidance,
+}
+
+/// The rule for cable pairs.
+#[derive(Debug)]
+enum CableRule {
     Thesis(ThesisRule),
-    /// The predictive rule.
     Predictive(Box<PredictiveRule>),
 }
 
@@ -345,25 +412,37 @@ pub struct TickInput<'a> {
     pub ahead: Lookahead<'a>,
     /// Where the carriages are and how fast they move (`None`: at their set-points).
     pub carriages: Option<Carriages<'a>>,
+    /// Every cable against every limb of the people beside the robot, measured as `pairs`.
+    pub humans: &'a [HumanPair],
 }
 
 impl Rule {
-    /// The rule of `policy` (validated) on `robot`, carriages at `heights`.
-    pub fn new(robot: &Robot, policy: &Policy, heights: &[f64]) -> Self {
-        match policy {
-            Policy::Thesis(config) => Self::Thesis(ThesisRule::new(robot, *config)),
-            Policy::Predictive(config) => {
-                Self::Predictive(Box::new(PredictiveRule::new(robot, *config, heights)))
-            }
+    /// The rule of `policy` (validated) on `robot`, carriages at `heights`, keeping cables
+    /// `human_threshold_m` from people's limbs: by the thesis' step Δq, or the predictive
+    /// rule's chosen move.
+    pub fn new(robot: &Robot, policy: &Policy, human_threshold_m: f64, heights: &[f64]) -> Self {
+        let (cables, step_m) = match policy {
+            Policy::Thesis(config) => (
+                CableRule::Thesis(ThesisRule::new(robot, *config)),
+                config.step_m,
+            ),
+            Policy::Predictive(config) => (
+                CableRule::Predictive(Box::new(PredictiveRule::new(robot, *config, heights))),
+                PREDICTIVE_HUMAN_STEP_M,
+            ),
+        };
+        Self {
+            cables,
+            human: HumanAvoidance::new(robot, human_threshold_m, step_m),
         }
     }
 
     /// How many poses ahead, `spacing_s` apart, the rule wants (just this tick's for the
     /// thesis rule).
     pub fn poses_ahead(&self, spacing_s: f64) -> usize {
-        match self {
-            Self::Thesis(_) => 1,
-            Self::Predictive(rule) => rule.poses_ahead(spacing_s),
+        match &self.cables {
+            CableRule::Thesis(_) => 1,
+            CableRule::Predictive(rule) => rule.poses_ahead(spacing_s),
         }
     }
 
@@ -377,17 +456,18 @@ impl Rule {
         heights: &[f64],
         decision: &mut Decision,
     ) {
-        match self {
-            Self::Predictive(rule) => rule.preposition(robot, ahead, heights, decision),
-            Self::Thesis(_) => {
+        match &mut self.cables {
+            CableRule::Predictive(rule) => rule.preposition(robot, ahead, heights, decision),
+            CableRule::Thesis(_) => {
                 decision.actions.clear();
                 decision.platform_offset = Vector3::zeros();
             }
         }
     }
 
-    /// One tick, moving the carriage `setpoints` in place; whether the rule decided (the
-    /// thesis rule only when a decision is due).
+    /// One tick, moving the carriage `setpoints` in place; whether the cable rule decided
+    /// (the thesis rule only when a decision is due). People are looked after every tick: the
+    /// decision's `human_actions` and `human_hold` are this tick's.
     pub fn tick(
         &mut self,
         robot: &Robot,
@@ -395,17 +475,28 @@ impl Rule {
         setpoints: &mut [f64],
         decision: &mut Decision,
     ) -> bool {
-        match self {
-            Self::Thesis(rule) => {
+        let avoid = |human: &mut HumanAvoidance, setpoints: &mut [f64], decision: &mut Decision| {
+            let actions = &mut decision.human_actions;
+            decision.human_hold = human.decide(robot, input.humans, setpoints, actions);
+        };
+        match &mut self.cables {
+            CableRule::Thesis(rule) => {
                 let due = rule.is_due(input.t);
                 if due {
                     rule.decide(robot, input.t, input.pairs, setpoints, decision);
                 }
+                avoid(&mut self.human, setpoints, decision);
                 due
             }
-            Self::Predictive(rule) => {
+            CableRule::Predictive(rule) => {
                 let ahead = &input.ahead;
                 rule.decide(robot, input.dt, ahead, input.carriages, setpoints, decision);
+                // A move for a person overrides the rule's step for that carriage, and becomes
+                // its target so that the next steps do not undo it.
+                avoid(&mut self.human, setpoints, decision);
+                for action in decision.human_actions.iter().filter(|a| a.moved) {
+                    rule.set_target(action.cable, action.z);
+                }
                 true
             }
         }

@@ -26,7 +26,7 @@ fn trigger_times(run: &Run, pair: [usize; 2]) -> Vec<f64> {
     run.summary
         .events
         .iter()
-        .filter(|e| e.pair == pair)
+        .filter(|e| e.pair() == Some(pair))
         .map(|e| e.t)
         .collect()
 }
@@ -80,8 +80,9 @@ fn circular_0132_matches_figures_16_to_19() {
     }
     // Only the four same-rail pairs interfere, and the raised cable is always the high one.
     for e in &s.events {
-        assert!(e.pair[1] == e.pair[0] + 1 && e.pair[0] % 2 == 1, "{e:?}");
-        assert_eq!(e.moved, e.pair[0]);
+        let pair = e.pair().unwrap();
+        assert!(pair[1] == pair[0] + 1 && pair[0] % 2 == 1, "{e:?}");
+        assert_eq!(e.moved, pair[0]);
         assert!(e.distance < 0.132);
     }
     // Travel is the sum of steps: eight 0.1 m steps per odd cable.
@@ -117,7 +118,7 @@ fn sinusoidal_0118_only_pair_1_2_between_14_8_and_15_1() {
     let s = &run.summary;
     assert!(!s.events.is_empty());
     for e in &s.events {
-        assert_eq!(e.pair, [1, 2]);
+        assert_eq!(e.pair(), Some([1, 2]));
         assert_eq!(e.moved, 1);
         assert!((14.8 - 1e-9..=15.1 + 1e-9).contains(&e.t), "{e:?}");
     }
@@ -132,7 +133,7 @@ fn random_0119_only_pair_5_6_first_between_1_8_and_2_0() {
     let s = &run.summary;
     assert!(!s.events.is_empty());
     for e in &s.events {
-        assert_eq!(e.pair, [5, 6]);
+        assert_eq!(e.pair(), Some([5, 6]));
         assert_eq!(e.moved, 5);
     }
     assert!((1.8 - 1e-9..=2.0 + 1e-9).contains(&s.events[0].t));

@@ -31,6 +31,7 @@ pub const EXECUTABLES: &[&str] = &[
     "cdpm_reconfiguration",
     "cdpm_kinematics",
     "cdpm_tension",
+    "cdpm_human_sim",
     "cdpm_description",
 ];
 

@@ -6,7 +6,8 @@ use std::sync::{Arc, Mutex, mpsc};
 use byteorder::LittleEndian;
 use cdpm_msgs::RosMessage;
 use cdpm_msgs::cdpm::{
-    CableTensions, Clearance, MotionHold, RailCommand, ReconfigurationEvent, WinchCommand,
+    CableTensions, Clearance, HumanSkeletonArray, MotionHold, RailCommand, ReconfigurationEvent,
+    WinchCommand,
 };
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
 use cdpm_msgs::geometry_msgs::PoseStamped;
@@ -162,7 +163,9 @@ pub async fn record(
         keep::<ReconfigurationEvent>(node, &names::EVENTS, r(), Some(Recording::event))?,
         keep::<CableTensions>(node, &names::TENSIONS, r(), Some(Recording::tensions))?,
         keep::<PoseStamped>(node, &names::TARGET_POSE, r(), None)?,
-        keep::<MotionHold>(node, &names::MOTION_HOLD, r(), None)?,
+        keep::<MotionHold>(node, &names::MOTION_HOLD, r(), Some(Recording::motion_hold))?,
+        keep::<HumanSkeletonArray>(node, &names::SKELETONS, r(), None)?,
+        keep::<HumanSkeletonArray>(node, &names::TRACKER_SKELETONS, r(), None)?,
         keep::<MotionHold>(node, &names::PLANT_HOLD, r(), None)?,
         keep::<WinchCommand>(node, &names::WINCH_CMD, r(), Some(|r, m| r.winch_cmd(&m)))?,
         keep::<std_msgs::Bool>(node, &names::ESTOP, r(), None)?,

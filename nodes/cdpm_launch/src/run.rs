@@ -9,7 +9,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use cdpm_core::simulate::Summary;
-use cdpm_nodes::{collision_monitor, kinematics, plant, reconfiguration, tension, trajectory};
+use cdpm_nodes::{
+    collision_monitor, human_sim, kinematics, plant, reconfiguration, tension, trajectory,
+};
 use cdpm_ros::node::NodeSetup;
 use cdpm_ros::params::NodeConfig;
 use cdpm_ros::shutdown::StopSignals;
@@ -100,6 +102,7 @@ fn compose<'a>(
         "cdpm_reconfiguration" => composed(entry, namespace, context, reconfiguration::serve),
         "cdpm_kinematics" => composed(entry, namespace, context, kinematics::serve),
         "cdpm_tension" => composed(entry, namespace, context, tension::serve),
+        "cdpm_human_sim" => composed(entry, namespace, context, human_sim::serve),
         "cdpm_description" => composed(entry, namespace, context, cdpm_description::serve),
         other => Err(format!("{other}: not a cdpm node")),
     }

@@ -4,10 +4,14 @@
 use cdpm_core::Robot;
 use cdpm_core::plant::Refusal;
 use cdpm_core::simulate::{
-    CarriageTravel, ClearanceTally, Event, RailsSummary, Summary, TensionSummary, TrajectorySummary,
+    CarriageTravel, ClearanceTally, Event, RailsSummary, Summary, TensionSummary,
+    TrajectorySummary, Trigger,
 };
 use cdpm_msgs::builtin_interfaces::Time;
-use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, ReconfigurationEvent, WinchCommand};
+use cdpm_msgs::cdpm::{
+    CableTensions, Clearance, ClearancePair, MotionHold, RailCommand, ReconfigurationEvent,
+    WinchCommand,
+};
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
 use cdpm_msgs::geometry_msgs::{Pose, PoseStamped};
 use cdpm_msgs::sensor_msgs::JointState;
@@ -103,6 +107,9 @@ pub struct Recording {
     deviation: Deviation,
     clearance: InOrder,
     threshold_m: Option<f64>,
+    human_threshold_m: Option<f64>,
+    motion_hold: InOrder,
+    hold_ticks: usize,
     clearance_tally: ClearanceTally,
     /// The first commanded pose: the trajectory starts when a tick is commanded elsewhere.
     start_pose: Option<Pose>,
@@ -133,7 +140,10 @@ impl Recording {
             deviation: Deviation::default(),
             clearance: InOrder::default(),
             threshold_m: None,
-            clearance_tally: ClearanceTally::new(f64::NAN),
+            human_threshold_m: None,
+            motion_hold: InOrder::default(),
+            hold_ticks: 0,
+            clearance_tally: ClearanceTally::new(f64::NAN, f64::NAN),
             start_pose: None,
             rail_cmd: InOrder::default(),
             first_rail: None,
@@ -187,18 +197,39 @@ impl Recording {
         if !self.clearance.admit(message.header.stamp) {
             return;
         }
+        let of_kind = |kind: u8| message.pairs.iter().filter(move |p| p.kind == kind);
         if self.threshold_m.is_none() {
-            self.threshold_m = message.pairs.first().map(|p| p.threshold);
-            self.clearance_tally
-                .set_threshold(self.threshold_m.unwrap_or(f64::NAN));
+            self.threshold_m = of_kind(ClearancePair::CABLE_CABLE)
+                .next()
+                .map(|p| p.threshold);
         }
-        let closest = message
-            .pairs
-            .iter()
-            .map(|p| p.distance)
-            .fold(f64::INFINITY, f64::min);
+        if self.human_threshold_m.is_none() {
+            self.human_threshold_m = of_kind(ClearancePair::CABLE_HUMAN)
+                .next()
+                .map(|p| p.threshold);
+        }
+        self.clearance_tally.set_thresholds(
+            self.threshold_m.unwrap_or(f64::NAN),
+            self.human_threshold_m.unwrap_or(f64::NAN),
+        );
+        // Each pair is judged by the threshold of its kind.
+        let closest = |kind: u8| {
+            of_kind(kind)
+                .map(|p| p.distance)
+                .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))))
+        };
+        let stamp = message.header.stamp.to_nanos();
+        let cables = closest(ClearancePair::CABLE_CABLE).unwrap_or(f64::INFINITY);
+        self.clearance_tally.measured(stamp, cables);
         self.clearance_tally
-            .measured(message.header.stamp.to_nanos(), closest);
+            .measured_human(closest(ClearancePair::CABLE_HUMAN));
+    }
+
+    /// A `motion_hold` message.
+    pub fn motion_hold(&mut self, message: MotionHold) {
+        if self.motion_hold.admit(message.header.stamp) {
+            self.hold_ticks += usize::from(message.hold);
+        }
     }
 
     /// A `rail_cmd` message.
@@ -282,6 +313,7 @@ impl Recording {
             self.pose_cmd,
             self.clearance,
             self.rail_cmd,
+            self.motion_hold,
             self.tensions,
             self.winch_cmd,
         ]
@@ -301,13 +333,24 @@ fn index_of(robot: &Robot, name: &str) -> Result<usize, String> {
 
 /// The event of `message`, at its time on the run's `clock` (since its first tick).
 fn event(robot: &Robot, message: &ReconfigurationEvent, clock: &RunClock) -> Result<Event, String> {
-    Ok(Event {
-        t: clock.since_start(message.header.stamp),
-        kind: "cable_cable",
-        pair: [
+    let (kind, trigger) = if message.person.is_empty() {
+        let pair = [
             index_of(robot, &message.cable_a)?,
             index_of(robot, &message.cable_b)?,
-        ],
+        ];
+        ("cable_cable", Trigger::Pair { pair })
+    } else {
+        let human = Trigger::Human {
+            cable: index_of(robot, &message.cable_a)?,
+            person: message.person.clone(),
+            limb: message.limb.clone(),
+        };
+        ("cable_human", human)
+    };
+    Ok(Event {
+        t: clock.since_start(message.header.stamp),
+        kind,
+        trigger,
         distance: message.distance,
         moved: index_of(robot, &message.moved)?,
         z: message.height,
@@ -367,6 +410,7 @@ pub fn summarize(
         },
         events,
         at_limit,
+        hold_s: cdpm_core::round_to_nano(recording.hold_ticks as f64 * dt),
         clearance: recording.clearance_tally.summary(travel.reversals),
         tension: recording.tension.clone(),
         trajectory: TrajectorySummary {

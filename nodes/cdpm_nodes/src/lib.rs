@@ -10,6 +10,7 @@
 
 pub mod carriages;
 pub mod collision_monitor;
+pub mod human_sim;
 pub mod joints;
 pub mod kinematics;
 pub mod pairing;
@@ -35,10 +36,12 @@ pub trait Reconfigure<C> {
 }
 
 /// Hands `tick` the newest accepted config, if it changed since the last call.
-pub fn apply_updates<C, T: Reconfigure<C>>(updates: &mut watch::Receiver<C>, tick: &mut T) {
-    if updates.has_changed().unwrap_or(false) {
+pub fn apply_updates<C, T: Reconfigure<C>>(updates: &mut watch::Receiver<C>, tick: &mut T) -> bool {
+    let changed = updates.has_changed().unwrap_or(false);
+    if changed {
         tick.reconfigure(&updates.borrow_and_update());
     }
+    changed
 }
 
 /// A message pose as the core's pose, or why it is not one (non-finite, not unit).

@@ -53,6 +53,19 @@ pub fn frame_id_spec(value: &str) -> ParamSpec {
     )
 }
 
+/// The `human_threshold_m` parameter: how close a cable may come to a person's limb (thesis
+/// 5.3: 0.35, 0.45 and 0.5 m in its three runs). A safety parameter, as `threshold_m` is.
+pub fn human_threshold_spec(value: f64) -> ParamSpec {
+    ParamSpec::new(
+        "human_threshold_m",
+        ParamValue::Double(value),
+        "distance from a cable to a person's limb below which the platform holds and the \
+         cable's carriage moves away, m (safety: live only when named in live_parameters)",
+    )
+    .double_range(0.05, 3.0)
+    .safety()
+}
+
 /// The `rate_hz` parameter: the plant's tick rate.
 pub fn rate_hz_spec(value: f64, description: &'static str) -> ParamSpec {
     ParamSpec::new("rate_hz", ParamValue::Double(value), description).double_range(0.1, 10_000.0)

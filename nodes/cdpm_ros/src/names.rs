@@ -64,6 +64,27 @@ pub const CLEARANCE: TopicSpec = topic(
     Purpose::Lockstep,
     "distance and closest points of every cable-cable and cable-human pair",
 );
+/// Skeletons in the native format, from a tracker adapter or `cdpm_human_sim`.
+pub const TRACKER_SKELETONS: TopicSpec = topic(
+    "tracker/skeletons",
+    "cdpm_msgs/msg/HumanSkeletonArray",
+    Purpose::Lockstep,
+    "people a tracker sees (skeleton_input native), in any frame the monitor can place",
+);
+/// An Azure Kinect's bodies, as its ROS driver publishes them.
+pub const BODY_TRACKING_DATA: TopicSpec = topic(
+    "/body_tracking_data",
+    "visualization_msgs/msg/MarkerArray",
+    Purpose::Lockstep,
+    "Azure Kinect body tracking: 32 spheres per body, id = body·100 + joint (skeleton_input azure_kinect)",
+);
+/// The people the collision monitor measures the cables against.
+pub const SKELETONS: TopicSpec = topic(
+    "skeletons",
+    "cdpm_msgs/msg/HumanSkeletonArray",
+    Purpose::Status,
+    "every skeleton sample the monitor read, on the canonical joints and limbs",
+);
 /// Commanded carriage heights.
 pub const RAIL_CMD: TopicSpec = topic(
     "rail_cmd",
@@ -170,6 +191,9 @@ pub const TOPICS: &[TopicSpec] = &[
     TARGET_POSE,
     JOINT_STATES,
     CLEARANCE,
+    TRACKER_SKELETONS,
+    BODY_TRACKING_DATA,
+    SKELETONS,
     RAIL_CMD,
     EVENTS,
     MOTION_HOLD,

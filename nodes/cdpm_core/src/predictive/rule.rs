@@ -39,6 +39,12 @@ impl PredictiveRule {
         &self.target
     }
 
+    /// Sends carriage `cable` to `z` (checked by the caller against its limits): a move for a
+    /// person, which the set-points then follow within the carriages' speed and acceleration.
+    pub fn set_target(&mut self, cable: usize, z: f64) {
+        self.target[cable] = z;
+    }
+
     /// How many poses ahead to pass to [`Self::decide`], `spacing_s` apart (at most
     /// [`MAX_POSES_AHEAD`]; just this tick's without a positive spacing, as for a trajectory of
     /// one sample).

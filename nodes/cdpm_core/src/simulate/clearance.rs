@@ -18,6 +18,14 @@ pub struct ClearanceSummary {
     pub prepositioning_s: f64,
     /// Ticks below the threshold during that wait.
     pub ticks_below_while_prepositioning: usize,
+    /// Smallest distance between a cable and a person's limb over every tick (m); `null`
+    /// when no person was seen.
+    pub cable_human_min_m: Option<f64>,
+    /// Ticks where some cable was closer to a limb than the human threshold (every tick
+    /// counts: a person may come at any time, waiting or not).
+    pub cable_human_ticks_below: usize,
+    /// The human threshold those ticks are judged by (m); `null` when no person was seen.
+    pub human_threshold_m: Option<f64>,
 }
 
 /// Counts the clearance of a run as its ticks come, in bounded memory. The trajectory's first
@@ -39,6 +47,8 @@ pub struct ClearanceTally {
     /// Closest distances of later ticks while no moved pose has been commanded.
     pending: Vec<(i64, f64)>,
     trajectory: Count,
+    human_threshold_m: f64,
+    human: Count,
 }
 
 /// Ticks below the threshold and the smallest distance among some ticks.
@@ -46,31 +56,38 @@ pub struct ClearanceTally {
 struct Count {
     below: usize,
     min_m: f64,
+    seen: bool,
 }
 
 impl Count {
     const NONE: Self = Self {
         below: 0,
         min_m: f64::INFINITY,
+        seen: false,
     };
 
     fn add(&mut self, closest_m: f64, threshold_m: f64) {
         self.below += usize::from(closest_m < threshold_m);
         self.min_m = self.min_m.min(closest_m);
+        self.seen = true;
     }
 
     fn and(self, other: Self) -> Self {
         Self {
             below: self.below + other.below,
             min_m: self.min_m.min(other.min_m),
+            seen: self.seen || other.seen,
         }
     }
 }
 
 impl ClearanceTally {
-    /// Nothing counted yet; pairs closer than `threshold_m` are below.
-    pub fn new(threshold_m: f64) -> Self {
+    /// Nothing counted yet; cable pairs closer than `threshold_m` are below, and cables closer
+    /// than `human_threshold_m` to a limb.
+    pub fn new(threshold_m: f64, human_threshold_m: f64) -> Self {
         Self {
+            human_threshold_m,
+            human: Count::NONE,
             threshold_m,
             first_ns: None,
             last_at_start_ns: None,
@@ -81,10 +98,18 @@ impl ClearanceTally {
         }
     }
 
-    /// The threshold, once known (the graph learns it from the first `clearance`, before it
-    /// counts any).
-    pub fn set_threshold(&mut self, threshold_m: f64) {
+    /// The thresholds, once known (the graph learns them from the first `clearance`, before
+    /// it counts any).
+    pub fn set_thresholds(&mut self, threshold_m: f64, human_threshold_m: f64) {
         self.threshold_m = threshold_m;
+        self.human_threshold_m = human_threshold_m;
+    }
+
+    /// A tick's closest cable–limb distance (`None`: no person).
+    pub fn measured_human(&mut self, closest_m: Option<f64>) {
+        if let Some(closest) = closest_m {
+            self.human.add(closest, self.human_threshold_m);
+        }
     }
 
     fn seen(&mut self, stamp_ns: i64) {
@@ -160,6 +185,9 @@ impl ClearanceTally {
             direction_reversals,
             prepositioning_s: crate::round_to_nano(waited_ns as f64 / 1e9),
             ticks_below_while_prepositioning: waited.below,
+            cable_human_min_m: self.human.seen.then_some(self.human.min_m),
+            cable_human_ticks_below: self.human.below,
+            human_threshold_m: self.human.seen.then_some(self.human_threshold_m),
         }
     }
 }
@@ -176,7 +204,7 @@ mod tests {
         // and 6 below the threshold.
         let closest = [0.10, 0.11, 0.12, 0.14, 0.15, 0.15, 0.12, 0.15];
         for measured_first in [false, true] {
-            let mut tally = ClearanceTally::new(0.13);
+            let mut tally = ClearanceTally::new(0.13, 0.35);
             let measure = |tally: &mut ClearanceTally| {
                 for (k, d) in closest.iter().enumerate() {
                     tally.measured(k as i64 * TICK, *d);
@@ -201,7 +229,7 @@ mod tests {
 
     #[test]
     fn a_run_that_sets_off_at_once_or_never_has_no_wait() {
-        let mut at_once = ClearanceTally::new(0.13);
+        let mut at_once = ClearanceTally::new(0.13, 0.35);
         for k in 0..3 {
             at_once.commanded(k * TICK, k == 0);
             at_once.measured(k * TICK, 0.12);
@@ -211,7 +239,7 @@ mod tests {
             (summary.prepositioning_s, summary.ticks_below_threshold),
             (0.0, 3)
         );
-        let mut standing = ClearanceTally::new(0.13);
+        let mut standing = ClearanceTally::new(0.13, 0.35);
         for k in 0..3 {
             standing.commanded(k * TICK, true);
             standing.measured(k * TICK, 0.12);
@@ -225,7 +253,7 @@ mod tests {
 
     #[test]
     fn a_long_wait_keeps_only_the_newest_ticks_pending() {
-        let mut tally = ClearanceTally::new(0.13);
+        let mut tally = ClearanceTally::new(0.13, 0.35);
         for k in 0..10_000 {
             tally.commanded(k * TICK, true);
             tally.measured(k * TICK, 0.12);

@@ -4,10 +4,11 @@ use nalgebra::Vector3;
 
 use super::{
     ClearanceTally, Event, Policy, RailsSummary, Rule, Run, Summary, TensionSummary, TickInput,
-    TickRecord, TrajectorySummary, closest, event, no_refused_ticks,
+    TickRecord, TrajectorySummary, closest, event, human_event, no_refused_ticks,
 };
 use crate::carriages::{RailModel, RailModelKind};
 use crate::distance::{PairDistance, all_cable_pairs};
+use crate::human::{HumanConfig, HumanPair, Person, ScriptedOperator, cable_limb_pairs};
 use crate::player::Player;
 use crate::predictive::{Carriages, Lookahead};
 use crate::reconfig::Decision;
@@ -17,7 +18,7 @@ use crate::trajectory::Trajectory;
 use crate::{CableGeometry, Pose, Robot};
 
 /// How an offline run plays besides its rule: what the graph's nodes would be given.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SimOptions {
     /// How the carriages follow their set-points (the plant's `rail_model`).
     pub rails: RailModelKind,
@@ -27,15 +28,25 @@ pub struct SimOptions {
     /// Time between the poses the predictive rule checks ahead (s; `None`: the trajectory's
     /// sample spacing; the reconfiguration node's `lookahead_step_s`).
     pub lookahead_step_s: Option<f64>,
+    /// The scripted operator beside the robot, if any (`cdpm_human_sim`).
+    pub operator: Option<ScriptedOperator>,
+    /// How close a cable may come to the operator's limbs, and the tracker's uncertainty (the
+    /// collision monitor's `human_threshold_m` and `tracker_uncertainty_m`).
+    pub human: HumanConfig,
 }
 
 impl Default for SimOptions {
-    /// Ideal carriages and the trajectory node's defaults.
+    /// Ideal carriages and the trajectory node's defaults; no operator.
     fn default() -> Self {
         Self {
             rails: RailModelKind::Ideal,
             max_speed_change_per_s: 2.0,
             lookahead_step_s: None,
+            operator: None,
+            human: HumanConfig {
+                threshold_m: 0.35,
+                uncertainty_m: 0.05,
+            },
         }
     }
 }
@@ -108,6 +119,12 @@ pub struct Simulation<'a> {
     done: bool,
     /// The rule asked the platform to wait at the last tick.
     wait: bool,
+    /// Ticks the rule asked the platform to wait or hold for.
+    hold_ticks: usize,
+    operator: Option<ScriptedOperator>,
+    human: HumanConfig,
+    people: Vec<Person>,
+    human_pairs: Vec<HumanPair>,
     /// When the last tick was (s).
     last_t: Option<f64>,
     initial_heights: Vec<f64>,
@@ -142,7 +159,7 @@ impl<'a> Simulation<'a> {
         let samples = trajectory.samples.as_slice();
         let dt = trajectory.mean_dt();
         let spacing_s = options.lookahead_step_s.unwrap_or(dt);
-        let rule = Rule::new(robot, policy, initial_heights);
+        let rule = Rule::new(robot, policy, options.human.threshold_m, initial_heights);
         let poses_wanted = rule.poses_ahead(spacing_s);
         let max_ticks = if dt > 0.0 {
             samples.len() + (MAX_WAIT_S / dt).ceil() as usize
@@ -166,6 +183,11 @@ impl<'a> Simulation<'a> {
             max_ticks,
             done: false,
             wait: false,
+            hold_ticks: 0,
+            operator: options.operator.clone(),
+            human: options.human,
+            people: Vec::new(),
+            human_pairs: Vec::new(),
             last_t: None,
             initial_heights: initial_heights.to_vec(),
             setpoints: initial_heights.to_vec(),
@@ -181,7 +203,7 @@ impl<'a> Simulation<'a> {
             events: Vec::new(),
             at_limit: Vec::new(),
             records: Vec::with_capacity(samples.len()),
-            clearance: ClearanceTally::new(policy.threshold_m()),
+            clearance: ClearanceTally::new(policy.threshold_m(), options.human.threshold_m),
             tensions: Tensions {
                 summary: TensionSummary::empty(),
                 previous: None,
@@ -201,13 +223,26 @@ impl<'a> Simulation<'a> {
         simulation
     }
 
-    /// The events of this tick's decision, at `t`.
+    /// The events of this tick's decision for cable pairs, at `t`.
     fn record_decision(&mut self, t: f64) {
         for action in &self.decision.actions {
             if action.moved {
                 self.events.push(event(t, action));
             } else {
                 self.at_limit.push(event(t, action));
+            }
+        }
+    }
+
+    /// The events of this tick's moves for people, at `t`.
+    fn record_human_actions(&mut self, t: f64) {
+        for action in &self.decision.human_actions {
+            let person = &self.people[action.person];
+            let event = human_event(t, action, &person.id, &person.limbs[action.limb].name);
+            if action.moved {
+                self.events.push(event);
+            } else {
+                self.at_limit.push(event);
             }
         }
     }
@@ -256,10 +291,22 @@ impl<'a> Simulation<'a> {
         let pose = player.tick(crate::nanos(t), self.wait);
         self.geometry.update(robot, &pose, &self.heights);
         all_cable_pairs(&self.geometry, &mut self.pairs);
+        self.people.clear();
+        if let Some(operator) = &self.operator {
+            self.people.push(Person {
+                id: operator.id.clone(),
+                limbs: operator.skeleton_at(t).limbs(self.human.uncertainty_m),
+            });
+        }
+        cable_limb_pairs(&self.geometry, &self.people, &mut self.human_pairs);
         let closest_pair = closest(&self.pairs);
         let stamp_ns = crate::nanos(t);
         self.clearance.commanded(stamp_ns, pose == *start);
         self.clearance.measured(stamp_ns, closest_pair.1);
+        let closest_limb =
+            crate::human::closest(&self.human_pairs).map(|p| (p.cable + 1, p.closest.distance));
+        self.clearance
+            .measured_human(closest_limb.map(|(_, distance)| distance));
         let before = self.setpoints.clone();
         poses_ahead(
             player,
@@ -281,15 +328,20 @@ impl<'a> Simulation<'a> {
                 heights: &self.heights,
                 rates: &self.rates,
             }),
+            humans: &self.human_pairs,
         };
-        if self
+        let decided = self
             .rule
-            .tick(robot, &input, &mut self.setpoints, &mut self.decision)
-        {
+            .tick(robot, &input, &mut self.setpoints, &mut self.decision);
+        if decided {
             self.offset = self.decision.platform_offset;
-            self.wait = self.decision.wait.is_some();
             self.record_decision(t);
         }
+        self.record_human_actions(t);
+        // The cable rule's wait stands until its next decision; the hold for a person is this
+        // tick's.
+        self.wait = self.decision.wait.is_some() || self.decision.human_hold.is_some();
+        self.hold_ticks += usize::from(self.wait);
         // Travel and reversals are the set-points' (the drives' own overshoot left out), as
         // the graph's summary counts them from `rail_cmd`.
         self.travel.step(&before, &self.setpoints);
@@ -331,6 +383,8 @@ impl<'a> Simulation<'a> {
             heights: self.heights.clone(),
             lengths: self.geometry.lengths.clone(),
             closest_pair,
+            closest_limb,
+            pose: actual,
             tensions: allocation.tensions.clone(),
             margin_n: allocation.margin,
             feasible: allocation.feasible,
@@ -357,6 +411,7 @@ impl<'a> Simulation<'a> {
                 },
                 events: self.events,
                 at_limit: self.at_limit,
+                hold_s: crate::round_to_nano(self.hold_ticks as f64 * self.dt),
                 clearance: self.clearance.summary(self.travel.reversals),
                 tension,
                 trajectory: TrajectorySummary {

@@ -1,12 +1,38 @@
-//! The collision monitor on DDS: `pose_cmd(k)` and `joint_states(k)` in, `clearance(k)` out.
+//! The collision monitor on DDS: `pose_cmd(k)` and `joint_states(k)` in, with the skeletons of
+//! the tracker `skeleton_input` names; `clearance(k)` and `skeletons` out.
 
-use cdpm_msgs::cdpm::Clearance;
+use std::collections::VecDeque;
+use std::pin::Pin;
+use std::time::Duration;
+
+use cdpm_core::human::Person;
+use cdpm_msgs::RosMessage;
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::{Clearance, HumanSkeletonArray};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_msgs::visualization_msgs::MarkerArray;
+use cdpm_ros::qos::Purpose;
+use cdpm_ros::throttle::Throttle;
 use cdpm_ros::{RosNode, names};
-use futures::StreamExt;
+use futures::{FutureExt, Stream, StreamExt};
+use tokio::time::Instant;
 
+use super::people::{PeopleAt, PeopleBuffer};
+use super::skeletons::{self, SkeletonInput};
 use super::{CollisionConfig, CollisionTick};
+use crate::stamp_gate::StampGate;
+
+/// Skeleton samples as they come: read and checked, or why one was refused.
+type Samples<'a> = Pin<Box<dyn Stream<Item = Result<HumanSkeletonArray, String>> + Send + 'a>>;
+
+/// A tick waiting, in lockstep, for the tracker to pass it: its inputs and how long it waits.
+struct Waiting {
+    stamp: Time,
+    pose: PoseStamped,
+    state: JointState,
+    until: Instant,
+}
 
 /// Runs the node: one `clearance` per tick.
 pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
@@ -15,28 +41,127 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     let log = node.log().clone();
     let node_clock = node.clock().clone();
     let clearance = node.publisher::<Clearance>(&names::CLEARANCE)?;
+    let watching = config.skeleton_input != SkeletonInput::None;
+    let skeletons_out = if watching {
+        Some(node.publisher::<HumanSkeletonArray>(&names::SKELETONS)?)
+    } else {
+        None
+    };
     node.publishers_ready().await?;
     let poses = node.tick_subscription::<PoseStamped>(&names::POSE_CMD)?;
     let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
+    // Both durabilities: a transient-local publisher (cdpm_human_sim) replays what a late
+    // monitor missed, and a volatile one (a tracker's driver) matches only a volatile reader.
+    let (native, kinect) = match config.skeleton_input {
+        SkeletonInput::None => (None, None),
+        SkeletonInput::Native => (
+            Some(both::<HumanSkeletonArray>(node, &names::TRACKER_SKELETONS)?),
+            None,
+        ),
+        SkeletonInput::AzureKinect => (
+            None,
+            Some(both::<MarkerArray>(node, &names::BODY_TRACKING_DATA)?),
+        ),
+    };
+    let samples: Samples<'_> = match (&native, &kinect) {
+        (Some((a, b)), _) => Box::pin(
+            futures::stream::select(a.decoded(&log), b.decoded(&log))
+                .map(|(message, _)| skeletons::checked_native(&message).map(|()| message)),
+        ),
+        (_, Some((a, b))) => Box::pin(
+            futures::stream::select(a.decoded(&log), b.decoded(&log))
+                .map(|(markers, _)| skeletons::from_azure_kinect(&markers)),
+        ),
+        _ => Box::pin(futures::stream::pending()),
+    };
+    let mut samples = samples.fuse();
+    let mut gate = StampGate::new("skeletons", node_clock.clone(), log.clone());
+    let mut refusals = Throttle::default();
     let mut updates = node.config_updates();
     let mut tick = CollisionTick::new(robot, &config);
-    let mut ticks = std::pin::pin!(crate::pairing::matched(
-        &poses,
-        &states,
-        log.clone(),
-        &node_clock
-    ));
+    let mut people = PeopleBuffer::new(config.skeleton_timeout_s);
+    let (mut frames, mut uncertainty_m) = (config.frames(), config.tracker_uncertainty_m);
+    let mut wait_s = config.skeleton_timeout_s;
+    let mut ticks =
+        std::pin::pin!(crate::pairing::matched(&poses, &states, log.clone(), &node_clock).fuse());
+    let mut waiting: VecDeque<Waiting> = VecDeque::new();
     let mut clock = crate::stamp::RunClock::default();
-    while let Some((stamp, pose, state)) = ticks.next().await {
-        let t = clock.tick(stamp);
-        crate::apply_updates(&mut updates, &mut tick);
-        match tick.tick(stamp, &pose, &state) {
-            Ok((message, status)) => {
-                crate::publish(&clearance, "clearance", message, &log);
-                node.diagnostics().update(status);
+    loop {
+        let deadline = waiting.front().map(|w| w.until);
+        let timer = async move {
+            match deadline {
+                Some(until) => tokio::time::sleep_until(until).await,
+                None => futures::future::pending().await,
             }
-            Err(e) => log.warn(format!("tick at {t} s dropped: {e}")),
+        };
+        futures::select! {
+            next = ticks.next() => match next {
+                Some((stamp, pose, state)) => waiting.push_back(Waiting {
+                    stamp,
+                    pose,
+                    state,
+                    until: Instant::now() + Duration::from_secs_f64(wait_s),
+                }),
+                None => return Ok(()),
+            },
+            sample = samples.next() => match sample {
+                Some(Ok(message)) => {
+                    let stamp = skeletons::stamp_or(&message, node_clock.now());
+                    if gate.admits(stamp) {
+                        let known = skeletons::people(&message, &frames, uncertainty_m);
+                        people.push(stamp.to_nanos(), known);
+                        if let Some(out) = &skeletons_out {
+                            crate::publish(out, "skeletons", message, &log);
+                        }
+                    }
+                }
+                Some(Err(why)) => refusals.warn(&log, format!("skeleton dropped: {why}")),
+                None => {}
+            },
+            () = timer.fuse() => {}
+        }
+        if crate::apply_updates(&mut updates, &mut tick) {
+            let config = updates.borrow().clone();
+            people.set_timeout(config.skeleton_timeout_s);
+            (frames, uncertainty_m) = (config.frames(), config.tracker_uncertainty_m);
+            wait_s = config.skeleton_timeout_s;
+        }
+        // Ticks in order, each once its people are known or known to be unknown.
+        while let Some(next) = waiting.front() {
+            let lockstep = node_clock.uses_sim_time();
+            let at = if watching {
+                people.at(next.stamp.to_nanos(), lockstep)
+            } else {
+                PeopleAt::Known(&[])
+            };
+            let resolved: Result<&[Person], String> = match at {
+                PeopleAt::Known(known) => Ok(known),
+                PeopleAt::Unknown(why) => Err(why),
+                PeopleAt::NotYet if Instant::now() >= next.until => Err(format!(
+                    "no skeleton stamped at or after the tick within {wait_s} s"
+                )),
+                PeopleAt::NotYet => break,
+            };
+            let t = clock.tick(next.stamp);
+            match tick.tick(next.stamp, &next.pose, &next.state, resolved) {
+                Ok((message, status)) => {
+                    crate::publish(&clearance, "clearance", message, &log);
+                    node.diagnostics().update(status);
+                }
+                Err(e) => log.warn(format!("tick at {t} s dropped: {e}")),
+            }
+            waiting.pop_front();
         }
     }
-    Ok(())
+}
+
+/// Two subscriptions to `spec`'s topic: transient-local (its purpose's) and volatile.
+fn both<M: RosMessage>(
+    node: &mut RosNode<CollisionConfig>,
+    spec: &names::TopicSpec,
+) -> Result<(cdpm_ros::Subscription<M>, cdpm_ros::Subscription<M>), String> {
+    Ok((
+        node.subscription(spec)?,
+        node.subscription_as(spec, Purpose::Command)?,
+    ))
 }

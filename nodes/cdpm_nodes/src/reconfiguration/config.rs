@@ -27,6 +27,8 @@ pub struct ReconfigurationConfig {
     /// Largest distance of a carriage from where its drive should have taken it before the
     /// trajectory is asked to pause, m.
     pub hold_tolerance_m: f64,
+    /// A cable closer than this to a person's limb moves away, the platform holding, m.
+    pub human_threshold_m: f64,
     /// World frame.
     pub frame_id: String,
 }
@@ -54,6 +56,7 @@ impl Default for ReconfigurationConfig {
             trajectory_file: String::new(),
             lookahead_step_s: 0.1,
             hold_tolerance_m: 0.01,
+            human_threshold_m: 0.35,
             frame_id: "world".into(),
         }
     }
@@ -121,6 +124,7 @@ impl NodeConfig for ReconfigurationConfig {
                  the trajectory, m",
             )
             .double_range(0.0, 10.0),
+            params::human_threshold_spec(self.human_threshold_m),
             params::frame_id_spec(&self.frame_id),
         ]
     }
@@ -147,6 +151,7 @@ impl NodeConfig for ReconfigurationConfig {
             trajectory_file: p.string("trajectory_file")?,
             lookahead_step_s: p.double("lookahead_step_s")?,
             hold_tolerance_m: p.double("hold_tolerance_m")?,
+            human_threshold_m: p.double("human_threshold_m")?,
             frame_id: p.string("frame_id")?,
         })
     }

@@ -4,6 +4,7 @@
 
 use cdpm_core::carriages::{RailModel, RailModelKind};
 use cdpm_core::distance::PairDistance;
+use cdpm_core::human::{HumanAction, HumanHold, HumanPair};
 use cdpm_core::predictive::{Carriages, Lookahead};
 use cdpm_core::reconfig::{Action, Decision, Wait};
 use cdpm_core::simulate::{Policy, Rule, TickInput};
@@ -23,6 +24,10 @@ pub struct Outcome<'a> {
     pub lagging: Option<(usize, f64)>,
     /// The carriages would be late for a pair ahead: the trajectory should pause.
     pub wait: Option<Wait>,
+    /// Carriages moved (or held at a limit) away from a person's limb this tick.
+    pub human_actions: &'a [HumanAction],
+    /// A cable is too close to a limb: the trajectory should pause.
+    pub human_hold: Option<HumanHold>,
 }
 
 /// The rule with its state.
@@ -43,6 +48,7 @@ pub struct Reconfigurator {
     lookahead_step_s: f64,
     ahead: Vec<Pose>,
     last_t: Option<f64>,
+    human_threshold_m: f64,
 }
 
 impl Reconfigurator {
@@ -54,8 +60,10 @@ impl Reconfigurator {
         hold_tolerance_m: f64,
         motion: MotionAhead,
         lookahead_step_s: f64,
+        human_threshold_m: f64,
     ) -> Self {
         Self {
+            human_threshold_m,
             policy: *policy,
             rule: None,
             rails,
@@ -69,6 +77,11 @@ impl Reconfigurator {
             ahead: Vec::new(),
             last_t: None,
         }
+    }
+
+    /// Cables closer than this to a limb move away, the platform holding (m).
+    pub fn human_threshold_m(&self) -> f64 {
+        self.human_threshold_m
     }
 
     /// The carriage furthest from where the drives' model takes them in `dt` from the last
@@ -88,15 +101,15 @@ impl Reconfigurator {
             .filter(|(_, gap)| *gap > self.hold_tolerance_m)
     }
 
-    /// Tick at time `t` (s): the commanded `pose`, the `measured` carriages and the cable
-    /// `pairs` the collision monitor measured there.
+    /// Tick at time `t` (s): the commanded `pose`, the `measured` carriages, and the cable
+    /// `pairs` and cable–limb pairs `humans` the collision monitor measured there.
     pub fn tick(
         &mut self,
         robot: &Robot,
         t: f64,
         pose: &Pose,
         measured: Carriages<'_>,
-        pairs: &[PairDistance],
+        (pairs, humans): (&[PairDistance], &[HumanPair]),
     ) -> Outcome<'_> {
         let dt = self
             .last_t
@@ -105,10 +118,10 @@ impl Reconfigurator {
             .unwrap_or(self.lookahead_step_s);
         let lagging = self.lagging(robot, measured.heights, dt);
         let spacing_s = self.lookahead_step_s;
-        let policy = &self.policy;
+        let (policy, human_threshold) = (&self.policy, self.human_threshold_m);
         let rule = self
             .rule
-            .get_or_insert_with(|| Rule::new(robot, policy, measured.heights));
+            .get_or_insert_with(|| Rule::new(robot, policy, human_threshold, measured.heights));
         let count = rule.poses_ahead(spacing_s);
         self.motion.fill(t, pose, count, spacing_s, &mut self.ahead);
         self.last_t = Some(t);
@@ -130,6 +143,7 @@ impl Reconfigurator {
                 spacing_s,
             },
             carriages: Some(measured),
+            humans,
         };
         self.decision.actions.clear();
         self.decision.wait = None;
@@ -146,6 +160,8 @@ impl Reconfigurator {
             actions: &self.actions,
             lagging,
             wait: self.decision.wait,
+            human_actions: &self.decision.human_actions,
+            human_hold: self.decision.human_hold,
         }
     }
 }
@@ -166,7 +182,8 @@ mod tests {
             rails,
             ..PredictiveConfig::new(0.132)
         });
-        let mut node = Reconfigurator::new(&policy, rails, 0.01, MotionAhead::Velocity(None), 0.1);
+        let motion = MotionAhead::Velocity(None);
+        let mut node = Reconfigurator::new(&policy, rails, 0.01, motion, 0.1, 0.35);
         let pose = Pose::from_xyz_rpy([3.0, 3.5, 4.0], [0.0; 3]);
         let home = robot.home_heights();
         let still = vec![0.0; 8];
@@ -177,7 +194,7 @@ mod tests {
             rates: &still,
         };
         let setpoints = node
-            .tick(&robot, 0.0, &pose, at_home, &pairs)
+            .tick(&robot, 0.0, &pose, at_home, (&pairs, &[]))
             .setpoints
             .to_vec();
         assert!(setpoints[0] > home[0], "cable_1's carriage sets off up");
@@ -190,7 +207,8 @@ mod tests {
             heights: &heights,
             rates: &rates,
         };
-        node.tick(&robot, dt, &pose, measured, &pairs).lagging
+        node.tick(&robot, dt, &pose, measured, (&pairs, &[]))
+            .lagging
     }
 
     /// A carriage trailing its set-point as its drive does is not lagging, on time or a tick

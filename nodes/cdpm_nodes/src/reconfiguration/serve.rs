@@ -28,6 +28,7 @@ pub async fn serve(node: &mut RosNode<ReconfigurationConfig>) -> Result<(), Stri
         config.hold_tolerance_m,
         motion_ahead(&config.trajectory_file)?,
         config.lookahead_step_s,
+        config.human_threshold_m,
     );
     let mut tick = ReconfigurationTick::new(robot, rule, &config.frame_id);
     let mut ticks = std::pin::pin!(crate::pairing::matched3(

@@ -2,6 +2,7 @@
 //! `clearance(k)` in; `rail_cmd(k)`, the decision's `events` and `motion_hold(k)` out.
 
 use cdpm_core::distance::PairDistance;
+use cdpm_core::human::{HumanAction, HumanPair};
 use cdpm_core::predictive::Carriages;
 use cdpm_core::reconfig::Action;
 use cdpm_core::{CableGeometry, Robot};
@@ -40,6 +41,10 @@ pub struct ReconfigurationTick {
     /// The cables at the tick's pose, for the reported pairs' segment parameters.
     geometry: CableGeometry,
     pairs: Vec<PairDistance>,
+    humans: Vec<HumanPair>,
+    /// The people of the tick's `clearance`: each one's id and limb names, as its pairs index
+    /// them.
+    people: Vec<(String, Vec<String>)>,
     /// The rule runs on the run's time, from its first tick.
     clock: crate::stamp::RunClock,
     moves: u64,
@@ -55,6 +60,8 @@ impl ReconfigurationTick {
             rule,
             geometry: CableGeometry::new(&robot),
             pairs: Vec::new(),
+            humans: Vec::new(),
+            people: Vec::new(),
             clock: crate::stamp::RunClock::default(),
             moves: 0,
             held: 0,
@@ -79,6 +86,10 @@ impl ReconfigurationTick {
         let measured = crate::joints::measured(&self.robot, state)?;
         self.geometry.update(&self.robot, &pose, &measured.heights);
         reported_pairs(&self.robot, &self.geometry, clearance, &mut self.pairs)
+            .and_then(|()| {
+                let (humans, people) = (&mut self.humans, &mut self.people);
+                reported_human_pairs(&self.robot, &self.geometry, clearance, humans, people)
+            })
             .map_err(|e| format!("clearance: {e}"))?;
         let header = Header::new(stamp, self.frame_id.clone());
         let robot = &self.robot;
@@ -86,9 +97,12 @@ impl ReconfigurationTick {
             heights: &measured.heights,
             rates: &measured.height_rates,
         };
+        let pairs = (self.pairs.as_slice(), self.humans.as_slice());
+        let threshold = self.rule.human_threshold_m();
         let outcome = self
             .rule
-            .tick(robot, self.clock.tick(stamp), &pose, carriages, &self.pairs);
+            .tick(robot, self.clock.tick(stamp), &pose, carriages, pairs);
+        let people = &self.people;
         let mut warnings = Vec::new();
         for action in outcome.actions {
             if action.moved {
@@ -105,12 +119,55 @@ impl ReconfigurationTick {
                 ));
             }
         }
+        for action in outcome.human_actions.iter() {
+            if action.moved {
+                self.moves += 1;
+            } else {
+                self.held += 1;
+                let (person, limb) = names(people, action.person, action.limb);
+                warnings.push(format!(
+                    "{} at {:.4} m from {person}'s {limb}: its carriage is at its limit ({} m), \
+                     held; the operator must step back",
+                    robot.cables[action.cable].name, action.distance, action.z
+                ));
+            }
+        }
         let events = outcome
             .actions
             .iter()
             .map(|action| event_message(robot, header.clone(), action))
+            .chain(outcome.human_actions.iter().map(|action| {
+                let (person, limb) = names(people, action.person, action.limb);
+                human_event_message(robot, header.clone(), action, person, limb)
+            }))
             .collect();
         let (hold, reason) = match (outcome.lagging, outcome.wait) {
+            _ if !clearance.people_unknown.is_empty() => (
+                true,
+                format!("people unknown: {}", clearance.people_unknown),
+            ),
+            _ if outcome.human_hold.is_some() => {
+                let held = outcome.human_hold.expect("matched");
+                let pair = &held.pair;
+                let (person, limb) = names(people, pair.person, pair.limb);
+                let cable = &robot.cables[pair.cable].name;
+                let distance = pair.closest.distance;
+                (
+                    true,
+                    if held.at_limit {
+                        format!(
+                            "{cable} is {distance:.3} m from {person}'s {limb} (below \
+                             {threshold} m) and its carriage is at its limit: the operator must \
+                             step back"
+                        )
+                    } else {
+                        format!(
+                            "{cable} is {distance:.3} m from {person}'s {limb} (below \
+                             {threshold} m): moving its carriage away"
+                        )
+                    },
+                )
+            }
             (Some((cable, gap)), _) => (
                 true,
                 format!(
@@ -231,6 +288,97 @@ fn reported_pairs(
     Ok(())
 }
 
+/// The id and the limb name of person `person`'s limb `limb` in `people`.
+fn names(people: &[(String, Vec<String>)], person: usize, limb: usize) -> (&str, &str) {
+    let (id, limbs) = &people[person];
+    (id, &limbs[limb])
+}
+
+/// The cable–limb pairs `clearance` reports, with the segment parameters of their closest
+/// points on the cables of `geometry`, and the people they name (`people`: each id once, with
+/// its limbs as the pairs name them); or what is wrong with them.
+fn reported_human_pairs(
+    robot: &Robot,
+    geometry: &CableGeometry,
+    clearance: &Clearance,
+    out: &mut Vec<HumanPair>,
+    people: &mut Vec<(String, Vec<String>)>,
+) -> Result<(), String> {
+    out.clear();
+    people.clear();
+    for pair in clearance
+        .pairs
+        .iter()
+        .filter(|p| p.kind == ClearancePair::CABLE_HUMAN)
+    {
+        let cable = robot
+            .cables
+            .iter()
+            .position(|c| c.name == pair.cable_a)
+            .ok_or_else(|| format!("no cable {:?}", pair.cable_a))?;
+        let (a, b) = (pair.point_a, pair.point_b);
+        let finite = [a.x, a.y, a.z, b.x, b.y, b.z, pair.distance]
+            .into_iter()
+            .all(f64::is_finite);
+        if !finite {
+            return Err(format!(
+                "pair {}–{}'s {} has a point or distance that is not finite",
+                pair.cable_a, pair.person, pair.limb
+            ));
+        }
+        let person = match people.iter().position(|(id, _)| *id == pair.person) {
+            Some(p) => p,
+            None => {
+                people.push((pair.person.clone(), Vec::new()));
+                people.len() - 1
+            }
+        };
+        let limbs = &mut people[person].1;
+        let limb = match limbs.iter().position(|l| *l == pair.limb) {
+            Some(l) => l,
+            None => {
+                limbs.push(pair.limb.clone());
+                limbs.len() - 1
+            }
+        };
+        let indices = (cable, person, limb);
+        out.push(HumanPair::reported(
+            geometry,
+            indices,
+            pair.distance,
+            a.into(),
+            b.into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The `events` message of a move (or hold) for a person's limb.
+pub fn human_event_message(
+    robot: &Robot,
+    header: Header,
+    action: &HumanAction,
+    person: &str,
+    limb: &str,
+) -> ReconfigurationEvent {
+    let cable = robot.cables[action.cable].name.clone();
+    ReconfigurationEvent {
+        header,
+        kind: if action.moved {
+            ReconfigurationEvent::MOVED
+        } else {
+            ReconfigurationEvent::AT_LIMIT
+        },
+        cable_a: cable.clone(),
+        cable_b: String::new(),
+        person: person.to_owned(),
+        limb: limb.to_owned(),
+        distance: action.distance,
+        moved: cable,
+        height: action.z,
+    }
+}
+
 /// The `events` message of one action.
 pub fn event_message(robot: &Robot, header: Header, action: &Action) -> ReconfigurationEvent {
     ReconfigurationEvent {
@@ -242,6 +390,8 @@ pub fn event_message(robot: &Robot, header: Header, action: &Action) -> Reconfig
         },
         cable_a: robot.cables[action.pair.0].name.clone(),
         cable_b: robot.cables[action.pair.1].name.clone(),
+        person: String::new(),
+        limb: String::new(),
         distance: action.distance,
         moved: robot.cables[action.cable].name.clone(),
         height: action.z,
@@ -282,6 +432,7 @@ mod tests {
             0.01,
             MotionAhead::Velocity(None),
             0.1,
+            0.35,
         )
     }
 
@@ -312,7 +463,7 @@ mod tests {
             heights,
             rates,
         );
-        let (clearance, _) = monitor.tick(stamp, &pose, &state).unwrap();
+        let (clearance, _) = monitor.tick(stamp, &pose, &state, Ok(&[])).unwrap();
         (stamp, pose, state, clearance)
     }
 
@@ -328,7 +479,7 @@ mod tests {
         start_ns: i64,
     ) -> Vec<(Vec<f64>, MotionHold)> {
         let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
-        let rule = Reconfigurator::new(policy, RailModelKind::Ideal, 0.01, motion, 0.1);
+        let rule = Reconfigurator::new(policy, RailModelKind::Ideal, 0.01, motion, 0.1, 0.35);
         let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
         let mut player = Player::new(trajectory, 2.0);
         let (mut heights, mut rates) = (robot.home_heights(), vec![0.0; robot.cable_count()]);

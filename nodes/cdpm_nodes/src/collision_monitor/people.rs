@@ -1,0 +1,173 @@
+//! Which skeleton sample a tick uses, no DDS. In realtime: the newest, if it is younger than
+//! `skeleton_timeout_s` at the tick. In lockstep: the newest stamped at or before the tick, and
+//! only once a sample stamped at or after it has come (the tracker is past the tick), so that a
+//! run gives the same people whatever the timing. Anything else leaves the people unknown, and
+//! the platform holds.
+
+use std::collections::VecDeque;
+
+use cdpm_core::human::Person;
+
+/// Samples kept: enough for a tracker at 30 Hz and ticks at 10 Hz a second apart.
+const KEPT: usize = 64;
+
+/// The people a tick is measured against.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PeopleAt<'a> {
+    /// These, from a fresh sample.
+    Known(&'a [Person]),
+    /// Not known, and why: the platform holds.
+    Unknown(String),
+    /// Lockstep: no sample at or after the tick yet; wait for one.
+    NotYet,
+}
+
+/// The skeleton samples heard, oldest first.
+#[derive(Debug)]
+pub struct PeopleBuffer {
+    samples: VecDeque<(i64, Result<Vec<Person>, String>)>,
+    timeout_ns: i64,
+}
+
+impl PeopleBuffer {
+    /// No sample yet; one older than `timeout_s` at a tick is stale.
+    pub fn new(timeout_s: f64) -> Self {
+        Self {
+            samples: VecDeque::with_capacity(KEPT),
+            timeout_ns: cdpm_core::nanos(timeout_s),
+        }
+    }
+
+    /// A live change of `skeleton_timeout_s`.
+    pub fn set_timeout(&mut self, timeout_s: f64) {
+        self.timeout_ns = cdpm_core::nanos(timeout_s);
+    }
+
+    /// A sample stamped `stamp_ns`: its people, or why they are not known. One stamped as one
+    /// already held (the same sample through a second subscription) is ignored; one older than
+    /// the oldest held is of no use and dropped.
+    pub fn push(&mut self, stamp_ns: i64, people: Result<Vec<Person>, String>) {
+        let at = self.samples.partition_point(|(s, _)| *s < stamp_ns);
+        if self.samples.get(at).is_some_and(|(s, _)| *s == stamp_ns)
+            || (at == 0 && self.samples.len() == KEPT)
+        {
+            return;
+        }
+        if self.samples.len() == KEPT {
+            self.samples.pop_front();
+            self.samples.insert(at - 1, (stamp_ns, people));
+        } else {
+            self.samples.insert(at, (stamp_ns, people));
+        }
+    }
+
+    /// The people at tick `tick_ns`, `lockstep` or in realtime.
+    pub fn at(&self, tick_ns: i64, lockstep: bool) -> PeopleAt<'_> {
+        let Some((newest, _)) = self.samples.back() else {
+            return if lockstep {
+                PeopleAt::NotYet
+            } else {
+                PeopleAt::Unknown("no skeleton received yet".into())
+            };
+        };
+        if lockstep && *newest < tick_ns {
+            return PeopleAt::NotYet;
+        }
+        let chosen = if lockstep {
+            let at = self.samples.partition_point(|(s, _)| *s <= tick_ns);
+            at.checked_sub(1).map(|k| &self.samples[k])
+        } else {
+            self.samples.back()
+        };
+        let Some((stamp, people)) = chosen else {
+            return PeopleAt::Unknown("no skeleton stamped at or before the tick".into());
+        };
+        let age = tick_ns - stamp;
+        if age > self.timeout_ns {
+            return PeopleAt::Unknown(format!(
+                "the newest skeleton is {:.3} s old (skeleton_timeout_s {} s)",
+                age as f64 / 1e9,
+                self.timeout_ns as f64 / 1e9
+            ));
+        }
+        match people {
+            Ok(people) => PeopleAt::Known(people),
+            Err(why) => PeopleAt::Unknown(why.clone()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MS: i64 = 1_000_000;
+
+    fn person(id: &str) -> Vec<Person> {
+        vec![Person {
+            id: id.into(),
+            limbs: Vec::new(),
+        }]
+    }
+
+    fn id(at: PeopleAt<'_>) -> String {
+        match at {
+            PeopleAt::Known(people) => people[0].id.clone(),
+            other => format!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn lockstep_waits_for_the_tracker_to_pass_the_tick_and_takes_the_newest_before() {
+        let mut buffer = PeopleBuffer::new(0.5);
+        assert_eq!(buffer.at(100 * MS, true), PeopleAt::NotYet);
+        buffer.push(100 * MS, Ok(person("a")));
+        assert_eq!(id(buffer.at(100 * MS, true)), "a");
+        assert_eq!(buffer.at(200 * MS, true), PeopleAt::NotYet);
+        // Samples may come out of order, and twice.
+        buffer.push(233 * MS, Ok(person("c")));
+        buffer.push(166 * MS, Ok(person("b")));
+        buffer.push(166 * MS, Ok(person("duplicate")));
+        assert_eq!(id(buffer.at(200 * MS, true)), "b");
+        assert_eq!(id(buffer.at(233 * MS, true)), "c");
+    }
+
+    #[test]
+    fn realtime_takes_the_newest_while_fresh_and_says_when_it_is_stale() {
+        let mut buffer = PeopleBuffer::new(0.5);
+        assert_eq!(
+            buffer.at(0, false),
+            PeopleAt::Unknown("no skeleton received yet".into())
+        );
+        buffer.push(1000 * MS, Ok(person("a")));
+        buffer.push(1100 * MS, Ok(person("b")));
+        assert_eq!(id(buffer.at(1050 * MS, false)), "b");
+        assert_eq!(id(buffer.at(1600 * MS, false)), "b");
+        assert_eq!(
+            buffer.at(1601 * MS, false),
+            PeopleAt::Unknown(
+                "the newest skeleton is 0.501 s old (skeleton_timeout_s 0.5 s)".into()
+            )
+        );
+        buffer.push(
+            1700 * MS,
+            Err("person \"b\" (native): tracking lost".into()),
+        );
+        assert_eq!(
+            buffer.at(1700 * MS, false),
+            PeopleAt::Unknown("person \"b\" (native): tracking lost".into())
+        );
+    }
+
+    #[test]
+    fn memory_is_bounded_and_old_samples_go_first() {
+        let mut buffer = PeopleBuffer::new(0.5);
+        for k in 0..1000 {
+            buffer.push(k * MS, Ok(person(&k.to_string())));
+        }
+        assert_eq!(buffer.samples.len(), KEPT);
+        buffer.push(0, Ok(person("too old")));
+        assert_eq!(buffer.samples.front().unwrap().0, (1000 - KEPT as i64) * MS);
+        assert_eq!(id(buffer.at(999 * MS, true)), "999");
+    }
+}

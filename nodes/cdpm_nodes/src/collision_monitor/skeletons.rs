@@ -1,0 +1,496 @@
+//! Skeleton input: what trackers publish, mapped onto the canonical joints and limbs
+//! ([`cdpm_core::human`]) as one `cdpm_msgs/HumanSkeletonArray`, then placed in the world frame
+//! as the people the cables are measured against. No DDS.
+//!
+//! A sample that cannot be read (wrong sizes, a joint not finite, an unknown joint, more
+//! markers or people than any tracker sends) is refused with the reason, and the caller drops
+//! it. A sample that reads but cannot be trusted (a person whose tracking is lost, a frame with
+//! no transform to the world) is kept as *people unknown*: the platform holds until a fresh one
+//! shows them.
+
+use cdpm_core::Pose;
+use cdpm_core::choice::Choice;
+use cdpm_core::distance::{Capsule, Segment};
+use cdpm_core::human::{Joint, LIMBS, Limb, Person};
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::{HumanJoint, HumanLimb, HumanSkeleton, HumanSkeletonArray};
+use cdpm_msgs::geometry_msgs::Point;
+use cdpm_msgs::std_msgs::Header;
+use cdpm_msgs::visualization_msgs::{Marker, MarkerArray};
+use nalgebra::Point3;
+
+/// Which tracker's messages the monitor reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SkeletonInput {
+    /// None: no person is watched for.
+    None,
+    /// `cdpm_msgs/HumanSkeletonArray` (`cdpm_human_sim`, or any adapter of the user's).
+    Native,
+    /// Azure Kinect (and Orbbec's K4A wrapper) body tracking: `visualization_msgs/MarkerArray`.
+    AzureKinect,
+}
+
+impl Choice for SkeletonInput {
+    const ALL: &'static [Self] = &[Self::None, Self::Native, Self::AzureKinect];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Native => "native",
+            Self::AzureKinect => "azure_kinect",
+        }
+    }
+}
+
+/// Most people one sample may hold (the Azure Kinect SDK tracks up to 6 bodies; the ZED SDK, a
+/// few tens).
+pub const MAX_PEOPLE: usize = 32;
+/// Most joints one person may have (ZED's largest body format has 70 keypoints).
+const MAX_JOINTS: usize = 100;
+/// Joints per body in the Azure Kinect body tracking SDK (k4abt).
+const K4ABT_JOINTS: i32 = 32;
+
+/// The canonical joints in k4abt's numbering (`k4abt_joint_id_t`).
+const K4ABT: [(i32, Joint); 15] = [
+    (0, Joint::Pelvis),
+    (3, Joint::Neck),
+    (26, Joint::Head),
+    (5, Joint::LeftShoulder),
+    (6, Joint::LeftElbow),
+    (7, Joint::LeftWrist),
+    (12, Joint::RightShoulder),
+    (13, Joint::RightElbow),
+    (14, Joint::RightWrist),
+    (18, Joint::LeftHip),
+    (19, Joint::LeftKnee),
+    (20, Joint::LeftAnkle),
+    (22, Joint::RightHip),
+    (23, Joint::RightKnee),
+    (24, Joint::RightAnkle),
+];
+
+/// The k4abt joint number of `joint`.
+pub fn k4abt_index(joint: Joint) -> i32 {
+    K4ABT
+        .iter()
+        .find(|(_, j)| *j == joint)
+        .map(|(k, _)| *k)
+        .expect("every canonical joint has a k4abt number")
+}
+
+fn finite(p: &Point) -> bool {
+    p.x.is_finite() && p.y.is_finite() && p.z.is_finite()
+}
+
+/// The canonical limbs between the joints of `joints` that are there.
+fn canonical_limbs(joints: &[HumanJoint]) -> Vec<HumanLimb> {
+    let has = |j: Joint| joints.iter().any(|seen| seen.name == j.name());
+    LIMBS
+        .iter()
+        .filter(|spec| has(spec.from) && has(spec.to))
+        .map(|spec| HumanLimb {
+            name: spec.name.to_owned(),
+            joint_a: spec.from.name().to_owned(),
+            joint_b: spec.to.name().to_owned(),
+            radius: spec.radius_m,
+        })
+        .collect()
+}
+
+/// An Azure Kinect `MarkerArray` as people: 32 spheres per body, id = body·100 + joint (k4abt
+/// numbering), metres, no confidence; a body is there while its markers come. Joints outside
+/// the canonical set are read and left out.
+pub fn from_azure_kinect(markers: &MarkerArray) -> Result<HumanSkeletonArray, String> {
+    if markers.markers.len() > MAX_PEOPLE * K4ABT_JOINTS as usize {
+        return Err(format!(
+            "{} markers, more than {MAX_PEOPLE} bodies of {K4ABT_JOINTS} joints",
+            markers.markers.len()
+        ));
+    }
+    let Some(first) = markers.markers.first() else {
+        // Nobody in view. The array carries no stamp then; the caller stamps it on arrival.
+        return Ok(HumanSkeletonArray::default());
+    };
+    let header = first.header.clone();
+    let mut people: Vec<HumanSkeleton> = Vec::new();
+    let mut seen: Vec<i32> = Vec::new();
+    for (k, marker) in markers.markers.iter().enumerate() {
+        let what = format!("markers[{k}] (id {})", marker.id);
+        if marker.r#type != Marker::SPHERE || marker.action != Marker::ADD {
+            return Err(format!(
+                "{what}: type {} action {}, not an added sphere",
+                marker.r#type, marker.action
+            ));
+        }
+        if marker.header != header {
+            return Err(format!(
+                "{what}: its header differs from the first marker's"
+            ));
+        }
+        if marker.id < 0 || marker.id % 100 >= K4ABT_JOINTS {
+            return Err(format!(
+                "{what}: not body·100 + a joint below {K4ABT_JOINTS}"
+            ));
+        }
+        if seen.contains(&marker.id) {
+            return Err(format!("{what}: comes twice"));
+        }
+        seen.push(marker.id);
+        let position = marker.pose.position;
+        if !finite(&position) {
+            return Err(format!("{what}: position not finite"));
+        }
+        let (body, joint) = ((marker.id / 100).to_string(), marker.id % 100);
+        let Some((_, canonical)) = K4ABT.iter().find(|(n, _)| *n == joint) else {
+            continue;
+        };
+        let person = match people.iter().position(|p| p.id == body) {
+            Some(p) => p,
+            None => {
+                people.push(HumanSkeleton {
+                    id: body,
+                    source: SkeletonInput::AzureKinect.name().to_owned(),
+                    tracking_state: HumanSkeleton::TRACKING_OK,
+                    confidence: 1.0,
+                    joints: Vec::new(),
+                    limbs: Vec::new(),
+                });
+                people.len() - 1
+            }
+        };
+        people[person].joints.push(HumanJoint {
+            name: canonical.name().to_owned(),
+            position,
+            confidence: 1.0,
+        });
+    }
+    for person in &mut people {
+        person.limbs = canonical_limbs(&person.joints);
+    }
+    Ok(HumanSkeletonArray { header, people })
+}
+
+/// A native `HumanSkeletonArray`, checked: canonical joint names, finite positions, limbs
+/// between joints the person has, radii finite and ≥ 0, ids distinct, sizes within bounds.
+pub fn checked_native(message: &HumanSkeletonArray) -> Result<(), String> {
+    if message.people.len() > MAX_PEOPLE {
+        return Err(format!(
+            "{} people, more than {MAX_PEOPLE}",
+            message.people.len()
+        ));
+    }
+    for (p, person) in message.people.iter().enumerate() {
+        let what = format!("people[{p}] (id {:?})", person.id);
+        if message.people[..p]
+            .iter()
+            .any(|other| other.id == person.id)
+        {
+            return Err(format!("{what}: id comes twice"));
+        }
+        if person.joints.len() > MAX_JOINTS || person.limbs.len() > MAX_JOINTS {
+            return Err(format!(
+                "{what}: {} joints and {} limbs, more than {MAX_JOINTS}",
+                person.joints.len(),
+                person.limbs.len()
+            ));
+        }
+        for (j, joint) in person.joints.iter().enumerate() {
+            if Joint::from_name(&joint.name).is_none() {
+                return Err(format!(
+                    "{what}.joints[{j}]: unknown joint {:?}",
+                    joint.name
+                ));
+            }
+            if !finite(&joint.position) {
+                return Err(format!(
+                    "{what}.joints[{j}] ({}): position not finite",
+                    joint.name
+                ));
+            }
+        }
+        for (l, limb) in person.limbs.iter().enumerate() {
+            let has = |name: &str| person.joints.iter().any(|j| j.name == name);
+            if !has(&limb.joint_a) || !has(&limb.joint_b) {
+                return Err(format!(
+                    "{what}.limbs[{l}] ({}): joints {:?}–{:?} not both among the person's",
+                    limb.name, limb.joint_a, limb.joint_b
+                ));
+            }
+            if !(limb.radius.is_finite() && limb.radius >= 0.0) {
+                return Err(format!(
+                    "{what}.limbs[{l}] ({}): radius {}",
+                    limb.name, limb.radius
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The frames skeletons may come in: the world itself, and one tracker frame with its fixed
+/// placement in the world (a camera with no TF).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frames {
+    /// The world frame.
+    pub world: String,
+    /// The tracker's frame and its pose in the world (empty name: none).
+    pub tracker: (String, Pose),
+}
+
+impl Frames {
+    /// `point` of `frame` in the world, or why it cannot be placed.
+    fn to_world(&self, frame: &str, point: &Point) -> Result<Point3<f64>, String> {
+        let local = Point3::new(point.x, point.y, point.z);
+        if frame == self.world {
+            return Ok(local);
+        }
+        let (tracker, pose) = &self.tracker;
+        if !tracker.is_empty() && frame == tracker {
+            return Ok(pose.orientation * local + pose.position);
+        }
+        Err(format!(
+            "frame {frame:?} has no transform to {:?} (set tracker_frame and tracker_pose)",
+            self.world
+        ))
+    }
+}
+
+/// The people of a checked `message`, in the world frame, each limb swollen by
+/// `uncertainty_m`; or why they are not known (a person not tracked, a frame not placed).
+pub fn people(
+    message: &HumanSkeletonArray,
+    frames: &Frames,
+    uncertainty_m: f64,
+) -> Result<Vec<Person>, String> {
+    let frame = &message.header.frame_id;
+    message
+        .people
+        .iter()
+        .map(|person| {
+            if person.tracking_state != HumanSkeleton::TRACKING_OK {
+                return Err(format!(
+                    "person {:?} ({}): tracking lost",
+                    person.id, person.source
+                ));
+            }
+            let joint = |name: &str| {
+                let joint = person.joints.iter().find(|j| j.name == name);
+                let joint =
+                    joint.ok_or_else(|| format!("person {:?}: no joint {name}", person.id))?;
+                frames.to_world(frame, &joint.position)
+            };
+            let limbs = person
+                .limbs
+                .iter()
+                .map(|limb| {
+                    Ok(Limb {
+                        name: limb.name.clone(),
+                        capsule: Capsule {
+                            axis: Segment {
+                                start: joint(&limb.joint_a)?,
+                                end: joint(&limb.joint_b)?,
+                            },
+                            radius: limb.radius + uncertainty_m,
+                        },
+                    })
+                })
+                .collect::<Result<_, String>>()?;
+            Ok(Person {
+                id: person.id.clone(),
+                limbs,
+            })
+        })
+        .collect()
+}
+
+/// A skeleton as the native message carries it, for `cdpm_human_sim`: the canonical joints
+/// seen, and the canonical limbs between them.
+pub fn native_person(id: &str, skeleton: &cdpm_core::human::Skeleton) -> HumanSkeleton {
+    let joints: Vec<HumanJoint> = Joint::ALL
+        .iter()
+        .filter_map(|&joint| {
+            skeleton.joint(joint).map(|at| HumanJoint {
+                name: joint.name().to_owned(),
+                position: at.into(),
+                confidence: 1.0,
+            })
+        })
+        .collect();
+    HumanSkeleton {
+        id: id.to_owned(),
+        source: SkeletonInput::Native.name().to_owned(),
+        tracking_state: HumanSkeleton::TRACKING_OK,
+        confidence: 1.0,
+        limbs: canonical_limbs(&joints),
+        joints,
+    }
+}
+
+/// A skeleton as an Azure Kinect publishes it, for `cdpm_human_sim`: one sphere per joint of
+/// body `body` (the canonical joints only; a real tracker sends all 32).
+pub fn azure_kinect_markers(
+    header: &Header,
+    body: i32,
+    skeleton: &cdpm_core::human::Skeleton,
+) -> Vec<Marker> {
+    Joint::ALL
+        .iter()
+        .filter_map(|&joint| {
+            let at = skeleton.joint(joint)?;
+            let mut marker = Marker {
+                header: header.clone(),
+                id: body * 100 + k4abt_index(joint),
+                r#type: Marker::SPHERE,
+                action: Marker::ADD,
+                ..Marker::default()
+            };
+            marker.pose.position = at.into();
+            marker.pose.orientation.w = 1.0;
+            Some(marker)
+        })
+        .collect()
+}
+
+/// The stamp of a sample that carries none (an empty `MarkerArray`): its arrival.
+pub fn stamp_or(message: &HumanSkeletonArray, arrival: Time) -> Time {
+    if message.header.stamp == Time::default() {
+        arrival
+    } else {
+        message.header.stamp
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cdpm_core::human::ScriptedOperator;
+
+    fn operator() -> ScriptedOperator {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../params/operators/circular_cable_8.yaml"
+        );
+        ScriptedOperator::load(path).unwrap()
+    }
+
+    fn world() -> Frames {
+        Frames {
+            world: "world".into(),
+            tracker: (
+                String::new(),
+                Pose::from_position(nalgebra::Vector3::zeros()),
+            ),
+        }
+    }
+
+    #[test]
+    fn kinect_markers_and_native_messages_give_the_same_people() {
+        let skeleton = operator().skeleton_at(10.0);
+        let header = Header::new(Time::from_nanos(10_000_000_000), "world");
+        let markers = MarkerArray {
+            markers: azure_kinect_markers(&header, 3, &skeleton),
+        };
+        let from_kinect = from_azure_kinect(&markers).unwrap();
+        let native = HumanSkeletonArray {
+            header,
+            people: vec![native_person("3", &skeleton)],
+        };
+        checked_native(&native).unwrap();
+        let a = people(&from_kinect, &world(), 0.05).unwrap();
+        let b = people(&native, &world(), 0.05).unwrap();
+        assert_eq!(a[0].limbs, b[0].limbs);
+        assert_eq!(a[0].id, "3");
+        let expected = skeleton.limbs(0.05);
+        assert_eq!(a[0].limbs, expected, "the canonical limbs, exactly");
+    }
+
+    #[test]
+    fn malformed_kinect_input_is_refused_with_the_marker_named() {
+        let skeleton = operator().skeleton_at(0.0);
+        let header = Header::new(Time::from_nanos(1), "depth_camera_link");
+        let good = azure_kinect_markers(&header, 0, &skeleton);
+        let refuse = |change: &dyn Fn(&mut Vec<Marker>)| {
+            let mut markers = good.clone();
+            change(&mut markers);
+            from_azure_kinect(&MarkerArray { markers }).unwrap_err()
+        };
+        assert_eq!(
+            refuse(&|m| m[2].pose.position.z = f64::NAN),
+            "markers[2] (id 26): position not finite"
+        );
+        assert_eq!(
+            refuse(&|m| m[1].id = 45),
+            "markers[1] (id 45): not body·100 + a joint below 32"
+        );
+        assert_eq!(
+            refuse(&|m| m[1].id = m[0].id),
+            "markers[1] (id 0): comes twice"
+        );
+        assert!(refuse(&|m| m[3].r#type = Marker::CUBE).contains("not an added sphere"));
+        assert!(
+            refuse(&|m| {
+                let one = m[0].clone();
+                m.resize(10_000, one);
+            })
+            .starts_with("10000 markers")
+        );
+        // A joint outside the canonical set (a hand tip) is read and left out.
+        let mut markers = good.clone();
+        let mut tip = markers[0].clone();
+        tip.id = 16;
+        markers.push(tip);
+        let read = from_azure_kinect(&MarkerArray { markers }).unwrap();
+        assert_eq!(read.people[0].joints.len(), 15);
+    }
+
+    #[test]
+    fn a_camera_frame_is_placed_by_the_tracker_pose_and_an_unknown_one_is_not_guessed() {
+        let skeleton = operator().skeleton_at(0.0);
+        let header = Header::new(Time::from_nanos(1), "depth_camera_link");
+        let message = HumanSkeletonArray {
+            header,
+            people: vec![native_person("1", &skeleton)],
+        };
+        assert_eq!(
+            people(&message, &world(), 0.0).unwrap_err(),
+            "frame \"depth_camera_link\" has no transform to \"world\" (set tracker_frame and \
+             tracker_pose)"
+        );
+        let placed = Frames {
+            world: "world".into(),
+            tracker: (
+                "depth_camera_link".into(),
+                Pose::from_xyz_rpy([1.0, 2.0, 3.0], [0.0, 0.0, std::f64::consts::FRAC_PI_2]),
+            ),
+        };
+        let people = people(&message, &placed, 0.0).unwrap();
+        let torso = &people[0].limbs[0];
+        let pelvis = skeleton.joint(Joint::Pelvis).unwrap();
+        // Turned a quarter about z, then moved: (x, y, z) → (1 − y, 2 + x, 3 + z).
+        let expected = Point3::new(1.0 - pelvis.y, 2.0 + pelvis.x, 3.0 + pelvis.z);
+        assert!((torso.capsule.axis.start - expected).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_person_whose_tracking_is_lost_leaves_the_people_unknown() {
+        let skeleton = operator().skeleton_at(0.0);
+        let mut person = native_person("7", &skeleton);
+        person.tracking_state = HumanSkeleton::TRACKING_SEARCHING;
+        let message = HumanSkeletonArray {
+            header: Header::new(Time::from_nanos(1), "world"),
+            people: vec![person],
+        };
+        checked_native(&message).unwrap();
+        assert_eq!(
+            people(&message, &world(), 0.0).unwrap_err(),
+            "person \"7\" (native): tracking lost"
+        );
+        let mut unknown = message.clone();
+        unknown.people[0].tracking_state = HumanSkeleton::TRACKING_OK;
+        unknown.people[0].joints[0].name = "left_pinky".into();
+        assert_eq!(
+            checked_native(&unknown).unwrap_err(),
+            "people[0] (id \"7\").joints[0]: unknown joint \"left_pinky\""
+        );
+    }
+}

@@ -1,0 +1,79 @@
+//! Parameters of `cdpm_human_sim`.
+
+use cdpm_core::choice::Choice;
+use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
+
+use crate::params;
+
+/// Which tracker's messages the simulated operator comes as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrackerFormat {
+    /// `cdpm_msgs/HumanSkeletonArray` on `tracker/skeletons`.
+    Native,
+    /// An Azure Kinect's `visualization_msgs/MarkerArray` on `/body_tracking_data`.
+    AzureKinect,
+}
+
+impl Choice for TrackerFormat {
+    const ALL: &'static [Self] = &[Self::Native, Self::AzureKinect];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Native => "native",
+            Self::AzureKinect => "azure_kinect",
+        }
+    }
+}
+
+/// Parameters of `cdpm_human_sim`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HumanSimConfig {
+    /// The operator's script.
+    pub operator_file: String,
+    /// The format published.
+    pub format: TrackerFormat,
+    /// The Azure Kinect body number of the operator.
+    pub body_id: i64,
+    /// Frame of the published joints.
+    pub frame_id: String,
+}
+
+impl Default for HumanSimConfig {
+    fn default() -> Self {
+        Self {
+            operator_file: String::new(),
+            format: TrackerFormat::Native,
+            body_id: 1,
+            frame_id: "world".into(),
+        }
+    }
+}
+
+impl NodeConfig for HumanSimConfig {
+    fn declare(&self) -> Vec<ParamSpec> {
+        vec![
+            ParamSpec::new(
+                "operator_file",
+                ParamValue::String(self.operator_file.clone()),
+                "the scripted operator (YAML: params/operators/)",
+            ),
+            params::choice_spec("format", self.format, "tracker format published"),
+            ParamSpec::new(
+                "body_id",
+                ParamValue::Integer(self.body_id),
+                "azure_kinect: the operator's body number (marker ids body·100 + joint)",
+            )
+            .integer_range(0, 1000),
+            params::frame_id_spec(&self.frame_id),
+        ]
+    }
+
+    fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
+        Ok(Self {
+            operator_file: params::required_string(p, "operator_file")?,
+            format: params::choice_param(p, "format")?,
+            body_id: p.integer("body_id")?,
+            frame_id: p.string("frame_id")?,
+        })
+    }
+}

@@ -1,0 +1,102 @@
+//! One tick of the simulated operator: the tick's stamp in, the operator's skeleton out, no DDS.
+
+use cdpm_core::human::ScriptedOperator;
+use cdpm_msgs::builtin_interfaces::Time;
+use cdpm_msgs::cdpm::HumanSkeletonArray;
+use cdpm_msgs::std_msgs::Header;
+use cdpm_msgs::visualization_msgs::MarkerArray;
+
+use super::{HumanSimConfig, TrackerFormat};
+use crate::collision_monitor::skeletons;
+
+/// A sample in the configured format.
+#[derive(Debug, Clone, PartialEq)]
+pub enum HumanSample {
+    /// Native.
+    Native(HumanSkeletonArray),
+    /// Azure Kinect.
+    AzureKinect(MarkerArray),
+}
+
+/// The simulated operator's state: its script, and the run's clock.
+#[derive(Debug)]
+pub struct HumanSimTick {
+    operator: ScriptedOperator,
+    config: HumanSimConfig,
+    clock: crate::stamp::RunClock,
+}
+
+impl HumanSimTick {
+    /// The operator of `config`, loaded.
+    pub fn new(config: &HumanSimConfig) -> Result<Self, String> {
+        let operator = ScriptedOperator::load(&config.operator_file).map_err(|e| e.to_string())?;
+        Ok(Self {
+            operator,
+            config: config.clone(),
+            clock: crate::stamp::RunClock::default(),
+        })
+    }
+
+    /// The sample of tick `stamp`: the operator where its script has it at the run's time.
+    pub fn tick(&mut self, stamp: Time) -> HumanSample {
+        let skeleton = self.operator.skeleton_at(self.clock.tick(stamp));
+        let header = Header::new(stamp, self.config.frame_id.clone());
+        match self.config.format {
+            TrackerFormat::Native => HumanSample::Native(HumanSkeletonArray {
+                header,
+                people: vec![skeletons::native_person(&self.operator.id, &skeleton)],
+            }),
+            TrackerFormat::AzureKinect => {
+                let body = i32::try_from(self.config.body_id).unwrap_or(1);
+                HumanSample::AzureKinect(MarkerArray {
+                    markers: skeletons::azure_kinect_markers(&header, body, &skeleton),
+                })
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision_monitor::skeletons::{Frames, checked_native, from_azure_kinect, people};
+
+    #[test]
+    fn both_formats_carry_the_scripted_operator_at_the_run_time() {
+        let operator_file = format!(
+            "{}/../../params/operators/circular_cable_8.yaml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let frames = Frames {
+            world: "world".into(),
+            tracker: (
+                String::new(),
+                cdpm_core::Pose::from_xyz_rpy([0.0; 3], [0.0; 3]),
+            ),
+        };
+        let script = ScriptedOperator::load(&operator_file).unwrap();
+        let start = 1_766_000_000_000_000_000;
+        for format in [TrackerFormat::Native, TrackerFormat::AzureKinect] {
+            let config = HumanSimConfig {
+                operator_file: operator_file.clone(),
+                format,
+                ..HumanSimConfig::default()
+            };
+            let mut tick = HumanSimTick::new(&config).unwrap();
+            tick.tick(Time::from_nanos(start));
+            let message = match tick.tick(Time::from_nanos(start + 10_500_000_000)) {
+                HumanSample::Native(message) => {
+                    checked_native(&message).unwrap();
+                    message
+                }
+                HumanSample::AzureKinect(markers) => from_azure_kinect(&markers).unwrap(),
+            };
+            let seen = people(&message, &frames, 0.05).unwrap();
+            assert_eq!(
+                seen[0].limbs,
+                script.skeleton_at(10.5).limbs(0.05),
+                "{format:?}"
+            );
+        }
+    }
+}
