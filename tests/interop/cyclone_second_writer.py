@@ -45,6 +45,7 @@ class ClearancePair(IdlStruct, typename="cdpm_msgs::msg::dds_::ClearancePair_"):
 class Clearance(IdlStruct, typename="cdpm_msgs::msg::dds_::Clearance_"):
     header: Header
     pairs: sequence[ClearancePair]
+    people_unknown: str
 
 
 def ahead(stamp, n, period_ns):
@@ -103,7 +104,7 @@ def main():
                     name=list(state.name), position=position, velocity=list(state.velocity),
                     effort=list(state.effort)))
                 forged_clearance.write(Clearance(header=Header(stamp=stamp, frame_id="world"),
-                                                 pairs=[]))
+                                                 pairs=[], people_unknown=""))
                 forged += 1
         time.sleep(0.002)
     print(json.dumps({"forged": forged}), flush=True)

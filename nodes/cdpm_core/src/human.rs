@@ -8,7 +8,7 @@
 mod avoid;
 mod operator;
 
-pub use avoid::{HumanAction, HumanAvoidance, HumanConfig, HumanHold, too_close};
+pub use avoid::{HumanAction, HumanAvoidance, HumanConfig, HumanHold, HumanStep, too_close};
 pub use operator::{OperatorError, ScriptedOperator};
 
 use nalgebra::Point3;

@@ -24,7 +24,7 @@ use serde::Serialize;
 
 use crate::choice::Choice;
 use crate::distance::PairDistance;
-use crate::human::{HumanAvoidance, HumanPair};
+use crate::human::{HumanAvoidance, HumanPair, HumanStep, too_close};
 use crate::predictive::{Carriages, Lookahead, PredictiveConfig, PredictiveRule};
 use crate::reconfig::{ConfigError, Decision, ThesisRule, ThesisRuleConfig};
 use crate::{Pose, Robot};
@@ -379,10 +379,10 @@ fn closest(pairs: &[PairDistance]) -> ([usize; 2], f64) {
         })
 }
 
-/// The predictive policy's step away from a person's limb per tick (m): the thesis' Δq, which
-/// the carriages can make in a tick (1 m/s at 10 Hz). A predictive choice of direction and size
-/// is not made yet.
-const PREDICTIVE_HUMAN_STEP_M: f64 = 0.1;
+/// How far above the human threshold the predictive policy already moves a carriage away from
+/// a limb, and aims for (m): an arm coming closer slowly is kept off the threshold, and the
+/// carriage is the avoidance's, not the cable pairs', until the limb is this far past it.
+const PREDICTIVE_HUMAN_BAND_M: f64 = 0.1;
 
 /// A reconfiguration rule with its state, as its policy makes it, and the avoidance of people
 /// that goes with it.
@@ -390,6 +390,8 @@ const PREDICTIVE_HUMAN_STEP_M: f64 = 0.1;
 pub struct Rule {
     cables: CableRule,
     human: HumanAvoidance,
+    /// The carriages' set-points at the start of the tick.
+    before: Vec<f64>,
 }
 
 /// The rule for cable pairs.
@@ -421,19 +423,20 @@ impl Rule {
     /// `human_threshold_m` from people's limbs: by the thesis' step Δq, or the predictive
     /// rule's chosen move.
     pub fn new(robot: &Robot, policy: &Policy, human_threshold_m: f64, heights: &[f64]) -> Self {
-        let (cables, step_m) = match policy {
+        let (cables, step) = match policy {
             Policy::Thesis(config) => (
                 CableRule::Thesis(ThesisRule::new(robot, *config)),
-                config.step_m,
+                HumanStep::By(config.step_m),
             ),
             Policy::Predictive(config) => (
                 CableRule::Predictive(Box::new(PredictiveRule::new(robot, *config, heights))),
-                PREDICTIVE_HUMAN_STEP_M,
+                HumanStep::Clearing(PREDICTIVE_HUMAN_BAND_M),
             ),
         };
         Self {
             cables,
-            human: HumanAvoidance::new(robot, human_threshold_m, step_m),
+            human: HumanAvoidance::new(robot, human_threshold_m, step),
+            before: heights.to_vec(),
         }
     }
 
@@ -475,28 +478,44 @@ impl Rule {
         setpoints: &mut [f64],
         decision: &mut Decision,
     ) -> bool {
-        let avoid = |human: &mut HumanAvoidance, setpoints: &mut [f64], decision: &mut Decision| {
-            let actions = &mut decision.human_actions;
-            decision.human_hold = human.decide(robot, input.humans, setpoints, actions);
-        };
         match &mut self.cables {
             CableRule::Thesis(rule) => {
                 let due = rule.is_due(input.t);
                 if due {
                     rule.decide(robot, input.t, input.pairs, setpoints, decision);
                 }
-                avoid(&mut self.human, setpoints, decision);
+                // The thesis steps from where the cable rule left the set-points.
+                self.before.copy_from_slice(setpoints);
+                let actions = &mut decision.human_actions;
+                decision.human_hold =
+                    self.human
+                        .decide(robot, input.humans, &self.before, setpoints, actions);
                 due
             }
             CableRule::Predictive(rule) => {
-                let ahead = &input.ahead;
-                rule.decide(robot, input.dt, ahead, input.carriages, setpoints, decision);
-                // A move for a person overrides the rule's step for that carriage, and becomes
-                // its target so that the next steps do not undo it.
-                avoid(&mut self.human, setpoints, decision);
+                // People first: the carriages that move for a limb get their targets from the
+                // avoidance and are pinned there, and the rule's step then takes every carriage
+                // toward its target within speed, acceleration and wrench feasibility.
+                self.before.copy_from_slice(setpoints);
+                let now = input.carriages.map_or(&self.before[..], |c| c.heights);
+                let mut targets = rule.targets().to_vec();
+                let actions = &mut decision.human_actions;
+                decision.human_hold =
+                    self.human
+                        .decide(robot, input.humans, now, &mut targets, actions);
+                let near = self.human.threshold_m() + 2.0 * self.human.band_m();
+                for cable in 0..robot.cable_count() {
+                    let pinned = input
+                        .humans
+                        .iter()
+                        .any(|p| p.cable == cable && too_close(p.closest.distance, near));
+                    rule.pin(cable, pinned);
+                }
                 for action in decision.human_actions.iter().filter(|a| a.moved) {
                     rule.set_target(action.cable, action.z);
                 }
+                let ahead = &input.ahead;
+                rule.decide(robot, input.dt, ahead, input.carriages, setpoints, decision);
                 true
             }
         }

@@ -2,8 +2,11 @@
 //! operator whose right arm reaches under cable 8: the arm would come at least 0.1 m inside the
 //! human threshold were the rails to stay put; with the avoidance, after each detection the
 //! distance is back above the threshold within 1.0 s, the platform stays on its commanded path
-//! (paused, not changed), and no tick is wrench-infeasible, under both rules and both rail
-//! models, under the thesis rule.
+//! (paused, not changed), and no tick is wrench-infeasible, under the thesis rule and both rail
+//! models. The predictive rule moves earlier and farther: an arm reaching under cable 8
+//! (`params/operators/reach_under_cable_8.yaml`, the operator of `operator_kinect.yaml`'s test)
+//! never gets below the threshold; and a carriage at its limit holds the platform until the
+//! operator steps back.
 
 use cdpm_core::carriages::RailModelKind;
 use cdpm_core::human::{HumanConfig, ScriptedOperator};
@@ -21,9 +24,21 @@ fn params(path: &str) -> String {
 const RUNS: [(&str, f64); 3] = [("circular", 0.35), ("sinusoidal", 0.45), ("random", 0.5)];
 
 fn run(name: &str, policy: Policy, rails: RailModelKind, human_threshold_m: f64) -> Run {
+    let operator = format!("{name}_cable_8");
+    run_with(name, &operator, policy, rails, human_threshold_m)
+}
+
+/// The run of trajectory `name` with the operator of `params/operators/<operator>.yaml`.
+fn run_with(
+    name: &str,
+    operator: &str,
+    policy: Policy,
+    rails: RailModelKind,
+    human_threshold_m: f64,
+) -> Run {
     let robot = Robot::load(params("robots/thesis_8cable.yaml")).unwrap();
     let trajectory = Trajectory::load(params(&format!("trajectories/{name}.csv"))).unwrap();
-    let operator = ScriptedOperator::load(params(&format!("operators/{name}_cable_8.yaml")));
+    let operator = ScriptedOperator::load(params(&format!("operators/{operator}.yaml")));
     let options = SimOptions {
         rails,
         operator: Some(operator.unwrap()),
@@ -72,9 +87,9 @@ fn cable_8_moves_away_within_a_second_while_the_platform_holds_on_its_path() {
     for (name, threshold) in RUNS {
         let trajectory = Trajectory::load(params(&format!("trajectories/{name}.csv"))).unwrap();
         let samples: Vec<Pose> = trajectory.samples.iter().map(|s| s.pose).collect();
-        // The predictive rule is not held to this yet: on the circular run it has lowered
-        // cable 8 before the arm comes, so the arm is above the cable and the carriage goes
-        // down to its limit (the platform holds until the operator steps back).
+        // The predictive rule has lowered cable 8 before this arm comes on the circular run:
+        // the arm is above the cable, whose carriage goes down to its limit (see
+        // `at_its_limit_a_carriage_holds_the_platform_until_the_operator_steps_back`).
         for policy in [thesis()] {
             for rails in [RailModelKind::Ideal, RailModelKind::SecondOrder] {
                 let label = format!("{name}, {}, {rails:?}", policy.name());
@@ -134,4 +149,111 @@ fn cable_8_moves_away_within_a_second_while_the_platform_holds_on_its_path() {
             }
         }
     }
+}
+
+fn predictive() -> Policy {
+    Policy::Predictive(PredictiveConfig::new(0.132))
+}
+
+/// Every tick's pose is on the commanded path, in order, and the last is the path's end.
+fn assert_on_path(label: &str, run: &Run, name: &str) {
+    let trajectory = Trajectory::load(params(&format!("trajectories/{name}.csv"))).unwrap();
+    let samples: Vec<Pose> = trajectory.samples.iter().map(|s| s.pose).collect();
+    let mut segment = 0;
+    for tick in &run.ticks {
+        segment = on_path(&samples, segment, &tick.pose)
+            .unwrap_or_else(|| panic!("{label}: t = {} s off the path", tick.t));
+    }
+    assert_eq!(
+        run.ticks.last().unwrap().pose,
+        *samples.last().unwrap(),
+        "{label}"
+    );
+}
+
+#[test]
+fn the_predictive_rule_keeps_a_reaching_arm_off_the_threshold() {
+    for rails in [RailModelKind::Ideal, RailModelKind::SecondOrder] {
+        let label = format!("{rails:?}");
+        let reach = |threshold| {
+            run_with(
+                "circular",
+                "reach_under_cable_8",
+                predictive(),
+                rails,
+                threshold,
+            )
+        };
+        // With a threshold nothing comes below, the carriages stay where the cable pairs put
+        // them, and the arm comes within 0.25 m of cable 8.
+        let still = reach(0.05);
+        let closest = still.summary.clearance.cable_human_min_m.unwrap();
+        assert!(closest <= 0.25, "{label}: {closest} m");
+        let run = reach(0.35);
+        let s = &run.summary;
+        assert_eq!(s.tension.infeasible_ticks, 0, "{label}");
+        assert_eq!(s.trajectory.max_deviation_m, 0.0, "{label}");
+        // Moved early, the cable never comes below the threshold; the platform paused while
+        // the carriage moved.
+        assert_eq!(s.clearance.cable_human_ticks_below, 0, "{label}");
+        assert!(s.clearance.cable_human_min_m.unwrap() >= 0.35, "{label}");
+        assert!(
+            s.hold_s >= still.summary.hold_s + 0.3,
+            "{label}: {} s",
+            s.hold_s
+        );
+        let moves: Vec<_> = s
+            .events
+            .iter()
+            .filter(|e| e.kind == "cable_human")
+            .collect();
+        assert!(!moves.is_empty(), "{label}");
+        for event in moves {
+            assert!(
+                matches!(&event.trigger, Trigger::Human { cable: 8, .. }) && event.moved == 8,
+                "{label}: {event:?}"
+            );
+            assert!(
+                event.z > 0.35,
+                "{label}: cable 8 goes up, from under the arm: {event:?}"
+            );
+        }
+        assert_on_path(&label, &run, "circular");
+    }
+}
+
+#[test]
+fn at_its_limit_a_carriage_holds_the_platform_until_the_operator_steps_back() {
+    // Under the predictive rule cable 8 is low when the circular script's arm comes over it:
+    // the carriage goes down to its limit, and the platform stands still (once it has
+    // stopped: half a second from full speed) for as long as the arm stays too close.
+    let run = run("circular", predictive(), RailModelKind::SecondOrder, 0.35);
+    let s = &run.summary;
+    assert!(s.clearance.cable_human_ticks_below > 0);
+    assert!(
+        s.events
+            .iter()
+            .any(|e| e.kind == "cable_human" && e.z == 0.0),
+        "cable 8 goes to its limit"
+    );
+    let below: Vec<bool> = run
+        .ticks
+        .iter()
+        .map(|t| t.closest_limb.unwrap().1 < 0.35)
+        .collect();
+    let mut still_ticks = 0;
+    for k in 6..run.ticks.len() {
+        if below[k - 6..=k].iter().all(|b| *b) {
+            assert_eq!(
+                run.ticks[k].pose,
+                run.ticks[k - 1].pose,
+                "t = {} s",
+                run.ticks[k].t
+            );
+            still_ticks += 1;
+        }
+    }
+    assert!(still_ticks > 0);
+    assert_eq!(s.tension.infeasible_ticks, 0);
+    assert_on_path("predictive", &run, "circular");
 }

@@ -83,6 +83,9 @@ pub struct PredictiveRule {
     config: PredictiveConfig,
     home: Vec<f64>,
     target: Vec<f64>,
+    /// Carriages the avoidance of people has in hand: their targets are its, and neither the
+    /// cable pairs nor the return home move them.
+    pinned: Vec<bool>,
     /// Carriage velocities over the last tick (m/s).
     velocity: Vec<f64>,
     geometry: CableGeometry,

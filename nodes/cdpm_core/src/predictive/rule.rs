@@ -20,6 +20,7 @@ impl PredictiveRule {
             config,
             home: heights.to_vec(),
             target: heights.to_vec(),
+            pinned: vec![false; heights.len()],
             velocity: vec![0.0; heights.len()],
             geometry: CableGeometry::new(robot),
             pairs: Vec::new(),
@@ -43,6 +44,23 @@ impl PredictiveRule {
     /// person, which the set-points then follow within the carriages' speed and acceleration.
     pub fn set_target(&mut self, cable: usize, z: f64) {
         self.target[cable] = z;
+    }
+
+    /// Whether carriage `cable` is the avoidance of people's (see [`Self::set_target`]): while
+    /// it is, the rule keeps its target, so that a cable pair or the way home cannot bring the
+    /// cable back onto a limb.
+    pub fn pin(&mut self, cable: usize, pinned: bool) {
+        self.pinned[cable] = pinned;
+    }
+
+    /// `heights` with the pinned carriages at their targets.
+    fn keeping_pinned(&self, mut heights: Vec<f64>) -> Vec<f64> {
+        for ((z, target), pinned) in heights.iter_mut().zip(&self.target).zip(&self.pinned) {
+            if *pinned {
+                *z = *target;
+            }
+        }
+        heights
     }
 
     /// How many poses ahead to pass to [`Self::decide`], `spacing_s` apart (at most
@@ -193,7 +211,7 @@ impl PredictiveRule {
                 .closest(robot, ahead, &self.target.clone())
                 .is_none_or(|a| a.pair.closest.distance >= threshold + 2.0 * margin)
         {
-            let home = self.home.clone();
+            let home = self.keeping_pinned(self.home.clone());
             let clear = self
                 .closest(robot, ahead, &home)
                 .is_none_or(|a| a.pair.closest.distance >= threshold + margin);
@@ -253,11 +271,12 @@ impl PredictiveRule {
         }
         let from = self.target.clone();
         for share in RETURN_SHARES {
-            let back: Vec<f64> = from
-                .iter()
-                .zip(&self.home)
-                .map(|(z, home)| crate::round_to_nano(z + share * (home - z)))
-                .collect();
+            let back = self.keeping_pinned(
+                from.iter()
+                    .zip(&self.home)
+                    .map(|(z, home)| crate::round_to_nano(z + share * (home - z)))
+                    .collect(),
+            );
             if robot.check_heights(&back).is_ok() && self.margin_ahead(robot, ahead, &back) >= 0.0 {
                 self.target = back;
                 return;

@@ -20,7 +20,7 @@ const COST_PER_LATE_M: f64 = 10.0;
 const COST_OF_LITTLE_ROOM: f64 = 1e-3;
 
 impl PredictiveRule {
-    /// Of the pair's two carriages, each up or down, the cheapest admissible new target that
+    /// Of the pair's two carriages not pinned, each up or down, the cheapest admissible new target that
     /// clears the pair; if none does, the one that brings it farthest apart, at a limit or gap.
     pub(super) fn cheapest_fix(
         &mut self,
@@ -45,6 +45,9 @@ impl PredictiveRule {
         let standing = self.pair_ahead(robot, ahead, &self.target.clone(), approach);
         let mut widest: Option<((usize, f64), usize, f64)> = None;
         for (cable, gradient) in gradients {
+            if self.pinned[cable] {
+                continue;
+            }
             // The linear estimate of the move needed, as the search's first step.
             let first_step = ((aim - c.distance) / gradient.abs().max(MIN_GRADIENT))
                 .clamp(MIN_SEARCH_STEP_M, MAX_SEARCH_STEP_M);

@@ -160,9 +160,14 @@ impl ReconfigurationTick {
                              {threshold} m) and its carriage is at its limit: the operator must \
                              step back"
                         )
-                    } else {
+                    } else if cdpm_core::human::too_close(distance, threshold) {
                         format!(
                             "{cable} is {distance:.3} m from {person}'s {limb} (below \
+                             {threshold} m): moving its carriage away"
+                        )
+                    } else {
+                        format!(
+                            "{cable} is {distance:.3} m from {person}'s {limb} (nearing \
                              {threshold} m): moving its carriage away"
                         )
                     },
