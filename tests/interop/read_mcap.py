@@ -3,7 +3,9 @@
 every message from the schemas the file itself carries, and prints what it found as JSON:
 whether the file is complete (summary and footer written), message counts per topic, the joint
 count of every joint_states message, each joint_states and winch_cmd stamp, the platform's
-position on every `pose` message (stamp, x, y, z), every `plant_hold` (stamp, hold, reason),
+position on every `pose` message (stamp, x, y, z), every `plant_hold` and `motion_hold` (stamp,
+hold, reason), every `rail_cmd` (stamp, heights), per `clearance` the closest cable–limb pair
+(stamp, cable, person, limb, distance) and why the people were unknown (stamp, reason),
 every /diagnostics status (name, level, message, values), every /rosout line (logger, text), the
 schema encodings, the metadata records' keys and the run's time base; and the clocks: each joint_states, /rosout and
 /diagnostics message's stamp beside the recorder's log time (ns).
@@ -65,6 +67,10 @@ def main(path):
     winch_stamps = []
     poses = []
     plant_holds = []
+    motion_holds = []
+    rails = []
+    limbs = []
+    unknown = []
     statuses = []
     rosout = []
     # [stamp, log time] per message, and the logger of each /rosout line.
@@ -86,6 +92,18 @@ def main(path):
             poses.append([nanos(decoded.header.stamp), position.x, position.y, position.z])
         elif channel.topic.endswith("/plant_hold"):
             plant_holds.append([nanos(decoded.header.stamp), decoded.hold, decoded.reason])
+        elif channel.topic.endswith("/motion_hold"):
+            motion_holds.append([nanos(decoded.header.stamp), decoded.hold, decoded.reason])
+        elif channel.topic.endswith("/rail_cmd"):
+            rails.append([nanos(decoded.header.stamp), list(decoded.height)])
+        elif channel.topic.endswith("/clearance"):
+            stamp = nanos(decoded.header.stamp)
+            human = [p for p in decoded.pairs if p.kind == 1]
+            if human:
+                p = min(human, key=lambda p: p.distance)
+                limbs.append([stamp, p.cable_a, p.person, p.limb, p.distance])
+            if decoded.people_unknown:
+                unknown.append([stamp, decoded.people_unknown])
         elif channel.topic == "/rosout":
             rosout.append([decoded.name, decoded.msg])
             times["rosout"].append([nanos(decoded.stamp), message.log_time, decoded.name])
@@ -97,6 +115,8 @@ def main(path):
     print(json.dumps({"profile": profile, "complete": complete, "counts": counts, "joints": joints,
                       "joint_state_stamps": stamps, "winch_cmd_stamps": winch_stamps,
                       "poses": poses, "plant_holds": plant_holds,
+                      "motion_holds": motion_holds, "rails": rails, "closest_limbs": limbs,
+                      "people_unknown": unknown,
                       "diagnostics": statuses, "rosout": rosout, "times": times,
                       "encodings": encodings,
                       "metadata": {name: sorted(values) for name, values in metadata.items()},
