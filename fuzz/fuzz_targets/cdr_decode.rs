@@ -2,7 +2,8 @@
 //! what decodes goes through the tick of the node that subscribes to it (joint_states through
 //! the collision monitor, poses through the kinematics' command checks, winch and rail commands
 //! through the plant's step, clearances through the reconfiguration rule, pause requests and
-//! stop notices through the trajectory). Nothing may panic.
+//! stop notices through the trajectory, Azure Kinect markers and native skeletons through the
+//! collision monitor's adapters and its tick). Nothing may panic.
 #![no_main]
 
 use std::sync::OnceLock;
@@ -11,7 +12,8 @@ use byteorder::LittleEndian;
 use cdpm_core::Robot;
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{
-    CableTensions, Clearance, MotionHold, RailCommand, ReconfigurationEvent, WinchCommand,
+    CableTensions, Clearance, HumanSkeletonArray, MotionHold, RailCommand, ReconfigurationEvent,
+    WinchCommand,
 };
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
 use cdpm_msgs::geometry_msgs::PoseStamped;
@@ -20,11 +22,13 @@ use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
+use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_core::Pose;
 use cdpm_core::carriages::RailModelKind;
 use cdpm_core::simulate::Policy;
 use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_msgs::std_msgs::Header;
+use cdpm_nodes::collision_monitor::skeletons::{checked_native, from_azure_kinect, people};
 use cdpm_nodes::collision_monitor::{CollisionConfig, CollisionTick};
 use cdpm_nodes::kinematics::Winches;
 use cdpm_nodes::plant::{PlantConfig, PlantTick};
@@ -55,6 +59,17 @@ fn at_rest(robot: &Robot) -> (PoseStamped, JointState) {
     (pose, state)
 }
 
+/// The people of a decoded skeleton message measured against the robot at rest, as the
+/// collision monitor does when it arrives.
+fn measure(robot: &Robot, skeletons: &HumanSkeletonArray) {
+    let config = CollisionConfig::default();
+    let people = checked_native(skeletons)
+        .and_then(|()| people(skeletons, &config.frames(), config.tracker_uncertainty_m));
+    let (pose, state) = at_rest(robot);
+    let mut monitor = CollisionTick::new(robot.clone(), &config);
+    let _ = monitor.tick(state.header.stamp, &pose, &state, people.as_deref().map_err(Clone::clone));
+}
+
 fn decode<M: serde::de::DeserializeOwned>(bytes: &[u8]) -> Option<M> {
     cdr_encoding::from_bytes::<M, LittleEndian>(bytes)
         .ok()
@@ -66,12 +81,12 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let robot = robot();
-    match kind % 14 {
+    match kind % 16 {
         0 => {
             if let Some(state) = decode::<JointState>(bytes) {
                 let (pose, _) = at_rest(robot);
                 let mut monitor = CollisionTick::new(robot.clone(), &CollisionConfig::default());
-                let _ = monitor.tick(state.header.stamp, &pose, &state);
+                let _ = monitor.tick(state.header.stamp, &pose, &state, Ok(&[]));
             }
         }
         1 => {
@@ -91,7 +106,7 @@ fuzz_target!(|data: &[u8]| {
             let mut plant = PlantTick::new(robot.clone(), &config, Time::default()).expect("the plant at rest");
             let now = std::time::Instant::now();
             plant.reset_estop(now).expect("nothing holds the e-stop");
-            if kind % 14 == 2 {
+            if kind % 16 == 2 {
                 if let Some(rail) = decode::<RailCommand>(bytes) {
                     let _ = plant.rail(rail);
                 }
@@ -125,7 +140,8 @@ fuzz_target!(|data: &[u8]| {
                 let (pose, state) = at_rest(robot);
                 let policy = Policy::Thesis(ThesisRuleConfig::new(0.132));
                 let rails = RailModelKind::SecondOrder;
-                let rule = Reconfigurator::new(&policy, rails, 0.01, MotionAhead::Velocity(None), 0.1);
+                let motion = MotionAhead::Velocity(None);
+                let rule = Reconfigurator::new(&policy, rails, 0.01, motion, 0.1, 0.35);
                 let mut node = ReconfigurationTick::new(robot.clone(), rule, "world");
                 let _ = node.tick(clearance.header.stamp, &pose, &state, &clearance);
             }
@@ -144,6 +160,18 @@ fuzz_target!(|data: &[u8]| {
         }
         12 => {
             let _ = decode::<Log>(bytes);
+        }
+        13 => {
+            if let Some(markers) = decode::<MarkerArray>(bytes)
+                && let Ok(skeletons) = from_azure_kinect(&markers)
+            {
+                measure(robot, &skeletons);
+            }
+        }
+        14 => {
+            if let Some(skeletons) = decode::<HumanSkeletonArray>(bytes) {
+                measure(robot, &skeletons);
+            }
         }
         _ => {
             let _ = decode::<std_msgs::String>(bytes);

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::Command;
 
 use cdpm_core::trajectory::Trajectory;
-use cdpm_launch::launch_file::EXECUTABLES;
+use cdpm_launch::launch_file::LaunchFile;
 use cdpm_msgs::cdpm::WinchCommand;
 use cdpm_ros::args::RosArgs;
 use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
@@ -110,7 +110,8 @@ fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
         return;
     }
     let file = repo().join("launch_scripts/default.yaml");
-    for &node in EXECUTABLES {
+    for node in executables_of(&file) {
+        let node = node.as_str();
         let runs = tempfile::tempdir().unwrap();
         let (output, found) = kill_mid_run(&file, runs.path(), node);
         let stderr = String::from_utf8_lossy(&output.stderr);
@@ -322,6 +323,12 @@ fn a_killed_launcher_leaves_a_readable_recording() {
     );
 }
 
+/// The executables a launch file starts.
+fn executables_of(file: &Path) -> Vec<String> {
+    let launch = LaunchFile::load(file).unwrap();
+    launch.nodes.into_iter().map(|n| n.executable).collect()
+}
+
 /// Runs `operator.yaml` (open-ended: until Ctrl-C) with `edit` applied, sends the launcher
 /// SIGINT after `seconds`, and checks the shutdown: exit code 130, as for an interrupted
 /// command, every node stopped by the SIGINT it passed on, none killed and none left running.
@@ -343,7 +350,7 @@ fn interrupted_operator_run(
     let output = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
     assert_eq!(output.status.code(), Some(130), "{stderr}");
-    for node in EXECUTABLES {
+    for node in executables_of(&file) {
         assert!(
             stderr.contains(&format!("[cdpm.{node}]: stopping on SIGINT")),
             "{node} was not stopped by SIGINT: {stderr}"

@@ -222,6 +222,11 @@ fn complete_once_every_per_tick_topic_reached_the_last_joint_states() {
     recording.rail_cmd(rails(0, robot.home_heights()));
     recording.tensions(tensions(0, vec![20.0; 8]));
     assert!(!recording.complete());
+    recording.motion_hold(MotionHold {
+        header: header(0),
+        ..MotionHold::default()
+    });
+    assert!(!recording.complete());
     recording.winch_cmd(&WinchCommand {
         header: header(0),
         ..WinchCommand::default()
