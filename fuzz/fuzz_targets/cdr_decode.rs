@@ -2,8 +2,8 @@
 //! what decodes goes through the tick of the node that subscribes to it (joint_states through
 //! the collision monitor, poses through the kinematics' command checks, winch and rail commands
 //! through the plant's step, clearances through the reconfiguration rule, pause requests and
-//! stop notices through the trajectory, Azure Kinect markers and native skeletons through the
-//! collision monitor's adapters and its tick). Nothing may panic.
+//! stop notices through the trajectory, Azure Kinect markers, ZED objects and native skeletons
+//! through the collision monitor's adapters and its tick). Nothing may panic.
 #![no_main]
 
 use std::sync::OnceLock;
@@ -23,12 +23,14 @@ use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_msgs::visualization_msgs::MarkerArray;
+use cdpm_msgs::zed_msgs::ObjectsStamped;
 use cdpm_core::Pose;
 use cdpm_core::carriages::RailModelKind;
 use cdpm_core::simulate::Policy;
 use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_nodes::collision_monitor::skeletons::{checked_native, from_azure_kinect, people};
+use cdpm_nodes::collision_monitor::zed::from_zed;
 use cdpm_nodes::collision_monitor::{CollisionConfig, CollisionTick};
 use cdpm_nodes::kinematics::Winches;
 use cdpm_nodes::plant::{PlantConfig, PlantTick};
@@ -81,7 +83,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let robot = robot();
-    match kind % 16 {
+    match kind % 17 {
         0 => {
             if let Some(state) = decode::<JointState>(bytes) {
                 let (pose, _) = at_rest(robot);
@@ -106,7 +108,7 @@ fuzz_target!(|data: &[u8]| {
             let mut plant = PlantTick::new(robot.clone(), &config, Time::default()).expect("the plant at rest");
             let now = std::time::Instant::now();
             plant.reset_estop(now).expect("nothing holds the e-stop");
-            if kind % 16 == 2 {
+            if kind % 17 == 2 {
                 if let Some(rail) = decode::<RailCommand>(bytes) {
                     let _ = plant.rail(rail);
                 }
@@ -170,6 +172,13 @@ fuzz_target!(|data: &[u8]| {
         }
         14 => {
             if let Some(skeletons) = decode::<HumanSkeletonArray>(bytes) {
+                measure(robot, &skeletons);
+            }
+        }
+        15 => {
+            if let Some(objects) = decode::<ObjectsStamped>(bytes)
+                && let Ok(skeletons) = from_zed(&objects)
+            {
                 measure(robot, &skeletons);
             }
         }

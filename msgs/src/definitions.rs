@@ -28,6 +28,21 @@ const CLEARANCE_PAIR: &str = "cdpm_msgs/msg/ClearancePair";
 const HUMAN_JOINT: &str = "cdpm_msgs/msg/HumanJoint";
 const HUMAN_LIMB: &str = "cdpm_msgs/msg/HumanLimb";
 const HUMAN_SKELETON: &str = "cdpm_msgs/msg/HumanSkeleton";
+const DURATION: &str = "builtin_interfaces/msg/Duration";
+const COLOR: &str = "std_msgs/msg/ColorRGBA";
+const COMPRESSED_IMAGE: &str = "sensor_msgs/msg/CompressedImage";
+const UV_COORDINATE: &str = "visualization_msgs/msg/UVCoordinate";
+const MESH_FILE: &str = "visualization_msgs/msg/MeshFile";
+const MARKER: &str = "visualization_msgs/msg/Marker";
+const KEYPOINT_3D: &str = "zed_msgs/msg/Keypoint3D";
+const KEYPOINT_2DF: &str = "zed_msgs/msg/Keypoint2Df";
+const KEYPOINT_2DI: &str = "zed_msgs/msg/Keypoint2Di";
+const BOX_2DI: &str = "zed_msgs/msg/BoundingBox2Di";
+const BOX_2DF: &str = "zed_msgs/msg/BoundingBox2Df";
+const BOX_3D: &str = "zed_msgs/msg/BoundingBox3D";
+const SKELETON_2D: &str = "zed_msgs/msg/Skeleton2D";
+const SKELETON_3D: &str = "zed_msgs/msg/Skeleton3D";
+const ZED_OBJECT: &str = "zed_msgs/msg/Object";
 
 const DEFINITIONS: &[Definition] = &[
     Definition {
@@ -36,7 +51,7 @@ const DEFINITIONS: &[Definition] = &[
         uses: &[],
     },
     Definition {
-        interface: "builtin_interfaces/msg/Duration",
+        interface: DURATION,
         text: "int32 sec\nuint32 nanosec\n",
         uses: &[],
     },
@@ -182,6 +197,113 @@ const DEFINITIONS: &[Definition] = &[
         interface: "cdpm_msgs/msg/HumanSkeletonArray",
         text: include_str!("../msg/HumanSkeletonArray.msg"),
         uses: &[HEADER, HUMAN_SKELETON],
+    },
+    Definition {
+        interface: COLOR,
+        text: "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n",
+        uses: &[],
+    },
+    Definition {
+        interface: COMPRESSED_IMAGE,
+        text: "std_msgs/Header header\nstring format\nuint8[] data\n",
+        uses: &[HEADER],
+    },
+    Definition {
+        interface: UV_COORDINATE,
+        text: "float32 u\nfloat32 v\n",
+        uses: &[],
+    },
+    Definition {
+        interface: MESH_FILE,
+        text: "string filename\nuint8[] data\n",
+        uses: &[],
+    },
+    Definition {
+        interface: MARKER,
+        text: "int32 ARROW=0\nint32 CUBE=1\nint32 SPHERE=2\nint32 CYLINDER=3\nint32 LINE_STRIP=4\n\
+               int32 LINE_LIST=5\nint32 CUBE_LIST=6\nint32 SPHERE_LIST=7\nint32 POINTS=8\n\
+               int32 TEXT_VIEW_FACING=9\nint32 MESH_RESOURCE=10\nint32 TRIANGLE_LIST=11\n\
+               int32 ARROW_STRIP=12\nint32 ADD=0\nint32 MODIFY=0\nint32 DELETE=2\n\
+               int32 DELETEALL=3\n\
+               std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n\
+               geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n\
+               builtin_interfaces/Duration lifetime\nbool frame_locked\n\
+               geometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\n\
+               string texture_resource\nsensor_msgs/CompressedImage texture\n\
+               visualization_msgs/UVCoordinate[] uv_coordinates\nstring text\n\
+               string mesh_resource\nvisualization_msgs/MeshFile mesh_file\n\
+               bool mesh_use_embedded_materials\n",
+        uses: &[
+            HEADER,
+            POSE,
+            VECTOR3,
+            COLOR,
+            DURATION,
+            POINT,
+            COMPRESSED_IMAGE,
+            UV_COORDINATE,
+            MESH_FILE,
+        ],
+    },
+    Definition {
+        interface: "visualization_msgs/msg/MarkerArray",
+        text: "visualization_msgs/Marker[] markers\n",
+        uses: &[MARKER],
+    },
+    Definition {
+        interface: KEYPOINT_3D,
+        text: include_str!("../zed_msgs/Keypoint3D.msg"),
+        uses: &[],
+    },
+    Definition {
+        interface: KEYPOINT_2DF,
+        text: include_str!("../zed_msgs/Keypoint2Df.msg"),
+        uses: &[],
+    },
+    Definition {
+        interface: KEYPOINT_2DI,
+        text: include_str!("../zed_msgs/Keypoint2Di.msg"),
+        uses: &[],
+    },
+    Definition {
+        interface: BOX_2DI,
+        text: include_str!("../zed_msgs/BoundingBox2Di.msg"),
+        uses: &[KEYPOINT_2DI],
+    },
+    Definition {
+        interface: BOX_2DF,
+        text: include_str!("../zed_msgs/BoundingBox2Df.msg"),
+        uses: &[KEYPOINT_2DF],
+    },
+    Definition {
+        interface: BOX_3D,
+        text: include_str!("../zed_msgs/BoundingBox3D.msg"),
+        uses: &[KEYPOINT_3D],
+    },
+    Definition {
+        interface: SKELETON_2D,
+        text: include_str!("../zed_msgs/Skeleton2D.msg"),
+        uses: &[KEYPOINT_2DF],
+    },
+    Definition {
+        interface: SKELETON_3D,
+        text: include_str!("../zed_msgs/Skeleton3D.msg"),
+        uses: &[KEYPOINT_3D],
+    },
+    Definition {
+        interface: ZED_OBJECT,
+        text: include_str!("../zed_msgs/Object.msg"),
+        uses: &[BOX_2DI, BOX_3D, BOX_2DF, SKELETON_2D, SKELETON_3D],
+    },
+    Definition {
+        interface: "zed_msgs/msg/ObjectsStamped",
+        text: include_str!("../zed_msgs/ObjectsStamped.msg"),
+        uses: &[HEADER, ZED_OBJECT],
+    },
+    Definition {
+        interface: "zed_interfaces/msg/ObjectsStamped",
+        text: include_str!("../zed_msgs/ObjectsStamped.msg"),
+        uses: &[HEADER, ZED_OBJECT],
     },
 ];
 

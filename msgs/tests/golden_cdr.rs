@@ -1,5 +1,6 @@
 //! Every message type against golden CDR bytes made by an independent serializer (`rosbags`,
-//! ROS 2 Jazzy typestore, and our `.msg` files): see `tests/scripts/make_cdr_golden.py`.
+//! ROS 2 Jazzy typestore, our `.msg` files and the ZED wrapper's `zed_msgs` fields): see
+//! `tests/scripts/make_cdr_golden.py`.
 //!
 //! For each type: the fixture's values, read into our struct, encode to exactly the golden bytes;
 //! the golden bytes decode to exactly those values; and our struct holds every field the fixture
@@ -10,7 +11,7 @@ use std::collections::BTreeSet;
 use byteorder::LittleEndian;
 use cdpm_msgs::{
     RosMessage, builtin_interfaces, cdpm, diagnostic_msgs, geometry_msgs, rcl_interfaces,
-    rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
+    rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs, zed_msgs,
 };
 use serde_json::Value;
 
@@ -132,6 +133,16 @@ fn every_message_matches_the_independent_serializer() {
         check::<cdpm::HumanLimb>(&fixtures),
         check::<cdpm::HumanSkeleton>(&fixtures),
         check::<cdpm::HumanSkeletonArray>(&fixtures),
+        check::<zed_msgs::Keypoint3D>(&fixtures),
+        check::<zed_msgs::Keypoint2Df>(&fixtures),
+        check::<zed_msgs::Keypoint2Di>(&fixtures),
+        check::<zed_msgs::BoundingBox2Di>(&fixtures),
+        check::<zed_msgs::BoundingBox2Df>(&fixtures),
+        check::<zed_msgs::BoundingBox3D>(&fixtures),
+        check::<zed_msgs::Skeleton2D>(&fixtures),
+        check::<zed_msgs::Skeleton3D>(&fixtures),
+        check::<zed_msgs::Object>(&fixtures),
+        check::<zed_msgs::ObjectsStamped>(&fixtures),
     ]
     .into_iter()
     .collect();

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Golden CDR bytes for every message type the nodes use, made by an independent serializer.
 
-The bytes come from the `rosbags` package: its ROS 2 Jazzy typestore for the standard types, and
-our own `msgs/msg/*.msg` files parsed by rosbags for `cdpm_msgs`. Each sample's values are written
+The bytes come from the `rosbags` package: its ROS 2 Jazzy typestore for the standard types,
+our own `msgs/msg/*.msg` files parsed by rosbags for `cdpm_msgs`, and the ZED wrapper's
+`zed_msgs` fields as listed in `msgs/zed_msgs/*.msg`. Each sample's values are written
 beside its bytes, so the Rust test (`msgs/tests/golden_cdr.rs`) builds the same message from the
 values, encodes it and compares, then decodes the bytes and compares the values.
 
@@ -27,6 +28,8 @@ typestore = get_typestore(Stores.ROS2_JAZZY)
 own_types = {}
 for path in sorted((ROOT / "msgs" / "msg").glob("*.msg")):
     own_types.update(get_types_from_msg(path.read_text(), f"cdpm_msgs/msg/{path.stem}"))
+for path in sorted((ROOT / "msgs" / "zed_msgs").glob("*.msg")):
+    own_types.update(get_types_from_msg(path.read_text(), f"zed_msgs/msg/{path.stem}"))
 typestore.register(own_types)
 
 NUMPY_TYPES = {
@@ -109,6 +112,28 @@ LIMB = {"name": "right_forearm", "joint_a": "right_elbow", "joint_b": "right_wri
 SKELETON = {"id": "1", "source": "azure_kinect", "tracking_state": 1, "confidence": 1.0,
             "joints": [JOINT, dict(JOINT, name="right_elbow")], "limbs": [LIMB]}
 
+def keypoints(count, dims, start):
+    """`count` keypoints of `dims` coordinates, every value distinct and exact in float32."""
+    return [{"kp": [start + 0.25 * (dims * k + d) for d in range(dims)]} for k in range(count)]
+
+
+def box(corners, dims, start):
+    return {"corners": keypoints(corners, dims, start)}
+
+
+ZED_OBJECT = {
+    "label": "Person", "label_id": 7, "sublabel": "Body", "confidence": 87.5,
+    "position": [1.5, -0.25, 2.75], "position_covariance": [0.5, 0.0, 0.0, 0.75, 0.0, 1.25],
+    "velocity": [0.125, 0.0, -0.0625], "tracking_available": True, "tracking_state": 1,
+    "action_state": 2,
+    "bounding_box_2d": {"corners": [{"kp": [10 + k, 20 + k]} for k in range(4)]},
+    "bounding_box_3d": box(8, 3, 100.0), "dimensions_3d": [0.5, 1.75, 0.25],
+    "skeleton_available": True, "body_format": 2,
+    "head_bounding_box_2d": box(4, 2, 200.0), "head_bounding_box_3d": box(8, 3, 300.0),
+    "head_position": [1.0, 1.5, 1.625], "skeleton_2d": {"keypoints": keypoints(70, 2, 400.0)},
+    "skeleton_3d": {"keypoints": keypoints(70, 3, 500.0)},
+}
+
 SAMPLES = {
     "builtin_interfaces/msg/Time": {"sec": -2, "nanosec": 999_999_999},
     "builtin_interfaces/msg/Duration": {"sec": 3, "nanosec": 250},
@@ -177,6 +202,18 @@ SAMPLES = {
     "cdpm_msgs/msg/HumanSkeletonArray": {"header": stamp(7, 250_000_000, "depth_camera_link"),
                                          "people": [SKELETON, dict(SKELETON, id="2", joints=[],
                                                                    limbs=[], tracking_state=2)]},
+    "zed_msgs/msg/Keypoint3D": {"kp": [0.5, -1.25, 2.0]},
+    "zed_msgs/msg/Keypoint2Df": {"kp": [3.5, 4.25]},
+    "zed_msgs/msg/Keypoint2Di": {"kp": [640, 480]},
+    "zed_msgs/msg/BoundingBox2Di": ZED_OBJECT["bounding_box_2d"],
+    "zed_msgs/msg/BoundingBox2Df": ZED_OBJECT["head_bounding_box_2d"],
+    "zed_msgs/msg/BoundingBox3D": ZED_OBJECT["bounding_box_3d"],
+    "zed_msgs/msg/Skeleton2D": ZED_OBJECT["skeleton_2d"],
+    "zed_msgs/msg/Skeleton3D": ZED_OBJECT["skeleton_3d"],
+    "zed_msgs/msg/Object": ZED_OBJECT,
+    "zed_msgs/msg/ObjectsStamped": {"header": stamp(9, 33_000_000, "zed_left_camera_frame"),
+                                    "objects": [ZED_OBJECT,
+                                                dict(ZED_OBJECT, label_id=8, body_format=0)]},
     "cdpm_msgs/msg/MotionHold": {"header": stamp(6, 0, "world"), "hold": True,
                                  "reason": "carriage cable7 moving"},
 }
@@ -193,7 +230,8 @@ def main():
     out = Path(sys.argv[1]) if len(sys.argv) > 1 else OUT
     out.write_text(json.dumps({
         "generator": "tests/scripts/make_cdr_golden.py",
-        "serializer": "rosbags (ROS 2 Jazzy typestore; cdpm_msgs from msgs/msg/*.msg)",
+        "serializer": "rosbags (ROS 2 Jazzy typestore; cdpm_msgs from msgs/msg/*.msg; zed_msgs from "
+                      "msgs/zed_msgs/*.msg)",
         "messages": fixtures,
     }, indent=1) + "\n")
     print(f"wrote {len(fixtures)} messages to {out}")

@@ -2,7 +2,8 @@
 //! scripted operator published by `cdpm_human_sim` in the Azure Kinect format (circular) and
 //! the native one (sinusoidal, random) and read by the collision monitor's adapters, in
 //! lockstep: each run's summary equals its offline twin's (`cdpm simulate --human`), ticks and
-//! events exactly, floats within 1e-9.
+//! events exactly, floats within 1e-9. The circular run again with the operator as a ZED camera
+//! publishes it (float32 keypoints): the same, floats within 1e-5.
 
 mod support;
 
@@ -13,7 +14,7 @@ use cdpm_core::trajectory::Trajectory;
 use cdpm_test_harness::isolation::rerun_isolated;
 use serde_json::Value;
 use support::offline::differences;
-use support::{launcher_for, repo};
+use support::{edited_launch_file, launcher_for, repo};
 
 /// The offline run of `name` with its scripted operator at `human_threshold_m`.
 fn offline(name: &str, human_threshold_m: f64) -> Value {
@@ -48,14 +49,24 @@ fn the_three_cable_human_runs_over_dds_equal_their_offline_twins() {
     ) {
         return;
     }
-    for (name, threshold, domain) in [
-        ("circular", 0.35, "81"),
-        ("sinusoidal", 0.45, "82"),
-        ("random", 0.5, "83"),
+    let zed = |text: String| {
+        text.replace("format: azure_kinect", "format: zed")
+            .replace("skeleton_input: azure_kinect", "skeleton_input: zed")
+    };
+    for (name, threshold, domain, tolerance) in [
+        ("circular", 0.35, "81", 1e-9),
+        ("sinusoidal", 0.45, "82", 1e-9),
+        ("random", 0.5, "83", 1e-9),
+        ("circular", 0.35, "85", 1e-5),
     ] {
         let reference = offline(name, threshold);
         let runs = tempfile::tempdir().unwrap();
-        let file = repo().join(format!("launch_scripts/human_{name}.yaml"));
+        let as_zed = domain == "85";
+        let file = if as_zed {
+            edited_launch_file(runs.path(), &format!("human_{name}"), zed)
+        } else {
+            repo().join(format!("launch_scripts/human_{name}.yaml"))
+        };
         let output = launcher_for(&file, runs.path(), domain).output().unwrap();
         assert!(
             output.status.success(),
@@ -74,7 +85,7 @@ fn the_three_cable_human_runs_over_dds_equal_their_offline_twins() {
         );
         assert!(summary["hold_s"].as_f64().unwrap() > 0.0, "{name}");
         let mut found = Vec::new();
-        differences(&reference, &summary, "", 1e-9, &mut found);
+        differences(&reference, &summary, "", tolerance, &mut found);
         assert!(found.is_empty(), "{name}: {}", found.join("\n"));
     }
 }

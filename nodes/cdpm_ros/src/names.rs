@@ -78,6 +78,22 @@ pub const BODY_TRACKING_DATA: TopicSpec = topic(
     Purpose::Lockstep,
     "Azure Kinect body tracking: 32 spheres per body, id = body·100 + joint (skeleton_input azure_kinect)",
 );
+/// A ZED camera's bodies, as its ROS wrapper (5.x) publishes them for a camera named `zed`
+/// (remap it for another name).
+pub const ZED_SKELETONS: TopicSpec = topic(
+    "/zed/zed_node/body_trk/skeletons",
+    "zed_msgs/msg/ObjectsStamped",
+    Purpose::Lockstep,
+    "ZED body tracking: per person its tracking state and body-format keypoints (skeleton_input zed)",
+);
+/// The same topic as the ZED wrapper 4.x publishes it, under its package's old name; not in
+/// [`TOPICS`], which names each topic once.
+pub const ZED_INTERFACES_SKELETONS: TopicSpec = topic(
+    "/zed/zed_node/body_trk/skeletons",
+    "zed_interfaces/msg/ObjectsStamped",
+    Purpose::Lockstep,
+    "ZED body tracking, wrapper 4.x (skeleton_input zed_interfaces)",
+);
 /// The people the collision monitor measures the cables against.
 pub const SKELETONS: TopicSpec = topic(
     "skeletons",
@@ -193,6 +209,7 @@ pub const TOPICS: &[TopicSpec] = &[
     CLEARANCE,
     TRACKER_SKELETONS,
     BODY_TRACKING_DATA,
+    ZED_SKELETONS,
     SKELETONS,
     RAIL_CMD,
     EVENTS,
@@ -210,8 +227,16 @@ pub const TOPICS: &[TopicSpec] = &[
     ROSOUT,
 ];
 
-/// The ROS-wide topics, the only absolute names in the table.
-pub const GLOBAL_TOPICS: &[&str] = &["/clock", "/tf", "/tf_static", "/diagnostics", "/rosout"];
+/// The absolute names in the table: the ROS-wide topics, and the trackers' own.
+pub const GLOBAL_TOPICS: &[&str] = &[
+    "/clock",
+    "/tf",
+    "/tf_static",
+    "/diagnostics",
+    "/rosout",
+    "/body_tracking_data",
+    "/zed/zed_node/body_trk/skeletons",
+];
 
 /// Resolves names for one node: namespace, private names and remaps.
 #[derive(Clone, Debug)]

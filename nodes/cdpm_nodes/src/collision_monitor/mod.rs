@@ -9,6 +9,8 @@ mod people;
 mod serve;
 pub mod skeletons;
 mod tick;
+mod trackers;
+pub mod zed;
 
 pub use config::CollisionConfig;
 pub use people::{PeopleAt, PeopleBuffer};

@@ -2,29 +2,23 @@
 //! the tracker `skeleton_input` names; `clearance(k)` and `skeletons` out.
 
 use std::collections::VecDeque;
-use std::pin::Pin;
 use std::time::Duration;
 
 use cdpm_core::human::Person;
-use cdpm_msgs::RosMessage;
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{Clearance, HumanSkeletonArray};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
-use cdpm_msgs::visualization_msgs::MarkerArray;
-use cdpm_ros::qos::Purpose;
 use cdpm_ros::throttle::Throttle;
 use cdpm_ros::{RosNode, names};
-use futures::{FutureExt, Stream, StreamExt};
+use futures::{FutureExt, StreamExt};
 use tokio::time::Instant;
 
 use super::people::{PeopleAt, PeopleBuffer};
 use super::skeletons::{self, SkeletonInput};
+use super::trackers::Tracker;
 use super::{CollisionConfig, CollisionTick};
 use crate::stamp_gate::StampGate;
-
-/// Skeleton samples as they come: read and checked, or why one was refused.
-type Samples<'a> = Pin<Box<dyn Stream<Item = Result<HumanSkeletonArray, String>> + Send + 'a>>;
 
 /// A tick waiting, in lockstep, for the tracker to pass it: its inputs and how long it waits.
 struct Waiting {
@@ -50,31 +44,8 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     node.publishers_ready().await?;
     let poses = node.tick_subscription::<PoseStamped>(&names::POSE_CMD)?;
     let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
-    // Both durabilities: a transient-local publisher (cdpm_human_sim) replays what a late
-    // monitor missed, and a volatile one (a tracker's driver) matches only a volatile reader.
-    let (native, kinect) = match config.skeleton_input {
-        SkeletonInput::None => (None, None),
-        SkeletonInput::Native => (
-            Some(both::<HumanSkeletonArray>(node, &names::TRACKER_SKELETONS)?),
-            None,
-        ),
-        SkeletonInput::AzureKinect => (
-            None,
-            Some(both::<MarkerArray>(node, &names::BODY_TRACKING_DATA)?),
-        ),
-    };
-    let samples: Samples<'_> = match (&native, &kinect) {
-        (Some((a, b)), _) => Box::pin(
-            futures::stream::select(a.decoded(&log), b.decoded(&log))
-                .map(|(message, _)| skeletons::checked_native(&message).map(|()| message)),
-        ),
-        (_, Some((a, b))) => Box::pin(
-            futures::stream::select(a.decoded(&log), b.decoded(&log))
-                .map(|(markers, _)| skeletons::from_azure_kinect(&markers)),
-        ),
-        _ => Box::pin(futures::stream::pending()),
-    };
-    let mut samples = samples.fuse();
+    let tracker = Tracker::open(node, config.skeleton_input)?;
+    let mut samples = tracker.samples(&log).fuse();
     let mut gate = StampGate::new("skeletons", node_clock.clone(), log.clone());
     let mut refusals = Throttle::default();
     let mut updates = node.config_updates();
@@ -153,15 +124,4 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
             waiting.pop_front();
         }
     }
-}
-
-/// Two subscriptions to `spec`'s topic: transient-local (its purpose's) and volatile.
-fn both<M: RosMessage>(
-    node: &mut RosNode<CollisionConfig>,
-    spec: &names::TopicSpec,
-) -> Result<(cdpm_ros::Subscription<M>, cdpm_ros::Subscription<M>), String> {
-    Ok((
-        node.subscription(spec)?,
-        node.subscription_as(spec, Purpose::Command)?,
-    ))
 }

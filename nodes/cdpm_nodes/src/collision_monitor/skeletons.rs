@@ -28,16 +28,28 @@ pub enum SkeletonInput {
     Native,
     /// Azure Kinect (and Orbbec's K4A wrapper) body tracking: `visualization_msgs/MarkerArray`.
     AzureKinect,
+    /// Stereolabs ZED body tracking: `zed_msgs/ObjectsStamped` (wrapper 5.x).
+    Zed,
+    /// The same, under the ZED wrapper 4.x's package name `zed_interfaces`.
+    ZedInterfaces,
 }
 
 impl Choice for SkeletonInput {
-    const ALL: &'static [Self] = &[Self::None, Self::Native, Self::AzureKinect];
+    const ALL: &'static [Self] = &[
+        Self::None,
+        Self::Native,
+        Self::AzureKinect,
+        Self::Zed,
+        Self::ZedInterfaces,
+    ];
 
     fn name(self) -> &'static str {
         match self {
             Self::None => "none",
             Self::Native => "native",
             Self::AzureKinect => "azure_kinect",
+            Self::Zed => "zed",
+            Self::ZedInterfaces => "zed_interfaces",
         }
     }
 }
@@ -78,16 +90,15 @@ pub fn k4abt_index(joint: Joint) -> i32 {
         .expect("every canonical joint has a k4abt number")
 }
 
-fn finite(p: &Point) -> bool {
+pub(super) fn finite(p: &Point) -> bool {
     p.x.is_finite() && p.y.is_finite() && p.z.is_finite()
 }
 
-/// The canonical limbs between the joints of `joints` that are there.
-fn canonical_limbs(joints: &[HumanJoint]) -> Vec<HumanLimb> {
-    let has = |j: Joint| joints.iter().any(|seen| seen.name == j.name());
+/// Every canonical limb: a tracker's person lacking a joint of one is then known to be
+/// incompletely seen (people unknown), never a person without that limb.
+pub(super) fn canonical_limbs() -> Vec<HumanLimb> {
     LIMBS
         .iter()
-        .filter(|spec| has(spec.from) && has(spec.to))
         .map(|spec| HumanLimb {
             name: spec.name.to_owned(),
             joint_a: spec.from.name().to_owned(),
@@ -165,7 +176,7 @@ pub fn from_azure_kinect(markers: &MarkerArray) -> Result<HumanSkeletonArray, St
         });
     }
     for person in &mut people {
-        person.limbs = canonical_limbs(&person.joints);
+        person.limbs = canonical_limbs();
     }
     Ok(HumanSkeletonArray { header, people })
 }
@@ -304,7 +315,7 @@ pub fn people(
 }
 
 /// A skeleton as the native message carries it, for `cdpm_human_sim`: the canonical joints
-/// seen, and the canonical limbs between them.
+/// seen, and every canonical limb.
 pub fn native_person(id: &str, skeleton: &cdpm_core::human::Skeleton) -> HumanSkeleton {
     let joints: Vec<HumanJoint> = Joint::ALL
         .iter()
@@ -321,7 +332,7 @@ pub fn native_person(id: &str, skeleton: &cdpm_core::human::Skeleton) -> HumanSk
         source: SkeletonInput::Native.name().to_owned(),
         tracking_state: HumanSkeleton::TRACKING_OK,
         confidence: 1.0,
-        limbs: canonical_limbs(&joints),
+        limbs: canonical_limbs(),
         joints,
     }
 }

@@ -12,15 +12,19 @@ pub enum TrackerFormat {
     Native,
     /// An Azure Kinect's `visualization_msgs/MarkerArray` on `/body_tracking_data`.
     AzureKinect,
+    /// A ZED camera's `zed_msgs/ObjectsStamped` (body format 38) on
+    /// `/zed/zed_node/body_trk/skeletons`.
+    Zed,
 }
 
 impl Choice for TrackerFormat {
-    const ALL: &'static [Self] = &[Self::Native, Self::AzureKinect];
+    const ALL: &'static [Self] = &[Self::Native, Self::AzureKinect, Self::Zed];
 
     fn name(self) -> &'static str {
         match self {
             Self::Native => "native",
             Self::AzureKinect => "azure_kinect",
+            Self::Zed => "zed",
         }
     }
 }
@@ -32,7 +36,7 @@ pub struct HumanSimConfig {
     pub operator_file: String,
     /// The format published.
     pub format: TrackerFormat,
-    /// The Azure Kinect body number of the operator.
+    /// The operator's body number (Azure Kinect) or tracking id (ZED).
     pub body_id: i64,
     /// Frame of the published joints.
     pub frame_id: String,
@@ -61,7 +65,7 @@ impl NodeConfig for HumanSimConfig {
             ParamSpec::new(
                 "body_id",
                 ParamValue::Integer(self.body_id),
-                "azure_kinect: the operator's body number (marker ids body·100 + joint)",
+                "the operator's number: azure_kinect body (marker ids body·100 + joint), zed tracking id",
             )
             .integer_range(0, 1000),
             params::frame_id_spec(&self.frame_id),

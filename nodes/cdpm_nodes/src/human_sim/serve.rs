@@ -3,7 +3,9 @@
 use cdpm_msgs::cdpm::HumanSkeletonArray;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::visualization_msgs::MarkerArray;
-use cdpm_ros::{RosNode, names};
+use cdpm_msgs::zed_msgs::ObjectsStamped;
+use cdpm_ros::logging::NodeLog;
+use cdpm_ros::{Publisher, RosNode, names};
 use futures::StreamExt;
 
 use super::{HumanSample, HumanSimConfig, HumanSimTick, TrackerFormat};
@@ -14,16 +16,7 @@ pub async fn serve(node: &mut RosNode<HumanSimConfig>) -> Result<(), String> {
     let config = node.config();
     let log = node.log().clone();
     let mut tick = HumanSimTick::new(&config)?;
-    let (native, kinect) = match config.format {
-        TrackerFormat::Native => (
-            Some(node.publisher::<HumanSkeletonArray>(&names::TRACKER_SKELETONS)?),
-            None,
-        ),
-        TrackerFormat::AzureKinect => (
-            None,
-            Some(node.publisher::<MarkerArray>(&names::BODY_TRACKING_DATA)?),
-        ),
-    };
+    let outlet = Outlet::open(node, config.format)?;
     node.publishers_ready().await?;
     let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
     let mut gate = StampGate::new(states.topic(), node.clock().clone(), log.clone());
@@ -33,15 +26,41 @@ pub async fn serve(node: &mut RosNode<HumanSimConfig>) -> Result<(), String> {
         if !gate.admits(stamp) {
             continue;
         }
-        match (tick.tick(stamp), &native, &kinect) {
-            (HumanSample::Native(message), Some(out), _) => {
-                crate::publish(out, "tracker/skeletons", message, &log);
-            }
-            (HumanSample::AzureKinect(markers), _, Some(out)) => {
-                crate::publish(out, "/body_tracking_data", markers, &log);
-            }
-            _ => unreachable!("the publisher is the format's"),
-        }
+        outlet.send(tick.tick(stamp), &log);
     }
     Ok(())
+}
+
+/// The publisher of the format published.
+enum Outlet {
+    Native(Publisher<HumanSkeletonArray>),
+    AzureKinect(Publisher<MarkerArray>),
+    Zed(Publisher<ObjectsStamped>),
+}
+
+impl Outlet {
+    fn open(node: &mut RosNode<HumanSimConfig>, format: TrackerFormat) -> Result<Self, String> {
+        Ok(match format {
+            TrackerFormat::Native => Self::Native(node.publisher(&names::TRACKER_SKELETONS)?),
+            TrackerFormat::AzureKinect => {
+                Self::AzureKinect(node.publisher(&names::BODY_TRACKING_DATA)?)
+            }
+            TrackerFormat::Zed => Self::Zed(node.publisher(&names::ZED_SKELETONS)?),
+        })
+    }
+
+    fn send(&self, sample: HumanSample, log: &NodeLog) {
+        match (self, sample) {
+            (Self::Native(out), HumanSample::Native(m)) => {
+                crate::publish(out, "tracker/skeletons", m, log)
+            }
+            (Self::AzureKinect(out), HumanSample::AzureKinect(m)) => {
+                crate::publish(out, "/body_tracking_data", m, log);
+            }
+            (Self::Zed(out), HumanSample::Zed(m)) => {
+                crate::publish(out, "body_trk/skeletons", m, log)
+            }
+            (_, sample) => log.error(format!("a sample not in the published format: {sample:?}")),
+        }
+    }
 }

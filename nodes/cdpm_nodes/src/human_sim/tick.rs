@@ -5,9 +5,10 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::HumanSkeletonArray;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_msgs::visualization_msgs::MarkerArray;
+use cdpm_msgs::zed_msgs::ObjectsStamped;
 
 use super::{HumanSimConfig, TrackerFormat};
-use crate::collision_monitor::skeletons;
+use crate::collision_monitor::{skeletons, zed};
 
 /// A sample in the configured format.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,6 +17,8 @@ pub enum HumanSample {
     Native(HumanSkeletonArray),
     /// Azure Kinect.
     AzureKinect(MarkerArray),
+    /// ZED.
+    Zed(ObjectsStamped),
 }
 
 /// The simulated operator's state: its script, and the run's clock.
@@ -52,6 +55,10 @@ impl HumanSimTick {
                     markers: skeletons::azure_kinect_markers(&header, body, &skeleton),
                 })
             }
+            TrackerFormat::Zed => {
+                let id = i16::try_from(self.config.body_id).unwrap_or(1);
+                HumanSample::Zed(zed::zed_objects(&header, id, &skeleton))
+            }
         }
     }
 }
@@ -62,7 +69,7 @@ mod tests {
     use crate::collision_monitor::skeletons::{Frames, checked_native, from_azure_kinect, people};
 
     #[test]
-    fn both_formats_carry_the_scripted_operator_at_the_run_time() {
+    fn every_format_carries_the_scripted_operator_at_the_run_time() {
         let operator_file = format!(
             "{}/../../params/operators/circular_cable_8.yaml",
             env!("CARGO_MANIFEST_DIR")
@@ -76,7 +83,11 @@ mod tests {
         };
         let script = ScriptedOperator::load(&operator_file).unwrap();
         let start = 1_766_000_000_000_000_000;
-        for format in [TrackerFormat::Native, TrackerFormat::AzureKinect] {
+        for format in [
+            TrackerFormat::Native,
+            TrackerFormat::AzureKinect,
+            TrackerFormat::Zed,
+        ] {
             let config = HumanSimConfig {
                 operator_file: operator_file.clone(),
                 format,
@@ -90,13 +101,28 @@ mod tests {
                     message
                 }
                 HumanSample::AzureKinect(markers) => from_azure_kinect(&markers).unwrap(),
+                HumanSample::Zed(objects) => {
+                    crate::collision_monitor::zed::from_zed(&objects).unwrap()
+                }
             };
             let seen = people(&message, &frames, 0.05).unwrap();
-            assert_eq!(
-                seen[0].limbs,
-                script.skeleton_at(10.5).limbs(0.05),
-                "{format:?}"
-            );
+            let script = script.skeleton_at(10.5).limbs(0.05);
+            assert_eq!(seen[0].limbs.len(), script.len(), "{format:?}");
+            // The ZED's keypoints are float32.
+            let tolerance = if format == TrackerFormat::Zed {
+                1e-6
+            } else {
+                0.0
+            };
+            for (seen, scripted) in seen[0].limbs.iter().zip(&script) {
+                assert_eq!(seen.name, scripted.name, "{format:?}");
+                let (a, b) = (&seen.capsule, &scripted.capsule);
+                let gap = (a.axis.start - b.axis.start)
+                    .norm()
+                    .max((a.axis.end - b.axis.end).norm());
+                assert!(gap <= tolerance, "{format:?} {}: {gap} m", seen.name);
+                assert_eq!(a.radius, b.radius, "{format:?}");
+            }
         }
     }
 }

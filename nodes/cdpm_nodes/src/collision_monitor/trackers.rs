@@ -1,0 +1,85 @@
+//! The tracker a collision monitor reads, as `skeleton_input` names it: its subscriptions and
+//! its samples, each read into one `HumanSkeletonArray` or refused with the reason.
+
+use std::pin::Pin;
+
+use cdpm_msgs::RosMessage;
+use cdpm_msgs::cdpm::HumanSkeletonArray;
+use cdpm_msgs::visualization_msgs::MarkerArray;
+use cdpm_msgs::zed_msgs::{ObjectsStamped, ZedInterfacesObjectsStamped};
+use cdpm_ros::logging::NodeLog;
+use cdpm_ros::qos::Purpose;
+use cdpm_ros::{RosNode, Subscription, names};
+use futures::{Stream, StreamExt};
+
+use super::CollisionConfig;
+use super::skeletons::{self, SkeletonInput};
+use super::zed;
+
+/// Skeleton samples as they come: read and checked, or why one was refused.
+pub type Samples<'a> = Pin<Box<dyn Stream<Item = Result<HumanSkeletonArray, String>> + Send + 'a>>;
+
+/// Both durabilities of one topic: a transient-local publisher (`cdpm_human_sim`) replays what
+/// a late monitor missed, and a volatile one (a tracker's driver) matches only a volatile
+/// reader.
+type Readers<M> = (Subscription<M>, Subscription<M>);
+
+/// The subscriptions of the tracker read.
+pub enum Tracker {
+    /// None is read.
+    None,
+    /// `tracker/skeletons`.
+    Native(Readers<HumanSkeletonArray>),
+    /// `/body_tracking_data`.
+    AzureKinect(Readers<MarkerArray>),
+    /// The ZED wrapper's `body_trk/skeletons`, 5.x.
+    Zed(Readers<ObjectsStamped>),
+    /// The same, 4.x.
+    ZedInterfaces(Readers<ZedInterfacesObjectsStamped>),
+}
+
+impl Tracker {
+    /// Subscribes to the tracker `input` names.
+    pub fn open(node: &mut RosNode<CollisionConfig>, input: SkeletonInput) -> Result<Self, String> {
+        Ok(match input {
+            SkeletonInput::None => Self::None,
+            SkeletonInput::Native => Self::Native(readers(node, &names::TRACKER_SKELETONS)?),
+            SkeletonInput::AzureKinect => {
+                Self::AzureKinect(readers(node, &names::BODY_TRACKING_DATA)?)
+            }
+            SkeletonInput::Zed => Self::Zed(readers(node, &names::ZED_SKELETONS)?),
+            SkeletonInput::ZedInterfaces => {
+                Self::ZedInterfaces(readers(node, &names::ZED_INTERFACES_SKELETONS)?)
+            }
+        })
+    }
+
+    /// Every sample, read.
+    pub fn samples<'a>(&'a self, log: &NodeLog) -> Samples<'a> {
+        match self {
+            Self::None => Box::pin(futures::stream::pending()),
+            Self::Native(r) => read(r, log, |m| skeletons::checked_native(m).map(|()| m.clone())),
+            Self::AzureKinect(r) => read(r, log, skeletons::from_azure_kinect),
+            Self::Zed(r) => read(r, log, zed::from_zed),
+            Self::ZedInterfaces(r) => read(r, log, |m| zed::from_zed(&m.0)),
+        }
+    }
+}
+
+fn readers<M: RosMessage>(
+    node: &mut RosNode<CollisionConfig>,
+    spec: &names::TopicSpec,
+) -> Result<Readers<M>, String> {
+    Ok((
+        node.subscription(spec)?,
+        node.subscription_as(spec, Purpose::Command)?,
+    ))
+}
+
+fn read<'a, M: RosMessage>(
+    (a, b): &'a Readers<M>,
+    log: &NodeLog,
+    convert: fn(&M) -> Result<HumanSkeletonArray, String>,
+) -> Samples<'a> {
+    Box::pin(futures::stream::select(a.decoded(log), b.decoded(log)).map(move |(m, _)| convert(&m)))
+}
