@@ -2,7 +2,7 @@
 //! what decodes goes through the tick of the node that subscribes to it (joint_states through
 //! the collision monitor, poses through the kinematics' command checks, winch and rail commands
 //! through the plant's step, clearances through the reconfiguration rule, pause requests and
-//! stop notices through the trajectory, Azure Kinect markers, ZED objects and native skeletons
+//! stop notices through the trajectory, transforms through the TF buffer, Azure Kinect markers, ZED objects and native skeletons
 //! through the collision monitor's adapters and its tick). Nothing may panic.
 #![no_main]
 
@@ -34,6 +34,7 @@ use cdpm_nodes::collision_monitor::zed::from_zed;
 use cdpm_nodes::collision_monitor::{CollisionConfig, CollisionTick};
 use cdpm_nodes::kinematics::Winches;
 use cdpm_nodes::plant::{PlantConfig, PlantTick};
+use cdpm_nodes::tf_buffer::TfBuffer;
 use cdpm_nodes::reconfiguration::{MotionAhead, ReconfigurationTick, Reconfigurator};
 use cdpm_nodes::trajectory::{Source, TrajectoryConfig, TrajectoryTick};
 use libfuzzer_sys::fuzz_target;
@@ -66,7 +67,7 @@ fn at_rest(robot: &Robot) -> (PoseStamped, JointState) {
 fn measure(robot: &Robot, skeletons: &HumanSkeletonArray) {
     let config = CollisionConfig::default();
     let people = checked_native(skeletons)
-        .and_then(|()| people(skeletons, &config.frames(), config.tracker_uncertainty_m));
+        .and_then(|()| people(skeletons, &config.frames(), &TfBuffer::default(), config.tracker_uncertainty_m));
     let (pose, state) = at_rest(robot);
     let mut monitor = CollisionTick::new(robot.clone(), &config);
     let _ = monitor.tick(state.header.stamp, &pose, &state, people.as_deref().map_err(Clone::clone));
@@ -158,7 +159,14 @@ fuzz_target!(|data: &[u8]| {
             let _ = decode::<DiagnosticArray>(bytes);
         }
         11 => {
-            let _ = decode::<TFMessage>(bytes);
+            if let Some(transforms) = decode::<TFMessage>(bytes) {
+                let mut tf = TfBuffer::default();
+                let _ = tf.insert(&transforms, false);
+                let _ = tf.insert(&transforms, true);
+                for t in &transforms.transforms {
+                    let _ = tf.lookup("world", &t.child_frame_id, t.header.stamp.to_nanos());
+                }
+            }
         }
         12 => {
             let _ = decode::<Log>(bytes);

@@ -20,6 +20,7 @@ pub mod reconfiguration;
 pub mod stamp;
 pub mod stamp_gate;
 pub mod tension;
+pub mod tf_buffer;
 pub mod trajectory;
 
 pub use params::load_robot;

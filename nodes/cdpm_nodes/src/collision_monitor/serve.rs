@@ -19,6 +19,7 @@ use super::skeletons::{self, SkeletonInput};
 use super::trackers::Tracker;
 use super::{CollisionConfig, CollisionTick};
 use crate::stamp_gate::StampGate;
+use crate::tf_buffer::TfBuffer;
 
 /// A tick waiting, in lockstep, for the tracker to pass it: its inputs and how long it waits.
 struct Waiting {
@@ -46,8 +47,10 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
     let tracker = Tracker::open(node, config.skeleton_input)?;
     let mut samples = tracker.samples(&log).fuse();
+    let mut transforms = tracker.transforms(&log).fuse();
+    let mut tf = TfBuffer::default();
     let mut gate = StampGate::new("skeletons", node_clock.clone(), log.clone());
-    let mut refusals = Throttle::default();
+    let (mut refusals, mut tf_refusals) = (Throttle::default(), Throttle::default());
     let mut updates = node.config_updates();
     let mut tick = CollisionTick::new(robot, &config);
     let mut people = PeopleBuffer::new(config.skeleton_timeout_s);
@@ -79,7 +82,7 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
                 Some(Ok(message)) => {
                     let stamp = skeletons::stamp_or(&message, node_clock.now());
                     if gate.admits(stamp) {
-                        let known = skeletons::people(&message, &frames, uncertainty_m);
+                        let known = skeletons::people(&message, &frames, &tf, uncertainty_m);
                         people.push(stamp.to_nanos(), known);
                         if let Some(out) = &skeletons_out {
                             crate::publish(out, "skeletons", message, &log);
@@ -88,6 +91,11 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
                 }
                 Some(Err(why)) => refusals.warn(&log, format!("skeleton dropped: {why}")),
                 None => {}
+            },
+            message = transforms.next() => if let Some((message, fixed)) = message
+                && let Err(why) = tf.insert(&message, fixed)
+            {
+                tf_refusals.warn(&log, format!("transforms dropped: {why}"));
             },
             () = timer.fuse() => {}
         }

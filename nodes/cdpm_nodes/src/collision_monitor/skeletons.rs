@@ -17,7 +17,9 @@ use cdpm_msgs::cdpm::{HumanJoint, HumanLimb, HumanSkeleton, HumanSkeletonArray};
 use cdpm_msgs::geometry_msgs::Point;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_msgs::visualization_msgs::{Marker, MarkerArray};
-use nalgebra::Point3;
+
+use crate::tf_buffer::TfBuffer;
+use nalgebra::{Isometry3, Point3, Translation3};
 
 /// Which tracker's messages the monitor reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -238,8 +240,8 @@ pub fn checked_native(message: &HumanSkeletonArray) -> Result<(), String> {
     Ok(())
 }
 
-/// The frames skeletons may come in: the world itself, and one tracker frame with its fixed
-/// placement in the world (a camera with no TF).
+/// The frames skeletons may come in: the world itself, one tracker frame with its fixed
+/// placement in the world (a camera with no TF), and any frame the TF tree places.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frames {
     /// The world frame.
@@ -249,20 +251,30 @@ pub struct Frames {
 }
 
 impl Frames {
-    /// `point` of `frame` in the world, or why it cannot be placed.
-    fn to_world(&self, frame: &str, point: &Point) -> Result<Point3<f64>, String> {
-        let local = Point3::new(point.x, point.y, point.z);
+    /// Where `frame` is in the world at `stamp_ns`, or why it cannot be placed.
+    fn placement(
+        &self,
+        frame: &str,
+        tf: &TfBuffer,
+        stamp_ns: i64,
+    ) -> Result<Isometry3<f64>, String> {
         if frame == self.world {
-            return Ok(local);
+            return Ok(Isometry3::identity());
         }
         let (tracker, pose) = &self.tracker;
         if !tracker.is_empty() && frame == tracker {
-            return Ok(pose.orientation * local + pose.position);
+            return Ok(Isometry3::from_parts(
+                Translation3::from(pose.position),
+                pose.orientation,
+            ));
         }
-        Err(format!(
-            "frame {frame:?} has no transform to {:?} (set tracker_frame and tracker_pose)",
-            self.world
-        ))
+        tf.lookup(&self.world, frame, stamp_ns).map_err(|why| {
+            format!(
+                "frame {frame:?} has no transform to {:?}: {why} (publish it on /tf or \
+                 /tf_static, or set tracker_frame and tracker_pose)",
+                self.world
+            )
+        })
     }
 }
 
@@ -271,9 +283,15 @@ impl Frames {
 pub fn people(
     message: &HumanSkeletonArray,
     frames: &Frames,
+    tf: &TfBuffer,
     uncertainty_m: f64,
 ) -> Result<Vec<Person>, String> {
-    let frame = &message.header.frame_id;
+    if message.people.is_empty() {
+        // Nobody in view: known, whatever the frame (an empty MarkerArray has none).
+        return Ok(Vec::new());
+    }
+    let header = &message.header;
+    let place = frames.placement(&header.frame_id, tf, header.stamp.to_nanos())?;
     message
         .people
         .iter()
@@ -288,7 +306,8 @@ pub fn people(
                 let joint = person.joints.iter().find(|j| j.name == name);
                 let joint =
                     joint.ok_or_else(|| format!("person {:?}: no joint {name}", person.id))?;
-                frames.to_world(frame, &joint.position)
+                let at = joint.position;
+                Ok::<_, String>(place * Point3::new(at.x, at.y, at.z))
             };
             let limbs = person
                 .limbs
@@ -407,8 +426,8 @@ mod tests {
             people: vec![native_person("3", &skeleton)],
         };
         checked_native(&native).unwrap();
-        let a = people(&from_kinect, &world(), 0.05).unwrap();
-        let b = people(&native, &world(), 0.05).unwrap();
+        let a = people(&from_kinect, &world(), &TfBuffer::default(), 0.05).unwrap();
+        let b = people(&native, &world(), &TfBuffer::default(), 0.05).unwrap();
         assert_eq!(a[0].limbs, b[0].limbs);
         assert_eq!(a[0].id, "3");
         let expected = skeleton.limbs(0.05);
@@ -463,9 +482,10 @@ mod tests {
             people: vec![native_person("1", &skeleton)],
         };
         assert_eq!(
-            people(&message, &world(), 0.0).unwrap_err(),
-            "frame \"depth_camera_link\" has no transform to \"world\" (set tracker_frame and \
-             tracker_pose)"
+            people(&message, &world(), &TfBuffer::default(), 0.0).unwrap_err(),
+            "frame \"depth_camera_link\" has no transform to \"world\": depth_camera_link and \
+             world are not in one TF tree (publish it on /tf or /tf_static, or set tracker_frame \
+             and tracker_pose)"
         );
         let placed = Frames {
             world: "world".into(),
@@ -474,12 +494,51 @@ mod tests {
                 Pose::from_xyz_rpy([1.0, 2.0, 3.0], [0.0, 0.0, std::f64::consts::FRAC_PI_2]),
             ),
         };
-        let people = people(&message, &placed, 0.0).unwrap();
-        let torso = &people[0].limbs[0];
+        let by_pose = people(&message, &placed, &TfBuffer::default(), 0.0).unwrap();
+        let torso = &by_pose[0].limbs[0];
         let pelvis = skeleton.joint(Joint::Pelvis).unwrap();
         // Turned a quarter about z, then moved: (x, y, z) → (1 − y, 2 + x, 3 + z).
         let expected = Point3::new(1.0 - pelvis.y, 2.0 + pelvis.x, 3.0 + pelvis.z);
         assert!((torso.capsule.axis.start - expected).norm() < 1e-12);
+        // The same camera on /tf_static, two links deep (world → base → camera).
+        let link = |parent: &str, child: &str, xyz: [f64; 3], yaw: f64| {
+            let q = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+            cdpm_msgs::geometry_msgs::TransformStamped {
+                header: Header::new(Time::default(), parent),
+                child_frame_id: child.into(),
+                transform: cdpm_msgs::geometry_msgs::Transform {
+                    translation: cdpm_msgs::geometry_msgs::Vector3 {
+                        x: xyz[0],
+                        y: xyz[1],
+                        z: xyz[2],
+                    },
+                    rotation: cdpm_msgs::geometry_msgs::Quaternion {
+                        x: q.i,
+                        y: q.j,
+                        z: q.k,
+                        w: q.w,
+                    },
+                },
+            }
+        };
+        let mut tf = TfBuffer::default();
+        let tree = cdpm_msgs::tf2_msgs::TFMessage {
+            transforms: vec![
+                link("world", "base", [1.0, 0.0, 3.0], 0.0),
+                link(
+                    "base",
+                    "depth_camera_link",
+                    [0.0, 2.0, 0.0],
+                    std::f64::consts::FRAC_PI_2,
+                ),
+            ],
+        };
+        tf.insert(&tree, true).unwrap();
+        let by_tf = people(&message, &world(), &tf, 0.0).unwrap();
+        for (a, b) in by_tf[0].limbs.iter().zip(&by_pose[0].limbs) {
+            assert!((a.capsule.axis.start - b.capsule.axis.start).norm() < 1e-12);
+            assert!((a.capsule.axis.end - b.capsule.axis.end).norm() < 1e-12);
+        }
     }
 
     #[test]
@@ -493,7 +552,7 @@ mod tests {
         };
         checked_native(&message).unwrap();
         assert_eq!(
-            people(&message, &world(), 0.0).unwrap_err(),
+            people(&message, &world(), &TfBuffer::default(), 0.0).unwrap_err(),
             "person \"7\" (native): tracking lost"
         );
         let mut unknown = message.clone();

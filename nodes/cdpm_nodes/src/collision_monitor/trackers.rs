@@ -1,10 +1,12 @@
 //! The tracker a collision monitor reads, as `skeleton_input` names it: its subscriptions and
-//! its samples, each read into one `HumanSkeletonArray` or refused with the reason.
+//! its samples, each read into one `HumanSkeletonArray` or refused with the reason; and `/tf`
+//! and `/tf_static`, which place a tracker's frame in the world.
 
 use std::pin::Pin;
 
 use cdpm_msgs::RosMessage;
 use cdpm_msgs::cdpm::HumanSkeletonArray;
+use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::{ObjectsStamped, ZedInterfacesObjectsStamped};
 use cdpm_ros::logging::NodeLog;
@@ -24,8 +26,16 @@ pub type Samples<'a> = Pin<Box<dyn Stream<Item = Result<HumanSkeletonArray, Stri
 /// reader.
 type Readers<M> = (Subscription<M>, Subscription<M>);
 
-/// The subscriptions of the tracker read.
-pub enum Tracker {
+/// Transforms as they come, each with whether it is static.
+pub type Transforms<'a> = Pin<Box<dyn Stream<Item = (TFMessage, bool)> + Send + 'a>>;
+
+/// The subscriptions of the tracker read, and of the TF tree.
+pub struct Tracker {
+    input: Input,
+    tf: Option<(Subscription<TFMessage>, Subscription<TFMessage>)>,
+}
+
+enum Input {
     /// None is read.
     None,
     /// `tracker/skeletons`.
@@ -39,29 +49,49 @@ pub enum Tracker {
 }
 
 impl Tracker {
-    /// Subscribes to the tracker `input` names.
+    /// Subscribes to the tracker `input` names, and to the TF tree if it is one.
     pub fn open(node: &mut RosNode<CollisionConfig>, input: SkeletonInput) -> Result<Self, String> {
-        Ok(match input {
-            SkeletonInput::None => Self::None,
-            SkeletonInput::Native => Self::Native(readers(node, &names::TRACKER_SKELETONS)?),
+        let tf = if input == SkeletonInput::None {
+            None
+        } else {
+            Some((
+                node.subscription(&names::TF)?,
+                node.subscription(&names::TF_STATIC)?,
+            ))
+        };
+        let input = match input {
+            SkeletonInput::None => Input::None,
+            SkeletonInput::Native => Input::Native(readers(node, &names::TRACKER_SKELETONS)?),
             SkeletonInput::AzureKinect => {
-                Self::AzureKinect(readers(node, &names::BODY_TRACKING_DATA)?)
+                Input::AzureKinect(readers(node, &names::BODY_TRACKING_DATA)?)
             }
-            SkeletonInput::Zed => Self::Zed(readers(node, &names::ZED_SKELETONS)?),
+            SkeletonInput::Zed => Input::Zed(readers(node, &names::ZED_SKELETONS)?),
             SkeletonInput::ZedInterfaces => {
-                Self::ZedInterfaces(readers(node, &names::ZED_INTERFACES_SKELETONS)?)
+                Input::ZedInterfaces(readers(node, &names::ZED_INTERFACES_SKELETONS)?)
             }
-        })
+        };
+        Ok(Self { input, tf })
     }
 
     /// Every sample, read.
     pub fn samples<'a>(&'a self, log: &NodeLog) -> Samples<'a> {
-        match self {
-            Self::None => Box::pin(futures::stream::pending()),
-            Self::Native(r) => read(r, log, |m| skeletons::checked_native(m).map(|()| m.clone())),
-            Self::AzureKinect(r) => read(r, log, skeletons::from_azure_kinect),
-            Self::Zed(r) => read(r, log, zed::from_zed),
-            Self::ZedInterfaces(r) => read(r, log, |m| zed::from_zed(&m.0)),
+        match &self.input {
+            Input::None => Box::pin(futures::stream::pending()),
+            Input::Native(r) => read(r, log, |m| skeletons::checked_native(m).map(|()| m.clone())),
+            Input::AzureKinect(r) => read(r, log, skeletons::from_azure_kinect),
+            Input::Zed(r) => read(r, log, zed::from_zed),
+            Input::ZedInterfaces(r) => read(r, log, |m| zed::from_zed(&m.0)),
+        }
+    }
+
+    /// Every `/tf` and `/tf_static` message.
+    pub fn transforms<'a>(&'a self, log: &NodeLog) -> Transforms<'a> {
+        match &self.tf {
+            None => Box::pin(futures::stream::pending()),
+            Some((dynamic, fixed)) => Box::pin(futures::stream::select(
+                dynamic.decoded(log).map(|(m, _)| (m, false)),
+                fixed.decoded(log).map(|(m, _)| (m, true)),
+            )),
         }
     }
 }

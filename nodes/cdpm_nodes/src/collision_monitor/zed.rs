@@ -258,7 +258,13 @@ mod tests {
             }
             let read = from_zed(&message).unwrap();
             checked_native(&read).unwrap();
-            let person = &people(&read, &world(), 0.05).unwrap()[0];
+            let person = &people(
+                &read,
+                &world(),
+                &crate::tf_buffer::TfBuffer::default(),
+                0.05,
+            )
+            .unwrap()[0];
             assert_eq!(person.id, "4");
             assert_eq!(person.limbs.len(), cdpm_core::human::LIMBS.len());
             for limb in &person.limbs {
@@ -285,17 +291,37 @@ mod tests {
         let mut message = zed_objects(&header(), 1, &skeleton);
         message.objects[0].skeleton_3d.keypoints[17].kp = [f32::NAN; 3];
         let read = from_zed(&message).unwrap();
-        let why = people(&read, &world(), 0.05).unwrap_err();
+        let why = people(
+            &read,
+            &world(),
+            &crate::tf_buffer::TfBuffer::default(),
+            0.05,
+        )
+        .unwrap_err();
         assert!(why.contains("no joint right_wrist"), "{why}");
         for state in [Object::OFF, Object::SEARCHING, Object::TERMINATE] {
             let mut message = zed_objects(&header(), 1, &skeleton);
             message.objects[0].tracking_state = state;
-            let why = people(&from_zed(&message).unwrap(), &world(), 0.05).unwrap_err();
+            let why = people(
+                &from_zed(&message).unwrap(),
+                &world(),
+                &crate::tf_buffer::TfBuffer::default(),
+                0.05,
+            )
+            .unwrap_err();
             assert!(why.contains("tracking lost"), "state {state}: {why}");
         }
         let mut message = zed_objects(&header(), 1, &skeleton);
         message.objects[0].skeleton_available = false;
-        assert!(people(&from_zed(&message).unwrap(), &world(), 0.05).is_err());
+        assert!(
+            people(
+                &from_zed(&message).unwrap(),
+                &world(),
+                &crate::tf_buffer::TfBuffer::default(),
+                0.05
+            )
+            .is_err()
+        );
     }
 
     #[test]

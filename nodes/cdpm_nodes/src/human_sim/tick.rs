@@ -105,7 +105,13 @@ mod tests {
                     crate::collision_monitor::zed::from_zed(&objects).unwrap()
                 }
             };
-            let seen = people(&message, &frames, 0.05).unwrap();
+            let seen = people(
+                &message,
+                &frames,
+                &crate::tf_buffer::TfBuffer::default(),
+                0.05,
+            )
+            .unwrap();
             let script = script.skeleton_at(10.5).limbs(0.05);
             assert_eq!(seen[0].limbs.len(), script.len(), "{format:?}");
             // The ZED's keypoints are float32.
