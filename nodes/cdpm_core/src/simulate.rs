@@ -381,7 +381,7 @@ fn closest(pairs: &[PairDistance]) -> ([usize; 2], f64) {
 
 /// How far above the human threshold the predictive policy already moves a carriage away from
 /// a limb, and aims for (m): an arm coming closer slowly is kept off the threshold, and the
-/// carriage is the avoidance's, not the cable pairs', until the limb is this far past it.
+/// carriage is the avoidance's, not the cable pairs', until the limb is twice this past it.
 const PREDICTIVE_HUMAN_BAND_M: f64 = 0.1;
 
 /// A reconfiguration rule with its state, as its policy makes it, and the avoidance of people
@@ -414,8 +414,9 @@ pub struct TickInput<'a> {
     pub ahead: Lookahead<'a>,
     /// Where the carriages are and how fast they move (`None`: at their set-points).
     pub carriages: Option<Carriages<'a>>,
-    /// Every cable against every limb of the people beside the robot, measured as `pairs`.
-    pub humans: &'a [HumanPair],
+    /// Every cable against every limb of the people beside the robot, measured as `pairs`;
+    /// `None` when the people are not known (the platform holds for that).
+    pub humans: Option<&'a [HumanPair]>,
 }
 
 impl Rule {
@@ -487,32 +488,37 @@ impl Rule {
                 // The thesis steps from where the cable rule left the set-points.
                 self.before.copy_from_slice(setpoints);
                 let actions = &mut decision.human_actions;
+                let humans = input.humans.unwrap_or_default();
                 decision.human_hold =
                     self.human
-                        .decide(robot, input.humans, &self.before, setpoints, actions);
+                        .decide(robot, humans, &self.before, setpoints, actions);
                 due
             }
             CableRule::Predictive(rule) => {
                 // People first: the carriages that move for a limb get their targets from the
                 // avoidance and are pinned there, and the rule's step then takes every carriage
-                // toward its target within speed, acceleration and wrench feasibility.
-                self.before.copy_from_slice(setpoints);
-                let now = input.carriages.map_or(&self.before[..], |c| c.heights);
-                let mut targets = rule.targets().to_vec();
-                let actions = &mut decision.human_actions;
-                decision.human_hold =
-                    self.human
-                        .decide(robot, input.humans, now, &mut targets, actions);
-                let near = self.human.threshold_m() + 2.0 * self.human.band_m();
-                for cable in 0..robot.cable_count() {
-                    let pinned = input
-                        .humans
-                        .iter()
-                        .any(|p| p.cable == cable && too_close(p.closest.distance, near));
-                    rule.pin(cable, pinned);
-                }
-                for action in decision.human_actions.iter().filter(|a| a.moved) {
-                    rule.set_target(action.cable, action.z);
+                // toward its target within speed, acceleration and wrench feasibility. While
+                // the people are not known, the pins stay as they were: only fresh data showing
+                // a cable clear releases its carriage.
+                decision.human_actions.clear();
+                decision.human_hold = None;
+                if let Some(humans) = input.humans {
+                    self.before.copy_from_slice(setpoints);
+                    let now = input.carriages.map_or(&self.before[..], |c| c.heights);
+                    let mut targets = rule.targets().to_vec();
+                    let actions = &mut decision.human_actions;
+                    decision.human_hold =
+                        self.human.decide(robot, humans, now, &mut targets, actions);
+                    let near = self.human.threshold_m() + 2.0 * self.human.band_m();
+                    for cable in 0..robot.cable_count() {
+                        let pinned = humans
+                            .iter()
+                            .any(|p| p.cable == cable && too_close(p.closest.distance, near));
+                        rule.pin(cable, pinned);
+                    }
+                    for action in decision.human_actions.iter().filter(|a| a.moved) {
+                        rule.set_target(action.cable, action.z);
+                    }
                 }
                 let ahead = &input.ahead;
                 rule.decide(robot, input.dt, ahead, input.carriages, setpoints, decision);

@@ -257,3 +257,85 @@ fn at_its_limit_a_carriage_holds_the_platform_until_the_operator_steps_back() {
     assert_eq!(s.tension.infeasible_ticks, 0);
     assert_on_path("predictive", &run, "circular");
 }
+
+#[test]
+fn while_the_people_are_unknown_a_carriage_moved_for_a_person_stays_where_it_was_sent() {
+    use cdpm_core::CableGeometry;
+    use cdpm_core::distance::{Capsule, Segment, all_cable_pairs};
+    use cdpm_core::human::{Limb, Person, cable_limb_pairs};
+    use cdpm_core::predictive::{Carriages, Lookahead};
+    use cdpm_core::reconfig::Decision;
+    use cdpm_core::simulate::{Rule, TickInput};
+
+    let robot = Robot::load(params("robots/thesis_8cable.yaml")).unwrap();
+    let pose = Pose::from_xyz_rpy([3.5, 3.5, 4.0], [0.0; 3]);
+    let home = robot.home_heights();
+    // A hand 0.3 m under cable 8, a third of the way from its carriage: 0.15 m from it.
+    let cable_8 = CableGeometry::compute(&robot, &pose, &home).segment(7);
+    let under = cable_8.start + (cable_8.end - cable_8.start) / 3.0 - nalgebra::Vector3::z() * 0.3;
+    let hand = Person {
+        id: "1".into(),
+        limbs: vec![Limb {
+            name: "right_hand".into(),
+            capsule: Capsule {
+                axis: Segment {
+                    start: under,
+                    end: under,
+                },
+                radius: 0.15,
+            },
+        }],
+    };
+    // After the hand sends carriage 8 up, the people are unknown (None), or known and gone.
+    let run = |after: Option<&[cdpm_core::human::HumanPair]>| {
+        // 0.12 m between cables: home keeps every pair clear at this pose, so the way home
+        // is open once the carriage is released.
+        let config = PredictiveConfig {
+            return_home: true,
+            ..PredictiveConfig::new(0.12)
+        };
+        let mut rule = Rule::new(&robot, &Policy::Predictive(config), 0.35, &home);
+        let (mut setpoints, rates) = (home.clone(), vec![0.0; 8]);
+        let mut decision = Decision::default();
+        let (mut pairs, mut humans) = (Vec::new(), Vec::new());
+        let mut raised = 0.0;
+        for tick in 0..40 {
+            let geometry = CableGeometry::compute(&robot, &pose, &setpoints);
+            all_cable_pairs(&geometry, &mut pairs);
+            cable_limb_pairs(&geometry, std::slice::from_ref(&hand), &mut humans);
+            let input = TickInput {
+                t: tick as f64 * 0.1,
+                dt: 0.1,
+                pairs: &pairs,
+                ahead: Lookahead {
+                    poses: &[pose],
+                    spacing_s: 0.1,
+                },
+                carriages: Some(Carriages {
+                    heights: &setpoints.clone(),
+                    rates: &rates,
+                }),
+                humans: if tick < 20 { Some(&humans) } else { after },
+            };
+            rule.tick(&robot, &input, &mut setpoints, &mut decision);
+            if tick == 19 {
+                raised = setpoints[7];
+            }
+        }
+        (raised, setpoints[7])
+    };
+    let (raised, unknown) = run(None);
+    assert!(
+        raised > home[7] + 0.2,
+        "the hand sends cable 8 up: {raised} m"
+    );
+    assert_eq!(
+        unknown, raised,
+        "held where it was sent while the people are unknown"
+    );
+    let (_, known_gone) = run(Some(&[]));
+    assert!(
+        known_gone < raised - 0.1,
+        "known to be gone: it returns home ({known_gone} m)"
+    );
+}

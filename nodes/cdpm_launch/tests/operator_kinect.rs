@@ -11,7 +11,7 @@
 mod support;
 
 use cdpm_core::human::{Joint, ScriptedOperator};
-use cdpm_nodes::collision_monitor::skeletons::k4abt_index;
+use cdpm_nodes::collision_monitor::kinect::k4abt_index;
 use cdpm_test_harness::isolation::rerun_isolated;
 use cdpm_test_harness::python;
 use serde_json::{Value, json};

@@ -91,6 +91,15 @@ impl TfBuffer {
             } else {
                 link.fixed = None;
                 let stamp = t.header.stamp.to_nanos();
+                // Time went back past the history (a replayed bag, or one sample stamped far
+                // ahead): start the link again rather than drop every sample from now on.
+                if link
+                    .samples
+                    .back()
+                    .is_some_and(|(newest, _)| stamp < newest - self.history_ns)
+                {
+                    link.samples.clear();
+                }
                 let at = link.samples.partition_point(|(s, _)| *s <= stamp);
                 if at > 0 && link.samples[at - 1].0 == stamp {
                     link.samples[at - 1].1 = pose;
@@ -143,8 +152,13 @@ impl TfBuffer {
     fn chain(&self, frame: &str) -> Result<Vec<String>, String> {
         let mut chain = vec![frame.to_owned()];
         while let Some(link) = self.links.get(chain.last().expect("not empty")) {
-            if chain.len() > MAX_DEPTH || chain.contains(&link.parent) {
+            if chain.contains(&link.parent) {
                 return Err(format!("the TF tree above {frame} loops"));
+            }
+            if chain.len() > MAX_DEPTH {
+                return Err(format!(
+                    "{frame} is more than {MAX_DEPTH} links from its root"
+                ));
             }
             chain.push(link.parent.clone());
         }

@@ -35,13 +35,14 @@ pub struct HumanAction {
     pub limb: usize,
     /// The distance that triggered it (m).
     pub distance: f64,
-    /// The carriage's set-point after it (m).
+    /// Where it sends the carriage (m): the thesis' set-point, or the predictive rule's target.
     pub z: f64,
     /// False: it could not move away (at a limit), and the operator must step back.
     pub moved: bool,
 }
 
-/// Why the platform holds for a person: the closest cable–limb pair below the threshold.
+/// Why the platform holds for a person: the closest cable–limb pair below the threshold, or
+/// one whose carriage is still on its way away from the limb.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HumanHold {
     /// The pair.

@@ -328,7 +328,7 @@ impl<'a> Simulation<'a> {
                 heights: &self.heights,
                 rates: &self.rates,
             }),
-            humans: &self.human_pairs,
+            humans: Some(&self.human_pairs),
         };
         let decided = self
             .rule

@@ -5,6 +5,7 @@
 //! skeletons it reads (`skeleton_input`) go out again, on the canonical joints, on `skeletons`.
 
 mod config;
+pub mod kinect;
 mod people;
 mod serve;
 pub mod skeletons;

@@ -2,7 +2,9 @@
 //! `skeleton_timeout_s` at the tick. In lockstep: the newest stamped at or before the tick, and
 //! only once a sample stamped at or after it has come (the tracker is past the tick), so that a
 //! run gives the same people whatever the timing. Anything else leaves the people unknown, and
-//! the platform holds.
+//! the platform holds. A person who was in a sample less than `skeleton_timeout_s` before the
+//! tick and is missing from the one it uses is not taken as gone yet (a tracker that loses an
+//! occluded person just stops sending them): the people are unknown until then.
 
 use std::collections::VecDeque;
 
@@ -91,9 +93,28 @@ impl PeopleBuffer {
             ));
         }
         match people {
-            Ok(people) => PeopleAt::Known(people),
+            Ok(people) => match self.vanished(tick_ns, *stamp, people) {
+                Some(gone) => PeopleAt::Unknown(format!(
+                    "person {gone:?} left the view less than skeleton_timeout_s ({} s) ago",
+                    self.timeout_ns as f64 / 1e9
+                )),
+                None => PeopleAt::Known(people),
+            },
             Err(why) => PeopleAt::Unknown(why.clone()),
         }
+    }
+
+    /// A person in a sample between `skeleton_timeout_s` before `tick_ns` and `stamp_ns` (the
+    /// chosen sample's) who is not among `people`.
+    fn vanished(&self, tick_ns: i64, stamp_ns: i64, people: &[Person]) -> Option<&str> {
+        let since = tick_ns.saturating_sub(self.timeout_ns);
+        self.samples
+            .iter()
+            .filter(|(s, _)| (since..stamp_ns).contains(s))
+            .filter_map(|(_, seen)| seen.as_ref().ok())
+            .flatten()
+            .map(|p| p.id.as_str())
+            .find(|id| !people.iter().any(|p| p.id == *id))
     }
 }
 
@@ -103,16 +124,27 @@ mod tests {
 
     const MS: i64 = 1_000_000;
 
-    fn person(id: &str) -> Vec<Person> {
+    /// One person, "1", whose only limb is named `mark`: which sample a tick took.
+    fn person(mark: &str) -> Vec<Person> {
+        let point = nalgebra::Point3::origin();
         vec![Person {
-            id: id.into(),
-            limbs: Vec::new(),
+            id: "1".into(),
+            limbs: vec![cdpm_core::human::Limb {
+                name: mark.into(),
+                capsule: cdpm_core::distance::Capsule {
+                    axis: cdpm_core::distance::Segment {
+                        start: point,
+                        end: point,
+                    },
+                    radius: 0.1,
+                },
+            }],
         }]
     }
 
     fn id(at: PeopleAt<'_>) -> String {
         match at {
-            PeopleAt::Known(people) => people[0].id.clone(),
+            PeopleAt::Known(people) => people[0].limbs[0].name.clone(),
             other => format!("{other:?}"),
         }
     }
@@ -169,5 +201,28 @@ mod tests {
         buffer.push(0, Ok(person("too old")));
         assert_eq!(buffer.samples.front().unwrap().0, (1000 - KEPT as i64) * MS);
         assert_eq!(id(buffer.at(999 * MS, true)), "999");
+    }
+
+    #[test]
+    fn a_person_missing_from_the_newest_sample_is_not_taken_as_gone_for_the_timeout() {
+        for lockstep in [false, true] {
+            let mut buffer = PeopleBuffer::new(0.5);
+            buffer.push(1000 * MS, Ok(person("seen")));
+            buffer.push(1100 * MS, Ok(Vec::new()));
+            let gone = "person \"1\" left the view less than skeleton_timeout_s (0.5 s) ago";
+            assert_eq!(
+                buffer.at(1100 * MS, lockstep),
+                PeopleAt::Unknown(gone.into()),
+                "lockstep {lockstep}"
+            );
+            buffer.push(1500 * MS, Ok(Vec::new()));
+            assert_eq!(
+                buffer.at(1500 * MS, lockstep),
+                PeopleAt::Unknown(gone.into())
+            );
+            // Half a second after it was last seen, nobody is there.
+            buffer.push(1501 * MS, Ok(Vec::new()));
+            assert_eq!(buffer.at(1501 * MS, lockstep), PeopleAt::Known(&[]));
+        }
     }
 }

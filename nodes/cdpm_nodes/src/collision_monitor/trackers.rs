@@ -16,7 +16,7 @@ use futures::{Stream, StreamExt};
 
 use super::CollisionConfig;
 use super::skeletons::{self, SkeletonInput};
-use super::zed;
+use super::{kinect, zed};
 
 /// Skeleton samples as they come: read and checked, or why one was refused.
 pub type Samples<'a> = Pin<Box<dyn Stream<Item = Result<HumanSkeletonArray, String>> + Send + 'a>>;
@@ -77,8 +77,10 @@ impl Tracker {
     pub fn samples<'a>(&'a self, log: &NodeLog) -> Samples<'a> {
         match &self.input {
             Input::None => Box::pin(futures::stream::pending()),
-            Input::Native(r) => read(r, log, |m| skeletons::checked_native(m).map(|()| m.clone())),
-            Input::AzureKinect(r) => read(r, log, skeletons::from_azure_kinect),
+            Input::Native(r) => read(r, log, |m| {
+                skeletons::checked_native(m).map(|()| skeletons::with_canonical_limbs(m))
+            }),
+            Input::AzureKinect(r) => read(r, log, kinect::from_azure_kinect),
             Input::Zed(r) => read(r, log, zed::from_zed),
             Input::ZedInterfaces(r) => read(r, log, |m| zed::from_zed(&m.0)),
         }

@@ -13,29 +13,11 @@ use cdpm_msgs::geometry_msgs::Point;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_msgs::zed_msgs::{KEYPOINTS, Keypoint3D, Object, ObjectsStamped};
 
+use super::kinect::K4ABT;
 use super::skeletons::{MAX_PEOPLE, canonical_limbs, finite};
 
-/// The canonical joints in the ZED SDK's `BODY_34_PARTS` numbering.
-const BODY_34: [(usize, Joint); 15] = [
-    (0, Joint::Pelvis),
-    (3, Joint::Neck),
-    (26, Joint::Head),
-    (5, Joint::LeftShoulder),
-    (6, Joint::LeftElbow),
-    (7, Joint::LeftWrist),
-    (12, Joint::RightShoulder),
-    (13, Joint::RightElbow),
-    (14, Joint::RightWrist),
-    (18, Joint::LeftHip),
-    (19, Joint::LeftKnee),
-    (20, Joint::LeftAnkle),
-    (22, Joint::RightHip),
-    (23, Joint::RightKnee),
-    (24, Joint::RightAnkle),
-];
-
 /// In `BODY_38_PARTS`, whose first 30 `BODY_70_PARTS` shares; the nose stands for the head.
-const BODY_38: [(usize, Joint); 15] = [
+const BODY_38: [(i32, Joint); 15] = [
     (0, Joint::Pelvis),
     (4, Joint::Neck),
     (5, Joint::Head),
@@ -54,7 +36,7 @@ const BODY_38: [(usize, Joint); 15] = [
 ];
 
 /// In `BODY_18_PARTS` (COCO order), which has no pelvis: it is the middle of the hips.
-const BODY_18: [(usize, Joint); 14] = [
+const BODY_18: [(i32, Joint); 14] = [
     (1, Joint::Neck),
     (0, Joint::Head),
     (5, Joint::LeftShoulder),
@@ -71,11 +53,12 @@ const BODY_18: [(usize, Joint); 14] = [
     (10, Joint::RightAnkle),
 ];
 
-/// The keypoint numbering of `body_format`, or `None` for one this reader does not know.
-fn numbering(body_format: i8) -> Option<&'static [(usize, Joint)]> {
+/// The keypoint numbering of `body_format` (`BODY_34` is k4abt's), or `None` for one this
+/// reader does not know.
+fn numbering(body_format: i8) -> Option<&'static [(i32, Joint)]> {
     match body_format {
         Object::BODY_18 => Some(&BODY_18),
-        Object::BODY_34 => Some(&BODY_34),
+        Object::BODY_34 => Some(&K4ABT),
         Object::BODY_38 | Object::BODY_70 => Some(&BODY_38),
         _ => None,
     }
@@ -133,7 +116,7 @@ pub fn from_zed(message: &ObjectsStamped) -> Result<HumanSkeletonArray, String> 
             };
             let keypoints = &object.skeleton_3d.keypoints;
             for &(index, joint) in numbering {
-                let seen = keypoint(&keypoints[index])
+                let seen = keypoint(&keypoints[index as usize])
                     .map_err(|e| format!("{what}: {} ({index}): {e}", joint.name()))?;
                 if let Some(position) = seen {
                     joints.push(HumanJoint {
@@ -201,7 +184,8 @@ pub fn zed_objects(header: &Header, id: i16, skeleton: &Skeleton) -> ObjectsStam
     for &(index, joint) in &BODY_38 {
         if let Some(at) = skeleton.joint(joint) {
             // The wrapper's float32 keypoints: a tracker's own resolution, far below a millimetre.
-            object.skeleton_3d.keypoints[index].kp = [at.x as f32, at.y as f32, at.z as f32];
+            object.skeleton_3d.keypoints[index as usize].kp =
+                [at.x as f32, at.y as f32, at.z as f32];
         }
     }
     ObjectsStamped {
@@ -243,7 +227,7 @@ mod tests {
     fn every_body_format_gives_the_canonical_joints_at_their_keypoints() {
         let skeleton = operator();
         for (format, numbering) in [
-            (Object::BODY_34, &BODY_34[..]),
+            (Object::BODY_34, &K4ABT[..]),
             (Object::BODY_38, &BODY_38[..]),
             (Object::BODY_70, &BODY_38[..]),
             (Object::BODY_18, &BODY_18[..]),
@@ -254,7 +238,8 @@ mod tests {
             object.skeleton_3d.keypoints = [Keypoint3D { kp: [f32::NAN; 3] }; KEYPOINTS];
             for &(index, joint) in numbering {
                 let at = skeleton.joint(joint).unwrap();
-                object.skeleton_3d.keypoints[index].kp = [at.x as f32, at.y as f32, at.z as f32];
+                object.skeleton_3d.keypoints[index as usize].kp =
+                    [at.x as f32, at.y as f32, at.z as f32];
             }
             let read = from_zed(&message).unwrap();
             checked_native(&read).unwrap();

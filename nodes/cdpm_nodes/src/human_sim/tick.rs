@@ -8,7 +8,7 @@ use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::ObjectsStamped;
 
 use super::{HumanSimConfig, TrackerFormat};
-use crate::collision_monitor::{skeletons, zed};
+use crate::collision_monitor::{kinect, skeletons, zed};
 
 /// A sample in the configured format.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,9 +50,10 @@ impl HumanSimTick {
                 people: vec![skeletons::native_person(&self.operator.id, &skeleton)],
             }),
             TrackerFormat::AzureKinect => {
+                // body_id is declared within 0 … 1000: it fits either format.
                 let body = i32::try_from(self.config.body_id).unwrap_or(1);
                 HumanSample::AzureKinect(MarkerArray {
-                    markers: skeletons::azure_kinect_markers(&header, body, &skeleton),
+                    markers: kinect::azure_kinect_markers(&header, body, &skeleton),
                 })
             }
             TrackerFormat::Zed => {
@@ -66,7 +67,8 @@ impl HumanSimTick {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision_monitor::skeletons::{Frames, checked_native, from_azure_kinect, people};
+    use crate::collision_monitor::kinect::from_azure_kinect;
+    use crate::collision_monitor::skeletons::{Frames, checked_native, people};
 
     #[test]
     fn every_format_carries_the_scripted_operator_at_the_run_time() {

@@ -15,6 +15,7 @@
 //! commanded velocity ([`MotionAhead`]).
 
 mod config;
+mod hold;
 mod lookahead;
 mod rule;
 mod serve;

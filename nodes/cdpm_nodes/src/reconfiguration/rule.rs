@@ -102,14 +102,15 @@ impl Reconfigurator {
     }
 
     /// Tick at time `t` (s): the commanded `pose`, the `measured` carriages, and the cable
-    /// `pairs` and cable–limb pairs `humans` the collision monitor measured there.
+    /// `pairs` and cable–limb pairs `humans` the collision monitor measured there (`None`: the
+    /// people are not known).
     pub fn tick(
         &mut self,
         robot: &Robot,
         t: f64,
         pose: &Pose,
         measured: Carriages<'_>,
-        (pairs, humans): (&[PairDistance], &[HumanPair]),
+        (pairs, humans): (&[PairDistance], Option<&[HumanPair]>),
     ) -> Outcome<'_> {
         let dt = self
             .last_t
@@ -194,7 +195,7 @@ mod tests {
             rates: &still,
         };
         let setpoints = node
-            .tick(&robot, 0.0, &pose, at_home, (&pairs, &[]))
+            .tick(&robot, 0.0, &pose, at_home, (&pairs, Some(&[])))
             .setpoints
             .to_vec();
         assert!(setpoints[0] > home[0], "cable_1's carriage sets off up");
@@ -207,7 +208,7 @@ mod tests {
             heights: &heights,
             rates: &rates,
         };
-        node.tick(&robot, dt, &pose, measured, (&pairs, &[]))
+        node.tick(&robot, dt, &pose, measured, (&pairs, Some(&[])))
             .lagging
     }
 

@@ -14,6 +14,7 @@ use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_ros::diagnostics::{Level, Status};
 
+use super::hold::hold_reason;
 use super::{MotionAhead, Reconfigurator};
 
 /// What one tick publishes.
@@ -97,7 +98,11 @@ impl ReconfigurationTick {
             heights: &measured.heights,
             rates: &measured.height_rates,
         };
-        let pairs = (self.pairs.as_slice(), self.humans.as_slice());
+        let known = clearance.people_unknown.is_empty();
+        let pairs = (
+            self.pairs.as_slice(),
+            known.then_some(self.humans.as_slice()),
+        );
         let threshold = self.rule.human_threshold_m();
         let outcome = self
             .rule
@@ -141,61 +146,15 @@ impl ReconfigurationTick {
                 human_event_message(robot, header.clone(), action, person, limb)
             }))
             .collect();
-        let (hold, reason) = match (outcome.lagging, outcome.wait) {
-            _ if !clearance.people_unknown.is_empty() => (
-                true,
-                format!("people unknown: {}", clearance.people_unknown),
-            ),
-            _ if outcome.human_hold.is_some() => {
-                let held = outcome.human_hold.expect("matched");
-                let pair = &held.pair;
-                let (person, limb) = names(people, pair.person, pair.limb);
-                let cable = &robot.cables[pair.cable].name;
-                let distance = pair.closest.distance;
-                (
-                    true,
-                    if held.at_limit {
-                        format!(
-                            "{cable} is {distance:.3} m from {person}'s {limb} (below \
-                             {threshold} m) and its carriage is at its limit: the operator must \
-                             step back"
-                        )
-                    } else if cdpm_core::human::too_close(distance, threshold) {
-                        format!(
-                            "{cable} is {distance:.3} m from {person}'s {limb} (below \
-                             {threshold} m): moving its carriage away"
-                        )
-                    } else {
-                        format!(
-                            "{cable} is {distance:.3} m from {person}'s {limb} (nearing \
-                             {threshold} m): moving its carriage away"
-                        )
-                    },
-                )
-            }
-            (Some((cable, gap)), _) => (
-                true,
-                format!(
-                    "carriage {} is {gap:.3} m from where its drive should have taken it",
-                    robot.cables[cable].name
-                ),
-            ),
-            (None, Some(wait)) => (
-                true,
-                format!(
-                    "waiting for the carriages: {}–{} would be {:.4} m apart {}",
-                    robot.cables[wait.pair.0].name,
-                    robot.cables[wait.pair.1].name,
-                    wait.distance,
-                    if wait.ahead_s > 0.0 {
-                        format!("in {:.1} s", wait.ahead_s)
-                    } else {
-                        "now".to_owned()
-                    }
-                ),
-            ),
-            (None, None) => (false, String::new()),
-        };
+        let reason = hold_reason(
+            robot,
+            people,
+            threshold,
+            &clearance.people_unknown,
+            &outcome,
+        );
+        let hold = reason.is_some();
+        let reason = reason.unwrap_or_default();
         let rail = RailCommand {
             header: header.clone(),
             name: self.cable_names.clone(),
@@ -294,7 +253,7 @@ fn reported_pairs(
 }
 
 /// The id and the limb name of person `person`'s limb `limb` in `people`.
-fn names(people: &[(String, Vec<String>)], person: usize, limb: usize) -> (&str, &str) {
+pub(super) fn names(people: &[(String, Vec<String>)], person: usize, limb: usize) -> (&str, &str) {
     let (id, limbs) = &people[person];
     (id, &limbs[limb])
 }
