@@ -193,6 +193,28 @@ mod tests {
     }
 
     #[test]
+    fn several_bodies_are_several_people_and_a_body_missing_a_joint_leaves_them_unknown() {
+        let (near, far) = (operator().skeleton_at(10.0), operator().skeleton_at(0.0));
+        let header = Header::new(Time::from_nanos(1), "world");
+        let mut markers = azure_kinect_markers(&header, 1, &near);
+        markers.extend(azure_kinect_markers(&header, 2, &far));
+        let read = from_azure_kinect(&MarkerArray {
+            markers: markers.clone(),
+        })
+        .unwrap();
+        let seen = people(&read, &world(), &TfBuffer::default(), 0.05).unwrap();
+        let ids: Vec<&str> = seen.iter().map(|p| p.id.as_str()).collect();
+        assert_eq!(ids, ["1", "2"]);
+        assert_eq!(seen[0].limbs, near.limbs(0.05));
+        assert_eq!(seen[1].limbs, far.limbs(0.05));
+        // Body 2 without its right wrist (k4abt 14): not a body without a right forearm.
+        markers.retain(|m| m.id != 214);
+        let read = from_azure_kinect(&MarkerArray { markers }).unwrap();
+        let why = people(&read, &world(), &TfBuffer::default(), 0.05).unwrap_err();
+        assert_eq!(why, "person \"2\": no joint right_wrist");
+    }
+
+    #[test]
     fn malformed_kinect_input_is_refused_with_the_marker_named() {
         let skeleton = operator().skeleton_at(0.0);
         let header = Header::new(Time::from_nanos(1), "depth_camera_link");
