@@ -31,7 +31,7 @@ import time
 from dataclasses import dataclass
 
 # Discovery on loopback only, and the ROS 2 header and JointState types.
-from cyclone_peer import Header, JointState, Time, announce, as_dict
+from cyclone_peer import Header, JointState, Point, Pose, Quaternion, Time, announce, as_dict
 
 from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
@@ -41,27 +41,6 @@ from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader, InvalidSample
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
-
-
-@dataclass
-class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
-    x: float64
-    y: float64
-    z: float64
-
-
-@dataclass
-class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
-    x: float64
-    y: float64
-    z: float64
-    w: float64
-
-
-@dataclass
-class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
-    position: Point
-    orientation: Quaternion
 
 
 @dataclass

@@ -15,8 +15,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from cyclone_peer import Header, JointState, Time, announce
-from cyclone_operator import Point
+from cyclone_peer import Header, JointState, Point, Time, announce
 
 from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant

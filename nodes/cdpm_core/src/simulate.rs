@@ -392,6 +392,8 @@ pub struct Rule {
     human: HumanAvoidance,
     /// The carriages' set-points at the start of the tick.
     before: Vec<f64>,
+    /// The predictive rule's targets, as the avoidance of people moves them.
+    targets: Vec<f64>,
 }
 
 /// The rule for cable pairs.
@@ -438,6 +440,7 @@ impl Rule {
             cables,
             human: HumanAvoidance::new(robot, human_threshold_m, step),
             before: heights.to_vec(),
+            targets: heights.to_vec(),
         }
     }
 
@@ -505,10 +508,11 @@ impl Rule {
                 if let Some(humans) = input.humans {
                     self.before.copy_from_slice(setpoints);
                     let now = input.carriages.map_or(&self.before[..], |c| c.heights);
-                    let mut targets = rule.targets().to_vec();
+                    self.targets.copy_from_slice(rule.targets());
                     let actions = &mut decision.human_actions;
                     decision.human_hold =
-                        self.human.decide(robot, humans, now, &mut targets, actions);
+                        self.human
+                            .decide(robot, humans, now, &mut self.targets, actions);
                     let near = self.human.threshold_m() + 2.0 * self.human.band_m();
                     for cable in 0..robot.cable_count() {
                         let pinned = humans

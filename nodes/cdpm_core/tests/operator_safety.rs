@@ -85,8 +85,6 @@ fn thesis() -> Policy {
 #[test]
 fn cable_8_moves_away_within_a_second_while_the_platform_holds_on_its_path() {
     for (name, threshold) in RUNS {
-        let trajectory = Trajectory::load(params(&format!("trajectories/{name}.csv"))).unwrap();
-        let samples: Vec<Pose> = trajectory.samples.iter().map(|s| s.pose).collect();
         // The predictive rule has lowered cable 8 before this arm comes on the circular run:
         // the arm is above the cable, whose carriage goes down to its limit (see
         // `at_its_limit_a_carriage_holds_the_platform_until_the_operator_steps_back`).
@@ -119,16 +117,7 @@ fn cable_8_moves_away_within_a_second_while_the_platform_holds_on_its_path() {
                 }
                 assert!(arm, "{label}: no move for the reaching arm");
                 // Paused, never altered: every pose on the path, in order, to the end.
-                let mut segment = 0;
-                for tick in &run.ticks {
-                    segment = on_path(&samples, segment, &tick.pose)
-                        .unwrap_or_else(|| panic!("{label}: t = {} s off the path", tick.t));
-                }
-                assert_eq!(
-                    run.ticks.last().unwrap().pose,
-                    *samples.last().unwrap(),
-                    "{label}"
-                );
+                assert_on_path(&label, &run, name);
                 // After each detection, back above the threshold within 1.0 s.
                 let below: Vec<(f64, bool)> = run
                     .ticks

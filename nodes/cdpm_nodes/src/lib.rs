@@ -88,6 +88,25 @@ pub(crate) mod test_files {
     pub fn thesis() -> Robot {
         Robot::load(repo("params/robots/thesis_8cable.yaml")).unwrap()
     }
+
+    /// The scripted operator of the circular cable–human run.
+    pub const CIRCULAR_OPERATOR: &str = "params/operators/circular_cable_8.yaml";
+
+    /// That operator, loaded.
+    pub fn circular_operator() -> cdpm_core::human::ScriptedOperator {
+        cdpm_core::human::ScriptedOperator::load(repo(CIRCULAR_OPERATOR)).unwrap()
+    }
+
+    /// Skeletons in `world` only: no tracker frame.
+    pub fn world_frames() -> crate::collision_monitor::skeletons::Frames {
+        crate::collision_monitor::skeletons::Frames {
+            world: "world".into(),
+            tracker: (
+                String::new(),
+                cdpm_core::Pose::from_xyz_rpy([0.0; 3], [0.0; 3]),
+            ),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -223,40 +223,44 @@ fn pose_of(t: &cdpm_msgs::geometry_msgs::Transform) -> Option<Isometry3<f64>> {
     ))
 }
 
+/// A transform of `child` in `parent` at `stamp_ns`: moved by `xyz`, turned by `yaw` about z.
+#[cfg(test)]
+pub(crate) fn transform(
+    parent: &str,
+    child: &str,
+    stamp_ns: i64,
+    xyz: [f64; 3],
+    yaw: f64,
+) -> cdpm_msgs::geometry_msgs::TransformStamped {
+    let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+    cdpm_msgs::geometry_msgs::TransformStamped {
+        header: cdpm_msgs::std_msgs::Header::new(
+            cdpm_msgs::builtin_interfaces::Time::from_nanos(stamp_ns),
+            parent,
+        ),
+        child_frame_id: child.into(),
+        transform: cdpm_msgs::geometry_msgs::Transform {
+            translation: cdpm_msgs::geometry_msgs::Vector3 {
+                x: xyz[0],
+                y: xyz[1],
+                z: xyz[2],
+            },
+            rotation: cdpm_msgs::geometry_msgs::Quaternion {
+                x: q.i,
+                y: q.j,
+                z: q.k,
+                w: q.w,
+            },
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use cdpm_msgs::builtin_interfaces::Time;
-    use cdpm_msgs::geometry_msgs::{Transform, TransformStamped, Vector3};
-    use cdpm_msgs::std_msgs::Header;
+    use cdpm_msgs::geometry_msgs::TransformStamped;
     use nalgebra::{Point3, Vector3 as V};
-
-    fn transform(
-        parent: &str,
-        child: &str,
-        stamp_ns: i64,
-        xyz: [f64; 3],
-        yaw: f64,
-    ) -> TransformStamped {
-        let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
-        TransformStamped {
-            header: Header::new(Time::from_nanos(stamp_ns), parent),
-            child_frame_id: child.into(),
-            transform: Transform {
-                translation: Vector3 {
-                    x: xyz[0],
-                    y: xyz[1],
-                    z: xyz[2],
-                },
-                rotation: cdpm_msgs::geometry_msgs::Quaternion {
-                    x: q.i,
-                    y: q.j,
-                    z: q.k,
-                    w: q.w,
-                },
-            },
-        }
-    }
 
     fn message(transforms: Vec<TransformStamped>) -> TFMessage {
         TFMessage { transforms }

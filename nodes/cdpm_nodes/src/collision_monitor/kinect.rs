@@ -147,33 +147,14 @@ pub fn azure_kinect_markers(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision_monitor::skeletons::{Frames, checked_native, native_person, people};
+    use crate::collision_monitor::skeletons::{checked_native, native_person, people};
+    use crate::test_files::{circular_operator, world_frames};
     use crate::tf_buffer::TfBuffer;
-    use cdpm_core::Pose;
-    use cdpm_core::human::ScriptedOperator;
     use cdpm_msgs::builtin_interfaces::Time;
-
-    fn operator() -> ScriptedOperator {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../params/operators/circular_cable_8.yaml"
-        );
-        ScriptedOperator::load(path).unwrap()
-    }
-
-    fn world() -> Frames {
-        Frames {
-            world: "world".into(),
-            tracker: (
-                String::new(),
-                Pose::from_position(nalgebra::Vector3::zeros()),
-            ),
-        }
-    }
 
     #[test]
     fn kinect_markers_and_native_messages_give_the_same_people() {
-        let skeleton = operator().skeleton_at(10.0);
+        let skeleton = circular_operator().skeleton_at(10.0);
         let header = Header::new(Time::from_nanos(10_000_000_000), "world");
         let markers = MarkerArray {
             markers: azure_kinect_markers(&header, 3, &skeleton),
@@ -184,8 +165,8 @@ mod tests {
             people: vec![native_person("3", &skeleton)],
         };
         checked_native(&native).unwrap();
-        let a = people(&from_kinect, &world(), &TfBuffer::default(), 0.05).unwrap();
-        let b = people(&native, &world(), &TfBuffer::default(), 0.05).unwrap();
+        let a = people(&from_kinect, &world_frames(), &TfBuffer::default(), 0.05).unwrap();
+        let b = people(&native, &world_frames(), &TfBuffer::default(), 0.05).unwrap();
         assert_eq!(a[0].limbs, b[0].limbs);
         assert_eq!(a[0].id, "3");
         let expected = skeleton.limbs(0.05);
@@ -194,7 +175,10 @@ mod tests {
 
     #[test]
     fn several_bodies_are_several_people_and_a_body_missing_a_joint_leaves_them_unknown() {
-        let (near, far) = (operator().skeleton_at(10.0), operator().skeleton_at(0.0));
+        let (near, far) = (
+            circular_operator().skeleton_at(10.0),
+            circular_operator().skeleton_at(0.0),
+        );
         let header = Header::new(Time::from_nanos(1), "world");
         let mut markers = azure_kinect_markers(&header, 1, &near);
         markers.extend(azure_kinect_markers(&header, 2, &far));
@@ -202,7 +186,7 @@ mod tests {
             markers: markers.clone(),
         })
         .unwrap();
-        let seen = people(&read, &world(), &TfBuffer::default(), 0.05).unwrap();
+        let seen = people(&read, &world_frames(), &TfBuffer::default(), 0.05).unwrap();
         let ids: Vec<&str> = seen.iter().map(|p| p.id.as_str()).collect();
         assert_eq!(ids, ["1", "2"]);
         assert_eq!(seen[0].limbs, near.limbs(0.05));
@@ -210,13 +194,13 @@ mod tests {
         // Body 2 without its right wrist (k4abt 14): not a body without a right forearm.
         markers.retain(|m| m.id != 214);
         let read = from_azure_kinect(&MarkerArray { markers }).unwrap();
-        let why = people(&read, &world(), &TfBuffer::default(), 0.05).unwrap_err();
+        let why = people(&read, &world_frames(), &TfBuffer::default(), 0.05).unwrap_err();
         assert_eq!(why, "person \"2\": no joint right_wrist");
     }
 
     #[test]
     fn malformed_kinect_input_is_refused_with_the_marker_named() {
-        let skeleton = operator().skeleton_at(0.0);
+        let skeleton = circular_operator().skeleton_at(0.0);
         let header = Header::new(Time::from_nanos(1), "depth_camera_link");
         let good = azure_kinect_markers(&header, 0, &skeleton);
         let refuse = |change: &dyn Fn(&mut Vec<Marker>)| {

@@ -287,37 +287,19 @@ pub fn stamp_or(message: &HumanSkeletonArray, arrival: Time) -> Time {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use cdpm_core::human::ScriptedOperator;
+    use crate::test_files::{circular_operator, world_frames};
     use cdpm_msgs::std_msgs::Header;
-
-    fn operator() -> ScriptedOperator {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../params/operators/circular_cable_8.yaml"
-        );
-        ScriptedOperator::load(path).unwrap()
-    }
-
-    fn world() -> Frames {
-        Frames {
-            world: "world".into(),
-            tracker: (
-                String::new(),
-                Pose::from_position(nalgebra::Vector3::zeros()),
-            ),
-        }
-    }
 
     #[test]
     fn a_camera_frame_is_placed_by_the_tracker_pose_and_an_unknown_one_is_not_guessed() {
-        let skeleton = operator().skeleton_at(0.0);
+        let skeleton = circular_operator().skeleton_at(0.0);
         let header = Header::new(Time::from_nanos(1), "depth_camera_link");
         let message = HumanSkeletonArray {
             header,
             people: vec![native_person("1", &skeleton)],
         };
         assert_eq!(
-            people(&message, &world(), &TfBuffer::default(), 0.0).unwrap_err(),
+            people(&message, &world_frames(), &TfBuffer::default(), 0.0).unwrap_err(),
             "frame \"depth_camera_link\" has no transform to \"world\": depth_camera_link and \
              world are not in one TF tree (publish it on /tf or /tf_static, or set tracker_frame \
              and tracker_pose)"
@@ -336,26 +318,8 @@ mod tests {
         let expected = Point3::new(1.0 - pelvis.y, 2.0 + pelvis.x, 3.0 + pelvis.z);
         assert!((torso.capsule.axis.start - expected).norm() < 1e-12);
         // The same camera on /tf_static, two links deep (world → base → camera).
-        let link = |parent: &str, child: &str, xyz: [f64; 3], yaw: f64| {
-            let q = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
-            cdpm_msgs::geometry_msgs::TransformStamped {
-                header: Header::new(Time::default(), parent),
-                child_frame_id: child.into(),
-                transform: cdpm_msgs::geometry_msgs::Transform {
-                    translation: cdpm_msgs::geometry_msgs::Vector3 {
-                        x: xyz[0],
-                        y: xyz[1],
-                        z: xyz[2],
-                    },
-                    rotation: cdpm_msgs::geometry_msgs::Quaternion {
-                        x: q.i,
-                        y: q.j,
-                        z: q.k,
-                        w: q.w,
-                    },
-                },
-            }
-        };
+        let link =
+            |parent, child, xyz, yaw| crate::tf_buffer::transform(parent, child, 0, xyz, yaw);
         let mut tf = TfBuffer::default();
         let tree = cdpm_msgs::tf2_msgs::TFMessage {
             transforms: vec![
@@ -369,7 +333,7 @@ mod tests {
             ],
         };
         tf.insert(&tree, true).unwrap();
-        let by_tf = people(&message, &world(), &tf, 0.0).unwrap();
+        let by_tf = people(&message, &world_frames(), &tf, 0.0).unwrap();
         for (a, b) in by_tf[0].limbs.iter().zip(&by_pose[0].limbs) {
             assert!((a.capsule.axis.start - b.capsule.axis.start).norm() < 1e-12);
             assert!((a.capsule.axis.end - b.capsule.axis.end).norm() < 1e-12);
@@ -378,7 +342,7 @@ mod tests {
 
     #[test]
     fn a_person_whose_tracking_is_lost_leaves_the_people_unknown() {
-        let skeleton = operator().skeleton_at(0.0);
+        let skeleton = circular_operator().skeleton_at(0.0);
         let mut person = native_person("7", &skeleton);
         person.tracking_state = HumanSkeleton::TRACKING_SEARCHING;
         let message = HumanSkeletonArray {
@@ -387,7 +351,7 @@ mod tests {
         };
         checked_native(&message).unwrap();
         assert_eq!(
-            people(&message, &world(), &TfBuffer::default(), 0.0).unwrap_err(),
+            people(&message, &world_frames(), &TfBuffer::default(), 0.0).unwrap_err(),
             "person \"7\" (native): tracking lost"
         );
         let mut unknown = message.clone();
@@ -401,7 +365,7 @@ mod tests {
 
     #[test]
     fn a_native_person_has_every_canonical_limb_at_least_as_thick_as_a_body() {
-        let skeleton = operator().skeleton_at(0.0);
+        let skeleton = circular_operator().skeleton_at(0.0);
         let mut person = native_person("1", &skeleton);
         person.limbs.retain(|l| l.name != "right_forearm");
         person.limbs[0].radius = 0.0;

@@ -197,27 +197,9 @@ pub fn zed_objects(header: &Header, id: i16, skeleton: &Skeleton) -> ObjectsStam
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision_monitor::skeletons::{Frames, checked_native, people};
-    use cdpm_core::human::ScriptedOperator;
+    use crate::collision_monitor::skeletons::{checked_native, people};
+    use crate::test_files::{circular_operator, world_frames};
     use cdpm_msgs::builtin_interfaces::Time;
-
-    fn operator() -> Skeleton {
-        let file = format!(
-            "{}/../../params/operators/circular_cable_8.yaml",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        ScriptedOperator::load(file).unwrap().skeleton_at(10.0)
-    }
-
-    fn world() -> Frames {
-        Frames {
-            world: "world".into(),
-            tracker: (
-                String::new(),
-                cdpm_core::Pose::from_xyz_rpy([0.0; 3], [0.0; 3]),
-            ),
-        }
-    }
 
     fn header() -> Header {
         Header::new(Time::from_nanos(7), "world")
@@ -225,7 +207,7 @@ mod tests {
 
     #[test]
     fn every_body_format_gives_the_canonical_joints_at_their_keypoints() {
-        let skeleton = operator();
+        let skeleton = circular_operator().skeleton_at(10.0);
         for (format, numbering) in [
             (Object::BODY_34, &K4ABT[..]),
             (Object::BODY_38, &BODY_38[..]),
@@ -245,7 +227,7 @@ mod tests {
             checked_native(&read).unwrap();
             let person = &people(
                 &read,
-                &world(),
+                &world_frames(),
                 &crate::tf_buffer::TfBuffer::default(),
                 0.05,
             )
@@ -272,13 +254,13 @@ mod tests {
 
     #[test]
     fn an_unseen_joint_or_a_lost_track_leaves_the_people_unknown() {
-        let skeleton = operator();
+        let skeleton = circular_operator().skeleton_at(10.0);
         let mut message = zed_objects(&header(), 1, &skeleton);
         message.objects[0].skeleton_3d.keypoints[17].kp = [f32::NAN; 3];
         let read = from_zed(&message).unwrap();
         let why = people(
             &read,
-            &world(),
+            &world_frames(),
             &crate::tf_buffer::TfBuffer::default(),
             0.05,
         )
@@ -289,7 +271,7 @@ mod tests {
             message.objects[0].tracking_state = state;
             let why = people(
                 &from_zed(&message).unwrap(),
-                &world(),
+                &world_frames(),
                 &crate::tf_buffer::TfBuffer::default(),
                 0.05,
             )
@@ -301,7 +283,7 @@ mod tests {
         assert!(
             people(
                 &from_zed(&message).unwrap(),
-                &world(),
+                &world_frames(),
                 &crate::tf_buffer::TfBuffer::default(),
                 0.05
             )
@@ -311,7 +293,7 @@ mod tests {
 
     #[test]
     fn malformed_zed_input_is_refused_with_the_object_named() {
-        let skeleton = operator();
+        let skeleton = circular_operator().skeleton_at(10.0);
         let good = zed_objects(&header(), 1, &skeleton);
         let refuse = |change: &dyn Fn(&mut ObjectsStamped)| {
             let mut message = good.clone();

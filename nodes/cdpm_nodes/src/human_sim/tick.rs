@@ -68,22 +68,13 @@ impl HumanSimTick {
 mod tests {
     use super::*;
     use crate::collision_monitor::kinect::from_azure_kinect;
-    use crate::collision_monitor::skeletons::{Frames, checked_native, people};
+    use crate::collision_monitor::skeletons::{checked_native, people};
 
     #[test]
     fn every_format_carries_the_scripted_operator_at_the_run_time() {
-        let operator_file = format!(
-            "{}/../../params/operators/circular_cable_8.yaml",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        let frames = Frames {
-            world: "world".into(),
-            tracker: (
-                String::new(),
-                cdpm_core::Pose::from_xyz_rpy([0.0; 3], [0.0; 3]),
-            ),
-        };
-        let script = ScriptedOperator::load(&operator_file).unwrap();
+        let operator_file = crate::test_files::repo(crate::test_files::CIRCULAR_OPERATOR);
+        let frames = crate::test_files::world_frames();
+        let script = crate::test_files::circular_operator();
         let start = 1_766_000_000_000_000_000;
         for format in [
             TrackerFormat::Native,

@@ -200,13 +200,7 @@ fn reported_pairs(
     clearance: &Clearance,
     out: &mut Vec<PairDistance>,
 ) -> Result<(), String> {
-    let index = |name: &str| {
-        robot
-            .cables
-            .iter()
-            .position(|c| c.name == name)
-            .ok_or_else(|| format!("no cable {name:?}"))
-    };
+    let index = |name: &str| cable_index(robot, name);
     out.clear();
     for pair in clearance
         .pairs
@@ -252,6 +246,23 @@ fn reported_pairs(
     Ok(())
 }
 
+/// The index of cable `name`, or that there is none.
+fn cable_index(robot: &Robot, name: &str) -> Result<usize, String> {
+    robot
+        .cables
+        .iter()
+        .position(|c| c.name == name)
+        .ok_or_else(|| format!("no cable {name:?}"))
+}
+
+/// The index of `key` in `keys`, which gains it if it is new.
+fn index_or_push<K: PartialEq>(keys: &mut Vec<K>, key: K) -> usize {
+    keys.iter().position(|k| *k == key).unwrap_or_else(|| {
+        keys.push(key);
+        keys.len() - 1
+    })
+}
+
 /// The id and the limb name of person `person`'s limb `limb` in `people`.
 pub(super) fn names(people: &[(String, Vec<String>)], person: usize, limb: usize) -> (&str, &str) {
     let (id, limbs) = &people[person];
@@ -275,11 +286,7 @@ fn reported_human_pairs(
         .iter()
         .filter(|p| p.kind == ClearancePair::CABLE_HUMAN)
     {
-        let cable = robot
-            .cables
-            .iter()
-            .position(|c| c.name == pair.cable_a)
-            .ok_or_else(|| format!("no cable {:?}", pair.cable_a))?;
+        let cable = cable_index(robot, &pair.cable_a)?;
         let (a, b) = (pair.point_a, pair.point_b);
         let finite = [a.x, a.y, a.z, b.x, b.y, b.z, pair.distance]
             .into_iter()
@@ -297,14 +304,7 @@ fn reported_human_pairs(
                 people.len() - 1
             }
         };
-        let limbs = &mut people[person].1;
-        let limb = match limbs.iter().position(|l| *l == pair.limb) {
-            Some(l) => l,
-            None => {
-                limbs.push(pair.limb.clone());
-                limbs.len() - 1
-            }
-        };
+        let limb = index_or_push(&mut people[person].1, pair.limb.clone());
         let indices = (cable, person, limb);
         out.push(HumanPair::reported(
             geometry,
@@ -328,11 +328,7 @@ pub fn human_event_message(
     let cable = robot.cables[action.cable].name.clone();
     ReconfigurationEvent {
         header,
-        kind: if action.moved {
-            ReconfigurationEvent::MOVED
-        } else {
-            ReconfigurationEvent::AT_LIMIT
-        },
+        kind: event_kind(action.moved),
         cable_a: cable.clone(),
         cable_b: String::new(),
         person: person.to_owned(),
@@ -343,15 +339,20 @@ pub fn human_event_message(
     }
 }
 
+/// An event's kind: a carriage moved, or held at its limit.
+fn event_kind(moved: bool) -> u8 {
+    if moved {
+        ReconfigurationEvent::MOVED
+    } else {
+        ReconfigurationEvent::AT_LIMIT
+    }
+}
+
 /// The `events` message of one action.
 pub fn event_message(robot: &Robot, header: Header, action: &Action) -> ReconfigurationEvent {
     ReconfigurationEvent {
         header,
-        kind: if action.moved {
-            ReconfigurationEvent::MOVED
-        } else {
-            ReconfigurationEvent::AT_LIMIT
-        },
+        kind: event_kind(action.moved),
         cable_a: robot.cables[action.pair.0].name.clone(),
         cable_b: robot.cables[action.pair.1].name.clone(),
         person: String::new(),
