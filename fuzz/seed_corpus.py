@@ -13,13 +13,18 @@ KINDS = ["sensor_msgs/msg/JointState", "geometry_msgs/msg/PoseStamped", "cdpm_ms
          "cdpm_msgs/msg/MotionHold", "cdpm_msgs/msg/Clearance", "cdpm_msgs/msg/CableTensions",
          "cdpm_msgs/msg/ReconfigurationEvent", "diagnostic_msgs/msg/DiagnosticArray",
          "tf2_msgs/msg/TFMessage", "rcl_interfaces/msg/Log", "visualization_msgs/msg/MarkerArray",
-         "cdpm_msgs/msg/HumanSkeletonArray", "zed_msgs/msg/ObjectsStamped", "std_msgs/msg/String"]
+         "cdpm_msgs/msg/HumanSkeletonArray", "zed_msgs/msg/ObjectsStamped",
+         ("tf2_msgs/msg/TFMessage", "hri_msgs/msg/IdsList"), "std_msgs/msg/String"]
 golden = {m["type"]: bytes.fromhex(m["cdr_hex"]) for m in
           json.loads((root / "tests/fixtures/cdr_golden.json").read_text())["messages"]}
 (corpus / "cdr_decode").mkdir(parents=True, exist_ok=True)
-for kind, interface in enumerate(KINDS):
-    body = golden[interface][4:]  # without the encapsulation header
-    (corpus / "cdr_decode" / interface.replace("/", "_")).write_bytes(bytes([kind]) + body)
+for kind, interfaces in enumerate(KINDS):
+    # A pair is decoded as one message of both, each part aligned as CDR aligns it.
+    body = b""
+    for interface in interfaces if isinstance(interfaces, tuple) else (interfaces,):
+        body += bytes(-len(body) % 4) + golden[interface][4:]  # without the encapsulation header
+    name = "+".join(interfaces) if isinstance(interfaces, tuple) else interfaces
+    (corpus / "cdr_decode" / name.replace("/", "_")).write_bytes(bytes([kind]) + body)
 (corpus / "robot_file").mkdir(parents=True, exist_ok=True)
 for robot in (root / "params/robots").glob("*.yaml"):
     (corpus / "robot_file" / robot.name).write_bytes(robot.read_bytes())

@@ -2,8 +2,9 @@
 //! what decodes goes through the tick of the node that subscribes to it (joint_states through
 //! the collision monitor, poses through the kinematics' command checks, winch and rail commands
 //! through the plant's step, clearances through the reconfiguration rule, pause requests and
-//! stop notices through the trajectory, transforms through the TF buffer, Azure Kinect markers, ZED objects and native skeletons
-//! through the collision monitor's adapters and its tick). Nothing may panic.
+//! stop notices through the trajectory, transforms through the TF buffer, Azure Kinect markers,
+//! ZED objects, ROS4HRI body lists with their frames and native skeletons through the collision
+//! monitor's adapters and its tick). Nothing may panic.
 #![no_main]
 
 use std::sync::OnceLock;
@@ -17,6 +18,7 @@ use cdpm_msgs::cdpm::{
 };
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
 use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::hri_msgs::IdsList;
 use cdpm_msgs::rcl_interfaces::Log;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
@@ -30,6 +32,7 @@ use cdpm_core::simulate::Policy;
 use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_nodes::collision_monitor::kinect::from_azure_kinect;
+use cdpm_nodes::collision_monitor::ros4hri::{PendingBodies, Placement};
 use cdpm_nodes::collision_monitor::skeletons::{checked_native, people};
 use cdpm_nodes::collision_monitor::zed::from_zed;
 use cdpm_nodes::collision_monitor::{CollisionConfig, CollisionTick};
@@ -85,7 +88,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let robot = robot();
-    match kind % 17 {
+    match kind % 18 {
         0 => {
             if let Some(state) = decode::<JointState>(bytes) {
                 let (pose, _) = at_rest(robot);
@@ -110,7 +113,7 @@ fuzz_target!(|data: &[u8]| {
             let mut plant = PlantTick::new(robot.clone(), &config, Time::default()).expect("the plant at rest");
             let now = std::time::Instant::now();
             plant.reset_estop(now).expect("nothing holds the e-stop");
-            if kind % 17 == 2 {
+            if kind % 18 == 2 {
                 if let Some(rail) = decode::<RailCommand>(bytes) {
                     let _ = plant.rail(rail);
                 }
@@ -189,6 +192,20 @@ fuzz_target!(|data: &[u8]| {
                 && let Ok(skeletons) = from_zed(&objects)
             {
                 measure(robot, &skeletons);
+            }
+        }
+        16 => {
+            if let Some((transforms, list)) = decode::<(TFMessage, IdsList)>(bytes) {
+                let mut tf = TfBuffer::default();
+                let _ = tf.insert(&transforms, false);
+                let mut bodies = PendingBodies::default();
+                if bodies.offer(list).is_ok() {
+                    for placement in bodies.placed(&tf, "world") {
+                        if let Placement::Placed(skeletons) = placement {
+                            measure(robot, &skeletons);
+                        }
+                    }
+                }
             }
         }
         _ => {

@@ -301,6 +301,11 @@ const DEFINITIONS: &[Definition] = &[
         uses: &[HEADER, ZED_OBJECT],
     },
     Definition {
+        interface: "hri_msgs/msg/IdsList",
+        text: include_str!("../hri_msgs/IdsList.msg"),
+        uses: &[HEADER],
+    },
+    Definition {
         interface: "zed_interfaces/msg/ObjectsStamped",
         text: include_str!("../zed_msgs/ObjectsStamped.msg"),
         uses: &[HEADER, ZED_OBJECT],

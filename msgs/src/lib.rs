@@ -11,6 +11,7 @@ pub mod convert;
 pub mod definitions;
 pub mod diagnostic_msgs;
 pub mod geometry_msgs;
+pub mod hri_msgs;
 pub mod rcl_interfaces;
 pub mod rosgraph_msgs;
 pub mod sensor_msgs;

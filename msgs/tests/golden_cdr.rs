@@ -1,6 +1,6 @@
 //! Every message type against golden CDR bytes made by an independent serializer (`rosbags`,
-//! ROS 2 Jazzy typestore, our `.msg` files and the ZED wrapper's `zed_msgs` fields): see
-//! `tests/scripts/make_cdr_golden.py`.
+//! ROS 2 Jazzy typestore, our `.msg` files, the ZED wrapper's `zed_msgs` and ROS4HRI's
+//! `hri_msgs` fields): see `tests/scripts/make_cdr_golden.py`.
 //!
 //! For each type: the fixture's values, read into our struct, encode to exactly the golden bytes;
 //! the golden bytes decode to exactly those values; and our struct holds every field the fixture
@@ -10,7 +10,7 @@ use std::collections::BTreeSet;
 
 use byteorder::LittleEndian;
 use cdpm_msgs::{
-    RosMessage, builtin_interfaces, cdpm, diagnostic_msgs, geometry_msgs, rcl_interfaces,
+    RosMessage, builtin_interfaces, cdpm, diagnostic_msgs, geometry_msgs, hri_msgs, rcl_interfaces,
     rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs, zed_msgs,
 };
 use serde_json::Value;
@@ -133,6 +133,7 @@ fn every_message_matches_the_independent_serializer() {
         check::<cdpm::HumanLimb>(&fixtures),
         check::<cdpm::HumanSkeleton>(&fixtures),
         check::<cdpm::HumanSkeletonArray>(&fixtures),
+        check::<hri_msgs::IdsList>(&fixtures),
         check::<zed_msgs::Keypoint3D>(&fixtures),
         check::<zed_msgs::Keypoint2Df>(&fixtures),
         check::<zed_msgs::Keypoint2Di>(&fixtures),

@@ -3,7 +3,8 @@
 
 The bytes come from the `rosbags` package: its ROS 2 Jazzy typestore for the standard types,
 our own `msgs/msg/*.msg` files parsed by rosbags for `cdpm_msgs`, and the ZED wrapper's
-`zed_msgs` fields as listed in `msgs/zed_msgs/*.msg`. Each sample's values are written
+`zed_msgs` fields as listed in `msgs/zed_msgs/*.msg`, and ROS4HRI's `hri_msgs` fields as listed
+in `msgs/hri_msgs/*.msg`. Each sample's values are written
 beside its bytes, so the Rust test (`msgs/tests/golden_cdr.rs`) builds the same message from the
 values, encodes it and compares, then decodes the bytes and compares the values.
 
@@ -30,6 +31,8 @@ for path in sorted((ROOT / "msgs" / "msg").glob("*.msg")):
     own_types.update(get_types_from_msg(path.read_text(), f"cdpm_msgs/msg/{path.stem}"))
 for path in sorted((ROOT / "msgs" / "zed_msgs").glob("*.msg")):
     own_types.update(get_types_from_msg(path.read_text(), f"zed_msgs/msg/{path.stem}"))
+for path in sorted((ROOT / "msgs" / "hri_msgs").glob("*.msg")):
+    own_types.update(get_types_from_msg(path.read_text(), f"hri_msgs/msg/{path.stem}"))
 typestore.register(own_types)
 
 NUMPY_TYPES = {
@@ -214,6 +217,8 @@ SAMPLES = {
     "zed_msgs/msg/ObjectsStamped": {"header": stamp(9, 33_000_000, "zed_left_camera_frame"),
                                     "objects": [ZED_OBJECT,
                                                 dict(ZED_OBJECT, label_id=8, body_format=0)]},
+    "hri_msgs/msg/IdsList": {"header": stamp(10, 66_000_000, "head_front_camera"),
+                             "ids": ["67dd1", "b0", "c1d2e3f"]},
     "cdpm_msgs/msg/MotionHold": {"header": stamp(6, 0, "world"), "hold": True,
                                  "reason": "carriage cable7 moving"},
 }
@@ -231,7 +236,7 @@ def main():
     out.write_text(json.dumps({
         "generator": "tests/scripts/make_cdr_golden.py",
         "serializer": "rosbags (ROS 2 Jazzy typestore; cdpm_msgs from msgs/msg/*.msg; zed_msgs from "
-                      "msgs/zed_msgs/*.msg)",
+                      "msgs/zed_msgs/*.msg; hri_msgs from msgs/hri_msgs/*.msg)",
         "messages": fixtures,
     }, indent=1) + "\n")
     print(f"wrote {len(fixtures)} messages to {out}")

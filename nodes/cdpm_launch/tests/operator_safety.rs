@@ -3,7 +3,8 @@
 //! the native one (sinusoidal, random) and read by the collision monitor's adapters, in
 //! lockstep: each run's summary equals its offline twin's (`cdpm simulate --human`), ticks and
 //! events exactly, floats within 1e-9. The circular run again with the operator as a ZED camera
-//! publishes it (float32 keypoints): the same, floats within 1e-5.
+//! publishes it (float32 keypoints): the same, floats within 1e-5; and as a ROS4HRI tracker
+//! (the list of bodies, each joint a frame on `/tf`): the same, floats within 1e-9.
 
 mod support;
 
@@ -49,23 +50,24 @@ fn the_three_cable_human_runs_over_dds_equal_their_offline_twins() {
     ) {
         return;
     }
-    let zed = |text: String| {
-        text.replace("format: azure_kinect", "format: zed")
-            .replace("skeleton_input: azure_kinect", "skeleton_input: zed")
-    };
-    for (name, threshold, domain, tolerance) in [
-        ("circular", 0.35, "81", 1e-9),
-        ("sinusoidal", 0.45, "82", 1e-9),
-        ("random", 0.5, "83", 1e-9),
-        ("circular", 0.35, "85", 1e-5),
+    for (name, threshold, domain, tolerance, tracker) in [
+        ("circular", 0.35, "81", 1e-9, None),
+        ("sinusoidal", 0.45, "82", 1e-9, None),
+        ("random", 0.5, "83", 1e-9, None),
+        ("circular", 0.35, "85", 1e-5, Some("zed")),
+        ("circular", 0.35, "86", 1e-9, Some("ros4hri")),
     ] {
         let reference = offline(name, threshold);
         let runs = tempfile::tempdir().unwrap();
-        let as_zed = domain == "85";
-        let file = if as_zed {
-            edited_launch_file(runs.path(), &format!("human_{name}"), zed)
-        } else {
-            repo().join(format!("launch_scripts/human_{name}.yaml"))
+        let file = match tracker {
+            Some(tracker) => edited_launch_file(runs.path(), &format!("human_{name}"), |text| {
+                text.replace("format: azure_kinect", &format!("format: {tracker}"))
+                    .replace(
+                        "skeleton_input: azure_kinect",
+                        &format!("skeleton_input: {tracker}"),
+                    )
+            }),
+            None => repo().join(format!("launch_scripts/human_{name}.yaml")),
         };
         let output = launcher_for(&file, runs.path(), domain).output().unwrap();
         assert!(

@@ -6,6 +6,8 @@
 //! in translation, spherical in rotation) and never extrapolated: a stamp outside a dynamic
 //! link's samples has no transform, as in tf2. Memory is bounded: at most [`MAX_FRAMES`]
 //! frames, and per dynamic link the samples of the last `history` (at most [`MAX_SAMPLES`]).
+//! When the frames are full, a dynamic link not heard from for longer than the history (a
+//! tracked body that left: ROS4HRI names each body's frames anew) makes room for a new one.
 
 use std::collections::{HashMap, VecDeque};
 
@@ -63,7 +65,10 @@ impl TfBuffer {
                 Some(format!("frames {parent:?} → {child:?}"))
             } else if pose.is_none() {
                 Some(format!("{parent} → {child}: not a pose"))
-            } else if !self.links.contains_key(child) && self.links.len() >= MAX_FRAMES {
+            } else if !self.links.contains_key(child)
+                && self.links.len() >= MAX_FRAMES
+                && !self.forget_stalest((!fixed).then(|| t.header.stamp.to_nanos()))
+            {
                 Some(format!("{child}: more than {MAX_FRAMES} frames"))
             } else {
                 None
@@ -121,6 +126,32 @@ impl TfBuffer {
             Ok(())
         } else {
             Err(refused.join("; "))
+        }
+    }
+
+    /// Forgets the dynamic link heard from longest ago if that is more than the history before
+    /// the newest sample of any, or `incoming_ns` (a dynamic sample's stamp); whether it did.
+    fn forget_stalest(&mut self, incoming_ns: Option<i64>) -> bool {
+        let newest_of = |link: &Link| link.samples.back().map(|(s, _)| *s);
+        let newest = self
+            .links
+            .values()
+            .filter_map(newest_of)
+            .chain(incoming_ns)
+            .max();
+        let stalest = self
+            .links
+            .iter()
+            .filter(|(_, link)| link.fixed.is_none())
+            .filter_map(|(frame, link)| Some((newest_of(link)?, frame)))
+            .min();
+        match (newest, stalest) {
+            (Some(newest), Some((heard, frame))) if newest - heard > self.history_ns => {
+                let frame = frame.clone();
+                self.links.remove(&frame);
+                true
+            }
+            _ => false,
         }
     }
 
@@ -224,7 +255,6 @@ fn pose_of(t: &cdpm_msgs::geometry_msgs::Transform) -> Option<Isometry3<f64>> {
 }
 
 /// A transform of `child` in `parent` at `stamp_ns`: moved by `xyz`, turned by `yaw` about z.
-#[cfg(test)]
 pub(crate) fn transform(
     parent: &str,
     child: &str,
@@ -401,5 +431,40 @@ mod tests {
                 .contains("more than 1000 frames")
         );
         assert!(tf.links.len() <= MAX_FRAMES);
+    }
+
+    #[test]
+    fn the_frames_of_a_body_long_gone_make_room_for_new_ones() {
+        let mut tf = TfBuffer::new(1_000);
+        let body =
+            |k: usize, stamp| transform("world", &format!("l_wrist_{k}"), stamp, [0.0; 3], 0.0);
+        let fill: Vec<_> = (0..MAX_FRAMES).map(|k| body(k, 0)).collect();
+        tf.insert(&message(fill), false).unwrap();
+        // Within the history: every frame may still be needed, the new one is refused.
+        let why = tf.insert(&message(vec![body(MAX_FRAMES, 1_000)]), false);
+        assert!(why.unwrap_err().contains("more than 1000 frames"));
+        // Past it: one gone body's frame makes room, and the newest frames stay.
+        tf.insert(&message(vec![body(0, 2_000)]), false).unwrap();
+        tf.insert(&message(vec![body(MAX_FRAMES, 2_001)]), false)
+            .unwrap();
+        assert_eq!(tf.links.len(), MAX_FRAMES);
+        assert!(
+            tf.lookup("world", &format!("l_wrist_{MAX_FRAMES}"), 2_001)
+                .is_ok()
+        );
+        assert!(tf.lookup("world", "l_wrist_0", 2_000).is_ok());
+        // A new body's first sample is enough to tell how old the others are.
+        tf.insert(&message(vec![body(MAX_FRAMES + 1, 2_002)]), false)
+            .unwrap();
+        assert!(
+            tf.links
+                .contains_key(&format!("l_wrist_{}", MAX_FRAMES + 1))
+        );
+        // A static frame is never forgotten.
+        let mut fixed = TfBuffer::new(1_000);
+        let frames: Vec<_> = (0..MAX_FRAMES).map(|k| body(k, 0)).collect();
+        fixed.insert(&message(frames), true).unwrap();
+        let late = fixed.insert(&message(vec![body(MAX_FRAMES, 5_000)]), false);
+        assert!(late.unwrap_err().contains("more than 1000 frames"));
     }
 }

@@ -94,6 +94,13 @@ pub const ZED_INTERFACES_SKELETONS: TopicSpec = topic(
     Purpose::Lockstep,
     "ZED body tracking, wrapper 4.x (skeleton_input zed_interfaces)",
 );
+/// The bodies a ROS4HRI (REP-155) tracker sees; their joints are TF frames `<link>_<id>`.
+pub const HUMANS_BODIES_TRACKED: TopicSpec = topic(
+    "/humans/bodies/tracked",
+    "hri_msgs/msg/IdsList",
+    Purpose::Lockstep,
+    "ROS4HRI: ids of the bodies tracked, each placed by its TF frames (skeleton_input ros4hri)",
+);
 /// The people the collision monitor measures the cables against.
 pub const SKELETONS: TopicSpec = topic(
     "skeletons",
@@ -210,6 +217,7 @@ pub const TOPICS: &[TopicSpec] = &[
     TRACKER_SKELETONS,
     BODY_TRACKING_DATA,
     ZED_SKELETONS,
+    HUMANS_BODIES_TRACKED,
     SKELETONS,
     RAIL_CMD,
     EVENTS,
@@ -236,6 +244,7 @@ pub const GLOBAL_TOPICS: &[&str] = &[
     "/rosout",
     "/body_tracking_data",
     "/zed/zed_node/body_trk/skeletons",
+    "/humans/bodies/tracked",
 ];
 
 /// Resolves names for one node: namespace, private names and remaps.

@@ -367,14 +367,24 @@ impl<C: NodeConfig> RosNode<C> {
         &mut self,
         spec: &TopicSpec,
     ) -> Result<Publisher<M>, StartError> {
-        let qos = spec.purpose.publisher();
+        self.publisher_as(spec, spec.purpose)
+    }
+
+    /// A publisher on `spec`'s topic with the QoS of another `purpose` (a simulated tracker's
+    /// `/tf`, transient-local so that a lockstep run loses none).
+    pub fn publisher_as<M: RosMessage>(
+        &mut self,
+        spec: &TopicSpec,
+        purpose: Purpose,
+    ) -> Result<Publisher<M>, StartError> {
+        let qos = purpose.publisher();
         let (topic, name) = self.topic::<M>(spec, qos.clone())?;
         let dds = self
             .node
             .create_publisher(&topic, Some(qos))
             .map_err(|e| StartError::Dds(format!("publisher on {}: {e}", spec.name)))?;
-        let publisher = Publisher::new(dds, &self.context.bus, &name, spec.purpose)
-            .map_err(StartError::Name)?;
+        let publisher =
+            Publisher::new(dds, &self.context.bus, &name, purpose).map_err(StartError::Name)?;
         let fqn = self.fully_qualified_name();
         writers::record_local(&self.context.local_writers, publisher.gid(), &fqn);
         if contract::writer_of(spec).is_some() {

@@ -73,7 +73,9 @@ impl NodeConfig for CollisionConfig {
                 self.skeleton_input,
                 "skeleton tracker read: none, native (cdpm_msgs/HumanSkeletonArray on \
                  tracker/skeletons), azure_kinect (visualization_msgs/MarkerArray on \
-                 /body_tracking_data)",
+                 /body_tracking_data), zed and zed_interfaces (ObjectsStamped on \
+                 /zed/zed_node/body_trk/skeletons), ros4hri (hri_msgs/IdsList on \
+                 /humans/bodies/tracked, joints on /tf)",
             ),
             ParamSpec::new(
                 "skeleton_timeout_s",

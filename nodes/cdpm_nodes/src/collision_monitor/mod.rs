@@ -7,6 +7,7 @@
 mod config;
 pub mod kinect;
 mod people;
+pub mod ros4hri;
 mod serve;
 pub mod skeletons;
 mod tick;

@@ -45,15 +45,15 @@ impl PeopleBuffer {
         self.timeout_ns = cdpm_core::nanos(timeout_s);
     }
 
-    /// A sample stamped `stamp_ns`: its people, or why they are not known. One stamped as one
-    /// already held (the same sample through a second subscription) is ignored; one older than
-    /// the oldest held is of no use and dropped.
-    pub fn push(&mut self, stamp_ns: i64, people: Result<Vec<Person>, String>) {
+    /// A sample stamped `stamp_ns`: its people, or why they are not known; whether it was
+    /// taken. One stamped as one already held (the same sample through a second subscription)
+    /// is ignored; one older than the oldest held is of no use and dropped.
+    pub fn push(&mut self, stamp_ns: i64, people: Result<Vec<Person>, String>) -> bool {
         let at = self.samples.partition_point(|(s, _)| *s < stamp_ns);
         if self.samples.get(at).is_some_and(|(s, _)| *s == stamp_ns)
             || (at == 0 && self.samples.len() == KEPT)
         {
-            return;
+            return false;
         }
         if self.samples.len() == KEPT {
             self.samples.pop_front();
@@ -61,6 +61,7 @@ impl PeopleBuffer {
         } else {
             self.samples.insert(at, (stamp_ns, people));
         }
+        true
     }
 
     /// The people at tick `tick_ns`, `lockstep` or in realtime.

@@ -9,14 +9,16 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{Clearance, HumanSkeletonArray};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_ros::logging::NodeLog;
 use cdpm_ros::throttle::Throttle;
-use cdpm_ros::{RosNode, names};
+use cdpm_ros::{Publisher, RosNode, names};
 use futures::{FutureExt, StreamExt};
 use tokio::time::Instant;
 
 use super::people::{PeopleAt, PeopleBuffer};
+use super::ros4hri::{PendingBodies, Placement};
 use super::skeletons::{self, SkeletonInput};
-use super::trackers::Tracker;
+use super::trackers::{Sample, Tracker};
 use super::{CollisionConfig, CollisionTick};
 use crate::stamp_gate::StampGate;
 use crate::tf_buffer::TfBuffer;
@@ -49,7 +51,12 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     let mut samples = tracker.samples(&log).fuse();
     let mut transforms = tracker.transforms(&log).fuse();
     let mut tf = TfBuffer::default();
-    let mut gate = StampGate::new("skeletons", node_clock.clone(), log.clone());
+    let mut intake = Intake {
+        gate: StampGate::new("skeletons", node_clock.clone(), log.clone()),
+        out: skeletons_out,
+        log: log.clone(),
+    };
+    let mut bodies = PendingBodies::default();
     let (mut refusals, mut tf_refusals) = (Throttle::default(), Throttle::default());
     let mut updates = node.config_updates();
     let mut tick = CollisionTick::new(robot, &config);
@@ -79,17 +86,22 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
                 None => return Ok(()),
             },
             sample = samples.next() => match sample {
-                Some(Ok(message)) => {
-                    let stamp = skeletons::stamp_or(&message, node_clock.now());
-                    if gate.admits(stamp) {
-                        let known = skeletons::people(&message, &frames, &tf, uncertainty_m);
-                        people.push(stamp.to_nanos(), known);
-                        if let Some(out) = &skeletons_out {
-                            crate::publish(out, "skeletons", message, &log);
-                        }
+                Some(Sample::Skeletons(Ok(message))) => {
+                    let arrival = node_clock.now();
+                    intake.take(message, arrival, &mut people, |m| {
+                        skeletons::people(m, &frames, &tf, uncertainty_m)
+                    });
+                }
+                Some(Sample::Skeletons(Err(why))) => {
+                    refusals.warn(&log, format!("skeleton dropped: {why}"));
+                }
+                Some(Sample::Bodies(list)) => {
+                    if intake.gate.admits(list.header.stamp)
+                        && let Err(why) = bodies.offer(list)
+                    {
+                        refusals.warn(&log, format!("bodies dropped: {why}"));
                     }
                 }
-                Some(Err(why)) => refusals.warn(&log, format!("skeleton dropped: {why}")),
                 None => {}
             },
             message = transforms.next() => if let Some((message, fixed)) = message
@@ -98,6 +110,20 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
                 tf_refusals.warn(&log, format!("transforms dropped: {why}"));
             },
             () = timer.fuse() => {}
+        }
+        // ROS4HRI bodies, once their frames have come.
+        for placement in bodies.placed(&tf, &frames.world) {
+            match placement {
+                Placement::Placed(message) => {
+                    let arrival = node_clock.now();
+                    intake.take(message, arrival, &mut people, |m| {
+                        skeletons::people(m, &frames, &tf, uncertainty_m)
+                    });
+                }
+                Placement::GivenUp { stamp, why } => {
+                    people.push(stamp.to_nanos(), Err(why));
+                }
+            }
         }
         if crate::apply_updates(&mut updates, &mut tick) {
             let config = updates.borrow().clone();
@@ -130,6 +156,33 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
                 Err(e) => log.warn(format!("tick at {t} s dropped: {e}")),
             }
             waiting.pop_front();
+        }
+    }
+}
+
+/// Where read skeleton samples go: checked by stamp, placed, kept for the ticks, published.
+struct Intake {
+    gate: StampGate,
+    out: Option<Publisher<HumanSkeletonArray>>,
+    log: NodeLog,
+}
+
+impl Intake {
+    /// Takes in `message`, heard at `arrival`: its people, as `place` finds them, go to
+    /// `people`, and the message out on `skeletons` unless it was already in.
+    fn take(
+        &mut self,
+        message: HumanSkeletonArray,
+        arrival: Time,
+        people: &mut PeopleBuffer,
+        place: impl FnOnce(&HumanSkeletonArray) -> Result<Vec<Person>, String>,
+    ) {
+        let stamp = skeletons::stamp_or(&message, arrival);
+        if !self.gate.admits(stamp) || !people.push(stamp.to_nanos(), place(&message)) {
+            return;
+        }
+        if let Some(out) = &self.out {
+            crate::publish(out, "skeletons", message, &self.log);
         }
     }
 }

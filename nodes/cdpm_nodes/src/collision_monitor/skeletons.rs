@@ -1,7 +1,8 @@
 //! Skeleton input: what trackers publish, mapped onto the canonical joints and limbs
 //! ([`cdpm_core::human`]) as one `cdpm_msgs/HumanSkeletonArray` (the Azure Kinect's in
-//! [`super::kinect`], the ZED's in [`super::zed`], our native one checked here), then placed in
-//! the world frame as the people the cables are measured against. No DDS.
+//! [`super::kinect`], the ZED's in [`super::zed`], ROS4HRI's in [`super::ros4hri`], our native
+//! one checked here), then placed in the world frame as the people the cables are measured
+//! against. No DDS.
 //!
 //! A sample that cannot be read (wrong sizes, a joint not finite, an unknown joint, more
 //! markers or people than any tracker sends) is refused with the reason, and the caller drops
@@ -33,6 +34,8 @@ pub enum SkeletonInput {
     Zed,
     /// The same, under the ZED wrapper 4.x's package name `zed_interfaces`.
     ZedInterfaces,
+    /// ROS4HRI (REP-155): `hri_msgs/IdsList` of the bodies tracked, their joints on `/tf`.
+    Ros4Hri,
 }
 
 impl Choice for SkeletonInput {
@@ -42,6 +45,7 @@ impl Choice for SkeletonInput {
         Self::AzureKinect,
         Self::Zed,
         Self::ZedInterfaces,
+        Self::Ros4Hri,
     ];
 
     fn name(self) -> &'static str {
@@ -51,6 +55,7 @@ impl Choice for SkeletonInput {
             Self::AzureKinect => "azure_kinect",
             Self::Zed => "zed",
             Self::ZedInterfaces => "zed_interfaces",
+            Self::Ros4Hri => "ros4hri",
         }
     }
 }

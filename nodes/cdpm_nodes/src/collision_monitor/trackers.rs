@@ -1,11 +1,13 @@
 //! The tracker a collision monitor reads, as `skeleton_input` names it: its subscriptions and
-//! its samples, each read into one `HumanSkeletonArray` or refused with the reason; and `/tf`
-//! and `/tf_static`, which place a tracker's frame in the world.
+//! its samples, each read into one `HumanSkeletonArray` or refused with the reason (ROS4HRI's
+//! lists, whose bodies are TF frames, as they come); and `/tf` and `/tf_static`, which place a
+//! tracker's frame, or a ROS4HRI body, in the world.
 
 use std::pin::Pin;
 
 use cdpm_msgs::RosMessage;
 use cdpm_msgs::cdpm::HumanSkeletonArray;
+use cdpm_msgs::hri_msgs::IdsList;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::{ObjectsStamped, ZedInterfacesObjectsStamped};
@@ -18,8 +20,16 @@ use super::CollisionConfig;
 use super::skeletons::{self, SkeletonInput};
 use super::{kinect, zed};
 
-/// Skeleton samples as they come: read and checked, or why one was refused.
-pub type Samples<'a> = Pin<Box<dyn Stream<Item = Result<HumanSkeletonArray, String>> + Send + 'a>>;
+/// A sample as it comes.
+pub enum Sample {
+    /// Read and checked, or why it was refused.
+    Skeletons(Result<HumanSkeletonArray, String>),
+    /// ROS4HRI's bodies, read once the TF tree has their frames.
+    Bodies(IdsList),
+}
+
+/// Skeleton samples as they come.
+pub type Samples<'a> = Pin<Box<dyn Stream<Item = Sample> + Send + 'a>>;
 
 /// Both durabilities of one topic: a transient-local publisher (`cdpm_human_sim`) replays what
 /// a late monitor missed, and a volatile one (a tracker's driver) matches only a volatile
@@ -29,10 +39,12 @@ type Readers<M> = (Subscription<M>, Subscription<M>);
 /// Transforms as they come, each with whether it is static.
 pub type Transforms<'a> = Pin<Box<dyn Stream<Item = (TFMessage, bool)> + Send + 'a>>;
 
-/// The subscriptions of the tracker read, and of the TF tree.
+/// The subscriptions of the tracker read, and of the TF tree: `/tf` of both durabilities (a
+/// transient-local publisher is `cdpm_human_sim` as ROS4HRI, whose frames a lockstep run must
+/// not lose), and `/tf_static`.
 pub struct Tracker {
     input: Input,
-    tf: Option<(Subscription<TFMessage>, Subscription<TFMessage>)>,
+    tf: Option<(Readers<TFMessage>, Subscription<TFMessage>)>,
 }
 
 enum Input {
@@ -46,6 +58,8 @@ enum Input {
     Zed(Readers<ObjectsStamped>),
     /// The same, 4.x.
     ZedInterfaces(Readers<ZedInterfacesObjectsStamped>),
+    /// `/humans/bodies/tracked`.
+    Ros4Hri(Readers<IdsList>),
 }
 
 impl Tracker {
@@ -54,10 +68,11 @@ impl Tracker {
         let tf = if input == SkeletonInput::None {
             None
         } else {
-            Some((
+            let dynamic = (
+                node.subscription_as(&names::TF, Purpose::Lockstep)?,
                 node.subscription(&names::TF)?,
-                node.subscription(&names::TF_STATIC)?,
-            ))
+            );
+            Some((dynamic, node.subscription(&names::TF_STATIC)?))
         };
         let input = match input {
             SkeletonInput::None => Input::None,
@@ -69,6 +84,7 @@ impl Tracker {
             SkeletonInput::ZedInterfaces => {
                 Input::ZedInterfaces(readers(node, &names::ZED_INTERFACES_SKELETONS)?)
             }
+            SkeletonInput::Ros4Hri => Input::Ros4Hri(readers(node, &names::HUMANS_BODIES_TRACKED)?),
         };
         Ok(Self { input, tf })
     }
@@ -83,6 +99,7 @@ impl Tracker {
             Input::AzureKinect(r) => read(r, log, kinect::from_azure_kinect),
             Input::Zed(r) => read(r, log, zed::from_zed),
             Input::ZedInterfaces(r) => read(r, log, |m| zed::from_zed(&m.0)),
+            Input::Ros4Hri(r) => Box::pin(both(r, log).map(Sample::Bodies)),
         }
     }
 
@@ -91,7 +108,7 @@ impl Tracker {
         match &self.tf {
             None => Box::pin(futures::stream::pending()),
             Some((dynamic, fixed)) => Box::pin(futures::stream::select(
-                dynamic.decoded(log).map(|(m, _)| (m, false)),
+                both(dynamic, log).map(|m| (m, false)),
                 fixed.decoded(log).map(|(m, _)| (m, true)),
             )),
         }
@@ -108,10 +125,18 @@ fn readers<M: RosMessage>(
     ))
 }
 
-fn read<'a, M: RosMessage>(
+/// The messages of both readers of a topic.
+fn both<'a, M: RosMessage>(
     (a, b): &'a Readers<M>,
+    log: &NodeLog,
+) -> impl Stream<Item = M> + Send + 'a {
+    futures::stream::select(a.decoded(log), b.decoded(log)).map(|(m, _)| m)
+}
+
+fn read<'a, M: RosMessage>(
+    readers: &'a Readers<M>,
     log: &NodeLog,
     convert: fn(&M) -> Result<HumanSkeletonArray, String>,
 ) -> Samples<'a> {
-    Box::pin(futures::stream::select(a.decoded(log), b.decoded(log)).map(move |(m, _)| convert(&m)))
+    Box::pin(both(readers, log).map(move |m| Sample::Skeletons(convert(&m))))
 }

@@ -15,16 +15,20 @@ pub enum TrackerFormat {
     /// A ZED camera's `zed_msgs/ObjectsStamped` (body format 38) on
     /// `/zed/zed_node/body_trk/skeletons`.
     Zed,
+    /// A ROS4HRI tracker's `hri_msgs/IdsList` on `/humans/bodies/tracked`, the joints as TF
+    /// frames on `/tf`.
+    Ros4Hri,
 }
 
 impl Choice for TrackerFormat {
-    const ALL: &'static [Self] = &[Self::Native, Self::AzureKinect, Self::Zed];
+    const ALL: &'static [Self] = &[Self::Native, Self::AzureKinect, Self::Zed, Self::Ros4Hri];
 
     fn name(self) -> &'static str {
         match self {
             Self::Native => "native",
             Self::AzureKinect => "azure_kinect",
             Self::Zed => "zed",
+            Self::Ros4Hri => "ros4hri",
         }
     }
 }
@@ -36,7 +40,7 @@ pub struct HumanSimConfig {
     pub operator_file: String,
     /// The format published.
     pub format: TrackerFormat,
-    /// The operator's body number (Azure Kinect) or tracking id (ZED).
+    /// The operator's body number (Azure Kinect), tracking id (ZED) or body id (ROS4HRI).
     pub body_id: i64,
     /// Frame of the published joints.
     pub frame_id: String,
@@ -65,7 +69,8 @@ impl NodeConfig for HumanSimConfig {
             ParamSpec::new(
                 "body_id",
                 ParamValue::Integer(self.body_id),
-                "the operator's number: azure_kinect body (marker ids body·100 + joint), zed tracking id",
+                "the operator's number: azure_kinect body (marker ids body·100 + joint), zed tracking \
+                 id, ros4hri body id (frames <link>_<id>)",
             )
             .integer_range(0, 1000),
             params::frame_id_spec(&self.frame_id),

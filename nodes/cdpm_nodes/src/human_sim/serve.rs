@@ -1,10 +1,13 @@
 //! The simulated operator on DDS: `joint_states(k)` in (its stamp only), the operator out.
 
 use cdpm_msgs::cdpm::HumanSkeletonArray;
+use cdpm_msgs::hri_msgs::IdsList;
 use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::ObjectsStamped;
 use cdpm_ros::logging::NodeLog;
+use cdpm_ros::qos::Purpose;
 use cdpm_ros::{Publisher, RosNode, names};
 use futures::StreamExt;
 
@@ -36,6 +39,8 @@ enum Outlet {
     Native(Publisher<HumanSkeletonArray>),
     AzureKinect(Publisher<MarkerArray>),
     Zed(Publisher<ObjectsStamped>),
+    /// `/tf`, transient-local as the list is: a lockstep run loses no frame of a list.
+    Ros4Hri(Box<(Publisher<TFMessage>, Publisher<IdsList>)>),
 }
 
 impl Outlet {
@@ -46,6 +51,10 @@ impl Outlet {
                 Self::AzureKinect(node.publisher(&names::BODY_TRACKING_DATA)?)
             }
             TrackerFormat::Zed => Self::Zed(node.publisher(&names::ZED_SKELETONS)?),
+            TrackerFormat::Ros4Hri => Self::Ros4Hri(Box::new((
+                node.publisher_as(&names::TF, Purpose::Lockstep)?,
+                node.publisher(&names::HUMANS_BODIES_TRACKED)?,
+            ))),
         })
     }
 
@@ -59,6 +68,11 @@ impl Outlet {
             }
             (Self::Zed(out), HumanSample::Zed(m)) => {
                 crate::publish(out, "body_trk/skeletons", m, log)
+            }
+            (Self::Ros4Hri(outlets), HumanSample::Ros4Hri(frames, list)) => {
+                let (tf, bodies) = &**outlets;
+                crate::publish(tf, "/tf", frames, log);
+                crate::publish(bodies, "/humans/bodies/tracked", list, log);
             }
             (_, sample) => log.error(format!("a sample not in the published format: {sample:?}")),
         }

@@ -3,12 +3,14 @@
 use cdpm_core::human::ScriptedOperator;
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::HumanSkeletonArray;
+use cdpm_msgs::hri_msgs::IdsList;
 use cdpm_msgs::std_msgs::Header;
+use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::ObjectsStamped;
 
 use super::{HumanSimConfig, TrackerFormat};
-use crate::collision_monitor::{kinect, skeletons, zed};
+use crate::collision_monitor::{kinect, ros4hri, skeletons, zed};
 
 /// A sample in the configured format.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +21,8 @@ pub enum HumanSample {
     AzureKinect(MarkerArray),
     /// ZED.
     Zed(ObjectsStamped),
+    /// ROS4HRI: the body's frames, then the list naming it.
+    Ros4Hri(TFMessage, IdsList),
 }
 
 /// The simulated operator's state: its script, and the run's clock.
@@ -60,6 +64,11 @@ impl HumanSimTick {
                 let id = i16::try_from(self.config.body_id).unwrap_or(1);
                 HumanSample::Zed(zed::zed_objects(&header, id, &skeleton))
             }
+            TrackerFormat::Ros4Hri => {
+                let id = self.config.body_id.to_string();
+                let (frames, list) = ros4hri::ros4hri_sample(&header, &id, &skeleton);
+                HumanSample::Ros4Hri(frames, list)
+            }
         }
     }
 }
@@ -76,10 +85,12 @@ mod tests {
         let frames = crate::test_files::world_frames();
         let script = crate::test_files::circular_operator();
         let start = 1_766_000_000_000_000_000;
+        let mut tf = crate::tf_buffer::TfBuffer::default();
         for format in [
             TrackerFormat::Native,
             TrackerFormat::AzureKinect,
             TrackerFormat::Zed,
+            TrackerFormat::Ros4Hri,
         ] {
             let config = HumanSimConfig {
                 operator_file: operator_file.clone(),
@@ -97,21 +108,19 @@ mod tests {
                 HumanSample::Zed(objects) => {
                     crate::collision_monitor::zed::from_zed(&objects).unwrap()
                 }
+                HumanSample::Ros4Hri(transforms, list) => {
+                    tf.insert(&transforms, false).unwrap();
+                    ros4hri::skeletons_at(&list, &tf, "world").unwrap()
+                }
             };
-            let seen = people(
-                &message,
-                &frames,
-                &crate::tf_buffer::TfBuffer::default(),
-                0.05,
-            )
-            .unwrap();
+            let seen = people(&message, &frames, &tf, 0.05).unwrap();
             let script = script.skeleton_at(10.5).limbs(0.05);
             assert_eq!(seen[0].limbs.len(), script.len(), "{format:?}");
-            // The ZED's keypoints are float32.
-            let tolerance = if format == TrackerFormat::Zed {
-                1e-6
-            } else {
-                0.0
+            // The ZED's keypoints are float32; ROS4HRI's joints are composed of two frames.
+            let tolerance = match format {
+                TrackerFormat::Zed => 1e-6,
+                TrackerFormat::Ros4Hri => 1e-12,
+                _ => 0.0,
             };
             for (seen, scripted) in seen[0].limbs.iter().zip(&script) {
                 assert_eq!(seen.name, scripted.name, "{format:?}");
