@@ -1,6 +1,8 @@
-//! The `cdpm_description` node: tells late joiners (RViz, recorders, the other nodes) which
-//! robot runs. It publishes the robot file's text on `robot_description` and one frame per rail
-//! on `/tf_static`, both transient-local, once at start.
+//! The `cdpm_description` node: tells late joiners (RViz, `robot_state_publisher`, recorders,
+//! the other nodes) which robot runs. It publishes, transient-local, once at start: the URDF of
+//! the frame, rails and carriages on `robot_description` ([`urdf`]), the platform's on
+//! `platform_description`, the robot file's text on `robot_config`, and one frame per rail on
+//! `/tf_static`.
 
 use cdpm_core::robot::Robot;
 use cdpm_msgs::builtin_interfaces::Time;
@@ -11,9 +13,11 @@ use cdpm_msgs::std_msgs::Header;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::RosNode;
 use cdpm_ros::diagnostics::{Level, Status};
-use cdpm_ros::names::{ROBOT_DESCRIPTION, TF_STATIC};
+use cdpm_ros::names::{PLATFORM_DESCRIPTION, ROBOT_CONFIG, ROBOT_DESCRIPTION, TF_STATIC};
 use cdpm_ros::params::{NodeConfig, ParamError, ParamSpec, ParamValue, Parameters};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+pub mod urdf;
 
 /// Parameters of `cdpm_description`.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -51,12 +55,22 @@ pub async fn serve(node: &mut RosNode<DescriptionConfig>) -> Result<(), String> 
     let path = node.config().robot_file;
     let text = std::fs::read_to_string(&path).map_err(|e| format!("robot file {path}: {e}"))?;
     let robot = Robot::from_yaml(&text).map_err(|e| format!("robot file {path}: {e}"))?;
-    let description = node.publisher::<std_msgs::String>(&ROBOT_DESCRIPTION)?;
+    let texts = [
+        (&ROBOT_DESCRIPTION, urdf::robot_urdf(&robot)),
+        (&PLATFORM_DESCRIPTION, urdf::platform_urdf(&robot)),
+        (&ROBOT_CONFIG, text),
+    ];
+    let mut publishers = Vec::with_capacity(texts.len());
+    for (spec, _) in &texts {
+        publishers.push(node.publisher::<std_msgs::String>(spec)?);
+    }
     let tf_static = node.publisher::<TFMessage>(&TF_STATIC)?;
     node.publishers_ready().await?;
-    description
-        .publish(std_msgs::String { data: text })
-        .map_err(|e| format!("robot_description: {e}"))?;
+    for (publisher, (spec, data)) in publishers.iter().zip(texts) {
+        publisher
+            .publish(std_msgs::String { data })
+            .map_err(|e| format!("{}: {e}", spec.name))?;
+    }
     tf_static
         .publish(rail_frames(&robot, node.clock().now()))
         .map_err(|e| format!("/tf_static: {e}"))?;

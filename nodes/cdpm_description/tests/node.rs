@@ -13,7 +13,9 @@ use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::RosContext;
 use cdpm_ros::args::RosArgs;
 use cdpm_ros::discovery::{DdsEnvironment, DiscoveryRange};
-use cdpm_ros::names::{DIAGNOSTICS, ROBOT_DESCRIPTION, TF_STATIC};
+use cdpm_ros::names::{
+    DIAGNOSTICS, PLATFORM_DESCRIPTION, ROBOT_CONFIG, ROBOT_DESCRIPTION, TF_STATIC,
+};
 use cdpm_ros::node::NodeSetup;
 use cdpm_test_harness::isolation::rerun_isolated;
 use ros2_client::dds::Subscription;
@@ -139,6 +141,18 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
     }
     cdpm_test_harness::runtime().block_on(async {
         let expected_text = std::fs::read_to_string(robot_file()).unwrap();
+        let robot = cdpm_core::Robot::from_yaml(&expected_text).unwrap();
+        let expected = [
+            (
+                ROBOT_DESCRIPTION,
+                cdpm_description::urdf::robot_urdf(&robot),
+            ),
+            (
+                PLATFORM_DESCRIPTION,
+                cdpm_description::urdf::platform_urdf(&robot),
+            ),
+            (ROBOT_CONFIG, expected_text.clone()),
+        ];
         for (signal, said) in [
             ("-TERM", "stopping on SIGTERM"),
             ("-INT", "stopping on SIGINT"),
@@ -167,9 +181,11 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
                 .graph_events(true)
                 .start(&context)
                 .unwrap();
-            let description = observer
-                .subscription::<std_msgs::String>(&ROBOT_DESCRIPTION)
-                .unwrap();
+            let texts: Vec<_> = expected
+                .iter()
+                .map(|(spec, _)| observer.subscription::<std_msgs::String>(spec).unwrap())
+                .collect();
+            let description = &texts[0];
             let tf_static = observer.subscription::<TFMessage>(&TF_STATIC).unwrap();
             let diagnostics = observer
                 .subscription::<DiagnosticArray>(&DIAGNOSTICS)
@@ -180,14 +196,18 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
                 .create_subscription(&rosout_topic, None)
                 .unwrap();
 
-            let texts = collect(description.dds(), Duration::from_secs(15), |m| {
-                !m.is_empty()
-            })
-            .await;
-            assert_eq!(
-                texts.first().map(|m| m.data.as_str()),
-                Some(expected_text.as_str())
-            );
+            for (subscription, (spec, text)) in texts.iter().zip(&expected) {
+                let heard = collect(subscription.dds(), Duration::from_secs(15), |m| {
+                    !m.is_empty()
+                })
+                .await;
+                assert_eq!(
+                    heard.first().map(|m| m.data.as_str()),
+                    Some(text.as_str()),
+                    "{}",
+                    spec.name
+                );
+            }
             let frames = collect(tf_static.dds(), Duration::from_secs(5), |m| !m.is_empty()).await;
             let names: Vec<&str> = frames[0]
                 .transforms

@@ -170,6 +170,8 @@ pub async fn record(
         keep::<WinchCommand>(node, &names::WINCH_CMD, r(), Some(|r, m| r.winch_cmd(&m)))?,
         keep::<std_msgs::Bool>(node, &names::ESTOP, r(), None)?,
         keep::<std_msgs::String>(node, &names::ROBOT_DESCRIPTION, r(), None)?,
+        keep::<std_msgs::String>(node, &names::PLATFORM_DESCRIPTION, r(), None)?,
+        keep::<std_msgs::String>(node, &names::ROBOT_CONFIG, r(), None)?,
         keep::<Clock>(node, &names::CLOCK, r(), None)?,
         keep::<TFMessage>(node, &names::TF, r(), None)?,
         keep::<TFMessage>(node, &names::TF_STATIC, r(), None)?,

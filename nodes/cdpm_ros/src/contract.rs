@@ -175,6 +175,8 @@ pub const CONTRACT: &[NodeContract] = &[
         inputs: &[],
         outputs: &[
             output(names::ROBOT_DESCRIPTION, Latched),
+            output(names::PLATFORM_DESCRIPTION, Latched),
+            output(names::ROBOT_CONFIG, Latched),
             output(names::TF_STATIC, Latched),
         ],
     },

@@ -164,9 +164,23 @@ pub const ESTOP: TopicSpec = topic(
     Purpose::Command,
     "true: the plant stops",
 );
-/// The robot file, for late joiners.
+/// The frame, rails and carriages as URDF, for `robot_state_publisher` and RViz.
 pub const ROBOT_DESCRIPTION: TopicSpec = topic(
     "robot_description",
+    "std_msgs/msg/String",
+    Purpose::Latched,
+    "URDF of the frame, rails and carriages (a prismatic joint per carriage), transient-local",
+);
+/// The platform and its anchors as URDF: a second tree, placed by `world` → `platform`.
+pub const PLATFORM_DESCRIPTION: TopicSpec = topic(
+    "platform_description",
+    "std_msgs/msg/String",
+    Purpose::Latched,
+    "URDF of the platform rooted at platform, an anchor_<i> frame per cable, transient-local",
+);
+/// The robot file, for late joiners.
+pub const ROBOT_CONFIG: TopicSpec = topic(
+    "robot_config",
     "std_msgs/msg/String",
     Purpose::Latched,
     "the robot file in use (YAML), transient-local",
@@ -228,6 +242,8 @@ pub const TOPICS: &[TopicSpec] = &[
     TENSIONS,
     ESTOP,
     ROBOT_DESCRIPTION,
+    PLATFORM_DESCRIPTION,
+    ROBOT_CONFIG,
     CLOCK,
     TF,
     TF_STATIC,
