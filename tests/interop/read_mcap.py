@@ -3,7 +3,9 @@
 every message from the schemas the file itself carries, and prints what it found as JSON:
 whether the file is complete (summary and footer written), message counts per topic, the joint
 count of every joint_states message, each joint_states and winch_cmd stamp, the platform's
-position on every `pose` message (stamp, x, y, z), every `plant_hold` and `motion_hold` (stamp,
+position on every `pose` message (stamp, x, y, z) and its orientation (stamp, x, y, z, w), each
+`joint_states`' carriage heights (stamp, {joint: height}), every `/tf` transform (stamp,
+parent, child, x, y, z, qx, qy, qz, qw), every `plant_hold` and `motion_hold` (stamp,
 hold, reason), every `rail_cmd` (stamp, heights), per `clearance` the closest cable–limb pair
 (stamp, cable, person, limb, distance) and why the people were unknown (stamp, reason),
 every /diagnostics status (name, level, message, values), every /rosout line (logger, text), the
@@ -66,6 +68,9 @@ def main(path):
     stamps = []
     winch_stamps = []
     poses = []
+    orientations = []
+    carriages = []
+    transforms = []
     plant_holds = []
     motion_holds = []
     rails = []
@@ -85,11 +90,20 @@ def main(path):
             assert len(decoded.position) == len(decoded.velocity) == len(decoded.effort) == len(decoded.name)
             stamps.append(nanos(decoded.header.stamp))
             times["joint_states"].append([nanos(decoded.header.stamp), message.log_time])
+            heights = {n: p for n, p in zip(decoded.name, decoded.position) if n.endswith("_carriage")}
+            carriages.append([nanos(decoded.header.stamp), heights])
         elif channel.topic.endswith("/winch_cmd"):
             winch_stamps.append(nanos(decoded.header.stamp))
         elif channel.topic.endswith("/pose"):
             position = decoded.pose.position
             poses.append([nanos(decoded.header.stamp), position.x, position.y, position.z])
+            q = decoded.pose.orientation
+            orientations.append([nanos(decoded.header.stamp), q.x, q.y, q.z, q.w])
+        elif channel.topic == "/tf":
+            for t in decoded.transforms:
+                v, q = t.transform.translation, t.transform.rotation
+                transforms.append([nanos(t.header.stamp), t.header.frame_id, t.child_frame_id,
+                                   v.x, v.y, v.z, q.x, q.y, q.z, q.w])
         elif channel.topic.endswith("/plant_hold"):
             plant_holds.append([nanos(decoded.header.stamp), decoded.hold, decoded.reason])
         elif channel.topic.endswith("/motion_hold"):
@@ -114,7 +128,9 @@ def main(path):
                 statuses.append([status.name, status.level, status.message, values])
     print(json.dumps({"profile": profile, "complete": complete, "counts": counts, "joints": joints,
                       "joint_state_stamps": stamps, "winch_cmd_stamps": winch_stamps,
-                      "poses": poses, "plant_holds": plant_holds,
+                      "poses": poses, "orientations": orientations,
+                      "carriage_heights": carriages, "tf": transforms,
+                      "plant_holds": plant_holds,
                       "motion_holds": motion_holds, "rails": rails, "closest_limbs": limbs,
                       "people_unknown": unknown,
                       "diagnostics": statuses, "rosout": rosout, "times": times,

@@ -108,11 +108,6 @@ pub fn load_robot_param(path: &str) -> Result<Robot, ParamError> {
     })
 }
 
-/// Name of the frame of rail `index` (0-based), e.g. `rail_1`.
-pub fn rail_frame(index: usize) -> String {
-    format!("rail_{}", index + 1)
-}
-
 /// One static transform per rail: its foot (x, y, 0) in the robot's world frame, axes parallel
 /// to the world's (the rail runs along z).
 pub fn rail_frames(robot: &Robot, stamp: Time) -> TFMessage {
@@ -122,7 +117,7 @@ pub fn rail_frames(robot: &Robot, stamp: Time) -> TFMessage {
         .enumerate()
         .map(|(index, rail)| TransformStamped {
             header: Header::new(stamp, robot.frame_id.clone()),
-            child_frame_id: rail_frame(index),
+            child_frame_id: cdpm_ros::frames::rail(index),
             transform: Transform::from(Isometry3::from_parts(
                 Translation3::new(rail.xy.x, rail.xy.y, 0.0),
                 UnitQuaternion::identity(),

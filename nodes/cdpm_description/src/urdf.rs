@@ -12,11 +12,10 @@
 use std::io;
 
 use cdpm_core::robot::Robot;
+use cdpm_ros::frames;
 use nalgebra::Vector3;
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
-
-use crate::rail_frame;
 
 /// Width of a rail's drawn section, m.
 const RAIL_WIDTH_M: f64 = 0.04;
@@ -24,16 +23,6 @@ const RAIL_WIDTH_M: f64 = 0.04;
 const CARRIAGE_SIZE_M: [f64; 3] = [0.12, 0.12, 0.06];
 /// Radius of a drawn anchor, m.
 const ANCHOR_RADIUS_M: f64 = 0.02;
-
-/// The link (and prismatic joint) of cable `cable`'s carriage.
-pub fn carriage_joint(robot: &Robot, cable: usize) -> String {
-    format!("{}_carriage", robot.cables[cable].name)
-}
-
-/// The frame of cable `cable`'s anchor on the platform (0-based index, 1-based name).
-pub fn anchor_frame(cable: usize) -> String {
-    format!("anchor_{}", cable + 1)
-}
 
 /// The frame, rails and carriages of `robot` as URDF.
 pub fn robot_urdf(robot: &Robot) -> String {
@@ -50,13 +39,13 @@ pub fn robot_urdf(robot: &Robot) -> String {
                 });
             let size = [RAIL_WIDTH_M, RAIL_WIDTH_M, high - low];
             let visual = Visual::Box(size, [0.0, 0.0, (low + high) / 2.0], "rail");
-            let name = rail_frame(index);
+            let name = frames::rail(index);
             link(w, &name, Some(visual))?;
             let origin = [rail.xy.x, rail.xy.y, 0.0];
             joint(w, &name, "fixed", &robot.frame_id, &name, origin, None)?;
         }
-        for (index, cable) in robot.cables.iter().enumerate() {
-            let name = carriage_joint(robot, index);
+        for cable in &robot.cables {
+            let name = frames::carriage(&cable.name);
             link(
                 w,
                 &name,
@@ -67,7 +56,7 @@ pub fn robot_urdf(robot: &Robot) -> String {
                 upper: cable.z_limits.max,
                 velocity: robot.actuators.carriage_max_speed,
             };
-            let rail = rail_frame(cable.rail);
+            let rail = frames::rail(cable.rail);
             joint(w, &name, "prismatic", &rail, &name, [0.0; 3], Some(limit))?;
         }
         Ok(())
@@ -86,11 +75,19 @@ pub fn platform_urdf(robot: &Robot) -> String {
             .fold(Vector3::repeat(f64::MIN), |m, a| m.sup(a));
         let (size, centre) = (high - low, (high + low) / 2.0);
         let visual = Visual::Box(size.into(), centre.into(), "platform");
-        link(w, "platform", Some(visual))?;
+        link(w, frames::PLATFORM, Some(visual))?;
         for (index, anchor) in anchors.iter().enumerate() {
-            let name = anchor_frame(index);
+            let name = frames::anchor(index);
             link(w, &name, Some(Visual::Sphere(ANCHOR_RADIUS_M, "anchor")))?;
-            joint(w, &name, "fixed", "platform", &name, (*anchor).into(), None)?;
+            joint(
+                w,
+                &name,
+                "fixed",
+                frames::PLATFORM,
+                &name,
+                (*anchor).into(),
+                None,
+            )?;
         }
         Ok(())
     })

@@ -6,7 +6,8 @@
 //! platform's own tree with each anchor where the file puts it.
 
 use cdpm_core::Robot;
-use cdpm_description::urdf::{anchor_frame, carriage_joint, platform_urdf, robot_urdf};
+use cdpm_description::urdf::{platform_urdf, robot_urdf};
+use cdpm_ros::frames;
 use cdpm_test_harness::python;
 use serde_json::Value;
 
@@ -76,7 +77,7 @@ fn every_robot_file_reads_as_urdf_with_its_rails_carriages_and_anchors() {
                 let share = (k as f64 + 1.0) / (robot.cable_count() as f64 + 1.0);
                 let limits = cable.z_limits;
                 (
-                    carriage_joint(&robot, k),
+                    frames::carriage(&cable.name),
                     limits.min + share * (limits.max - limits.min),
                 )
             })
@@ -100,7 +101,7 @@ fn every_robot_file_reads_as_urdf_with_its_rails_carriages_and_anchors() {
             );
         }
         for (index, cable) in robot.cables.iter().enumerate() {
-            let name = carriage_joint(&robot, index);
+            let name = frames::carriage(&cable.name);
             let joint = joints.iter().find(|j| j["name"] == name.as_str()).unwrap();
             assert_eq!(joint["type"], "prismatic", "{what} {name}");
             assert_eq!(joint["parent"], format!("rail_{}", cable.rail + 1).as_str());
@@ -121,7 +122,7 @@ fn every_robot_file_reads_as_urdf_with_its_rails_carriages_and_anchors() {
         let platform = read(&platform_urdf(&robot), &[]);
         assert_eq!(platform["root"], "platform", "{what}");
         for (index, cable) in robot.cables.iter().enumerate() {
-            let placed = xyz(&platform["placed"][anchor_frame(index).as_str()]);
+            let placed = xyz(&platform["placed"][frames::anchor(index).as_str()]);
             assert!(
                 near(placed, cable.anchor.into()),
                 "{what} anchor {index}: {placed:?}"

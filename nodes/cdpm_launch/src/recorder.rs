@@ -1,6 +1,7 @@
 //! The launcher's recorder: a node subscribed to every topic of the graph. It keeps each
 //! message as CDR (for the MCAP file) and tallies the topics the summary needs.
 
+use std::collections::{BTreeSet, HashMap};
 use std::sync::{Arc, Mutex, mpsc};
 
 use byteorder::LittleEndian;
@@ -11,21 +12,57 @@ use cdpm_msgs::cdpm::{
 };
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
 use cdpm_msgs::geometry_msgs::PoseStamped;
+use cdpm_msgs::hri_msgs::IdsList;
 use cdpm_msgs::rcl_interfaces::Log;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
+use cdpm_msgs::visualization_msgs::MarkerArray;
+use cdpm_msgs::zed_msgs::ObjectsStamped;
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::names::{self, TopicSpec};
+use cdpm_ros::qos::Purpose;
 use cdpm_ros::{RosNode, contract};
 use futures::future::LocalBoxFuture;
 use futures::{FutureExt, StreamExt};
+use ros2_client::{Gid, MessageInfo};
 
 use crate::summary::Recording;
 
 /// The CDR encapsulation header ROS 2 writes before a message: CDR, little endian.
 const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
+
+/// Topics whose publishers may be transient-local (ours) or volatile (a tracker's driver, a
+/// tf2 broadcaster), with the second durability they are read at; each sample is recorded
+/// once.
+const EITHER_DURABILITY: [(&TopicSpec, Purpose); 5] = [
+    (&names::TF, Purpose::Lockstep),
+    (&names::TRACKER_SKELETONS, Purpose::Command),
+    (&names::BODY_TRACKING_DATA, Purpose::Command),
+    (&names::ZED_SKELETONS, Purpose::Command),
+    (&names::HUMANS_BODIES_TRACKED, Purpose::Command),
+];
+
+/// Most samples remembered per writer to tell a second copy from a new sample.
+const REMEMBERED: usize = 10_000;
+
+/// The samples recorded, per writer: two readers of one topic both get a writer's samples
+/// that both match.
+#[derive(Default)]
+struct Seen(HashMap<Gid, BTreeSet<i64>>);
+
+impl Seen {
+    /// Whether the sample `info` names comes for the first time.
+    fn first_time(&mut self, info: &MessageInfo) -> bool {
+        let numbers = self.0.entry(info.publisher_gid()).or_default();
+        let new = numbers.insert(info.sequence_number());
+        if numbers.len() > REMEMBERED {
+            numbers.pop_first();
+        }
+        new
+    }
+}
 
 /// One message as it travelled.
 #[derive(Debug, Clone, PartialEq)]
@@ -92,11 +129,24 @@ fn record_to_file<'a, M: RosMessage>(
     store: Option<fn(&mut Recording, M)>,
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
     let subscription = node.subscription::<M>(spec)?;
+    let second = match EITHER_DURABILITY.iter().find(|(s, _)| *s == spec) {
+        Some((_, purpose)) => Some(node.subscription_as::<M>(spec, *purpose)?),
+        None => None,
+    };
     let topic = node.resolve(spec.name);
     Ok(async move {
-        let mut stream = std::pin::pin!(subscription.async_stream());
+        let seconds = match &second {
+            Some(second) => second.async_stream().left_stream(),
+            None => futures::stream::empty().right_stream(),
+        };
+        let mut stream = std::pin::pin!(futures::stream::select(
+            subscription.async_stream(),
+            seconds
+        ));
+        let mut seen = second.is_some().then(Seen::default);
         while let Some(received) = stream.next().await {
             let message = match received {
+                Ok((_, info)) if seen.as_mut().is_some_and(|s| !s.first_time(&info)) => continue,
                 Ok((message, _)) => message,
                 Err(e) => {
                     sinks.log.warn(format!(
@@ -166,6 +216,9 @@ pub async fn record(
         keep::<MotionHold>(node, &names::MOTION_HOLD, r(), Some(Recording::motion_hold))?,
         keep::<HumanSkeletonArray>(node, &names::SKELETONS, r(), None)?,
         keep::<HumanSkeletonArray>(node, &names::TRACKER_SKELETONS, r(), None)?,
+        keep::<MarkerArray>(node, &names::BODY_TRACKING_DATA, r(), None)?,
+        keep::<ObjectsStamped>(node, &names::ZED_SKELETONS, r(), None)?,
+        keep::<IdsList>(node, &names::HUMANS_BODIES_TRACKED, r(), None)?,
         keep::<MotionHold>(node, &names::PLANT_HOLD, r(), None)?,
         keep::<WinchCommand>(node, &names::WINCH_CMD, r(), Some(|r, m| r.winch_cmd(&m)))?,
         keep::<std_msgs::Bool>(node, &names::ESTOP, r(), None)?,

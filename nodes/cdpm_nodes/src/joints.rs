@@ -6,9 +6,6 @@ use cdpm_core::Robot;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
 
-/// Suffix of a carriage's joint name.
-pub const CARRIAGE_SUFFIX: &str = "_carriage";
-
 /// The measured state a controller reads from `joint_states`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Measured {
@@ -26,7 +23,7 @@ pub fn joint_names(robot: &Robot) -> Vec<String> {
     let carriages = robot
         .cables
         .iter()
-        .map(|c| format!("{}{CARRIAGE_SUFFIX}", c.name));
+        .map(|c| cdpm_ros::frames::carriage(&c.name));
     cables.chain(carriages).collect()
 }
 
@@ -89,7 +86,7 @@ pub fn measured(robot: &Robot, message: &JointState) -> Result<Measured, String>
         true => Ok(0.0),
         false => finite(name, "velocity", message.velocity[index_of(name)?]),
     };
-    let carriage = |c: &cdpm_core::Cable| format!("{}{CARRIAGE_SUFFIX}", c.name);
+    let carriage = |c: &cdpm_core::Cable| cdpm_ros::frames::carriage(&c.name);
     let lengths = robot
         .cables
         .iter()

@@ -11,6 +11,7 @@ pub mod contract;
 mod decoded;
 pub mod diagnostics;
 pub mod discovery;
+pub mod frames;
 pub mod local;
 pub mod logging;
 pub mod names;

@@ -17,6 +17,9 @@ pub struct KinematicsConfig {
     /// The interlock's hard limit: no winch motion for a tick whose `clearance` has a person
     /// this close to a cable, m (below the collision monitor's threshold, where the rule acts).
     pub human_hard_limit_m: f64,
+    /// Whether each carriage's frame goes on `/tf` (not where `robot_state_publisher` puts
+    /// it there from `joint_states`).
+    pub carriage_tf: bool,
 }
 
 impl Default for KinematicsConfig {
@@ -26,6 +29,7 @@ impl Default for KinematicsConfig {
             frame_id: "world".into(),
             carriages: PlantCarriages::default(),
             human_hard_limit_m: 0.05,
+            carriage_tf: true,
         }
     }
 }
@@ -42,6 +46,12 @@ impl NodeConfig for KinematicsConfig {
             )
             .double_range(0.0, 2.0)
             .safety(),
+            ParamSpec::new(
+                "carriage_tf",
+                ParamValue::Bool(self.carriage_tf),
+                "publish rail_<i> -> <cable>_carriage on /tf at the measured heights (false where \
+                 robot_state_publisher does it from joint_states and robot_description)",
+            ),
         ]
         .into_iter()
         .chain(self.carriages.declare())
@@ -54,6 +64,7 @@ impl NodeConfig for KinematicsConfig {
             frame_id: p.string("frame_id")?,
             carriages: PlantCarriages::from_parameters(p)?,
             human_hard_limit_m: p.double("human_hard_limit_m")?,
+            carriage_tf: p.bool("carriage_tf")?,
         })
     }
 }

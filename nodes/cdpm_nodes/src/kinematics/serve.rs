@@ -5,8 +5,10 @@ use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, WinchCommand};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::clock::RosClock;
 use cdpm_ros::logging::NodeLog;
+use cdpm_ros::qos::Purpose;
 use cdpm_ros::throttle::Throttle;
 use cdpm_ros::{RosNode, TickSubscription, names};
 use futures::{Stream, StreamExt};
@@ -46,6 +48,8 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let clock = node.clock().clone();
     let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
     let estimate = node.publisher::<PoseStamped>(&names::POSE)?;
+    // Transient-local, so that a recorder or RViz joining late gets the last ticks' frames.
+    let tf = node.publisher_as::<TFMessage>(&names::TF, Purpose::Lockstep)?;
     node.publishers_ready().await?;
     let poses = node.tick_subscription::<PoseStamped>(&names::POSE_CMD)?;
     let rails = node.tick_subscription::<RailCommand>(&names::RAIL_CMD)?;
@@ -96,9 +100,10 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
                     continue;
                 }
                 match tick.estimate(&state) {
-                    Ok((pose, status)) => {
-                        node.diagnostics().update(status);
-                        crate::publish(&estimate, "pose", pose, &log);
+                    Ok(found) => {
+                        node.diagnostics().update(found.status);
+                        crate::publish(&estimate, "pose", found.pose, &log);
+                        crate::publish(&tf, "/tf", found.frames, &log);
                     }
                     Err(e) => state_warnings.warn(&log, e),
                 }

@@ -13,6 +13,7 @@ use cdpm_msgs::diagnostic_msgs::KeyValue;
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Header;
+use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::diagnostics::{Level, Status};
 
 use super::KinematicsConfig;
@@ -222,6 +223,8 @@ pub struct KinematicsTick {
     clock: crate::stamp::RunClock,
     /// The interlock's hard limit for people, m.
     human_hard_limit_m: f64,
+    /// Whether the carriages' frames are published.
+    carriage_tf: bool,
 }
 
 impl KinematicsTick {
@@ -237,6 +240,7 @@ impl KinematicsTick {
             warm_start: Pose::from_position(robot.workspace_box.center()),
             clock: crate::stamp::RunClock::default(),
             human_hard_limit_m: config.human_hard_limit_m,
+            carriage_tf: config.carriage_tf,
             robot,
         }
     }
@@ -341,8 +345,8 @@ impl KinematicsTick {
     }
 
     /// `pose` from a measured state: the forward kinematics of its lengths and carriages, warm
-    /// started from the last converged pose, with the node's status.
-    pub fn estimate(&mut self, state: &JointState) -> Result<(PoseStamped, Status), String> {
+    /// started from the last converged pose, with its frames and the node's status.
+    pub fn estimate(&mut self, state: &JointState) -> Result<Estimate, String> {
         let measured = crate::joints::measured(&self.robot, state)?;
         let solution = self.fk.solve(
             &self.robot,
@@ -372,12 +376,30 @@ impl KinematicsTick {
         if solution.converged {
             self.warm_start = solution.pose;
         }
-        let estimate = PoseStamped {
+        let pose = PoseStamped {
             header: Header::new(state.header.stamp, self.frame_id.clone()),
             pose: crate::pose_to_msg(&solution.pose),
         };
-        Ok((estimate, status))
+        let heights = self.carriage_tf.then_some(&measured.heights[..]);
+        let frames = super::frames::frames(&self.robot, &pose, heights);
+        Ok(Estimate {
+            pose,
+            frames,
+            status,
+        })
     }
+}
+
+/// What one measured state gives: the platform's pose, the frames on `/tf`, and the node's
+/// status.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// On `pose`.
+    pub pose: PoseStamped,
+    /// On `/tf`.
+    pub frames: TFMessage,
+    /// On `/diagnostics`.
+    pub status: Status,
 }
 
 impl crate::Reconfigure<KinematicsConfig> for KinematicsTick {
