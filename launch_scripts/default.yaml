@@ -31,6 +31,8 @@ nodes:
     params: {robot_file: *robot, rail_model: *rails, rate_hz: *rate}
   - executable: cdpm_description
     params: {robot_file: *robot}
+  - executable: cdpm_markers
+    params: {robot_file: *robot}
 scenario:
   ends_with: cdpm_plant
   timeout_s: 120

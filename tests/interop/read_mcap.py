@@ -5,7 +5,9 @@ whether the file is complete (summary and footer written), message counts per to
 count of every joint_states message, each joint_states and winch_cmd stamp, the platform's
 position on every `pose` message (stamp, x, y, z) and its orientation (stamp, x, y, z, w), each
 `joint_states`' carriage heights (stamp, {joint: height}), every `/tf` transform (stamp,
-parent, child, x, y, z, qx, qy, qz, qw), every `plant_hold` and `motion_hold` (stamp,
+parent, child, x, y, z, qx, qy, qz, qw), every `pose_cmd` (stamp, x, y, z, qx, qy, qz, qw),
+the end points of the cables on every `markers` message (stamp, [[x, y, z], …]), every
+`plant_hold` and `motion_hold` (stamp,
 hold, reason), every `rail_cmd` (stamp, heights), per `clearance` the closest cable–limb pair
 (stamp, cable, person, limb, distance) and why the people were unknown (stamp, reason),
 every /diagnostics status (name, level, message, values), every /rosout line (logger, text), the
@@ -71,6 +73,8 @@ def main(path):
     orientations = []
     carriages = []
     transforms = []
+    pose_cmds = []
+    cable_markers = []
     plant_holds = []
     motion_holds = []
     rails = []
@@ -99,6 +103,14 @@ def main(path):
             poses.append([nanos(decoded.header.stamp), position.x, position.y, position.z])
             q = decoded.pose.orientation
             orientations.append([nanos(decoded.header.stamp), q.x, q.y, q.z, q.w])
+        elif channel.topic.endswith("/pose_cmd"):
+            p, q = decoded.pose.position, decoded.pose.orientation
+            pose_cmds.append([nanos(decoded.header.stamp), p.x, p.y, p.z, q.x, q.y, q.z, q.w])
+        elif channel.topic.endswith("/markers"):
+            for marker in decoded.markers:
+                if marker.ns == "cables":
+                    cable_markers.append([nanos(marker.header.stamp),
+                                          [[p.x, p.y, p.z] for p in marker.points]])
         elif channel.topic == "/tf":
             for t in decoded.transforms:
                 v, q = t.transform.translation, t.transform.rotation
@@ -130,6 +142,7 @@ def main(path):
                       "joint_state_stamps": stamps, "winch_cmd_stamps": winch_stamps,
                       "poses": poses, "orientations": orientations,
                       "carriage_heights": carriages, "tf": transforms,
+                      "pose_cmds": pose_cmds, "cable_markers": cable_markers,
                       "plant_holds": plant_holds,
                       "motion_holds": motion_holds, "rails": rails, "closest_limbs": limbs,
                       "people_unknown": unknown,

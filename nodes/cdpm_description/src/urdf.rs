@@ -13,7 +13,6 @@ use std::io;
 
 use cdpm_core::robot::Robot;
 use cdpm_ros::frames;
-use nalgebra::Vector3;
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
 
@@ -30,15 +29,9 @@ pub fn robot_urdf(robot: &Robot) -> String {
         link(w, &robot.frame_id, None)?;
         for (index, rail) in robot.rails.iter().enumerate() {
             // Drawn over the span its carriages may travel.
-            let (low, high) = rail
-                .cables
-                .iter()
-                .fold((f64::MAX, f64::MIN), |(lo, hi), &c| {
-                    let limits = robot.cables[c].z_limits;
-                    (lo.min(limits.min), hi.max(limits.max))
-                });
-            let size = [RAIL_WIDTH_M, RAIL_WIDTH_M, high - low];
-            let visual = Visual::Box(size, [0.0, 0.0, (low + high) / 2.0], "rail");
+            let span = robot.rail_span(index);
+            let size = [RAIL_WIDTH_M, RAIL_WIDTH_M, span.max - span.min];
+            let visual = Visual::Box(size, [0.0, 0.0, span.mid()], "rail");
             let name = frames::rail(index);
             link(w, &name, Some(visual))?;
             let origin = [rail.xy.x, rail.xy.y, 0.0];
@@ -66,17 +59,11 @@ pub fn robot_urdf(robot: &Robot) -> String {
 /// The platform of `robot` as URDF: the box its anchors span, and a frame at each anchor.
 pub fn platform_urdf(robot: &Robot) -> String {
     document(&format!("{}_platform", robot.name), |w| {
-        let anchors: Vec<Vector3<f64>> = robot.cables.iter().map(|c| c.anchor).collect();
-        let low = anchors
-            .iter()
-            .fold(Vector3::repeat(f64::MAX), |m, a| m.inf(a));
-        let high = anchors
-            .iter()
-            .fold(Vector3::repeat(f64::MIN), |m, a| m.sup(a));
-        let (size, centre) = (high - low, (high + low) / 2.0);
-        let visual = Visual::Box(size.into(), centre.into(), "platform");
+        let bounds = robot.platform_box();
+        let size = bounds.max - bounds.min;
+        let visual = Visual::Box(size.into(), bounds.center().into(), "platform");
         link(w, frames::PLATFORM, Some(visual))?;
-        for (index, anchor) in anchors.iter().enumerate() {
+        for (index, cable) in robot.cables.iter().enumerate() {
             let name = frames::anchor(index);
             link(w, &name, Some(Visual::Sphere(ANCHOR_RADIUS_M, "anchor")))?;
             joint(
@@ -85,7 +72,7 @@ pub fn platform_urdf(robot: &Robot) -> String {
                 "fixed",
                 frames::PLATFORM,
                 &name,
-                (*anchor).into(),
+                cable.anchor.into(),
                 None,
             )?;
         }

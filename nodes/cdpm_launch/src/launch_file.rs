@@ -33,6 +33,7 @@ pub const EXECUTABLES: &[&str] = &[
     "cdpm_tension",
     "cdpm_human_sim",
     "cdpm_description",
+    "cdpm_markers",
 ];
 
 /// A launch file.

@@ -228,6 +228,7 @@ pub async fn record(
         keep::<Clock>(node, &names::CLOCK, r(), None)?,
         keep::<TFMessage>(node, &names::TF, r(), None)?,
         keep::<TFMessage>(node, &names::TF_STATIC, r(), None)?,
+        keep::<MarkerArray>(node, &names::MARKERS, r(), None)?,
         keep::<DiagnosticArray>(node, &names::DIAGNOSTICS, r(), Some(Recording::diagnostics))?,
         keep::<Log>(node, &names::ROSOUT, r(), None)?,
     ];

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use cdpm_core::simulate::Summary;
 use cdpm_nodes::{
-    collision_monitor, human_sim, kinematics, plant, reconfiguration, tension, trajectory,
+    collision_monitor, human_sim, kinematics, markers, plant, reconfiguration, tension, trajectory,
 };
 use cdpm_ros::node::NodeSetup;
 use cdpm_ros::params::NodeConfig;
@@ -104,6 +104,7 @@ fn compose<'a>(
         "cdpm_tension" => composed(entry, namespace, context, tension::serve),
         "cdpm_human_sim" => composed(entry, namespace, context, human_sim::serve),
         "cdpm_description" => composed(entry, namespace, context, cdpm_description::serve),
+        "cdpm_markers" => composed(entry, namespace, context, markers::serve),
         other => Err(format!("{other}: not a cdpm node")),
     }
 }

@@ -13,6 +13,7 @@ pub mod collision_monitor;
 pub mod human_sim;
 pub mod joints;
 pub mod kinematics;
+pub mod markers;
 pub mod pairing;
 pub mod params;
 pub mod plant;

@@ -170,6 +170,8 @@ contract_tests! {
         "cdpm_tension" at env!("CARGO_BIN_EXE_cdpm_tension"), on 45,
     the_description_offers_what_the_contract_says:
         "cdpm_description" at description_binary(), on 46,
+    the_markers_offer_what_the_contract_says:
+        "cdpm_markers" at env!("CARGO_BIN_EXE_cdpm_markers"), on 47,
 }
 
 /// A realtime run is on the system clock: the plant publishes no `/clock`, the rest as in

@@ -159,6 +159,7 @@ pub const CONTRACT: &[NodeContract] = &[
         outputs: &[
             output(names::WINCH_CMD, TickK),
             output(names::POSE, EverySample),
+            output(names::TF, EverySample),
         ],
     },
     NodeContract {
@@ -169,6 +170,17 @@ pub const CONTRACT: &[NodeContract] = &[
             input(names::JOINT_STATES, TickK, Content),
         ],
         outputs: &[output(names::TENSIONS, TickK)],
+    },
+    NodeContract {
+        executable: "cdpm_markers",
+        inputs: &[
+            input(names::POSE_CMD, TickK, Content),
+            input(names::JOINT_STATES, TickK, Content),
+            input(names::TENSIONS, TickK, Content),
+            input(names::CLEARANCE, TickK, Content),
+            input(names::SKELETONS, Latest, Content),
+        ],
+        outputs: &[output(names::MARKERS, EverySample)],
     },
     NodeContract {
         executable: "cdpm_description",

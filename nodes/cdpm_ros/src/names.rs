@@ -199,6 +199,13 @@ pub const TF: TopicSpec = topic(
     Purpose::Status,
     "platform and carriage frames",
 );
+/// The robot as RViz draws it.
+pub const MARKERS: TopicSpec = topic(
+    "markers",
+    "visualization_msgs/msg/MarkerArray",
+    Purpose::Status,
+    "rails, carriages, cables coloured by tension, pairs below their threshold, people, platform",
+);
 /// Fixed frames.
 pub const TF_STATIC: TopicSpec = topic(
     "/tf_static",
@@ -247,6 +254,7 @@ pub const TOPICS: &[TopicSpec] = &[
     CLOCK,
     TF,
     TF_STATIC,
+    MARKERS,
     DIAGNOSTICS,
     ROSOUT,
 ];

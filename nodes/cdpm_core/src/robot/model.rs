@@ -145,6 +145,37 @@ impl Robot {
         Aabb { min, max }
     }
 
+    /// The heights rail `rail` spans: from the lowest to the highest limit of its carriages, m.
+    pub fn rail_span(&self, rail: usize) -> Interval {
+        let limits = self.rails[rail]
+            .cables
+            .iter()
+            .map(|&c| self.cables[c].z_limits);
+        limits.fold(
+            Interval {
+                min: f64::INFINITY,
+                max: f64::NEG_INFINITY,
+            },
+            |span, l| Interval {
+                min: span.min.min(l.min),
+                max: span.max.max(l.max),
+            },
+        )
+    }
+
+    /// The box the platform's anchors span, in the platform frame (m).
+    pub fn platform_box(&self) -> Aabb {
+        let start = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        );
+        let (min, max) = self
+            .cables
+            .iter()
+            .fold(start, |(lo, hi), c| (lo.inf(&c.anchor), hi.sup(&c.anchor)));
+        Aabb { min, max }
+    }
+
     /// Total wrench on the platform other than the cables: weight along −Z plus the external
     /// wrench (world axes, about the platform origin).
     pub fn applied_wrench(&self) -> Vector6<f64> {
