@@ -133,6 +133,14 @@ impl LaunchFile {
         self.nodes.iter().position(|n| n.executable == "cdpm_plant")
     }
 
+    /// The plant's `ticks`, for the status line (0, until stopped, when not a count).
+    pub fn plant_ticks(&self) -> u64 {
+        self.plant_index()
+            .and_then(|i| self.nodes[i].params.get("ticks"))
+            .and_then(|ticks| ticks.as_u64())
+            .unwrap_or(0)
+    }
+
     /// The plant's `mode` (lockstep unless it says otherwise).
     pub fn plant_mode(&self) -> Result<PlantMode, String> {
         let plant = self.plant_index();

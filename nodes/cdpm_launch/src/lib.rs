@@ -4,6 +4,7 @@
 
 pub mod estop_reset;
 pub mod launch_file;
+pub mod live;
 pub mod mcap_file;
 pub mod recorder;
 pub mod run;

@@ -20,6 +20,7 @@ use futures::stream::FuturesUnordered;
 use futures::{FutureExt, StreamExt};
 
 use crate::launch_file::{LaunchFile, NodeEntry};
+use crate::live::StatusLine;
 use crate::mcap_file::{McapFile, Metadata};
 use crate::recorder::{self, SharedRecording};
 use crate::summary;
@@ -347,7 +348,9 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     let mut interrupt = std::pin::pin!(signals.next().fuse());
     // Respawning nodes waiting to be started again: when, and which.
     let mut restarts: Vec<(Instant, &NodeEntry)> = Vec::new();
+    let mut status = StatusLine::new(launch.plant_ticks());
     let ending = loop {
+        status.show(|| recording.lock().unwrap_or_else(|e| e.into_inner()).live());
         // A process that ended: the scenario's end, or a failure.
         let mut exited = None;
         for process in &mut processes {
@@ -402,6 +405,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         }
     };
 
+    status.finish();
     // Keep recording a while: after the end, until the last tick's messages are in; after a
     // failure, so the recording shows how the rest of the graph reacted.
     let (linger, until_complete) = match &ending {

@@ -17,6 +17,8 @@ use cdpm_msgs::geometry_msgs::{Pose, PoseStamped};
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_nodes::joints;
 use cdpm_nodes::stamp::RunClock;
+
+use crate::live::LiveStatus;
 use std::collections::BTreeMap;
 
 /// A topic's messages in stamp order, each tick once. Messages from one writer arrive in
@@ -111,6 +113,8 @@ pub struct Recording {
     motion_hold: InOrder,
     hold_ticks: usize,
     clearance_tally: ClearanceTally,
+    /// The closest pair of the newest clearance, and its distance (m).
+    closest_now: Option<(String, f64)>,
     /// The first commanded pose: the trajectory starts when a tick is commanded elsewhere.
     start_pose: Option<Pose>,
     rail_cmd: InOrder,
@@ -143,6 +147,7 @@ impl Recording {
             human_threshold_m: None,
             motion_hold: InOrder::default(),
             hold_ticks: 0,
+            closest_now: None,
             clearance_tally: ClearanceTally::new(f64::NAN, f64::NAN),
             start_pose: None,
             rail_cmd: InOrder::default(),
@@ -161,6 +166,27 @@ impl Recording {
     /// The ticks recorded so far (`joint_states`, a restarted plant's replay left out).
     pub fn ticks(&self) -> usize {
         self.ticks
+    }
+
+    /// What the launcher's status line says now.
+    pub fn live(&self) -> LiveStatus {
+        let first = self.first_joint_state.as_ref().map(|m| m.header.stamp);
+        let (time_s, dt) = match (first, self.joint_states.last) {
+            (Some(first), Some(last)) if self.ticks > 1 => {
+                let mut clock = RunClock::default();
+                clock.tick(first);
+                let time_s = clock.since_start(last);
+                (time_s, time_s / (self.ticks - 1) as f64)
+            }
+            _ => (0.0, 0.0),
+        };
+        LiveStatus {
+            ticks: self.ticks,
+            time_s,
+            held_s: self.hold_ticks as f64 * dt,
+            closest: self.closest_now.clone(),
+            worst_margin_n: self.tensions.last.map(|_| self.tension.min_margin_n),
+        }
     }
 
     /// A `joint_states` message.
@@ -218,6 +244,17 @@ impl Recording {
                 .map(|p| p.distance)
                 .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))))
         };
+        self.closest_now = message
+            .pairs
+            .iter()
+            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+            .map(|p| {
+                let other = match p.kind {
+                    ClearancePair::CABLE_HUMAN => format!("{} {}", p.person, p.limb),
+                    _ => p.cable_b.clone(),
+                };
+                (format!("{}–{other}", p.cable_a), p.distance)
+            });
         let stamp = message.header.stamp.to_nanos();
         let cables = closest(ClearancePair::CABLE_CABLE).unwrap_or(f64::INFINITY);
         self.clearance_tally.measured(stamp, cables);
