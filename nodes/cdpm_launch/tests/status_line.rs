@@ -41,8 +41,7 @@ fn a_terminal_shows_the_live_status_line_and_a_pipe_does_not() {
     assert!(seen.contains("200 ticks; "), "the summary line: {seen}");
     let status = seen
         .split(['\r', '\n'])
-        .filter(|l| l.contains(" · held "))
-        .last()
+        .rfind(|l| l.contains(" · held "))
         .unwrap_or_else(|| panic!("no status line: {seen}"));
     assert!(status.contains("tick "), "{status}");
     assert!(status.contains(" · closest cable_"), "{status}");
