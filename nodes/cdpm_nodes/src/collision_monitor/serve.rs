@@ -67,6 +67,8 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
         std::pin::pin!(crate::pairing::matched(&poses, &states, log.clone(), &node_clock).fuse());
     let mut waiting: VecDeque<Waiting> = VecDeque::new();
     let mut clock = crate::stamp::RunClock::default();
+    // Skeleton samples read this turn of the loop, to be taken in.
+    let mut heard: Vec<HumanSkeletonArray> = Vec::new();
     loop {
         let deadline = waiting.front().map(|w| w.until);
         let timer = async move {
@@ -86,12 +88,7 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
                 None => return Ok(()),
             },
             sample = samples.next() => match sample {
-                Some(Sample::Skeletons(Ok(message))) => {
-                    let arrival = node_clock.now();
-                    intake.take(message, arrival, &mut people, |m| {
-                        skeletons::people(m, &frames, &tf, uncertainty_m)
-                    });
-                }
+                Some(Sample::Skeletons(Ok(message))) => heard.push(message),
                 Some(Sample::Skeletons(Err(why))) => {
                     refusals.warn(&log, format!("skeleton dropped: {why}"));
                 }
@@ -114,16 +111,16 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
         // ROS4HRI bodies, once their frames have come.
         for placement in bodies.placed(&tf, &frames.world) {
             match placement {
-                Placement::Placed(message) => {
-                    let arrival = node_clock.now();
-                    intake.take(message, arrival, &mut people, |m| {
-                        skeletons::people(m, &frames, &tf, uncertainty_m)
-                    });
-                }
+                Placement::Placed(message) => heard.push(message),
                 Placement::GivenUp { stamp, why } => {
                     people.push(stamp.to_nanos(), Err(why));
                 }
             }
+        }
+        for message in heard.drain(..) {
+            intake.take(message, node_clock.now(), &mut people, |m| {
+                skeletons::people(m, &frames, &tf, uncertainty_m)
+            });
         }
         if crate::apply_updates(&mut updates, &mut tick) {
             let config = updates.borrow().clone();
