@@ -72,7 +72,7 @@ pub async fn serve(node: &mut RosNode<DescriptionConfig>) -> Result<(), String> 
             .map_err(|e| format!("{}: {e}", spec.name))?;
     }
     tf_static
-        .publish(rail_frames(&robot, node.clock().now()))
+        .publish(fixed_frames(&robot, node.clock().now()))
         .map_err(|e| format!("/tf_static: {e}"))?;
     node.diagnostics().update(Status::new(
         Level::Ok,
@@ -108,23 +108,30 @@ pub fn load_robot_param(path: &str) -> Result<Robot, ParamError> {
     })
 }
 
-/// One static transform per rail: its foot (x, y, 0) in the robot's world frame, axes parallel
-/// to the world's (the rail runs along z).
-pub fn rail_frames(robot: &Robot, stamp: Time) -> TFMessage {
-    let transforms = robot
-        .rails
-        .iter()
-        .enumerate()
-        .map(|(index, rail)| TransformStamped {
-            header: Header::new(stamp, robot.frame_id.clone()),
-            child_frame_id: cdpm_ros::frames::rail(index),
-            transform: Transform::from(Isometry3::from_parts(
-                Translation3::new(rail.xy.x, rail.xy.y, 0.0),
-                UnitQuaternion::identity(),
-            )),
-        })
-        .collect();
-    TFMessage { transforms }
+/// The fixed joints of both descriptions, as `robot_state_publisher` would put them on
+/// `/tf_static`, so that RViz places every link without it: one transform per rail, its foot
+/// (x, y, 0) in the robot's world frame, axes parallel to the world's (the rail runs along z);
+/// then one per anchor, at the anchor in the platform's frame.
+pub fn fixed_frames(robot: &Robot, stamp: Time) -> TFMessage {
+    let fixed = |parent: &str, child: String, x: f64, y: f64, z: f64| TransformStamped {
+        header: Header::new(stamp, parent),
+        child_frame_id: child,
+        transform: Transform::from(Isometry3::from_parts(
+            Translation3::new(x, y, z),
+            UnitQuaternion::identity(),
+        )),
+    };
+    let rails = robot.rails.iter().enumerate().map(|(index, rail)| {
+        let child = cdpm_ros::frames::rail(index);
+        fixed(&robot.frame_id, child, rail.xy.x, rail.xy.y, 0.0)
+    });
+    let anchors = robot.cables.iter().enumerate().map(|(index, cable)| {
+        let (child, at) = (cdpm_ros::frames::anchor(index), cable.anchor);
+        fixed(cdpm_ros::frames::PLATFORM, child, at.x, at.y, at.z)
+    });
+    TFMessage {
+        transforms: rails.chain(anchors).collect(),
+    }
 }
 
 #[cfg(test)]
@@ -132,15 +139,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn thesis_robot_has_four_rail_frames_at_the_frame_corners() {
+    fn thesis_robot_has_four_rail_frames_at_the_frame_corners_and_eight_anchors() {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../params/robots/thesis_8cable.yaml"
         );
         let robot = Robot::load(path).unwrap();
-        let tf = rail_frames(&robot, Time { sec: 1, nanosec: 2 });
-        let feet: Vec<(String, f64, f64)> = tf
-            .transforms
+        let tf = fixed_frames(&robot, Time { sec: 1, nanosec: 2 });
+        let (rails, anchors) = tf.transforms.split_at(4);
+        let feet: Vec<(String, f64, f64)> = rails
             .iter()
             .map(|t| {
                 (
@@ -161,10 +168,22 @@ mod tests {
             assert_eq!((got.0.as_str(), got.1, got.2), want);
         }
         assert!(
-            tf.transforms
+            rails
                 .iter()
                 .all(|t| t.header.frame_id == "world" && t.transform.rotation.w == 1.0)
         );
+        assert_eq!(anchors.len(), 8);
+        // Anchor 6 (cable_6) at (0.25, 0.15, 0.25) on the platform.
+        let sixth = &anchors[5];
+        assert_eq!(
+            (
+                sixth.header.frame_id.as_str(),
+                sixth.child_frame_id.as_str()
+            ),
+            ("platform", "anchor_6")
+        );
+        let at = sixth.transform.translation;
+        assert_eq!([at.x, at.y, at.z], [0.25, 0.15, 0.25]);
     }
 
     #[test]

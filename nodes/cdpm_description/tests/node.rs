@@ -214,7 +214,10 @@ fn serves_late_joiners_reports_and_leaves_cleanly_on_each_signal() {
                 .iter()
                 .map(|t| t.child_frame_id.as_str())
                 .collect();
-            assert_eq!(names, ["rail_1", "rail_2", "rail_3", "rail_4"]);
+            let anchors: Vec<String> = (1..=8).map(|i| format!("anchor_{i}")).collect();
+            let anchors: Vec<&str> = anchors.iter().map(String::as_str).collect();
+            assert_eq!(names[..4], ["rail_1", "rail_2", "rail_3", "rail_4"]);
+            assert_eq!(names[4..], anchors[..]);
             let mine = |s: &DiagnosticStatus| s.name == "cdpm/cdpm_description";
             let statuses = collect(diagnostics.dds(), Duration::from_secs(5), |m| {
                 m.iter()
