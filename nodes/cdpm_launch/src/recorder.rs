@@ -36,8 +36,9 @@ const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 /// Topics whose publishers may be transient-local (ours) or volatile (a tracker's driver, a
 /// tf2 broadcaster), with the second durability they are read at; each sample is recorded
 /// once.
-const EITHER_DURABILITY: [(&TopicSpec, Purpose); 5] = [
+const EITHER_DURABILITY: [(&TopicSpec, Purpose); 6] = [
     (&names::TF, Purpose::Lockstep),
+    (&names::MARKERS, Purpose::Lockstep),
     (&names::TRACKER_SKELETONS, Purpose::Command),
     (&names::BODY_TRACKING_DATA, Purpose::Command),
     (&names::ZED_SKELETONS, Purpose::Command),

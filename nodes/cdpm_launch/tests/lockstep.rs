@@ -67,7 +67,7 @@ fn check_mcap(path: &Path) {
         assert_eq!(found["encodings"][topic][1], "cdr");
     }
     assert_eq!(found["counts"]["/cdpm/events"], 32);
-    check_frames(&found);
+    support::views::check_frames(&found, 200);
     assert_eq!(found["encodings"]["/rosout"][0], "ros2msg");
     assert!(
         found["rosout"].as_array().unwrap().iter().any(|line| {
@@ -95,45 +95,6 @@ fn check_mcap(path: &Path) {
             .unwrap()
             .contains(&Value::from("launch_file_text"))
     );
-}
-
-/// `/tf` in a recording `found`: for every tick, `world` → `platform` once, equal to that tick's
-/// `pose` (to 1e-9), and each `rail_<i>` → `<cable>_carriage` at its `joint_states` height.
-fn check_frames(found: &Value) {
-    let robot = support::thesis_robot();
-    let transforms = found["tf"].as_array().unwrap();
-    let poses = found["poses"].as_array().unwrap();
-    let orientations = found["orientations"].as_array().unwrap();
-    let heights = found["carriage_heights"].as_array().unwrap();
-    assert_eq!(poses.len(), 200, "a pose per tick");
-    for ((pose, orientation), state) in poses.iter().zip(orientations).zip(heights) {
-        let stamp = &pose[0];
-        let at: Vec<&Value> = transforms.iter().filter(|t| t[0] == *stamp).collect();
-        let platform: Vec<&&Value> = at.iter().filter(|t| t[2] == "platform").collect();
-        assert_eq!(platform.len(), 1, "world → platform once at {stamp}");
-        let platform = platform[0];
-        assert_eq!(platform[1], "world");
-        let values = |v: &[Value]| v.iter().map(|x| x.as_f64().unwrap()).collect::<Vec<f64>>();
-        let pose = pose.as_array().unwrap();
-        let orientation = orientation.as_array().unwrap();
-        let expected = values(&pose[1..4])
-            .into_iter()
-            .chain(values(&orientation[1..5]));
-        let platform = platform.as_array().unwrap();
-        for (got, want) in values(&platform[3..10]).into_iter().zip(expected) {
-            assert!(
-                (got - want).abs() < 1e-9,
-                "platform at {stamp}: {platform:?}"
-            );
-        }
-        assert_eq!(state[0], *stamp);
-        for cable in &robot.cables {
-            let child = format!("{}_carriage", cable.name);
-            let frame = at.iter().find(|t| t[2] == child.as_str()).unwrap();
-            assert_eq!(frame[1], format!("rail_{}", cable.rail + 1).as_str());
-            assert_eq!(frame[5], state[1][&child], "{child} at {stamp}");
-        }
-    }
 }
 
 #[test]

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use cdpm_core::trajectory::Trajectory;
 use cdpm_test_harness::isolation::rerun_isolated;
 use serde_json::Value;
-use support::{floats, last_plant_status, launcher_for, read_mcap, repo};
+use support::{last_plant_status, launcher_for, read_mcap, repo};
 
 /// The README's main command: `launch_scripts/default.yaml` runs in real time (its 210 ticks
 /// take at least 20.9 s of wall clock) with second-order carriages, and the platform
@@ -16,8 +16,9 @@ use support::{floats, last_plant_status, launcher_for, read_mcap, repo};
 /// predictive rule, which plans with the carriages' lag, keeps every tick of the trajectory
 /// clear: the platform waits at its start until the carriages are there (it used to set off at
 /// once, and 7 ticks were below). It runs on the system clock: no `/clock`, and every tick, log
-/// line and status stamped on it. `markers` draws every commanded tick's cables from the
-/// carriages' exit points to the platform's anchors.
+/// line and status stamped on it. `/tf` has the platform and the carriages at every tick, and
+/// `markers` draws every commanded tick's cables from the carriages' exit points to the
+/// platform's anchors.
 #[test]
 fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     let _alone = ONE_REALTIME_RUN.lock();
@@ -31,63 +32,8 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     let mcap = runs_in_real_time(runs.path(), "default", 10.0, 210);
     let found = read_mcap(&mcap);
     assert_on_the_system_clock(&found);
-    assert_cables_drawn_where_they_are(&found);
-}
-
-/// In `found`, a `markers` message for every tick with a winch command (which needs what the
-/// markers need, and more), each cable drawn from its carriage's exit point at that tick's
-/// `joint_states` height to its anchor on the platform at that tick's `pose_cmd` (to 1e-9 m).
-fn assert_cables_drawn_where_they_are(found: &Value) {
-    let robot = support::thesis_robot();
-    let at = |key: &str, stamp: &Value| {
-        found[key]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|row| row[0] == *stamp)
-            .cloned()
-    };
-    for stamp in found["winch_cmd_stamps"].as_array().unwrap() {
-        assert!(
-            at("cable_markers", stamp).is_some(),
-            "no markers at {stamp}"
-        );
-    }
-    let drawn = found["cable_markers"].as_array().unwrap();
-    assert!(!drawn.is_empty());
-    for row in drawn {
-        let stamp = &row[0];
-        let pose = at("pose_cmds", stamp).unwrap();
-        let p = floats(&pose);
-        let platform = cdpm_core::Pose {
-            position: nalgebra::Vector3::new(p[1], p[2], p[3]),
-            orientation: nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                p[7], p[4], p[5], p[6],
-            )),
-        };
-        let heights = at("carriage_heights", stamp).unwrap();
-        let heights: Vec<f64> = robot
-            .cables
-            .iter()
-            .map(|c| heights[1][format!("{}_carriage", c.name)].as_f64().unwrap())
-            .collect();
-        let geometry = cdpm_core::CableGeometry::compute(&robot, &platform, &heights);
-        let points = row[1].as_array().unwrap();
-        assert_eq!(points.len(), 2 * robot.cable_count());
-        for k in 0..robot.cable_count() {
-            let (exit, anchor) = (floats(&points[2 * k]), floats(&points[2 * k + 1]));
-            for axis in 0..3 {
-                assert!(
-                    (exit[axis] - geometry.carriages[(axis, k)]).abs() < 1e-9,
-                    "{stamp}"
-                );
-                assert!(
-                    (anchor[axis] - geometry.anchors[(axis, k)]).abs() < 1e-9,
-                    "{stamp}"
-                );
-            }
-        }
-    }
+    support::views::check_frames(&found, 210);
+    support::views::check_cable_markers(&found);
 }
 
 /// The same graph at 100 Hz (`launch_scripts/default_100hz.yaml`, 2100 ticks): every tick of

@@ -41,10 +41,13 @@ pub fn peer_lines_ending(
         assert!(interrupted.success());
     }
     let launched = launcher.wait_with_output().unwrap();
+    // The launcher's log says why a peer heard nothing (a graph that never ticked).
     assert!(
         peer.status.success(),
-        "the peer failed: {}",
-        String::from_utf8_lossy(&peer.stderr)
+        "the peer failed: {}\nthe launcher ({}) said: {}",
+        String::from_utf8_lossy(&peer.stderr),
+        launched.status,
+        String::from_utf8_lossy(&launched.stderr)
     );
     let expected = match end {
         RunEnd::ByItself => Some(0),

@@ -5,6 +5,7 @@ use cdpm_msgs::cdpm::{CableTensions, Clearance, HumanSkeletonArray};
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::visualization_msgs::MarkerArray;
+use cdpm_ros::qos::Purpose;
 use cdpm_ros::{RosNode, names};
 use futures::StreamExt;
 
@@ -17,7 +18,8 @@ pub async fn serve(node: &mut RosNode<MarkersConfig>) -> Result<(), String> {
     let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
     let clock = node.clock().clone();
-    let markers = node.publisher::<MarkerArray>(&names::MARKERS)?;
+    // Transient-local, so that a recorder or RViz joining late gets the last ticks' markers.
+    let markers = node.publisher_as::<MarkerArray>(&names::MARKERS, Purpose::Lockstep)?;
     node.publishers_ready().await?;
     let poses = node.tick_subscription::<PoseStamped>(&names::POSE_CMD)?;
     let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
