@@ -3,8 +3,9 @@
 
 mod support;
 
+use std::io::Read;
 use std::path::Path;
-use std::process::Command;
+use std::process::{Child, Command};
 
 use cdpm_core::trajectory::Trajectory;
 use cdpm_launch::launch_file::LaunchFile;
@@ -32,11 +33,13 @@ const DOMAIN: u16 = 73;
 /// most of its 210 ticks to go.
 const COMMANDS_BEFORE_THE_KILL: usize = 20;
 
-/// Waits until the graph on [`DOMAIN`] has sent `count` winch commands, as a reader of the
-/// topic sees them. Not a fixed time: how long a graph takes to start on a loaded 2-core
-/// machine varies by seconds (a kill 3 s in once came before the first command).
-fn wait_for_winch_commands(count: usize) {
-    cdpm_test_harness::runtime().block_on(async {
+/// Waits until the graph of `launcher` on [`DOMAIN`] has sent `count` winch commands, as a
+/// reader of the topic sees them. Not a fixed time: how long a graph takes to start on a loaded
+/// 2-core machine varies by seconds (a kill 3 s in once came before the first command). When
+/// they do not come within a minute, or the launcher ends first, the test fails with the
+/// launcher's log, which says what the graph did instead.
+fn wait_for_winch_commands(launcher: &mut Child, count: usize) {
+    let heard = cdpm_test_harness::runtime().block_on(async {
         let environment = DdsEnvironment {
             domain_id: DOMAIN,
             range: DiscoveryRange::Localhost,
@@ -51,24 +54,45 @@ fn wait_for_winch_commands(count: usize) {
             .async_stream()
             .filter(|r| std::future::ready(r.is_ok()));
         let limit = std::time::Duration::from_secs(60);
-        let heard = tokio::time::timeout(limit, seen.take(count).count()).await;
-        assert!(
-            heard == Ok(count),
-            "the graph sent no {count} winch commands within {limit:?}"
-        );
+        let heard = tokio::time::timeout(limit, seen.take(count).count());
+        let heard = tokio::select! {
+            heard = heard => heard.unwrap_or(0),
+            _ = launcher_exit(launcher) => 0,
+        };
         drop(commands);
         watcher.shutdown().await;
+        heard
     });
+    if heard < count {
+        let _ = Command::new("kill")
+            .args(["-INT", &launcher.id().to_string()])
+            .status();
+        let mut log = String::new();
+        if let Some(mut stderr) = launcher.stderr.take() {
+            let _ = stderr.read_to_string(&mut log);
+        }
+        panic!(
+            "the graph sent {heard} of {count} winch commands within a minute; the launcher ({:?}) said:\n{log}",
+            launcher.wait()
+        );
+    }
+}
+
+/// Resolves once `launcher` has exited.
+async fn launcher_exit(launcher: &mut Child) {
+    while launcher.try_wait().ok().flatten().is_none() {
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
 }
 
 /// Runs `file`, SIGKILLs `node` once the graph has sent [`COMMANDS_BEFORE_THE_KILL`] winch
 /// commands (this test's PID namespace holds only our nodes), and returns the launcher's
 /// outcome and what the independent reader finds in the MCAP file.
 fn kill_mid_run(file: &Path, runs: &Path, node: &str) -> (std::process::Output, Value) {
-    let launcher = launcher_for(file, runs, &DOMAIN.to_string())
+    let mut launcher = launcher_for(file, runs, &DOMAIN.to_string())
         .spawn()
         .unwrap();
-    wait_for_winch_commands(COMMANDS_BEFORE_THE_KILL);
+    wait_for_winch_commands(&mut launcher, COMMANDS_BEFORE_THE_KILL);
     // By command line: process names are cut to 15 characters.
     let pattern = format!("/{node} --ros-args");
     let killed = Command::new("pkill")
@@ -79,6 +103,16 @@ fn kill_mid_run(file: &Path, runs: &Path, node: &str) -> (std::process::Output, 
     let output = launcher.wait_with_output().unwrap();
     let name = file.file_stem().unwrap().to_str().unwrap();
     let found = read_mcap(&runs.join(format!("{name}/run.mcap")));
+    // The launcher took its whole graph down with it: nothing of this run talks to the next.
+    let left = Command::new("pgrep")
+        .args(["-fa", "--", "--ros-args"])
+        .output()
+        .unwrap();
+    assert!(
+        left.stdout.is_empty(),
+        "{node}: the launcher left processes behind: {}",
+        String::from_utf8_lossy(&left.stdout)
+    );
     (output, found)
 }
 
