@@ -268,9 +268,21 @@ impl TensionAllocator {
     /// Only the verdict (margin ≥ 0), as cheaply as possible: for n = 8 the null-space margin
     /// alone, without tensions.
     pub fn is_feasible(&mut self, structure: &Matrix6xX<f64>) -> bool {
-        match self.null_space_problem(structure).and_then(|p| p.margin()) {
-            Some((margin, _)) => margin >= 0.0,
-            None => self.solve(structure, Method::Lp).feasible,
+        self.margin_if_feasible(structure) >= 0.0
+    }
+
+    /// The margin (N) where it is ≥ 0, a negative number elsewhere (not the margin: the fast
+    /// method stops once it knows the sign), as cheaply as possible.
+    pub fn margin_if_feasible(&mut self, structure: &Matrix6xX<f64>) -> f64 {
+        match self
+            .null_space_problem(structure)
+            .and_then(|p| p.margin_unless_below(0.0))
+        {
+            Some((margin, _)) => margin,
+            None => {
+                let lp = self.solve(structure, Method::Lp);
+                if lp.feasible { lp.margin } else { -1.0 }
+            }
         }
     }
 

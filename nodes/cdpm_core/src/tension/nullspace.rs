@@ -195,6 +195,14 @@ impl NullSpaceProblem {
     /// dual-feasible basis {upper and lower limit of the cable with the strongest null-space row,
     /// plus the constraint most transverse to it}.
     pub fn margin(&self) -> Option<(f64, Vector2<f64>)> {
+        self.margin_unless_below(f64::NEG_INFINITY)
+    }
+
+    /// The margin as [`Self::margin`] gives it, but once it is known to be below `floor` the
+    /// walk stops there and returns the value it stands at, which is below `floor` and not
+    /// below the margin. Each basis the simplex visits is dual feasible, so its value bounds
+    /// the margin from above and only falls: a verdict (`floor` 0) needs no more.
+    pub fn margin_unless_below(&self, floor: f64) -> Option<(f64, Vector2<f64>)> {
         let strongest = (0..CABLES).max_by(|&i, &j| {
             self.normals[i]
                 .norm_squared()
@@ -221,6 +229,9 @@ impl NullSpaceProblem {
                     self.offsets[basis[2]],
                 );
             let (lambda, s) = (Vector2::new(vertex.x, vertex.y), vertex.z);
+            if s < floor {
+                return Some((s, lambda));
+            }
             let entering = (0..CONSTRAINTS).find(|&k| {
                 !basis.contains(&k)
                     && self.offsets[k] - self.normals[k].dot(&lambda) - s < -1e-12 * scale
@@ -255,38 +266,45 @@ fn null_space(
     structure_transposed: &SMatrix<f64, CABLES, 6>,
     wrench: &SVector<f64, 6>,
 ) -> Option<(Tensions, SMatrix<f64, CABLES, 2>)> {
-    let mut a = structure_transposed.transpose();
-    let mut b = -wrench;
+    // Rows of W as plain arrays: a row operation is one contiguous 8-wide loop.
+    let mut a = [[0.0; CABLES]; 6];
+    for (r, row) in a.iter_mut().enumerate() {
+        for (c, entry) in row.iter_mut().enumerate() {
+            *entry = structure_transposed[(c, r)];
+        }
+    }
+    let mut b: [f64; 6] = (-wrench).into();
     let mut is_pivot = [false; CABLES];
     let mut pivot_column = [0; 6];
-    let scale = a.amax();
+    let scale = structure_transposed.amax();
     for k in 0..6 {
         // Largest remaining entry among rows k.. and non-pivot columns.
         let (mut row, mut column, mut best) = (k, 0, -1.0);
-        for i in k..6 {
-            for j in (0..CABLES).filter(|&j| !is_pivot[j]) {
-                if a[(i, j)].abs() > best {
-                    (row, column, best) = (i, j, a[(i, j)].abs());
+        for (i, entries) in a.iter().enumerate().skip(k) {
+            for (j, entry) in entries.iter().enumerate() {
+                if !is_pivot[j] && entry.abs() > best {
+                    (row, column, best) = (i, j, entry.abs());
                 }
             }
         }
         if best <= RANK_TOLERANCE * scale {
             return None;
         }
-        a.swap_rows(k, row);
-        b.swap_rows(k, row);
+        a.swap(k, row);
+        b.swap(k, row);
         is_pivot[column] = true;
         pivot_column[k] = column;
-        let inverse = 1.0 / a[(k, column)];
-        for j in 0..CABLES {
-            a[(k, j)] *= inverse;
+        let inverse = 1.0 / a[k][column];
+        for entry in &mut a[k] {
+            *entry *= inverse;
         }
         b[k] *= inverse;
+        let pivot_row = a[k];
         for i in (0..6).filter(|&i| i != k) {
-            let factor = a[(i, column)];
+            let factor = a[i][column];
             if factor != 0.0 {
-                for j in 0..CABLES {
-                    a[(i, j)] -= factor * a[(k, j)];
+                for (entry, pivot) in a[i].iter_mut().zip(&pivot_row) {
+                    *entry -= factor * pivot;
                 }
                 b[i] -= factor * b[k];
             }
@@ -303,7 +321,7 @@ fn null_space(
     for k in 0..6 {
         particular[pivot_column[k]] = b[k];
         for (v, &f) in null_vectors.iter_mut().zip(&free) {
-            v[pivot_column[k]] = -a[(k, f)];
+            v[pivot_column[k]] = -a[k][f];
         }
     }
     for (v, &f) in null_vectors.iter_mut().zip(&free) {
@@ -391,6 +409,16 @@ mod tests {
                         "{margin} vs {reference} at {p:?}"
                     );
                     assert!((problem.slack(&lambda) - margin).abs() < 1e-9);
+                    // Stopped at a floor: the margin itself above it, a bound between the
+                    // margin and the floor below it.
+                    for floor in [0.0, margin - 1.0, margin + 1.0] {
+                        let (stopped, _) = problem.margin_unless_below(floor).unwrap();
+                        if margin >= floor {
+                            assert_eq!(stopped, margin);
+                        } else {
+                            assert!(stopped < floor && stopped >= margin - 1e-9);
+                        }
+                    }
                     checked += 1;
                 }
             }
