@@ -41,4 +41,5 @@ def generate_launch_description():
         node("cdpm_tension", robot_file=ROBOT, rail_model="second_order", rate_hz=10.0),
         node("cdpm_description", robot_file=ROBOT),
         node("cdpm_markers", robot_file=ROBOT),
+        node("cdpm_workspace", robot_file=ROBOT),
     ])

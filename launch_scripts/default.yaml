@@ -33,6 +33,8 @@ nodes:
     params: {robot_file: *robot}
   - executable: cdpm_markers
     params: {robot_file: *robot}
+  - executable: cdpm_workspace
+    params: {robot_file: *robot}
 scenario:
   ends_with: cdpm_plant
   timeout_s: 120

@@ -31,6 +31,7 @@ const HUMAN_SKELETON: &str = "cdpm_msgs/msg/HumanSkeleton";
 const DURATION: &str = "builtin_interfaces/msg/Duration";
 const COLOR: &str = "std_msgs/msg/ColorRGBA";
 const COMPRESSED_IMAGE: &str = "sensor_msgs/msg/CompressedImage";
+const POINT_FIELD: &str = "sensor_msgs/msg/PointField";
 const UV_COORDINATE: &str = "visualization_msgs/msg/UVCoordinate";
 const MESH_FILE: &str = "visualization_msgs/msg/MeshFile";
 const MARKER: &str = "visualization_msgs/msg/Marker";
@@ -121,6 +122,18 @@ const DEFINITIONS: &[Definition] = &[
         interface: "sensor_msgs/msg/JointState",
         text: "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n",
         uses: &[HEADER],
+    },
+    Definition {
+        interface: POINT_FIELD,
+        text: "uint8 INT8=1\nuint8 UINT8=2\nuint8 INT16=3\nuint8 UINT16=4\nuint8 INT32=5\nuint8 UINT32=6\n\
+               uint8 FLOAT32=7\nuint8 FLOAT64=8\nstring name\nuint32 offset\nuint8 datatype\nuint32 count\n",
+        uses: &[],
+    },
+    Definition {
+        interface: "sensor_msgs/msg/PointCloud2",
+        text: "std_msgs/Header header\nuint32 height\nuint32 width\nsensor_msgs/PointField[] fields\n\
+               bool is_bigendian\nuint32 point_step\nuint32 row_step\nuint8[] data\nbool is_dense\n",
+        uses: &[HEADER, POINT_FIELD],
     },
     Definition {
         interface: "rosgraph_msgs/msg/Clock",

@@ -6,7 +6,9 @@ count of every joint_states message, each joint_states and winch_cmd stamp, the 
 position on every `pose` message (stamp, x, y, z) and its orientation (stamp, x, y, z, w), each
 `joint_states`' carriage heights (stamp, {joint: height}), every `/tf` transform (stamp,
 parent, child, x, y, z, qx, qy, qz, qw), every `pose_cmd` (stamp, x, y, z, qx, qy, qz, qw),
-the end points of the cables on every `markers` message (stamp, [[x, y, z], …]), every
+the end points of the cables on every `markers` message (stamp, [[x, y, z], …]), each
+`workspace` cloud's stamp, frame, field names and point count, with the points
+([x, y, z, margin], decoded by the fields' offsets and types) of the first and the last, every
 `plant_hold` and `motion_hold` (stamp,
 hold, reason), every `rail_cmd` (stamp, heights), per `clearance` the closest cable–limb pair
 (stamp, cable, person, limb, distance) and why the people were unknown (stamp, reason),
@@ -20,6 +22,7 @@ the cut.
   python3 tests/interop/read_mcap.py runs/thesis_circular/run.mcap
 """
 import json
+import struct
 import sys
 from collections import Counter
 
@@ -64,6 +67,21 @@ def read(path):
     return profile, messages, metadata, False
 
 
+# PointField datatype codes and their struct formats.
+POINT_FIELD_FORMATS = {1: "b", 2: "B", 3: "h", 4: "H", 5: "i", 6: "I", 7: "f", 8: "d"}
+
+
+def cloud_points(cloud):
+    """The points of a PointCloud2, each the list of its fields' values."""
+    order = ">" if cloud.is_bigendian else "<"
+    data = bytes(cloud.data)
+    points = []
+    for start in range(0, cloud.width * cloud.height * cloud.point_step, cloud.point_step):
+        points.append([struct.unpack_from(order + POINT_FIELD_FORMATS[f.datatype], data,
+                                          start + f.offset)[0] for f in cloud.fields])
+    return points
+
+
 def main(path):
     counts = Counter()
     joints = []
@@ -75,6 +93,7 @@ def main(path):
     transforms = []
     pose_cmds = []
     cable_markers = []
+    clouds = []
     plant_holds = []
     motion_holds = []
     rails = []
@@ -111,6 +130,11 @@ def main(path):
                 if marker.ns == "cables":
                     cable_markers.append([nanos(marker.header.stamp),
                                           [[p.x, p.y, p.z] for p in marker.points]])
+        elif channel.topic.endswith("/workspace"):
+            clouds.append({"stamp": nanos(decoded.header.stamp),
+                           "frame_id": decoded.header.frame_id,
+                           "fields": [f.name for f in decoded.fields],
+                           "count": decoded.width * decoded.height, "cloud": decoded})
         elif channel.topic == "/tf":
             for t in decoded.transforms:
                 v, q = t.transform.translation, t.transform.rotation
@@ -138,11 +162,16 @@ def main(path):
             for status in decoded.status:
                 values = {kv.key: kv.value for kv in status.values}
                 statuses.append([status.name, status.level, status.message, values])
+    for k, cloud in enumerate(clouds):
+        decoded = cloud.pop("cloud")
+        if k in (0, len(clouds) - 1):
+            cloud["points"] = cloud_points(decoded)
     print(json.dumps({"profile": profile, "complete": complete, "counts": counts, "joints": joints,
                       "joint_state_stamps": stamps, "winch_cmd_stamps": winch_stamps,
                       "poses": poses, "orientations": orientations,
                       "carriage_heights": carriages, "tf": transforms,
                       "pose_cmds": pose_cmds, "cable_markers": cable_markers,
+                      "workspace": clouds,
                       "plant_holds": plant_holds,
                       "motion_holds": motion_holds, "rails": rails, "closest_limbs": limbs,
                       "people_unknown": unknown,

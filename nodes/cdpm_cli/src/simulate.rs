@@ -203,7 +203,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             uncertainty_m: args.tracker_uncertainty,
         },
     };
-    let run = simulate_with(&robot, &trajectory, &policy, &initial, &options);
+    let mut run = simulate_with(&robot, &trajectory, &policy, &initial, &options);
+    run.summary
+        .map_workspace(&robot)
+        .map_err(|e| anyhow::anyhow!("the robot's workspace_box: {e}"))?;
     let summary = serde_json::to_string_pretty(&run.summary)?;
     if let Some(path) = &args.summary {
         std::fs::write(path, format!("{summary}\n"))
@@ -281,6 +284,14 @@ fn print_simulation(robot: &Robot, args: &SimulateArgs, run: &Run) -> Result<()>
     say!("initial heights (m): {}", list(&s.rails.initial_z));
     say!("final heights (m):   {}", list(&s.rails.final_z));
     say!("travel (m):          {}", list(&s.rails.travel_m));
+    if let Some(w) = &s.workspace {
+        say!(
+            "workspace (level, step {} m): {:.3} m³ at the start, {:.3} m³ at the end",
+            w.step_m,
+            w.initial_volume_m3,
+            w.final_volume_m3
+        );
+    }
     say!(
         "min cable-cable clearance: {:.4} m; ticks below threshold: {}",
         s.clearance.cable_cable_min_m,

@@ -57,6 +57,40 @@ pub struct Summary {
     /// Ticks the plant refused to carry out, by the kind of refusal
     /// ([`crate::plant::Refusal::KINDS`]); none offline, where no plant refuses.
     pub refused_ticks: std::collections::BTreeMap<&'static str, u64>,
+    /// The workspace before and after (thesis recommendation 6); `None` until
+    /// [`Summary::map_workspace`] maps it.
+    pub workspace: Option<WorkspaceSummary>,
+}
+
+/// The constant-orientation (level) wrench-feasible workspace at the start's and the end's
+/// carriages, on the robot's workspace box at [`crate::workspace::SUMMARY_STEP_M`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WorkspaceSummary {
+    /// Grid spacing (m).
+    pub step_m: f64,
+    /// Volume at `rails.initial_z` (m³).
+    pub initial_volume_m3: f64,
+    /// Volume at `rails.final_z` (m³).
+    pub final_volume_m3: f64,
+}
+
+impl Summary {
+    /// Fills in [`Summary::workspace`]: two maps, a fraction of a second each for the thesis
+    /// robot on this machine's cores; or says why the box cannot be mapped at that step.
+    pub fn map_workspace(&mut self, robot: &Robot) -> Result<(), crate::workspace::GridError> {
+        let step_m = crate::workspace::SUMMARY_STEP_M;
+        let grid = crate::workspace::Grid::new(robot.workspace_box, step_m)?;
+        let volume = |heights: &[f64]| {
+            let level = nalgebra::UnitQuaternion::identity();
+            crate::workspace::map_workspace(robot, heights, level, &grid, false, &|_| {}).volume_m3
+        };
+        self.workspace = Some(WorkspaceSummary {
+            step_m,
+            initial_volume_m3: volume(&self.rails.initial_z),
+            final_volume_m3: volume(&self.rails.final_z),
+        });
+        Ok(())
+    }
 }
 
 /// No tick refused, of any kind.

@@ -33,6 +33,10 @@ pub struct Grid {
     pub counts: [usize; 3],
 }
 
+/// Grid spacing of a run summary's workspace volumes, and of `cdpm_workspace`'s fine map by
+/// default, m.
+pub const SUMMARY_STEP_M: f64 = 0.1;
+
 /// Largest grid accepted, so that a typo in the step cannot ask for years of work.
 pub const MAX_GRID_POINTS: usize = 2_000_000_000;
 
@@ -109,45 +113,179 @@ pub fn map_workspace(
     keep_points: bool,
     report_progress: &(dyn Fn(usize) + Sync),
 ) -> WorkspaceMap {
+    let nz = grid.counts[2];
+    let columns = map_columns(robot, heights, orientation, grid, |(i, j), margins| {
+        let feasible = (0..nz).filter(|&k| margins[k] >= 0.0);
+        let points = if keep_points {
+            feasible.clone().map(|k| grid.point(i, j, k)).collect()
+        } else {
+            Vec::new()
+        };
+        report_progress(nz);
+        (feasible.count(), points)
+    });
+    let feasible_points = columns.iter().map(|(f, _)| f).sum();
+    WorkspaceMap {
+        total_points: grid.total(),
+        feasible_points,
+        volume_m3: volume_m3(feasible_points, grid.step),
+        points: columns.into_iter().flat_map(|(_, p)| p).collect(),
+    }
+}
+
+/// Every grid point's tension margin, for the boundary of the feasible set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarginMap {
+    /// The grid mapped.
+    pub grid: Grid,
+    /// Per point, x-major (index `(i·ny + j)·nz + k`): the margin (N) where the platform is
+    /// wrench feasible, a negative number elsewhere.
+    margins: Vec<f32>,
+}
+
+/// A point of the boundary shell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShellPoint {
+    /// World frame (m).
+    pub position: Vector3<f64>,
+    /// Its tension margin (N).
+    pub margin_n: f64,
+}
+
+/// Maps every point's margin as [`map_workspace`] maps its verdict (the same verdicts).
+pub fn map_margins(
+    robot: &Robot,
+    heights: &[f64],
+    orientation: UnitQuaternion<f64>,
+    grid: &Grid,
+) -> MarginMap {
+    let columns = map_columns(robot, heights, orientation, grid, |_, margins| {
+        // An infeasible point's tiny negative bound must not round to −0.0, which is ≥ 0.
+        let stored = |m: f64| if m >= 0.0 { m as f32 } else { -1.0 };
+        margins.iter().map(|&m| stored(m)).collect::<Vec<_>>()
+    });
+    MarginMap {
+        grid: *grid,
+        margins: columns.concat(),
+    }
+}
+
+impl MarginMap {
+    fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        let [_, ny, nz] = self.grid.counts;
+        (i * ny + j) * nz + k
+    }
+
+    fn feasible(&self, i: usize, j: usize, k: usize) -> bool {
+        self.margins[self.index(i, j, k)] >= 0.0
+    }
+
+    /// Points where the platform is wrench feasible.
+    pub fn feasible_points(&self) -> usize {
+        self.margins.iter().filter(|&&m| m >= 0.0).count()
+    }
+
+    /// `feasible_points × step³` (m³), as [`WorkspaceMap::volume_m3`].
+    pub fn volume_m3(&self) -> f64 {
+        volume_m3(self.feasible_points(), self.grid.step)
+    }
+
+    /// Mean margin over the feasible points (N); 0 when there are none.
+    pub fn mean_margin_n(&self) -> f64 {
+        let feasible: Vec<f64> = self
+            .margins
+            .iter()
+            .filter(|&&m| m >= 0.0)
+            .map(|&m| f64::from(m))
+            .collect();
+        if feasible.is_empty() {
+            0.0
+        } else {
+            feasible.iter().sum::<f64>() / feasible.len() as f64
+        }
+    }
+
+    /// The boundary shell, x-major: each feasible point one of whose six neighbours along the
+    /// axes is infeasible or off the grid.
+    pub fn shell(&self) -> Vec<ShellPoint> {
+        let [nx, ny, nz] = self.grid.counts;
+        let inside = |i: usize, j: usize, k: usize, di: isize, dj: isize, dk: isize| {
+            let (a, b, c) = (
+                i.checked_add_signed(di),
+                j.checked_add_signed(dj),
+                k.checked_add_signed(dk),
+            );
+            matches!((a, b, c), (Some(a), Some(b), Some(c))
+                if a < nx && b < ny && c < nz && self.feasible(a, b, c))
+        };
+        const NEIGHBOURS: [(isize, isize, isize); 6] = [
+            (-1, 0, 0),
+            (1, 0, 0),
+            (0, -1, 0),
+            (0, 1, 0),
+            (0, 0, -1),
+            (0, 0, 1),
+        ];
+        let mut shell = Vec::new();
+        for i in 0..nx {
+            for j in 0..ny {
+                for k in 0..nz {
+                    let surrounded = NEIGHBOURS
+                        .iter()
+                        .all(|&(di, dj, dk)| inside(i, j, k, di, dj, dk));
+                    if self.feasible(i, j, k) && !surrounded {
+                        shell.push(ShellPoint {
+                            position: self.grid.point(i, j, k),
+                            margin_n: f64::from(self.margins[self.index(i, j, k)]),
+                        });
+                    }
+                }
+            }
+        }
+        shell
+    }
+}
+
+fn volume_m3(feasible_points: usize, step: f64) -> f64 {
+    crate::round_to_nano(feasible_points as f64 * step.powi(3))
+}
+
+/// Evaluates the grid in (x, y) columns spread over rayon's pool, each worker with one set of
+/// buffers, and hands `per_column` each column's indices and margins (see
+/// [`TensionAllocator::margin_if_feasible`]); the results in x-major order.
+fn map_columns<R: Send>(
+    robot: &Robot,
+    heights: &[f64],
+    orientation: UnitQuaternion<f64>,
+    grid: &Grid,
+    per_column: impl Fn((usize, usize), &[f64]) -> R + Sync,
+) -> Vec<R> {
     let [nx, ny, nz] = grid.counts;
-    let columns: Vec<(usize, Vec<Vector3<f64>>)> = (0..nx * ny)
+    (0..nx * ny)
         .into_par_iter()
         .map_init(
             || {
                 (
                     CableGeometry::new(robot),
                     TensionAllocator::new(robot, Objective::MinimumNorm),
+                    Vec::with_capacity(nz),
                 )
             },
-            |(geometry, allocator), column| {
+            |(geometry, allocator, margins), column| {
                 let (i, j) = (column / ny, column % ny);
-                let mut feasible = 0;
-                let mut points = Vec::new();
+                margins.clear();
                 for k in 0..nz {
                     let pose = Pose {
                         position: grid.point(i, j, k),
                         orientation,
                     };
                     geometry.update(robot, &pose, heights);
-                    if allocator.is_feasible(&geometry.structure) {
-                        feasible += 1;
-                        if keep_points {
-                            points.push(pose.position);
-                        }
-                    }
+                    margins.push(allocator.margin_if_feasible(&geometry.structure));
                 }
-                report_progress(nz);
-                (feasible, points)
+                per_column((i, j), margins)
             },
         )
-        .collect();
-    let feasible_points = columns.iter().map(|(f, _)| f).sum();
-    WorkspaceMap {
-        total_points: grid.total(),
-        feasible_points,
-        volume_m3: crate::round_to_nano(feasible_points as f64 * grid.step.powi(3)),
-        points: columns.into_iter().flat_map(|(_, p)| p).collect(),
-    }
+        .collect()
 }
 
 #[cfg(test)]
@@ -158,6 +296,95 @@ mod tests {
         Aabb {
             min: Vector3::zeros(),
             max: Vector3::new(1.0, 2.0, 0.5),
+        }
+    }
+
+    /// A 3 × 3 × 3 grid with the given margins (x-major).
+    fn margin_map(margins: Vec<f32>) -> MarginMap {
+        MarginMap {
+            grid: Grid::new(
+                Aabb {
+                    min: Vector3::zeros(),
+                    max: Vector3::repeat(1.0),
+                },
+                0.5,
+            )
+            .unwrap(),
+            margins,
+        }
+    }
+
+    #[test]
+    fn the_shell_is_every_feasible_point_with_an_open_face() {
+        // All feasible: every point but the centre touches the grid's edge.
+        let full = margin_map((0..27).map(|n| n as f32).collect());
+        let shell = full.shell();
+        assert_eq!(shell.len(), 26);
+        assert!(shell.iter().all(|p| p.position != Vector3::repeat(0.5)));
+        assert_eq!(full.volume_m3(), 27.0 * 0.125);
+        assert_eq!(full.mean_margin_n(), 13.0);
+        // Only the centre and one neighbour feasible: both are on the shell, with their margins.
+        let mut two = vec![-1.0; 27];
+        two[13] = 4.0; // (1, 1, 1)
+        two[14] = 2.0; // (1, 1, 2)
+        let two = margin_map(two);
+        let shell = two.shell();
+        assert_eq!(
+            shell,
+            vec![
+                ShellPoint {
+                    position: Vector3::new(0.5, 0.5, 0.5),
+                    margin_n: 4.0
+                },
+                ShellPoint {
+                    position: Vector3::new(0.5, 0.5, 1.0),
+                    margin_n: 2.0
+                },
+            ]
+        );
+        assert_eq!(two.feasible_points(), 2);
+        assert_eq!(two.mean_margin_n(), 3.0);
+        assert_eq!(margin_map(vec![-1.0; 27]).mean_margin_n(), 0.0);
+    }
+
+    #[test]
+    fn margins_give_the_verdicts_of_the_map() {
+        let robot = Robot::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../params/robots/thesis_8cable.yaml"
+        ))
+        .unwrap();
+        let grid = Grid::new(robot.workspace_box, 0.5).unwrap();
+        let level = UnitQuaternion::identity();
+        let z = robot.home_heights();
+        let map = map_workspace(&robot, &z, level, &grid, true, &|_| {});
+        let margins = map_margins(&robot, &z, level, &grid);
+        assert!(map.feasible_points > 0 && map.feasible_points < map.total_points);
+        assert_eq!(margins.feasible_points(), map.feasible_points);
+        assert_eq!(margins.volume_m3(), map.volume_m3);
+        let [nx, ny, nz] = grid.counts;
+        let mut feasible = Vec::new();
+        for i in 0..nx {
+            for j in 0..ny {
+                for k in 0..nz {
+                    if margins.feasible(i, j, k) {
+                        feasible.push(grid.point(i, j, k));
+                    }
+                }
+            }
+        }
+        assert_eq!(feasible, map.points);
+        // A feasible point's margin is the full solver's, to f32.
+        let mut allocator = TensionAllocator::new(&robot, Objective::MinimumNorm);
+        let mut geometry = CableGeometry::new(&robot);
+        for point in margins.shell().iter().take(50) {
+            let pose = Pose {
+                position: point.position,
+                orientation: level,
+            };
+            geometry.update(&robot, &pose, &z);
+            let lp = allocator.solve(&geometry.structure, crate::tension::Method::Lp);
+            assert!((lp.margin - point.margin_n).abs() < 1e-4 * lp.margin.abs().max(1.0));
         }
     }
 

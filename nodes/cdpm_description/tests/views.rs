@@ -70,7 +70,8 @@ fn the_rviz_config_names_only_what_the_graph_has() {
         BTreeSet::from([
             "/cdpm/robot_description",
             "/cdpm/platform_description",
-            "/cdpm/markers"
+            "/cdpm/markers",
+            "/cdpm/workspace"
         ])
     );
     for topic in &topics {
@@ -131,6 +132,7 @@ fn the_foxglove_layout_names_only_what_the_graph_has() {
     }
     for expected in [
         "/cdpm/markers",
+        "/cdpm/workspace",
         "/cdpm/robot_description",
         "/cdpm/platform_description",
     ] {

@@ -34,6 +34,7 @@ pub const EXECUTABLES: &[&str] = &[
     "cdpm_human_sim",
     "cdpm_description",
     "cdpm_markers",
+    "cdpm_workspace",
 ];
 
 /// A launch file.

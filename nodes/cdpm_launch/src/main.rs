@@ -60,9 +60,15 @@ fn main() -> ExitCode {
             } else {
                 String::new()
             };
+            let workspace = s.workspace.as_ref().map_or(String::new(), |w| {
+                format!(
+                    "; workspace {:.3} → {:.3} m³",
+                    w.initial_volume_m3, w.final_volume_m3
+                )
+            });
             println!(
                 "{} ticks; {} moves, {} held at a limit; closest pair {:.4} m ({} ticks below {} m{}); \
-                 tensions {:.2}–{:.2} N, {} infeasible ticks; summary: {}",
+                 tensions {:.2}–{:.2} N, {} infeasible ticks{}; summary: {}",
                 s.ticks,
                 s.events.len(),
                 s.at_limit.len(),
@@ -73,6 +79,7 @@ fn main() -> ExitCode {
                 s.tension.min_n,
                 s.tension.max_n,
                 s.tension.infeasible_ticks,
+                workspace,
                 outcome.directory.join("summary.json").display()
             );
             if outcome.interrupted {

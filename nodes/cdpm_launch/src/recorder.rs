@@ -15,7 +15,7 @@ use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::hri_msgs::IdsList;
 use cdpm_msgs::rcl_interfaces::Log;
 use cdpm_msgs::rosgraph_msgs::Clock;
-use cdpm_msgs::sensor_msgs::JointState;
+use cdpm_msgs::sensor_msgs::{JointState, PointCloud2};
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_msgs::visualization_msgs::MarkerArray;
@@ -230,6 +230,7 @@ pub async fn record(
         keep::<TFMessage>(node, &names::TF, r(), None)?,
         keep::<TFMessage>(node, &names::TF_STATIC, r(), None)?,
         keep::<MarkerArray>(node, &names::MARKERS, r(), None)?,
+        keep::<PointCloud2>(node, &names::WORKSPACE, r(), None)?,
         keep::<DiagnosticArray>(node, &names::DIAGNOSTICS, r(), Some(Recording::diagnostics))?,
         keep::<Log>(node, &names::ROSOUT, r(), None)?,
     ];

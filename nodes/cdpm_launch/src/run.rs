@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use cdpm_core::simulate::Summary;
 use cdpm_nodes::{
     collision_monitor, human_sim, kinematics, markers, plant, reconfiguration, tension, trajectory,
+    workspace,
 };
 use cdpm_ros::node::NodeSetup;
 use cdpm_ros::params::NodeConfig;
@@ -106,6 +107,7 @@ fn compose<'a>(
         "cdpm_human_sim" => composed(entry, namespace, context, human_sim::serve),
         "cdpm_description" => composed(entry, namespace, context, cdpm_description::serve),
         "cdpm_markers" => composed(entry, namespace, context, markers::serve),
+        "cdpm_workspace" => composed(entry, namespace, context, workspace::serve),
         other => Err(format!("{other}: not a cdpm node")),
     }
 }
@@ -471,7 +473,10 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
             interrupted,
         });
     }
-    let summary = summary::summarize(&robot, policy_of(&launch), &recorded)?;
+    let mut summary = summary::summarize(&robot, policy_of(&launch), &recorded)?;
+    if let Err(e) = summary.map_workspace(&robot) {
+        eprintln!("cdpm_launch: the summary has no workspace volumes: {e}");
+    }
     let path = directory.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))?;

@@ -454,6 +454,7 @@ pub fn summarize(
             max_deviation_m: recording.deviation.max_m,
         },
         refused_ticks: recording.refused_ticks.clone(),
+        workspace: None,
     })
 }
 

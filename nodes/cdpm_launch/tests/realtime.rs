@@ -18,7 +18,8 @@ use support::{last_plant_status, launcher_for, read_mcap, repo};
 /// once, and 7 ticks were below). It runs on the system clock: no `/clock`, and every tick, log
 /// line and status stamped on it. `/tf` has the platform and the carriages at every tick, and
 /// `markers` draws every commanded tick's cables from the carriages' exit points to the
-/// platform's anchors.
+/// platform's anchors; `workspace` has the boundary shell of the carriages' feasible
+/// workspace, and the summary its volume at the start and the end.
 #[test]
 fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     let _alone = ONE_REALTIME_RUN.lock();
@@ -34,6 +35,8 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     assert_on_the_system_clock(&found);
     support::views::check_frames(&found, 210);
     support::views::check_cable_markers(&found);
+    let summary = std::fs::read_to_string(runs.path().join("default/summary.json")).unwrap();
+    support::views::check_workspace(&found, &serde_json::from_str(&summary).unwrap());
 }
 
 /// The same graph at 100 Hz (`launch_scripts/default_100hz.yaml`, 2100 ticks): every tick of

@@ -23,6 +23,7 @@ pub mod stamp_gate;
 pub mod tension;
 pub mod tf_buffer;
 pub mod trajectory;
+pub mod workspace;
 
 pub use params::load_robot;
 

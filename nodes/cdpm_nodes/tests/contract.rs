@@ -172,6 +172,48 @@ contract_tests! {
         "cdpm_description" at description_binary(), on 46,
     the_markers_offer_what_the_contract_says:
         "cdpm_markers" at env!("CARGO_BIN_EXE_cdpm_markers"), on 47,
+    the_workspace_offers_what_the_contract_says:
+        "cdpm_workspace" at env!("CARGO_BIN_EXE_cdpm_workspace"), on 49,
+}
+
+/// The workspace node makes its maps on a thread of its own at nice 19, the lowest priority,
+/// so that the realtime graph beside it keeps its ticks (as `/proc` shows the thread).
+#[test]
+fn the_workspace_maps_at_the_lowest_priority() {
+    if rerun_isolated("the_workspace_maps_at_the_lowest_priority", "") {
+        return;
+    }
+    let binary = env!("CARGO_BIN_EXE_cdpm_workspace");
+    let mut node = start("cdpm_workspace", binary, 50, Run::Lockstep);
+    let tasks = format!("/proc/{}/task", node.id());
+    let limit = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    let nice = loop {
+        let map_thread = std::fs::read_dir(&tasks).unwrap().flatten().find(|task| {
+            let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+            comm.trim() == cdpm_nodes::workspace::MAP_THREAD
+        });
+        if let Some(task) = map_thread {
+            let stat = std::fs::read_to_string(task.path().join("stat")).unwrap();
+            // Fields after the command's closing parenthesis: state is field 3, nice field 19.
+            let fields: Vec<&str> = stat
+                .rsplit_once(')')
+                .unwrap()
+                .1
+                .split_whitespace()
+                .collect();
+            break fields[19 - 3].parse::<i32>().unwrap();
+        }
+        assert!(
+            std::time::Instant::now() < limit,
+            "no {} thread",
+            cdpm_nodes::workspace::MAP_THREAD
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    node.kill().ok();
+    node.wait().ok();
+    assert_eq!(nice, cdpm_nodes::workspace::MAP_NICE);
+    assert_eq!(nice, 19);
 }
 
 /// A realtime run is on the system clock: the plant publishes no `/clock`, the rest as in

@@ -183,6 +183,11 @@ pub const CONTRACT: &[NodeContract] = &[
         outputs: &[output(names::MARKERS, EverySample)],
     },
     NodeContract {
+        executable: "cdpm_workspace",
+        inputs: &[input(names::JOINT_STATES, Latest, Content)],
+        outputs: &[output(names::WORKSPACE, Latched)],
+    },
+    NodeContract {
         executable: "cdpm_description",
         inputs: &[],
         outputs: &[

@@ -206,6 +206,13 @@ pub const MARKERS: TopicSpec = topic(
     Purpose::Status,
     "rails, carriages, cables coloured by tension, pairs below their threshold, people, platform",
 );
+/// The wrench-feasible workspace of the carriages as they stand.
+pub const WORKSPACE: TopicSpec = topic(
+    "workspace",
+    "sensor_msgs/msg/PointCloud2",
+    Purpose::Latched,
+    "boundary shell of the wrench-feasible workspace (x, y, z, margin in N), after each rail change",
+);
 /// Fixed frames.
 pub const TF_STATIC: TopicSpec = topic(
     "/tf_static",
@@ -255,6 +262,7 @@ pub const TOPICS: &[TopicSpec] = &[
     TF,
     TF_STATIC,
     MARKERS,
+    WORKSPACE,
     DIAGNOSTICS,
     ROSOUT,
 ];

@@ -418,6 +418,7 @@ impl<'a> Simulation<'a> {
                     max_deviation_m: self.max_deviation,
                 },
                 refused_ticks: no_refused_ticks(),
+                workspace: None,
             },
             ticks: self.records,
         }

@@ -11,12 +11,13 @@ use super::{repo, thesis_robot};
 pub fn circular_offline() -> Value {
     let robot = thesis_robot();
     let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
-    let run = simulate(
+    let mut run = simulate(
         &robot,
         &trajectory,
         &Policy::Thesis(ThesisRuleConfig::new(0.132)),
         &robot.home_heights(),
     );
+    run.summary.map_workspace(&robot).unwrap();
     serde_json::to_value(&run.summary).unwrap()
 }
 

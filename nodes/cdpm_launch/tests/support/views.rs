@@ -98,3 +98,134 @@ pub fn check_cable_markers(found: &Value) {
         }
     }
 }
+
+/// `workspace` in a recording `found` of the thesis robot (its `summary.json` beside it as
+/// `summary`): clouds came, in `world` with x, y, z and margin; the first and the last hold
+/// exactly the boundary shell of what `cdpm workspace --points` finds feasible at the carriages
+/// of the `joint_states` their stamp names (each feasible point one of whose six neighbours
+/// along the grid's axes is not, worked out here from the CSV), every margin ≥ 0; and the
+/// summary's volumes are what `cdpm workspace` reports at the start's and the end's carriages.
+pub fn check_workspace(found: &Value, summary: &Value) {
+    let clouds = found["workspace"].as_array().unwrap();
+    assert!(clouds.len() >= 2, "{} workspace clouds", clouds.len());
+    for cloud in [&clouds[0], clouds.last().unwrap()] {
+        assert_eq!(cloud["frame_id"], "world");
+        assert_eq!(
+            cloud["fields"],
+            serde_json::json!(["x", "y", "z", "margin"])
+        );
+        let points: Vec<Vec<f64>> = cloud["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(floats)
+            .collect();
+        assert_eq!(points.len() as u64, cloud["count"].as_u64().unwrap());
+        assert!(points.iter().all(|p| p[3] >= 0.0), "a margin below 0");
+        let state = found["carriage_heights"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s[0] == cloud["stamp"])
+            .unwrap_or_else(|| panic!("no joint_states at the cloud's stamp {}", cloud["stamp"]));
+        let heights: Vec<f64> = super::thesis_robot()
+            .cables
+            .iter()
+            .map(|c| state[1][format!("{}_carriage", c.name)].as_f64().unwrap())
+            .collect();
+        let step = grid_step(&points);
+        let expected = shell_of(&feasible_points(&heights, step), step);
+        assert_eq!(points.len(), expected.len(), "shell sizes at step {step} m");
+        for (got, want) in points.iter().zip(&expected) {
+            let off = (0..3).map(|k| (got[k] - want[k]).abs()).fold(0.0, f64::max);
+            assert!(off < 1e-5, "cloud point {got:?}, shell point {want:?}");
+        }
+    }
+    let rails = &summary["rails"];
+    let workspace = &summary["workspace"];
+    assert_eq!(workspace["step_m"], 0.1);
+    for (z, volume) in [
+        ("initial_z", "initial_volume_m3"),
+        ("final_z", "final_volume_m3"),
+    ] {
+        let heights = floats(&rails[z]);
+        let found = feasible_points(&heights, 0.1).len() as f64 * 1e-3;
+        let summarized = workspace[volume].as_f64().unwrap();
+        assert!(
+            (summarized - found).abs() < 1e-9,
+            "{volume}: {summarized} vs {found}"
+        );
+    }
+}
+
+/// The spacing of a cloud's grid: the smallest gap between two points of one vertical line.
+fn grid_step(points: &[Vec<f64>]) -> f64 {
+    let mut gaps = Vec::new();
+    for (a, b) in points.iter().zip(points.iter().skip(1)) {
+        if a[0] == b[0] && a[1] == b[1] {
+            gaps.push(b[2] - a[2]);
+        }
+    }
+    let step = gaps.into_iter().fold(f64::INFINITY, f64::min);
+    // Grid steps are given in millimetres or coarser; the cloud's are float32.
+    (step * 1000.0).round() / 1000.0
+}
+
+/// The feasible points `cdpm workspace --points` writes for the thesis robot at `heights`.
+fn feasible_points(heights: &[f64], step: f64) -> Vec<[f64; 3]> {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("points.csv");
+    let rails = heights
+        .iter()
+        .map(|z| z.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let output = std::process::Command::new(super::node_binary("cdpm"))
+        .arg("workspace")
+        .arg("--robot")
+        .arg(super::repo().join("params/robots/thesis_8cable.yaml"))
+        .args(["--step", &step.to_string(), "--rails", &rails, "--points"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+/// The points of `feasible` (x-major, on a grid of spacing `step` from the robot's box
+/// corner) that have a neighbour at ±`step` along some axis that is not in `feasible`.
+fn shell_of(feasible: &[[f64; 3]], step: f64) -> Vec<[f64; 3]> {
+    let corner = super::thesis_robot().workspace_box.min;
+    let index = |p: &[f64; 3]| -> [i64; 3] {
+        std::array::from_fn(|k| ((p[k] - corner[k]) / step).round() as i64)
+    };
+    let set: std::collections::HashSet<[i64; 3]> = feasible.iter().map(index).collect();
+    feasible
+        .iter()
+        .filter(|p| {
+            let [i, j, k] = index(p);
+            [
+                [i - 1, j, k],
+                [i + 1, j, k],
+                [i, j - 1, k],
+                [i, j + 1, k],
+                [i, j, k - 1],
+                [i, j, k + 1],
+            ]
+            .iter()
+            .any(|n| !set.contains(n))
+        })
+        .copied()
+        .collect()
+}
