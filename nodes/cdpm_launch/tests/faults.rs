@@ -158,7 +158,10 @@ fn every_node_killed_in_turn_is_named_and_the_plant_holds() {
         );
         let ticks = found["counts"]["/cdpm/joint_states"].as_i64().unwrap();
         assert!((10..210).contains(&ticks), "{node}: {ticks} ticks recorded");
-        if matches!(node, "cdpm_description" | "cdpm_markers" | "cdpm_plant") {
+        if matches!(
+            node,
+            "cdpm_description" | "cdpm_markers" | "cdpm_workspace" | "cdpm_plant"
+        ) {
             continue; // not on the way to the winches, or the plant itself
         }
         let last_command = found["winch_cmd_stamps"]
