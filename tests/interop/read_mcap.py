@@ -7,8 +7,11 @@ position on every `pose` message (stamp, x, y, z) and its orientation (stamp, x,
 `joint_states`' carriage heights (stamp, {joint: height}), every `/tf` transform (stamp,
 parent, child, x, y, z, qx, qy, qz, qw), every `pose_cmd` (stamp, x, y, z, qx, qy, qz, qw),
 the end points of the cables on every `markers` message (stamp, [[x, y, z], …]), each
-`workspace` cloud's stamp, frame, field names and point count, with the points
-([x, y, z, margin], decoded by the fields' offsets and types) of the first and the last, every
+`tensions` (stamp, [tension, …] in the message's order,
+[name, …]), every pair of every `clearance` (stamp, kind, cable_a, cable_b, person, limb,
+distance, threshold), each `workspace` cloud's stamp, frame, field names, point count and points ([x, y, z, margin],
+decoded by the fields' offsets and types), every `events` message (stamp, kind, cable_a,
+cable_b, person, limb, moved), every
 `plant_hold` and `motion_hold` (stamp,
 hold, reason), every `rail_cmd` (stamp, heights), per `clearance` the closest cable–limb pair
 (stamp, cable, person, limb, distance) and why the people were unknown (stamp, reason),
@@ -94,6 +97,9 @@ def main(path):
     pose_cmds = []
     cable_markers = []
     clouds = []
+    tensions = []
+    pairs = []
+    events = []
     plant_holds = []
     motion_holds = []
     rails = []
@@ -146,8 +152,16 @@ def main(path):
             motion_holds.append([nanos(decoded.header.stamp), decoded.hold, decoded.reason])
         elif channel.topic.endswith("/rail_cmd"):
             rails.append([nanos(decoded.header.stamp), list(decoded.height)])
+        elif channel.topic.endswith("/events"):
+            events.append([nanos(decoded.header.stamp), decoded.kind, decoded.cable_a,
+                           decoded.cable_b, decoded.person, decoded.limb, decoded.moved])
+        elif channel.topic.endswith("/tensions"):
+            tensions.append([nanos(decoded.header.stamp), list(decoded.tension), list(decoded.name)])
         elif channel.topic.endswith("/clearance"):
             stamp = nanos(decoded.header.stamp)
+            for p in decoded.pairs:
+                pairs.append([stamp, p.kind, p.cable_a, p.cable_b, p.person, p.limb, p.distance,
+                              p.threshold])
             human = [p for p in decoded.pairs if p.kind == 1]
             if human:
                 p = min(human, key=lambda p: p.distance)
@@ -162,16 +176,15 @@ def main(path):
             for status in decoded.status:
                 values = {kv.key: kv.value for kv in status.values}
                 statuses.append([status.name, status.level, status.message, values])
-    for k, cloud in enumerate(clouds):
-        decoded = cloud.pop("cloud")
-        if k in (0, len(clouds) - 1):
-            cloud["points"] = cloud_points(decoded)
+    for cloud in clouds:
+        cloud["points"] = cloud_points(cloud.pop("cloud"))
     print(json.dumps({"profile": profile, "complete": complete, "counts": counts, "joints": joints,
                       "joint_state_stamps": stamps, "winch_cmd_stamps": winch_stamps,
                       "poses": poses, "orientations": orientations,
                       "carriage_heights": carriages, "tf": transforms,
                       "pose_cmds": pose_cmds, "cable_markers": cable_markers,
-                      "workspace": clouds,
+                      "workspace": clouds, "tensions": tensions, "pairs": pairs,
+                      "events": events,
                       "plant_holds": plant_holds,
                       "motion_holds": motion_holds, "rails": rails, "closest_limbs": limbs,
                       "people_unknown": unknown,

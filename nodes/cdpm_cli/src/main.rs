@@ -16,6 +16,7 @@ macro_rules! say {
 // Declared after `say!`, which they use.
 mod args;
 mod kinematics;
+mod report;
 mod simulate;
 mod tension;
 mod workspace;
@@ -43,6 +44,8 @@ enum Command {
     Tension(tension::TensionArgs),
     /// Constant-orientation wrench-feasible workspace on a grid.
     Workspace(workspace::WorkspaceArgs),
+    /// Figures and their CSV from a recorded run (`runs/<name>`), with an index.html.
+    Report(report::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
         Command::Fk(args) => kinematics::run_fk(args),
         Command::Tension(args) => tension::run(args),
         Command::Workspace(args) => workspace::run(args),
+        Command::Report(args) => report::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

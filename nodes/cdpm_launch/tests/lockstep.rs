@@ -272,7 +272,7 @@ fn predictive_offline(trajectory: &str, threshold: f64) -> Value {
         &robot.home_heights(),
         &options,
     );
-    serde_json::to_value(&run.summary).unwrap()
+    support::offline::summary_as_launched(&robot, run.summary)
 }
 
 /// Issues 7 and 18 over DDS. With second-order carriages the predictive rule, which predicts

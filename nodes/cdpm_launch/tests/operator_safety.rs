@@ -39,7 +39,7 @@ fn offline(name: &str, human_threshold_m: f64) -> Value {
         &robot.home_heights(),
         &options,
     );
-    serde_json::to_value(&run.summary).unwrap()
+    support::offline::summary_as_launched(&robot, run.summary)
 }
 
 #[test]

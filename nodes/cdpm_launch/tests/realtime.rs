@@ -19,7 +19,8 @@ use support::{last_plant_status, launcher_for, read_mcap, repo};
 /// line and status stamped on it. `/tf` has the platform and the carriages at every tick, and
 /// `markers` draws every commanded tick's cables from the carriages' exit points to the
 /// platform's anchors; `workspace` has the boundary shell of the carriages' feasible
-/// workspace, and the summary its volume at the start and the end.
+/// workspace, and the summary its volume at the start and the end. `cdpm report` of the run
+/// draws its figures with the recording's values.
 #[test]
 fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     let _alone = ONE_REALTIME_RUN.lock();
@@ -37,6 +38,7 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     support::views::check_cable_markers(&found);
     let summary = std::fs::read_to_string(runs.path().join("default/summary.json")).unwrap();
     support::views::check_workspace(&found, &serde_json::from_str(&summary).unwrap());
+    support::report::check_report(&runs.path().join("default"), &found);
 }
 
 /// The same graph at 100 Hz (`launch_scripts/default_100hz.yaml`, 2100 ticks): every tick of

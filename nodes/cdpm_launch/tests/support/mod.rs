@@ -6,6 +6,7 @@
 
 pub mod offline;
 pub mod peers;
+pub mod report;
 pub mod views;
 
 use std::path::Path;

@@ -11,14 +11,22 @@ use super::{repo, thesis_robot};
 pub fn circular_offline() -> Value {
     let robot = thesis_robot();
     let trajectory = Trajectory::load(repo().join("params/trajectories/circular.csv")).unwrap();
-    let mut run = simulate(
+    let run = simulate(
         &robot,
         &trajectory,
         &Policy::Thesis(ThesisRuleConfig::new(0.132)),
         &robot.home_heights(),
     );
-    run.summary.map_workspace(&robot).unwrap();
-    serde_json::to_value(&run.summary).unwrap()
+    summary_as_launched(&robot, run.summary)
+}
+
+/// An offline summary as the launcher writes it: with the workspace volumes it maps.
+pub fn summary_as_launched(
+    robot: &cdpm_core::Robot,
+    mut summary: cdpm_core::simulate::Summary,
+) -> Value {
+    summary.map_workspace(robot).unwrap();
+    serde_json::to_value(&summary).unwrap()
 }
 
 /// Differences between two summaries: integers, strings and list lengths exactly, floats within

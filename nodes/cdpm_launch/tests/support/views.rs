@@ -159,7 +159,7 @@ pub fn check_workspace(found: &Value, summary: &Value) {
 }
 
 /// The spacing of a cloud's grid: the smallest gap between two points of one vertical line.
-fn grid_step(points: &[Vec<f64>]) -> f64 {
+pub fn grid_step(points: &[Vec<f64>]) -> f64 {
     let mut gaps = Vec::new();
     for (a, b) in points.iter().zip(points.iter().skip(1)) {
         if a[0] == b[0] && a[1] == b[1] {
