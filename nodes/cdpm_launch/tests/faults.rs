@@ -319,7 +319,8 @@ fn on_path(trajectory: &Trajectory, position: &Vector3<f64>) -> (f64, f64) {
 
 /// The launcher SIGKILLed mid-run: the MCAP file, written as the run goes and flushed every
 /// second, has no summary or footer, but reads record by record (the independent reader's
-/// streaming mode): the metadata and every tick up to about a second before the kill, in order.
+/// streaming mode): the metadata and every tick up to about a second before the kill, in order;
+/// and `cdpm report` draws it, a row for each of those ticks, saying that it ends early.
 #[test]
 fn a_killed_launcher_leaves_a_readable_recording() {
     if rerun_isolated("a_killed_launcher_leaves_a_readable_recording", "") {
@@ -357,6 +358,21 @@ fn a_killed_launcher_leaves_a_readable_recording() {
             .as_array()
             .unwrap()
             .contains(&Value::from("launch_file_text"))
+    );
+    // `cdpm report` draws it up to the cut, every tick kept, and says where it ends.
+    let report = Command::new(support::node_binary("cdpm"))
+        .arg("report")
+        .arg(runs.path().join("default"))
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&report.stderr);
+    assert!(report.status.success(), "{said}");
+    assert!(said.contains("the recording ends early"), "{said}");
+    let heights = std::fs::read_to_string(runs.path().join("default/report/heights.csv")).unwrap();
+    assert_eq!(
+        heights.lines().count() - 1,
+        stamps.len(),
+        "a heights row per tick kept"
     );
 }
 
