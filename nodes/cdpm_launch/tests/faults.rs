@@ -360,13 +360,9 @@ fn a_killed_launcher_leaves_a_readable_recording() {
             .contains(&Value::from("launch_file_text"))
     );
     // `cdpm report` draws it up to the cut, every tick kept, and says where it ends.
-    let report = Command::new(support::node_binary("cdpm"))
-        .arg("report")
-        .arg(runs.path().join("default"))
-        .output()
-        .unwrap();
+    let run = runs.path().join("default");
+    let report = support::cdpm(&["report".as_ref(), run.as_os_str()]);
     let said = String::from_utf8_lossy(&report.stderr);
-    assert!(report.status.success(), "{said}");
     assert!(said.contains("the recording ends early"), "{said}");
     let heights = std::fs::read_to_string(runs.path().join("default/report/heights.csv")).unwrap();
     assert_eq!(

@@ -181,18 +181,7 @@ fn pair_figure(recorded: &Recorded, pair: &Pair, out: &Path) -> Result<Written> 
                 .map(|(&t, v)| (seconds(recorded, t), v[i]))
                 .collect(),
         };
-    let mut tension_levels = Vec::new();
-    for &i in &moved {
-        let limits = robot.cables[i].tension_limits;
-        for (name, value) in [("lower limit", limits.min), ("upper limit", limits.max)] {
-            if !tension_levels.iter().any(|l: &Level| l.value == value) {
-                tension_levels.push(Level {
-                    name: format!("{name} {value} N"),
-                    value,
-                });
-            }
-        }
-    }
+    let tension_levels = limit_levels(moved.iter().map(|&i| &robot.cables[i]));
     let panels = [
         Panel {
             title: format!("Distance between {}", pair.title()),
@@ -289,9 +278,10 @@ fn per_cable_figure(
     })
 }
 
-fn tensions_figure(recorded: &Recorded, out: &Path) -> Result<Written> {
+/// The tension limits of `cables` as dashed lines, each value once.
+fn limit_levels<'a>(cables: impl Iterator<Item = &'a cdpm_core::Cable>) -> Vec<Level> {
     let mut levels: Vec<Level> = Vec::new();
-    for cable in &recorded.robot.cables {
+    for cable in cables {
         let limits = cable.tension_limits;
         for (name, value) in [("lower limit", limits.min), ("upper limit", limits.max)] {
             if !levels.iter().any(|l| l.value == value) {
@@ -302,6 +292,11 @@ fn tensions_figure(recorded: &Recorded, out: &Path) -> Result<Written> {
             }
         }
     }
+    levels
+}
+
+fn tensions_figure(recorded: &Recorded, out: &Path) -> Result<Written> {
+    let levels = limit_levels(recorded.robot.cables.iter());
     per_cable_figure(
         recorded,
         out,

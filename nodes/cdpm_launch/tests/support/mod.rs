@@ -38,6 +38,20 @@ pub fn node_binary(executable: &str) -> std::path::PathBuf {
         .to_path_buf()
 }
 
+/// Runs the offline tool `cdpm` with `args` and returns what it wrote, once it has succeeded.
+pub fn cdpm(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    let output = Command::new(node_binary("cdpm"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "cdpm {args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
 pub fn repo() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }

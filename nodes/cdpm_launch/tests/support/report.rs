@@ -42,16 +42,7 @@ fn held(found: &Value, stamp: i64) -> bool {
 /// heights, the tensions, each interfering pair's distance and threshold (a pair per moved
 /// pair of `events`), the holds, and the workspace's first and last cloud.
 pub fn check_report(run: &Path, found: &Value) {
-    let output = std::process::Command::new(super::node_binary("cdpm"))
-        .arg("report")
-        .arg(run)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    super::cdpm(&["report".as_ref(), run.as_os_str()]);
     let out = run.join("report");
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
     let robot = super::thesis_robot();

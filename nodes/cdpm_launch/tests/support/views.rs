@@ -180,19 +180,19 @@ fn feasible_points(heights: &[f64], step: f64) -> Vec<[f64; 3]> {
         .map(|z| z.to_string())
         .collect::<Vec<_>>()
         .join(",");
-    let output = std::process::Command::new(super::node_binary("cdpm"))
-        .arg("workspace")
-        .arg("--robot")
-        .arg(super::repo().join("params/robots/thesis_8cable.yaml"))
-        .args(["--step", &step.to_string(), "--rails", &rails, "--points"])
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let robot = super::repo().join("params/robots/thesis_8cable.yaml");
+    let step = step.to_string();
+    super::cdpm(&[
+        "workspace".as_ref(),
+        "--robot".as_ref(),
+        robot.as_os_str(),
+        "--step".as_ref(),
+        step.as_ref(),
+        "--rails".as_ref(),
+        rails.as_ref(),
+        "--points".as_ref(),
+        csv.as_os_str(),
+    ]);
     let text = std::fs::read_to_string(&csv).unwrap();
     text.lines()
         .skip(1)
