@@ -127,6 +127,8 @@ pub struct NodeSetup<C> {
     parameters: Parameters,
     args: RosArgs,
     graph_events: bool,
+    /// Said once the node logs: the wildcard-block parameters it ignored.
+    ignored_warning: Option<String>,
 }
 
 /// The name of the node `default_name` started with `args` (its `__node` and `__ns` remaps
@@ -148,8 +150,12 @@ impl<C: NodeConfig> NodeSetup<C> {
         let node_name = node_name(default_name, args)?;
         let base_name = node_name.base_name();
         let namespace = node_name.namespace();
-        let (config, parameters) =
+        let resolved =
             crate::args::resolve_parameters::<C>(&node_name.fully_qualified_name(), args)?;
+        let ignored_warning = resolved.ignored_warning();
+        let crate::args::Resolved {
+            config, parameters, ..
+        } = resolved;
         let names = NameResolver::new(namespace, base_name, &args.remaps);
         Ok(Self {
             node_name,
@@ -158,6 +164,7 @@ impl<C: NodeConfig> NodeSetup<C> {
             parameters,
             args: args.clone(),
             graph_events: false,
+            ignored_warning,
         })
     }
 
@@ -186,6 +193,7 @@ impl<C: NodeConfig> NodeSetup<C> {
             parameters,
             args,
             graph_events,
+            ignored_warning,
         } = self;
         let fqn = node_name.fully_qualified_name();
         let clock = RosClock::new(parameters.use_sim_time());
@@ -226,6 +234,9 @@ impl<C: NodeConfig> NodeSetup<C> {
         if args.rosout_logs {
             let rosout = started.publisher::<Log>(&names::ROSOUT)?;
             started.log = NodeLog::new(&fqn, level, args.stdout_logs, Some(rosout), clock);
+        }
+        if let Some(warning) = ignored_warning {
+            started.log.warn(warning);
         }
         if graph_events {
             let spinner = started

@@ -21,7 +21,7 @@ use thiserror::Error;
 use crate::params::ParamValue;
 
 pub use name_checks::describe_name_error;
-pub use parameters::resolve_parameters;
+pub use parameters::{Resolved, resolve_parameters};
 pub use parser::parse;
 
 /// A rule that applies to every node, or only to the node of that name.

@@ -1,10 +1,38 @@
 //! A node's parameters as the command line gives them: its declared defaults, then every
 //! `--params-file` and `-p` in command-line order.
+//!
+//! As in rclcpp, a params file may be shared by many nodes: a parameter that a wildcard block
+//! (`/**`, `/*`) gives and this node does not declare is ignored and named in one warning. Given
+//! to the node by name, in its own block or with `-p`, it stays an error, so a typo is caught.
 
 use super::{ParamRule, RosArgs, Scoped};
 use crate::params::{
     NodeConfig, ParamError, Parameters, check_declarations, node_pattern_matches, read_params_file,
 };
+
+/// A node's resolved, valid parameters.
+#[derive(Debug)]
+pub struct Resolved<C> {
+    /// The typed config.
+    pub config: C,
+    /// Every parameter's value.
+    pub parameters: Parameters,
+    /// What the node ignored: parameters it does not declare, from wildcard blocks.
+    pub ignored: Vec<String>,
+}
+
+impl<C> Resolved<C> {
+    /// The one warning for what was ignored, if anything was.
+    pub fn ignored_warning(&self) -> Option<String> {
+        (!self.ignored.is_empty()).then(|| {
+            format!(
+                "ignoring parameters this node does not declare, given to every node by a \
+                 wildcard block: {}",
+                self.ignored.join(", ")
+            )
+        })
+    }
+}
 
 /// Resolves a node's parameters: the defaults, then every `--params-file` and `-p` in
 /// command-line order, a later rule winning as in rcl; then builds the config and validates it
@@ -15,16 +43,22 @@ use crate::params::{
 pub fn resolve_parameters<C: NodeConfig>(
     node_fqn: &str,
     args: &RosArgs,
-) -> Result<(C, Parameters), ParamError> {
+) -> Result<Resolved<C>, ParamError> {
     let specs = C::default().declare();
     check_declarations(&specs)?;
     let mut parameters = Parameters::defaults(specs);
+    let mut ignored = Vec::new();
     for rule in &args.param_rules {
         match rule {
             ParamRule::File(file) => {
                 let source = format!("params file {}", file.display());
-                for (name, value) in read_params_file(file, node_fqn)? {
-                    parameters.set(&source, node_fqn, &name, value)?;
+                for given in read_params_file(file, node_fqn)? {
+                    match parameters.set(&source, node_fqn, &given.name, given.value) {
+                        Err(ParamError::Unknown { .. }) if given.for_any_node => {
+                            ignored.push(format!("'{}' ({source})", given.name));
+                        }
+                        set => set?,
+                    }
                 }
             }
             // As rcl: `-p node:name:=value` names the node like a params-file key does.
@@ -43,7 +77,11 @@ pub fn resolve_parameters<C: NodeConfig>(
     }
     let config = C::from_parameters(&parameters)?;
     config.validate()?;
-    Ok((config, parameters))
+    Ok(Resolved {
+        config,
+        parameters,
+        ignored,
+    })
 }
 
 #[cfg(test)]
@@ -81,7 +119,7 @@ mod tests {
         assert_eq!(
             resolve_parameters::<Demo>("/cdpm/demo", &args)
                 .unwrap()
-                .0
+                .config
                 .rate_hz,
             7.0
         );
@@ -89,7 +127,7 @@ mod tests {
         assert_eq!(
             resolve_parameters::<Demo>("/cdpm/demo", &command_line_last)
                 .unwrap()
-                .0
+                .config
                 .rate_hz,
             5.0
         );
@@ -107,7 +145,7 @@ mod tests {
         let rate = |pattern: &str, fqn: &str| {
             resolve_parameters::<Demo>(fqn, &scoped(pattern))
                 .unwrap()
-                .0
+                .config
                 .rate_hz
         };
         assert_eq!(rate("demo", "/demo"), 42.0);
@@ -128,7 +166,9 @@ mod tests {
              /cdpm/other:\n  ros__parameters:\n    rate_hz: 7.0\n",
         );
         let args = with_file(f.path(), &[("rate_hz", ParamValue::Double(100.0))]);
-        let (config, parameters) = resolve_parameters::<Demo>("/cdpm/demo", &args).unwrap();
+        let Resolved {
+            config, parameters, ..
+        } = resolve_parameters::<Demo>("/cdpm/demo", &args).unwrap();
         assert_eq!(
             config,
             Demo {
@@ -139,22 +179,59 @@ mod tests {
             }
         );
         assert!(parameters.use_sim_time());
-        let (config, _) =
-            resolve_parameters::<Demo>("/cdpm/other", &with_file(f.path(), &[])).unwrap();
-        assert_eq!(config.rate_hz, 7.0);
+        let other = resolve_parameters::<Demo>("/cdpm/other", &with_file(f.path(), &[])).unwrap();
+        assert_eq!(other.config.rate_hz, 7.0);
     }
 
     #[test]
-    fn unknown_parameter_in_a_file_is_named_with_the_file() {
-        let f = params_file("/**:\n  ros__parameters:\n    rate: 5.0\n");
-        let err = resolve_parameters::<Demo>("/cdpm/demo", &with_file(f.path(), &[])).unwrap_err();
+    fn an_unknown_parameter_given_by_name_is_named_with_the_file() {
+        for text in [
+            "/cdpm/demo:\n  ros__parameters:\n    rate: 5.0\n",
+            "/**/demo:\n  ros__parameters:\n    rate: 5.0\n",
+            "cdpm:\n  demo:\n    ros__parameters:\n      rate: 5.0\n",
+        ] {
+            let f = params_file(text);
+            let err =
+                resolve_parameters::<Demo>("/cdpm/demo", &with_file(f.path(), &[])).unwrap_err();
+            assert_eq!(
+                err.to_string(),
+                format!(
+                    "params file {}: unknown parameter 'rate' for node /cdpm/demo \
+                     (it has: rate_hz, mode, io.retries, cables)",
+                    f.path().display()
+                ),
+                "{text}"
+            );
+        }
+        let err = command_line_error("rate", ParamValue::Double(5.0));
+        assert!(err.starts_with("-p: unknown parameter 'rate'"), "{err}");
+    }
+
+    #[test]
+    fn an_unknown_parameter_of_a_wildcard_block_is_ignored_in_one_warning() {
+        let f = params_file(
+            "/**:\n  ros__parameters:\n    rate: 5.0\n    rate_hz: 20.0\n    other.depth: 3\n\
+             /cdpm/*:\n  ros__parameters:\n    io:\n      retries: 4\n      delay: 1\n",
+        );
+        let resolved = resolve_parameters::<Demo>("/cdpm/demo", &with_file(f.path(), &[])).unwrap();
         assert_eq!(
-            err.to_string(),
+            (resolved.config.rate_hz, resolved.config.retries),
+            (20.0, 4)
+        );
+        let source = format!("params file {}", f.path().display());
+        assert_eq!(
+            resolved.ignored_warning().unwrap(),
             format!(
-                "params file {}: unknown parameter 'rate' for node /cdpm/demo \
-                 (it has: rate_hz, mode, io.retries, cables)",
-                f.path().display()
+                "ignoring parameters this node does not declare, given to every node by a \
+                 wildcard block: 'rate' ({source}), 'other.depth' ({source}), 'io.delay' ({source})"
             )
+        );
+        // A wildcard block's wrong value for a parameter the node does declare is still wrong.
+        let f = params_file("/**:\n  ros__parameters:\n    rate_hz: fast\n");
+        let err = resolve_parameters::<Demo>("/cdpm/demo", &with_file(f.path(), &[])).unwrap_err();
+        assert!(
+            err.to_string().contains("expected double, got string"),
+            "{err}"
         );
     }
 
@@ -221,7 +298,7 @@ mod tests {
         // Demo refuses a live change that more than halves the rate; at start there is no
         // running config to change from.
         let args = RosArgs::default().with_param("rate_hz", ParamValue::Double(1.0));
-        let (config, _) = resolve_parameters::<Demo>("/demo", &args).unwrap();
-        assert_eq!(config.rate_hz, 1.0);
+        let resolved = resolve_parameters::<Demo>("/demo", &args).unwrap();
+        assert_eq!(resolved.config.rate_hz, 1.0);
     }
 }

@@ -7,16 +7,26 @@ use serde_norway::Value as Yaml;
 
 use super::{ParamError, ParamValue, param_name_error};
 
+/// One parameter a params file gives a node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileParameter {
+    /// Its name, nested mappings joined with `.`.
+    pub name: String,
+    /// Its value.
+    pub value: ParamValue,
+    /// Whether it came under a node key that names no node: one whose last token is a wildcard
+    /// (`/**`, `/*`, `/cdpm/*`), a block shared by every node. rclcpp ignores a parameter such a
+    /// block gives that the node does not declare; given by name, it is a typo.
+    pub for_any_node: bool,
+}
+
 /// The parameters a ROS 2 params file gives the node `node_fqn`, in file order.
 ///
 /// The file is a mapping from node names to `ros__parameters:` mappings. A node key is a fully
 /// qualified name (`/cdpm/plant`), a base name (`plant`, read as `/plant`), or a pattern where
 /// `*` matches one name token and `**` any number (`/**`, `/**/plant`, `/cdpm/*`). Nested
 /// mappings are flattened with `.`.
-pub fn read_params_file(
-    file: &Path,
-    node_fqn: &str,
-) -> Result<Vec<(String, ParamValue)>, ParamError> {
+pub fn read_params_file(file: &Path, node_fqn: &str) -> Result<Vec<FileParameter>, ParamError> {
     let text = std::fs::read_to_string(file).map_err(|e| ParamError::File {
         file: file.display().to_string(),
         reason: e.to_string(),
@@ -29,7 +39,7 @@ pub fn read_params_text(
     text: &str,
     file: &str,
     node_fqn: &str,
-) -> Result<Vec<(String, ParamValue)>, ParamError> {
+) -> Result<Vec<FileParameter>, ParamError> {
     let error = |reason: String| ParamError::File {
         file: file.to_owned(),
         reason,
@@ -56,7 +66,7 @@ fn visit_node_key(
     key: &str,
     body: &Yaml,
     node_fqn: &str,
-    found: &mut Vec<(String, ParamValue)>,
+    found: &mut Vec<FileParameter>,
 ) -> Result<(), String> {
     let Yaml::Mapping(body) = body else {
         return Err(format!("{key}: expected a mapping with ros__parameters"));
@@ -68,7 +78,17 @@ fn visit_node_key(
             ));
         }
         if node_pattern_matches(key, node_fqn) {
-            flatten(parameters, "", found).map_err(|reason| format!("{key}: {reason}"))?;
+            let mut flat = Vec::new();
+            flatten(parameters, "", &mut flat).map_err(|reason| format!("{key}: {reason}"))?;
+            let for_any_node = key
+                .rsplit('/')
+                .next()
+                .is_some_and(|last| last.contains('*'));
+            found.extend(flat.into_iter().map(|(name, value)| FileParameter {
+                name,
+                value,
+                for_any_node,
+            }));
         }
         return Ok(());
     }
@@ -192,9 +212,28 @@ mod tests {
         );
         assert_eq!(
             read_params_file(f.path(), "/cdpm/demo").unwrap(),
-            [("rate_hz".to_owned(), ParamValue::Double(9.0))]
+            [FileParameter {
+                name: "rate_hz".to_owned(),
+                value: ParamValue::Double(9.0),
+                for_any_node: false
+            }]
         );
         assert!(read_params_file(f.path(), "/demo").unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_block_whose_last_token_is_a_wildcard_is_for_any_node() {
+        let f = params_file(
+            "/**:\n  ros__parameters:\n    a: 1\n/cdpm/*:\n  ros__parameters:\n    b: 2\n\
+             /**/demo:\n  ros__parameters:\n    c: 3\n/cdpm/demo:\n  ros__parameters:\n    d: 4\n",
+        );
+        let scopes: Vec<(String, bool)> = read_params_file(f.path(), "/cdpm/demo")
+            .unwrap()
+            .into_iter()
+            .map(|p| (p.name, p.for_any_node))
+            .collect();
+        let expected = [("a", true), ("b", true), ("c", false), ("d", false)];
+        assert_eq!(scopes, expected.map(|(n, any)| (n.to_owned(), any)));
     }
 
     #[test]

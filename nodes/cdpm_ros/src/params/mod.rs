@@ -17,7 +17,7 @@ mod value;
 use thiserror::Error;
 
 pub use declaration::{ParamSpec, Range, check_declarations, param_name_error};
-pub use file::{node_pattern_matches, read_params_file, read_params_text};
+pub use file::{FileParameter, node_pattern_matches, read_params_file, read_params_text};
 pub use store::{NodeConfig, Parameters};
 pub use value::ParamValue;
 
