@@ -2,6 +2,7 @@
 //! line, typed config from parameters, topics from the table with their QoS, our clock, logging,
 //! diagnostics and the background tasks that serve them.
 
+use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -28,6 +29,7 @@ use crate::names::{self, NameResolver, TopicSpec};
 use crate::param_services::{ParameterServices, ParameterState};
 use crate::params::{NodeConfig, ParamError, Parameters};
 use crate::qos::Purpose;
+use crate::qos::overrides::{Entity, QosOverrides};
 use crate::writers::{self, LocalWriters, TickSubscription, WriterOwners};
 
 /// How often the diagnostics status is published when nothing changes.
@@ -210,6 +212,7 @@ impl<C: NodeConfig> NodeSetup<C> {
         let services =
             ParameterServices::create(&mut node, &context.context.get_parameter_events_topic())
                 .map_err(StartError::Dds)?;
+        let qos_overrides = parameters.qos_overrides().clone();
         let state = Arc::new(ParameterState::new(
             &fqn,
             parameters,
@@ -229,6 +232,8 @@ impl<C: NodeConfig> NodeSetup<C> {
             tasks: Vec::new(),
             following_clock: false,
             writer_owners: None,
+            qos_overrides,
+            qos_overrides_said: HashSet::new(),
             context: context.clone(),
         };
         if args.rosout_logs {
@@ -270,6 +275,10 @@ pub struct RosNode<C: NodeConfig> {
     following_clock: bool,
     /// Who owns the graph's writers, once a tick subscription asks.
     writer_owners: Option<WriterOwners>,
+    /// The `qos_overrides` parameters, applied to every publisher and subscription.
+    qos_overrides: QosOverrides,
+    /// The overrides already said in the log (a topic may have several subscriptions).
+    qos_overrides_said: HashSet<String>,
     /// Declared last so it drops last: the participant outlives every entity of the node.
     context: RosContext,
 }
@@ -339,11 +348,21 @@ impl<C: NodeConfig> RosNode<C> {
         self.names.resolve(topic)
     }
 
+    /// The topic `spec` names for this node, its resolved name, and `qos` with this node's
+    /// `qos_overrides` for `entity` on it applied (each said once, at info).
     fn topic<M: RosMessage>(
         &mut self,
         spec: &TopicSpec,
+        entity: Entity,
         qos: ros2_client::QosProfile,
-    ) -> Result<(ros2_client::dds::rustdds::Topic, String), StartError> {
+    ) -> Result<
+        (
+            ros2_client::dds::rustdds::Topic,
+            String,
+            ros2_client::QosProfile,
+        ),
+        StartError,
+    > {
         if spec.interface != M::interface_name() {
             return Err(StartError::Name(format!(
                 "topic {} carries {}, not {}",
@@ -356,11 +375,18 @@ impl<C: NodeConfig> RosNode<C> {
             .names
             .resolve_name(spec.name)
             .map_err(StartError::Name)?;
+        let resolved = name.to_string();
+        let (qos, applied) = self.qos_overrides.apply(&resolved, entity, qos);
+        for applied in applied {
+            if self.qos_overrides_said.insert(applied.clone()) {
+                self.log.info(format!("QoS override: {applied}"));
+            }
+        }
         let topic = self
             .node
             .create_topic(&name, M::type_name(), &qos)
             .map_err(|e| StartError::Dds(format!("topic {}: {e}", spec.name)))?;
-        Ok((topic, name.to_string()))
+        Ok((topic, resolved, qos))
     }
 
     /// How many readers of `spec`'s topic (as this node resolves it) other participants have
@@ -388,8 +414,7 @@ impl<C: NodeConfig> RosNode<C> {
         spec: &TopicSpec,
         purpose: Purpose,
     ) -> Result<Publisher<M>, StartError> {
-        let qos = purpose.publisher();
-        let (topic, name) = self.topic::<M>(spec, qos.clone())?;
+        let (topic, name, qos) = self.topic::<M>(spec, Entity::Publisher, purpose.publisher())?;
         let dds = self
             .node
             .create_publisher(&topic, Some(qos))
@@ -460,8 +485,8 @@ impl<C: NodeConfig> RosNode<C> {
         spec: &TopicSpec,
         purpose: Purpose,
     ) -> Result<Subscription<M>, StartError> {
-        let qos = purpose.subscription();
-        let (topic, name) = self.topic::<M>(spec, qos.clone())?;
+        let (topic, name, qos) =
+            self.topic::<M>(spec, Entity::Subscription, purpose.subscription())?;
         let dds = self
             .node
             .create_subscription(&topic, Some(qos))

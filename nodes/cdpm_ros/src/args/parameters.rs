@@ -9,6 +9,7 @@ use super::{ParamRule, RosArgs, Scoped};
 use crate::params::{
     NodeConfig, ParamError, Parameters, check_declarations, node_pattern_matches, read_params_file,
 };
+use crate::qos::overrides::is_override;
 
 /// A node's resolved, valid parameters.
 #[derive(Debug)]
@@ -53,6 +54,10 @@ pub fn resolve_parameters<C: NodeConfig>(
             ParamRule::File(file) => {
                 let source = format!("params file {}", file.display());
                 for given in read_params_file(file, node_fqn)? {
+                    if is_override(&given.name) {
+                        parameters.override_qos(&source, &given.name, &given.value)?;
+                        continue;
+                    }
                     match parameters.set(&source, node_fqn, &given.name, given.value) {
                         Err(ParamError::Unknown { .. }) if given.for_any_node => {
                             ignored.push(format!("'{}' ({source})", given.name));
@@ -70,7 +75,11 @@ pub fn resolve_parameters<C: NodeConfig>(
                     .as_deref()
                     .is_none_or(|pattern| node_pattern_matches(pattern, node_fqn))
                 {
-                    parameters.set("-p", node_fqn, name, value.clone())?;
+                    if is_override(name) {
+                        parameters.override_qos("-p", name, value)?;
+                    } else {
+                        parameters.set("-p", node_fqn, name, value.clone())?;
+                    }
                 }
             }
         }
@@ -232,6 +241,48 @@ mod tests {
         assert!(
             err.to_string().contains("expected double, got string"),
             "{err}"
+        );
+    }
+
+    #[test]
+    fn qos_overrides_come_from_files_and_the_command_line_and_bad_ones_are_named() {
+        use crate::qos::overrides::Entity;
+        use ros2_client::qos::{Durability, Reliability};
+        let f = params_file(
+            "/**:\n  ros__parameters:\n    qos_overrides:\n      /cdpm/joint_states:\n        \
+             subscription:\n          reliability: best_effort\n",
+        );
+        let args = with_file(
+            f.path(),
+            &[(
+                "qos_overrides./cdpm/joint_states.subscription.durability",
+                ParamValue::String("volatile".into()),
+            )],
+        );
+        let resolved = resolve_parameters::<Demo>("/cdpm/demo", &args).unwrap();
+        assert!(resolved.ignored.is_empty());
+        let (qos, applied) = resolved.parameters.qos_overrides().apply(
+            "/cdpm/joint_states",
+            Entity::Subscription,
+            crate::qos::Purpose::Lockstep.subscription(),
+        );
+        assert_eq!(
+            (qos.reliability, qos.durability, applied.len()),
+            (Reliability::BestEffort, Durability::Volatile, 2)
+        );
+        let f = params_file(
+            "/**:\n  ros__parameters:\n    qos_overrides:\n      /cdpm/joint_states:\n        \
+             subscription:\n          reliability: maybe\n",
+        );
+        let err = resolve_parameters::<Demo>("/cdpm/demo", &with_file(f.path(), &[])).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "params file {}: parameter 'qos_overrides./cdpm/joint_states.subscription.\
+                 reliability': reliability: expected one of reliable, best_effort, \
+                 system_default, got \"maybe\"",
+                f.path().display()
+            )
         );
     }
 

@@ -162,6 +162,10 @@ pub fn check_declarations(specs: &[ParamSpec]) -> Result<(), ParamError> {
 /// Why `name` is not a parameter name, if it is not: names are tokens of `[A-Za-z0-9_]`, not
 /// starting with a digit, joined by `.`.
 pub fn param_name_error(name: &str) -> Option<&'static str> {
+    // A QoS override names a topic, with its `/`s; its own parser checks it.
+    if crate::qos::overrides::is_override(name) {
+        return None;
+    }
     let token_ok = |t: &str| {
         !t.is_empty()
             && !t.starts_with(|c: char| c.is_ascii_digit())

@@ -3,6 +3,8 @@
 
 use std::collections::BTreeMap;
 
+use crate::qos::overrides::QosOverrides;
+
 use super::{LIVE_PARAMETERS, ParamError, ParamSpec, ParamValue, USE_SIM_TIME};
 
 /// The resolved parameter values of one node.
@@ -13,6 +15,8 @@ pub struct Parameters {
     use_sim_time: bool,
     /// The safety parameters named live at start.
     live_safety: Vec<String>,
+    /// The `qos_overrides` given at start.
+    qos_overrides: QosOverrides,
 }
 
 impl Parameters {
@@ -24,7 +28,30 @@ impl Parameters {
             values,
             use_sim_time: false,
             live_safety: Vec::new(),
+            qos_overrides: QosOverrides::default(),
         }
+    }
+
+    /// The `qos_overrides` given at start.
+    pub fn qos_overrides(&self) -> &QosOverrides {
+        &self.qos_overrides
+    }
+
+    /// Adds the QoS override `name := value` from `source`, which only a start may give: they
+    /// are read-only, as in rclcpp.
+    pub fn override_qos(
+        &mut self,
+        source: &str,
+        name: &str,
+        value: &ParamValue,
+    ) -> Result<(), ParamError> {
+        self.qos_overrides
+            .add(name, value)
+            .map_err(|reason| ParamError::Invalid {
+                origin: source.to_owned(),
+                name: name.to_owned(),
+                reason,
+            })
     }
 
     /// The declared parameters.

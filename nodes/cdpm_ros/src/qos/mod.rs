@@ -1,6 +1,8 @@
 //! QoS by purpose. Every publisher is reliable, so reliable and best-effort subscribers both
 //! match; what a subscription asks for depends on what the data is.
 
+pub mod overrides;
+
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 
