@@ -11,7 +11,7 @@ The plan is a JSON list of steps, each `{"after_s": t, "target": [x, y, z, qx, q
 the plant's `~/reset_estop`, its answer printed with topic "reset_estop") or
 `{"after_s": t, "attack": name}` (a forgery written once, as any participant on the host may:
 see `forgery`; the forging writers are announced on `ros_discovery_info` as those of the nodes the
-tick contract names), with t counted from the first joint_states read; the current target and e-stop are re-sent every `--period` s, as an operator's device streams them. Targets
+tick contract names), with t counted from the first joint_states read; the current target (reliable) and e-stop (best effort) are re-sent every `--period` s, as an operator's device streams them. Targets
 are unstamped (`--stamp none`), stamped with the newest joint_states stamp read (`graph`), or
 with this machine's system clock as any ROS node stamps them (`system`); a target step's
 `"stamp_age_s": a` stamps it `a` s before it is sent. With `--log-sent` each target written is
@@ -222,7 +222,11 @@ def main():
     newest = {}
     echoes = 0
     targets = DataWriter(participant, topic(args.target_topic, PoseStamped), qos=reliable)
-    estop = DataWriter(participant, topic("estop", Bool), qos=reliable)
+    # Best effort, as an e-stop pendant's bridge may publish it (its state again every period):
+    # the plant must hear a best-effort publisher too.
+    best_effort = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(1),
+                      Policy.DataRepresentation(use_cdrv0_representation=True))
+    estop = DataWriter(participant, topic("estop", Bool), qos=best_effort)
     # The service in the request-reply mapping of ROS 2's default middleware: plain payloads on
     # rq/<service>Request and rr/<service>Reply.
     service = f"{args.namespace}/{args.plant}/reset_estop"

@@ -1,7 +1,6 @@
 //! The launcher's recorder: a node subscribed to every topic of the graph. It keeps each
 //! message as CDR (for the MCAP file) and tallies the topics the summary needs.
 
-use std::collections::{BTreeSet, HashMap};
 use std::sync::{Arc, Mutex, mpsc};
 
 use byteorder::LittleEndian;
@@ -22,46 +21,44 @@ use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::ObjectsStamped;
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::names::{self, TopicSpec};
-use cdpm_ros::qos::Purpose;
-use cdpm_ros::{RosNode, contract};
+use cdpm_ros::{ExternalSubscription, RosNode, Subscription, contract};
 use futures::future::LocalBoxFuture;
-use futures::{FutureExt, StreamExt};
-use ros2_client::{Gid, MessageInfo};
+use futures::{FutureExt, Stream, StreamExt};
+use ros2_client::{MessageInfo, ReadResult};
 
 use crate::summary::Recording;
 
 /// The CDR encapsulation header ROS 2 writes before a message: CDR, little endian.
 const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
-/// Topics whose publishers may be transient-local (ours) or volatile (a tracker's driver, a
-/// tf2 broadcaster), with the second durability they are read at; each sample is recorded
-/// once.
-const EITHER_DURABILITY: [(&TopicSpec, Purpose); 6] = [
-    (&names::TF, Purpose::Lockstep),
-    (&names::MARKERS, Purpose::Lockstep),
-    (&names::TRACKER_SKELETONS, Purpose::Command),
-    (&names::BODY_TRACKING_DATA, Purpose::Command),
-    (&names::ZED_SKELETONS, Purpose::Command),
-    (&names::HUMANS_BODIES_TRACKED, Purpose::Command),
+/// Topics whose publishers may be ours (transient-local) or anyone's (a tracker's driver, a tf2
+/// broadcaster, an e-stop button, a teleop device: volatile, perhaps best effort), read from
+/// any publisher, each sample once ([`cdpm_ros::external`]).
+const FROM_ANY_PUBLISHER: [&TopicSpec; 8] = [
+    &names::TF,
+    &names::MARKERS,
+    &names::TRACKER_SKELETONS,
+    &names::BODY_TRACKING_DATA,
+    &names::ZED_SKELETONS,
+    &names::HUMANS_BODIES_TRACKED,
+    &names::ESTOP,
+    &names::TARGET_POSE,
 ];
 
-/// Most samples remembered per writer to tell a second copy from a new sample.
-const REMEMBERED: usize = 10_000;
+/// How the recorder reads a topic.
+enum Reader<M: RosMessage> {
+    /// Written by the graph's nodes, at its purpose's QoS.
+    Ours(Subscription<M>),
+    /// From any publisher.
+    AnyPublisher(ExternalSubscription<M>),
+}
 
-/// The samples recorded, per writer: two readers of one topic both get a writer's samples
-/// that both match.
-#[derive(Default)]
-struct Seen(HashMap<Gid, BTreeSet<i64>>);
-
-impl Seen {
-    /// Whether the sample `info` names comes for the first time.
-    fn first_time(&mut self, info: &MessageInfo) -> bool {
-        let numbers = self.0.entry(info.publisher_gid()).or_default();
-        let new = numbers.insert(info.sequence_number());
-        if numbers.len() > REMEMBERED {
-            numbers.pop_first();
+impl<M: RosMessage> Reader<M> {
+    fn async_stream(&self) -> impl Stream<Item = ReadResult<(M, MessageInfo)>> + '_ {
+        match self {
+            Self::Ours(s) => s.async_stream().left_stream(),
+            Self::AnyPublisher(s) => s.async_stream().right_stream(),
         }
-        new
     }
 }
 
@@ -129,25 +126,15 @@ fn record_to_file<'a, M: RosMessage>(
     sinks: Sinks,
     store: Option<fn(&mut Recording, M)>,
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
-    let subscription = node.subscription::<M>(spec)?;
-    let second = match EITHER_DURABILITY.iter().find(|(s, _)| *s == spec) {
-        Some((_, purpose)) => Some(node.subscription_as::<M>(spec, *purpose)?),
-        None => None,
+    let reader = match FROM_ANY_PUBLISHER.contains(&spec) {
+        true => Reader::AnyPublisher(node.external_subscription::<M>(spec)?),
+        false => Reader::Ours(node.subscription::<M>(spec)?),
     };
     let topic = node.resolve(spec.name);
     Ok(async move {
-        let seconds = match &second {
-            Some(second) => second.async_stream().left_stream(),
-            None => futures::stream::empty().right_stream(),
-        };
-        let mut stream = std::pin::pin!(futures::stream::select(
-            subscription.async_stream(),
-            seconds
-        ));
-        let mut seen = second.is_some().then(Seen::default);
+        let mut stream = std::pin::pin!(reader.async_stream());
         while let Some(received) = stream.next().await {
             let message = match received {
-                Ok((_, info)) if seen.as_mut().is_some_and(|s| !s.first_time(&info)) => continue,
                 Ok((message, _)) => message,
                 Err(e) => {
                     sinks.log.warn(format!(

@@ -33,8 +33,9 @@ enum Run {
     Realtime,
 }
 
-/// `executable` started alone on `domain`, with what it needs to run and wait for its inputs.
-fn start(executable: &str, binary: &str, domain: u16, run: Run) -> Child {
+/// `executable` started alone on `domain`, with what it needs to run and wait for its inputs,
+/// and the `extra` parameters.
+fn start(executable: &str, binary: &str, domain: u16, run: Run, extra: &[&str]) -> Child {
     let robot = repo().join("params/robots/thesis_8cable.yaml");
     let parameters = match executable {
         "cdpm_plant" if run == Run::Realtime => vec![
@@ -54,8 +55,8 @@ fn start(executable: &str, binary: &str, domain: u16, run: Run) -> Child {
     };
     let mut command = Command::new(binary);
     command.args(["--ros-args", "-r", &format!("__ns:={NAMESPACE}")]);
-    for parameter in parameters {
-        command.args(["-p", &parameter]);
+    for parameter in parameters.iter().map(String::as_str).chain(extra.iter().copied()) {
+        command.args(["-p", parameter]);
     }
     command
         .env("ROS_DOMAIN_ID", domain.to_string())
@@ -69,7 +70,7 @@ fn start(executable: &str, binary: &str, domain: u16, run: Run) -> Child {
 fn check(executable: &str, binary: &str, domain: u16, run: Run) {
     let row =
         contract::of(executable).unwrap_or_else(|| panic!("{executable} is not in the table"));
-    let mut node = start(executable, binary, domain, run);
+    let mut node = start(executable, binary, domain, run, &[]);
     let outputs =
         row.outputs.iter().chain(EVERY_NODE_OUTPUTS).filter(|o| {
             run == Run::Lockstep || !contract::LOCKSTEP_ONLY_OUTPUTS.contains(&o.topic)
@@ -184,7 +185,7 @@ fn the_workspace_maps_at_the_lowest_priority() {
         return;
     }
     let binary = env!("CARGO_BIN_EXE_cdpm_workspace");
-    let mut node = start("cdpm_workspace", binary, 50, Run::Lockstep);
+    let mut node = start("cdpm_workspace", binary, 50, Run::Lockstep, &[]);
     let tasks = format!("/proc/{}/task", node.id());
     let limit = std::time::Instant::now() + std::time::Duration::from_secs(20);
     let nice = loop {
@@ -229,4 +230,26 @@ fn the_realtime_plant_offers_the_same_but_no_clock() {
         47,
         Run::Realtime,
     );
+}
+
+/// A `qos_overrides` parameter changes what the node offers on the wire, as an independent peer
+/// discovers it: the plant's `joint_states` made volatile, its other per-tick topic unchanged.
+#[test]
+fn a_qos_override_changes_what_the_peer_discovers() {
+    if rerun_isolated("a_qos_override_changes_what_the_peer_discovers", "") {
+        return;
+    }
+    let mut node = start(
+        "cdpm_plant",
+        env!("CARGO_BIN_EXE_cdpm_plant"),
+        51,
+        Run::Lockstep,
+        &["qos_overrides./cdpm/joint_states.publisher.durability:=volatile"],
+    );
+    let (joint_states, plant_hold) = (topic("joint_states"), topic("plant_hold"));
+    let found = discovered(51, &[joint_states.clone(), plant_hold.clone()], &[]);
+    node.kill().ok();
+    node.wait().ok();
+    assert_eq!(found.publications[&joint_states], "Volatile");
+    assert_eq!(found.publications[&plant_hold], "TransientLocal");
 }

@@ -5,6 +5,7 @@ use cdpm_msgs::RosMessage;
 use futures::stream::{FusedStream, StreamExt};
 use ros2_client::{MessageInfo, ReadError, ReadResult};
 
+use crate::external::ExternalSubscription;
 use crate::local::Subscription;
 use crate::logging::NodeLog;
 use crate::throttle::Throttle;
@@ -15,6 +16,13 @@ type Delivery<M> = (M, MessageInfo);
 impl<M: RosMessage> Subscription<M> {
     /// Every sample that decodes, as it arrives. One that does not is skipped with a warning on
     /// `log` (`<topic>: dropped a sample that does not decode: <error>`), and the stream goes on.
+    pub fn decoded(&self, log: &NodeLog) -> impl FusedStream<Item = Delivery<M>> + use<'_, M> {
+        without_undecodable(self.async_stream(), self.topic(), log.clone())
+    }
+}
+
+impl<M: RosMessage> ExternalSubscription<M> {
+    /// Every sample that decodes, once, as [`Subscription::decoded`] gives them.
     pub fn decoded(&self, log: &NodeLog) -> impl FusedStream<Item = Delivery<M>> + use<'_, M> {
         without_undecodable(self.async_stream(), self.topic(), log.clone())
     }

@@ -11,6 +11,7 @@ pub mod contract;
 mod decoded;
 pub mod diagnostics;
 pub mod discovery;
+pub mod external;
 pub mod frames;
 pub mod local;
 pub mod logging;
@@ -24,6 +25,7 @@ pub mod shutdown;
 pub mod throttle;
 pub mod writers;
 
+pub use external::ExternalSubscription;
 pub use local::{Publisher, Subscription};
 pub use node::{RosContext, RosNode, StartError};
 pub use run::run_node;

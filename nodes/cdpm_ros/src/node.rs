@@ -28,6 +28,7 @@ use crate::logging::NodeLog;
 use crate::names::{self, NameResolver, TopicSpec};
 use crate::param_services::{ParameterServices, ParameterState};
 use crate::params::{NodeConfig, ParamError, Parameters};
+use crate::external::ExternalSubscription;
 use crate::qos::Purpose;
 use crate::qos::overrides::{Entity, QosOverrides};
 use crate::writers::{self, LocalWriters, TickSubscription, WriterOwners};
@@ -477,9 +478,22 @@ impl<C: NodeConfig> RosNode<C> {
         Ok(owners)
     }
 
-    /// A subscription to `spec`'s topic with the QoS of `purpose`: a second one with another
-    /// durability also hears publishers the first cannot match (a transient-local e-stop that
-    /// was published before this node started).
+    /// A subscription to `spec`'s topic from outside the graph, which hears every publisher:
+    /// reliable or best effort, volatile or transient-local (with its history), each sample
+    /// once ([`crate::external`]).
+    pub fn external_subscription<M: RosMessage>(
+        &mut self,
+        spec: &TopicSpec,
+    ) -> Result<ExternalSubscription<M>, StartError> {
+        Ok(ExternalSubscription::new([
+            self.subscription_as(spec, Purpose::Lockstep)?,
+            self.subscription_as(spec, Purpose::Command)?,
+            self.subscription_as(spec, Purpose::Sensor)?,
+        ]))
+    }
+
+    /// A subscription to `spec`'s topic with the QoS of `purpose` (a simulated tracker's `/tf`
+    /// read transient-local, so that a lockstep run loses none).
     pub fn subscription_as<M: RosMessage>(
         &mut self,
         spec: &TopicSpec,

@@ -12,8 +12,7 @@ use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::{ObjectsStamped, ZedInterfacesObjectsStamped};
 use cdpm_ros::logging::NodeLog;
-use cdpm_ros::qos::Purpose;
-use cdpm_ros::{RosNode, Subscription, names};
+use cdpm_ros::{ExternalSubscription, RosNode, Subscription, names};
 use futures::{Stream, StreamExt};
 
 use super::CollisionConfig;
@@ -31,17 +30,16 @@ pub enum Sample {
 /// Skeleton samples as they come.
 pub type Samples<'a> = Pin<Box<dyn Stream<Item = Sample> + Send + 'a>>;
 
-/// Both durabilities of one topic: a transient-local publisher (`cdpm_human_sim`) replays what
-/// a late monitor missed, and a volatile one (a tracker's driver) matches only a volatile
-/// reader.
-type Readers<M> = (Subscription<M>, Subscription<M>);
+/// A tracker's topic, heard from any publisher: a transient-local one (`cdpm_human_sim`) replays
+/// what a late monitor missed; a tracker's driver may be volatile, and best effort.
+type Readers<M> = ExternalSubscription<M>;
 
 /// Transforms as they come, each with whether it is static.
 pub type Transforms<'a> = Pin<Box<dyn Stream<Item = (TFMessage, bool)> + Send + 'a>>;
 
-/// The subscriptions of the tracker read, and of the TF tree: `/tf` of both durabilities (a
-/// transient-local publisher is `cdpm_human_sim` as ROS4HRI, whose frames a lockstep run must
-/// not lose), and `/tf_static`.
+/// The subscriptions of the tracker read, and of the TF tree: `/tf` from any publisher (a
+/// transient-local one is `cdpm_human_sim` as ROS4HRI, whose frames a lockstep run must not
+/// lose), and `/tf_static`.
 pub struct Tracker {
     input: Input,
     tf: Option<(Readers<TFMessage>, Subscription<TFMessage>)>,
@@ -68,10 +66,7 @@ impl Tracker {
         let tf = if input == SkeletonInput::None {
             None
         } else {
-            let dynamic = (
-                node.subscription_as(&names::TF, Purpose::Lockstep)?,
-                node.subscription(&names::TF)?,
-            );
+            let dynamic = node.external_subscription(&names::TF)?;
             Some((dynamic, node.subscription(&names::TF_STATIC)?))
         };
         let input = match input {
@@ -99,7 +94,7 @@ impl Tracker {
             Input::AzureKinect(r) => read(r, log, kinect::from_azure_kinect),
             Input::Zed(r) => read(r, log, zed::from_zed),
             Input::ZedInterfaces(r) => read(r, log, |m| zed::from_zed(&m.0)),
-            Input::Ros4Hri(r) => Box::pin(both(r, log).map(Sample::Bodies)),
+            Input::Ros4Hri(r) => Box::pin(messages(r, log).map(Sample::Bodies)),
         }
     }
 
@@ -108,7 +103,7 @@ impl Tracker {
         match &self.tf {
             None => Box::pin(futures::stream::pending()),
             Some((dynamic, fixed)) => Box::pin(futures::stream::select(
-                both(dynamic, log).map(|m| (m, false)),
+                messages(dynamic, log).map(|m| (m, false)),
                 fixed.decoded(log).map(|(m, _)| (m, true)),
             )),
         }
@@ -119,18 +114,15 @@ fn readers<M: RosMessage>(
     node: &mut RosNode<CollisionConfig>,
     spec: &names::TopicSpec,
 ) -> Result<Readers<M>, String> {
-    Ok((
-        node.subscription(spec)?,
-        node.subscription_as(spec, Purpose::Command)?,
-    ))
+    Ok(node.external_subscription(spec)?)
 }
 
-/// The messages of both readers of a topic.
-fn both<'a, M: RosMessage>(
-    (a, b): &'a Readers<M>,
+/// The messages of a topic's readers.
+fn messages<'a, M: RosMessage>(
+    readers: &'a Readers<M>,
     log: &NodeLog,
 ) -> impl Stream<Item = M> + Send + 'a {
-    futures::stream::select(a.decoded(log), b.decoded(log)).map(|(m, _)| m)
+    readers.decoded(log).map(|(m, _)| m)
 }
 
 fn read<'a, M: RosMessage>(
@@ -138,5 +130,5 @@ fn read<'a, M: RosMessage>(
     log: &NodeLog,
     convert: fn(&M) -> Result<HumanSkeletonArray, String>,
 ) -> Samples<'a> {
-    Box::pin(both(readers, log).map(move |m| Sample::Skeletons(convert(&m))))
+    Box::pin(messages(readers, log).map(move |m| Sample::Skeletons(convert(&m))))
 }

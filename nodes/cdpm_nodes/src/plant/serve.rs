@@ -16,7 +16,6 @@ use cdpm_msgs::std_msgs::Bool;
 use cdpm_msgs::std_srvs::{TriggerRequest, TriggerResponse, trigger_type};
 use cdpm_ros::clock::wall_time;
 use cdpm_ros::logging::NodeLog;
-use cdpm_ros::qos::Purpose;
 use cdpm_ros::{RosNode, names};
 use futures::StreamExt;
 use ros2_client::dds::Server;
@@ -107,17 +106,17 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     node.publishers_ready().await?;
     let winch = node.tick_subscription::<WinchCommand>(&names::WINCH_CMD)?;
     let rail = node.tick_subscription::<RailCommand>(&names::RAIL_CMD)?;
-    // Both durabilities: a volatile subscription matches any publisher, a transient-local one
-    // also gets an e-stop published before this plant started.
-    let estop = node.subscription::<Bool>(&names::ESTOP)?;
-    let standing_estop = node.subscription_as::<Bool>(&names::ESTOP, Purpose::Latched)?;
+    // Any publisher's: reliable or best effort, and a latched e-stop published before this
+    // plant started.
+    let estop = node.external_subscription::<Bool>(&names::ESTOP)?;
     let reset = node.service::<TriggerRequest, TriggerResponse>("reset_estop", &trigger_type())?;
     // Only for the command latency in the diagnostics.
     let pose_cmd = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
     let mut winch = std::pin::pin!(winch.decoded(&log));
     let mut rail = std::pin::pin!(rail.decoded(&log));
     let ended = |what| futures::stream::once(async move { Safety::Ended(what) });
-    let estops = futures::stream::select(estop.decoded(&log), standing_estop.decoded(&log))
+    let estops = estop
+        .decoded(&log)
         .map(|(message, _)| Safety::Estop(message.data))
         .chain(ended("estop subscription"));
     let resets = reset

@@ -22,7 +22,7 @@ pub async fn serve(node: &mut RosNode<TrajectoryConfig>) -> Result<(), String> {
     let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
     let motion_holds = node.tick_subscription::<MotionHold>(&names::MOTION_HOLD)?;
     let plant_holds = node.subscription::<MotionHold>(&names::PLANT_HOLD)?;
-    let targets = node.subscription::<PoseStamped>(&names::TARGET_POSE)?;
+    let targets = node.external_subscription::<PoseStamped>(&names::TARGET_POSE)?;
     // Each topic's stamps checked against the node's clock before they move any state.
     let gate = |topic: &str| StampGate::new(topic, node.clock().clone(), log.clone());
     let (mut tick_gate, mut motion_gate, mut plant_gate, mut target_gate) = (
