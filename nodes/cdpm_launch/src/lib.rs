@@ -2,6 +2,7 @@
 //! process, records the run and writes its summary (the schema of `cdpm simulate --summary`)
 //! computed from the recorded messages alone.
 
+pub mod bag;
 pub mod estop_reset;
 pub mod launch_file;
 pub mod live;

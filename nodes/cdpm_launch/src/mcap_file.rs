@@ -1,6 +1,7 @@
-//! The run's MCAP file (ROS 2 profile): one channel per topic, `ros2msg` schemas, CDR messages,
-//! and the run's launch file, robot file and git revision as metadata. `ros2 bag` (with the MCAP
-//! storage plugin) and Foxglove read it.
+//! The run's MCAP file (ROS 2 profile): one channel per topic with its `offered_qos_profiles`,
+//! `ros2msg` schemas, CDR messages, and the run's launch file, robot file and git revision as
+//! metadata; once finished, the folder's rosbag2 `metadata.yaml` ([`crate::bag`]). `ros2 bag`
+//! (with the MCAP storage plugin) and Foxglove read it.
 //!
 //! The file is written while the run goes, by a thread of its own, and the open chunk is
 //! closed and flushed to disk every [`FLUSH_PERIOD`]: if the launcher is killed, everything up
@@ -15,6 +16,7 @@ use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use crate::bag::{self, RecordedTopic};
 use crate::recorder::RawMessage;
 
 /// How often the open chunk goes to disk: the most a killed launcher loses.
@@ -68,8 +70,13 @@ impl McapFile {
 struct Sink {
     path: PathBuf,
     writer: mcap::Writer<BufWriter<File>>,
-    channels: HashMap<String, u16>,
+    /// Per topic, its channel id and its place in `topics`.
+    channels: HashMap<String, (u16, usize)>,
     sequences: HashMap<u16, u32>,
+    /// Every topic as the bag's metadata lists it, in channel order.
+    topics: Vec<RecordedTopic>,
+    /// The first and last log time.
+    span_ns: Option<(u64, u64)>,
 }
 
 impl Sink {
@@ -84,6 +91,8 @@ impl Sink {
             writer,
             channels: HashMap::new(),
             sequences: HashMap::new(),
+            topics: Vec::new(),
+            span_ns: None,
         })
     }
 
@@ -106,8 +115,8 @@ impl Sink {
     }
 
     fn write(&mut self, message: &RawMessage) -> Result<(), String> {
-        let channel = match self.channels.get(&message.topic) {
-            Some(id) => *id,
+        let (channel, topic) = match self.channels.get(&message.topic) {
+            Some(known) => *known,
             None => {
                 let schema = cdpm_msgs::definitions::ros2msg_schema(&message.interface)
                     .ok_or_else(|| format!("no definition of {}", message.interface))?;
@@ -115,14 +124,29 @@ impl Sink {
                     .writer
                     .add_schema(&message.interface, "ros2msg", schema.as_bytes())
                     .map_err(|e| self.fail(e))?;
+                let qos = message.offered.publisher();
+                let channel_metadata = BTreeMap::from([(
+                    "offered_qos_profiles".to_owned(),
+                    bag::offered_qos_profiles(&qos)?,
+                )]);
                 let id = self
                     .writer
-                    .add_channel(schema_id, &message.topic, "cdr", &BTreeMap::new())
+                    .add_channel(schema_id, &message.topic, "cdr", &channel_metadata)
                     .map_err(|e| self.fail(e))?;
-                self.channels.insert(message.topic.clone(), id);
-                id
+                self.channels
+                    .insert(message.topic.clone(), (id, self.topics.len()));
+                self.topics.push(RecordedTopic {
+                    name: message.topic.clone(),
+                    interface: message.interface.clone(),
+                    qos,
+                    count: 0,
+                });
+                (id, self.topics.len() - 1)
             }
         };
+        self.topics[topic].count += 1;
+        let t = message.received_ns;
+        self.span_ns = Some(self.span_ns.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
         let sequence = self.sequences.entry(channel).or_insert(0);
         *sequence += 1;
         let header = mcap::records::MessageHeader {
@@ -154,7 +178,17 @@ impl Sink {
         let path = self.path.clone();
         self.writer
             .finish()
-            .map(drop)
-            .map_err(|e| format!("{}: {e}", path.display()))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let (Some(dir), Some(file_name)) = (path.parent(), path.file_name()) else {
+            return Err(format!("{}: not a file in a folder", path.display()));
+        };
+        bag::write_metadata(
+            dir,
+            &bag::BagSummary {
+                file_name: &file_name.to_string_lossy(),
+                topics: &self.topics,
+                span_ns: self.span_ns,
+            },
+        )
     }
 }

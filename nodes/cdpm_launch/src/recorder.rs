@@ -21,6 +21,7 @@ use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::ObjectsStamped;
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::names::{self, TopicSpec};
+use cdpm_ros::qos::Purpose;
 use cdpm_ros::{ExternalSubscription, RosNode, Subscription, contract};
 use futures::future::LocalBoxFuture;
 use futures::{FutureExt, Stream, StreamExt};
@@ -44,6 +45,17 @@ const FROM_ANY_PUBLISHER: [&TopicSpec; 8] = [
     &names::ESTOP,
     &names::TARGET_POSE,
 ];
+
+/// The QoS our nodes publish `spec`'s topic with: its purpose's, except where a node publishes it
+/// as another (`publisher_as`: the kinematics node's and a simulated tracker's `/tf`, and the
+/// markers, transient-local so that a lockstep run's late readers lose none).
+fn offered_as(spec: &TopicSpec) -> Purpose {
+    if [&names::TF, &names::MARKERS].contains(&spec) {
+        Purpose::Lockstep
+    } else {
+        spec.purpose
+    }
+}
 
 /// How the recorder reads a topic.
 enum Reader<M: RosMessage> {
@@ -69,6 +81,8 @@ pub struct RawMessage {
     pub topic: String,
     /// `package/msg/Type`.
     pub interface: String,
+    /// The QoS the graph's nodes publish it with.
+    pub offered: Purpose,
     /// When the recorder received it, ns since the epoch.
     pub received_ns: u64,
     /// Its CDR bytes, encapsulation header included.
@@ -154,6 +168,7 @@ fn record_to_file<'a, M: RosMessage>(
             let raw = RawMessage {
                 topic: topic.clone(),
                 interface: M::interface_name(),
+                offered: offered_as(spec),
                 received_ns: u64::try_from(cdpm_ros::clock::wall_time().to_nanos()).unwrap_or(0),
                 cdr,
             };

@@ -55,7 +55,11 @@ fn start(executable: &str, binary: &str, domain: u16, run: Run, extra: &[&str]) 
     };
     let mut command = Command::new(binary);
     command.args(["--ros-args", "-r", &format!("__ns:={NAMESPACE}")]);
-    for parameter in parameters.iter().map(String::as_str).chain(extra.iter().copied()) {
+    for parameter in parameters
+        .iter()
+        .map(String::as_str)
+        .chain(extra.iter().copied())
+    {
         command.args(["-p", parameter]);
     }
     command

@@ -133,6 +133,10 @@ mod tests {
         for sequence in 0..=REMEMBERED_PER_WRITER as i64 + 10 {
             seen.first_time(&info(7, sequence));
         }
-        assert!(seen.writers.values().all(|(_, n)| n.len() <= REMEMBERED_PER_WRITER));
+        assert!(
+            seen.writers
+                .values()
+                .all(|(_, n)| n.len() <= REMEMBERED_PER_WRITER)
+        );
     }
 }

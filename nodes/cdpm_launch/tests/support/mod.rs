@@ -86,6 +86,21 @@ pub fn launcher_for(file: &Path, runs: &Path, domain: &str) -> Command {
     command
 }
 
+/// What rosbags' `AnyReader` finds in the run folder `dir`, opened as a rosbag2 bag.
+pub fn read_bag(dir: &Path) -> Value {
+    let output = python::command()
+        .arg(repo().join("tests/interop/read_bag.py"))
+        .arg(dir)
+        .output()
+        .unwrap_or_else(|e| panic!("{} ({e})", python::hint()));
+    assert!(
+        output.status.success(),
+        "read_bag.py failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
 /// What the independent MCAP readers find in `path`.
 pub fn read_mcap(path: &Path) -> Value {
     let output = python::command()
