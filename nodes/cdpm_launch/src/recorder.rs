@@ -62,7 +62,7 @@ enum Reader<M: RosMessage> {
     /// Written by the graph's nodes, at its purpose's QoS.
     Ours(Subscription<M>),
     /// From any publisher.
-    AnyPublisher(ExternalSubscription<M>),
+    AnyPublisher(Box<ExternalSubscription<M>>),
 }
 
 impl<M: RosMessage> Reader<M> {
@@ -141,7 +141,7 @@ fn record_to_file<'a, M: RosMessage>(
     store: Option<fn(&mut Recording, M)>,
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
     let reader = match FROM_ANY_PUBLISHER.contains(&spec) {
-        true => Reader::AnyPublisher(node.external_subscription::<M>(spec)?),
+        true => Reader::AnyPublisher(Box::new(node.external_subscription::<M>(spec)?)),
         false => Reader::Ours(node.subscription::<M>(spec)?),
     };
     let topic = node.resolve(spec.name);
