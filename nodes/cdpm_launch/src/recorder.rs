@@ -60,7 +60,7 @@ fn offered_as(spec: &TopicSpec) -> Purpose {
 /// How the recorder reads a topic.
 enum Reader<M: RosMessage> {
     /// Written by the graph's nodes, at its purpose's QoS.
-    Ours(Subscription<M>),
+    Ours(Box<Subscription<M>>),
     /// From any publisher.
     AnyPublisher(Box<ExternalSubscription<M>>),
 }
@@ -142,7 +142,7 @@ fn record_to_file<'a, M: RosMessage>(
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
     let reader = match FROM_ANY_PUBLISHER.contains(&spec) {
         true => Reader::AnyPublisher(Box::new(node.external_subscription::<M>(spec)?)),
-        false => Reader::Ours(node.subscription::<M>(spec)?),
+        false => Reader::Ours(Box::new(node.subscription::<M>(spec)?)),
     };
     let topic = node.resolve(spec.name);
     Ok(async move {
