@@ -7,6 +7,7 @@ use cdpm_msgs::cdpm::RailCommand;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_ros::params::{ParamError, ParamSpec, Parameters};
 
+use crate::joints::RateEstimate;
 use crate::params;
 
 /// What a controller must know of the plant to predict its carriages: the parameters
@@ -58,10 +59,11 @@ impl PlantCarriages {
     }
 }
 
-/// The carriage heights after tick `rail`, from the state of the same tick, or why the tick's
-/// inputs cannot be used.
+/// The carriage heights after tick `rail`, from the state of the same tick (its carriage rates
+/// estimated by `rates` where it has none), or why the tick's inputs cannot be used.
 pub fn after_tick<'a>(
     prediction: &'a mut CarriagePrediction,
+    rates: &mut RateEstimate,
     robot: &Robot,
     rail: &RailCommand,
     state: &JointState,
@@ -69,7 +71,7 @@ pub fn after_tick<'a>(
     robot
         .check_heights(&rail.height)
         .map_err(|e| format!("rail_cmd: {e}"))?;
-    let measured = crate::joints::measured(robot, state)?;
+    let measured = rates.measured(robot, state)?;
     Ok(prediction.after(
         robot,
         &measured.heights,

@@ -13,8 +13,55 @@ pub struct Measured {
     pub lengths: Vec<f64>,
     /// Carriage heights, m.
     pub heights: Vec<f64>,
-    /// Carriage rates, m/s (zero where the message has no velocities, as ROS allows).
+    /// Carriage rates, m/s (zero where the message has no velocities, as ROS allows; see
+    /// [`RateEstimate`]).
     pub height_rates: Vec<f64>,
+    /// Whether the message had velocities.
+    pub rates_measured: bool,
+}
+
+/// Longest gap between two `joint_states` over which a carriage rate is still estimated.
+pub const LONGEST_RATE_GAP_S: f64 = 1.0;
+
+/// Carriage rates for `joint_states` that have none (a hardware driver's, positions only, as
+/// ros2_control's `joint_state_broadcaster` publishes a position-only interface): the backward
+/// difference of each carriage's height over the stamps of two messages in a row. The first
+/// message, one older than the newest, or one more than [`LONGEST_RATE_GAP_S`] after it, has
+/// rates of zero; the same message again has the rates it had.
+#[derive(Clone, Debug, Default)]
+pub struct RateEstimate {
+    /// The newest message's stamp (ns), heights and rates.
+    last: Option<(i64, Vec<f64>, Vec<f64>)>,
+}
+
+impl RateEstimate {
+    /// [`measured`], with the carriage rates estimated where the message has none.
+    pub fn measured(&mut self, robot: &Robot, message: &JointState) -> Result<Measured, String> {
+        let mut measured = measured(robot, message)?;
+        let stamp = message.header.stamp.to_nanos();
+        if !measured.rates_measured {
+            match &self.last {
+                Some((last, _, rates)) if stamp == *last => measured.height_rates.clone_from(rates),
+                Some((last, heights, _))
+                    if stamp > *last && (stamp - last) as f64 / 1e9 <= LONGEST_RATE_GAP_S =>
+                {
+                    let dt = (stamp - last) as f64 / 1e9;
+                    measured.height_rates = (measured.heights.iter().zip(heights))
+                        .map(|(now, before)| (now - before) / dt)
+                        .collect();
+                }
+                _ => {}
+            }
+        }
+        if self.last.as_ref().is_none_or(|(last, _, _)| stamp > *last) {
+            self.last = Some((
+                stamp,
+                measured.heights.clone(),
+                measured.height_rates.clone(),
+            ));
+        }
+        Ok(measured)
+    }
 }
 
 /// Joint names in plant order.
@@ -109,6 +156,7 @@ pub fn measured(robot: &Robot, message: &JointState) -> Result<Measured, String>
         lengths,
         heights,
         height_rates,
+        rates_measured: !message.velocity.is_empty(),
     })
 }
 
@@ -171,4 +219,63 @@ pub(crate) fn test_state(robot: &Robot, stamp: cdpm_msgs::builtin_interfaces::Ti
         &centre,
         &robot.home_heights(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cdpm_msgs::builtin_interfaces::Time;
+
+    /// Positions only, as a hardware driver may publish them: the carriages at `heights` at
+    /// `ms` milliseconds.
+    fn positions_only(robot: &Robot, ms: i64, heights: &[f64]) -> JointState {
+        let pose = cdpm_core::Pose::from_position(robot.workspace_box.center());
+        let mut state = at_rest(
+            robot,
+            Header::new(Time::from_nanos(ms * 1_000_000), ""),
+            &pose,
+            heights,
+        );
+        state.velocity.clear();
+        state
+    }
+
+    #[test]
+    fn missing_rates_are_the_backward_difference_of_the_heights() {
+        let robot = crate::test_files::thesis();
+        let home = robot.home_heights();
+        let moved: Vec<f64> = home.iter().map(|h| h + 0.01).collect();
+        let mut rates = RateEstimate::default();
+        let first = rates.measured(&robot, &positions_only(&robot, 0, &home)).unwrap();
+        assert!(!first.rates_measured);
+        assert!(first.height_rates.iter().all(|r| *r == 0.0), "nothing before");
+        let second = positions_only(&robot, 100, &moved);
+        let estimated = rates.measured(&robot, &second).unwrap().height_rates;
+        for rate in &estimated {
+            assert!((rate - 0.1).abs() < 1e-12, "0.01 m in 0.1 s: {rate}");
+        }
+        assert_eq!(
+            rates.measured(&robot, &second).unwrap().height_rates,
+            estimated,
+            "the same message again"
+        );
+        let older = rates.measured(&robot, &positions_only(&robot, 50, &home)).unwrap();
+        assert!(older.height_rates.iter().all(|r| *r == 0.0), "an older one");
+        let after_gap = positions_only(&robot, 1_200, &home);
+        let after_gap = rates.measured(&robot, &after_gap).unwrap();
+        assert!(after_gap.height_rates.iter().all(|r| *r == 0.0), "1.1 s later");
+    }
+
+    #[test]
+    fn measured_rates_are_kept() {
+        let robot = crate::test_files::thesis();
+        let mut state = test_state(&robot, Time::from_nanos(0));
+        let n = robot.cable_count();
+        for rate in &mut state.velocity[n..] {
+            *rate = 0.25;
+        }
+        let measured = RateEstimate::default().measured(&robot, &state).unwrap();
+        assert!(measured.rates_measured);
+        assert_eq!(measured.height_rates, vec![0.25; n]);
+    }
 }

@@ -216,6 +216,8 @@ pub struct KinematicsTick {
     cable_names: Vec<String>,
     winches: Winches,
     prediction: CarriagePrediction,
+    /// Carriage rates where `joint_states` has none.
+    rates: crate::joints::RateEstimate,
     fk: ForwardKinematics,
     fk_options: FkOptions,
     warm_start: Pose,
@@ -235,6 +237,7 @@ impl KinematicsTick {
             cable_names: robot.cables.iter().map(|c| c.name.clone()).collect(),
             winches: Winches::new(&robot),
             prediction: config.carriages.prediction(&robot),
+            rates: crate::joints::RateEstimate::default(),
             fk: ForwardKinematics::new(&robot),
             fk_options: FkOptions::new(&robot),
             warm_start: Pose::from_position(robot.workspace_box.center()),
@@ -314,8 +317,14 @@ impl KinematicsTick {
             .map(|reason| format!("interlock: {reason}"));
         let pose = crate::pose_from_msg(&pose.pose)
             .map_err(|e| format!("pose_cmd at {t} s refused: {e}"))?;
-        let heights = crate::carriages::after_tick(&mut self.prediction, &self.robot, rail, state)
-            .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
+        let heights = crate::carriages::after_tick(
+            &mut self.prediction,
+            &mut self.rates,
+            &self.robot,
+            rail,
+            state,
+        )
+        .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
         let lengths = self
             .winches
             .tick_unless(

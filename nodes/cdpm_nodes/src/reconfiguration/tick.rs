@@ -41,6 +41,8 @@ pub struct ReconfigurationTick {
     rule: Reconfigurator,
     /// The cables at the tick's pose, for the reported pairs' segment parameters.
     geometry: CableGeometry,
+    /// Carriage rates where `joint_states` has none.
+    rates: crate::joints::RateEstimate,
     pairs: Vec<PairDistance>,
     humans: Vec<HumanPair>,
     /// The people of the tick's `clearance`: each one's id and limb names, as its pairs index
@@ -60,6 +62,7 @@ impl ReconfigurationTick {
             cable_names: robot.cables.iter().map(|c| c.name.clone()).collect(),
             rule,
             geometry: CableGeometry::new(&robot),
+            rates: crate::joints::RateEstimate::default(),
             pairs: Vec::new(),
             humans: Vec::new(),
             people: Vec::new(),
@@ -84,7 +87,7 @@ impl ReconfigurationTick {
         clearance: &Clearance,
     ) -> Result<ReconfigurationOutput, String> {
         let pose = crate::pose_from_msg(&pose.pose).map_err(|e| format!("pose_cmd: {e}"))?;
-        let measured = crate::joints::measured(&self.robot, state)?;
+        let measured = self.rates.measured(&self.robot, state)?;
         self.geometry.update(&self.robot, &pose, &measured.heights);
         reported_pairs(&self.robot, &self.geometry, clearance, &mut self.pairs)
             .and_then(|()| {

@@ -23,6 +23,8 @@ pub struct TensionTick {
     cable_names: Vec<String>,
     method: Method,
     prediction: CarriagePrediction,
+    /// Carriage rates where `joint_states` has none.
+    rates: crate::joints::RateEstimate,
     allocator: TensionAllocator,
     geometry: CableGeometry,
     infeasible: u64,
@@ -38,6 +40,7 @@ impl TensionTick {
             cable_names: robot.cables.iter().map(|c| c.name.clone()).collect(),
             method: config.method,
             prediction: config.carriages.prediction(&robot),
+            rates: crate::joints::RateEstimate::default(),
             allocator: TensionAllocator::new(&robot, config.objective),
             geometry: CableGeometry::new(&robot),
             infeasible: 0,
@@ -58,8 +61,14 @@ impl TensionTick {
         let t = self.clock.tick(stamp);
         let pose = crate::pose_from_msg(&pose.pose)
             .map_err(|e| format!("pose_cmd at {t} s dropped: {e}"))?;
-        let heights = crate::carriages::after_tick(&mut self.prediction, &self.robot, rail, state)
-            .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
+        let heights = crate::carriages::after_tick(
+            &mut self.prediction,
+            &mut self.rates,
+            &self.robot,
+            rail,
+            state,
+        )
+        .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
         self.geometry.update(&self.robot, &pose, heights);
         let allocation = self.allocator.solve(&self.geometry.structure, self.method);
         self.infeasible += u64::from(!allocation.feasible);
