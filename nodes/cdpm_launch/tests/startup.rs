@@ -114,3 +114,105 @@ fn a_shared_wildcard_params_file_starts_every_node_and_a_named_typo_stops_one() 
         "{stderr}"
     );
 }
+
+/// The ROS 2 Python launch file (`launch_scripts/cdpm_default.launch.py`), read by an independent
+/// stand-in for `launch` and `launch_ros` (`tests/interop/read_launch_py.py`): each node is a
+/// `launch_ros` Node of the package whose Cargo.toml declares its executable; its parameters,
+/// launch arguments at their defaults, are `default.yaml`'s; each node starts on them (given as
+/// the params file launch_ros writes, keyed by the node's name); and the launch shuts down when
+/// the plant exits.
+#[test]
+fn the_python_launch_file_names_only_executables_and_parameters_that_exist() {
+    if rerun_isolated(
+        "the_python_launch_file_names_only_executables_and_parameters_that_exist",
+        "",
+    ) {
+        return;
+    }
+    let output = cdpm_test_harness::python::command()
+        .arg(support::repo().join("tests/interop/read_launch_py.py"))
+        .arg(support::repo().join("launch_scripts/cdpm_default.launch.py"))
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let read: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let default: serde_json::Value = serde_norway::from_str(
+        &std::fs::read_to_string(support::repo().join("launch_scripts/default.yaml")).unwrap(),
+    )
+    .unwrap();
+    let nodes = read["nodes"].as_array().unwrap();
+    let expected = default["nodes"].as_array().unwrap();
+    assert_eq!(nodes.len(), expected.len(), "{nodes:#?}");
+    let dir = tempfile::tempdir().unwrap();
+    for (node, yaml) in nodes.iter().zip(expected) {
+        let executable = node["executable"].as_str().unwrap();
+        assert_eq!(executable, yaml["executable"], "the nodes in default.yaml's order");
+        assert_eq!(node["namespace"], "cdpm", "{executable}");
+        let package = node["package"].as_str().unwrap();
+        let manifest =
+            std::fs::read_to_string(support::repo().join(format!("nodes/{package}/Cargo.toml")))
+                .unwrap_or_else(|e| panic!("{executable}: no package {package}: {e}"));
+        assert!(
+            manifest.contains(&format!("[[bin]]\nname = \"{executable}\"")),
+            "{package} has no executable {executable}"
+        );
+        // Launch arguments at their defaults, as a bare `ros2 launch` gives them.
+        let mut parameters = node["parameters"].as_object().unwrap().clone();
+        for value in parameters.values_mut() {
+            if let Some(default) = value.get("default").cloned() {
+                *value = default;
+            }
+        }
+        assert_eq!(parameters.remove("use_sim_time"), Some(false.into()));
+        assert_eq!(
+            serde_json::Value::Object(parameters.clone()),
+            yaml["params"],
+            "{executable}'s parameters"
+        );
+        let params = dir.path().join(format!("{executable}.yaml"));
+        let file = serde_json::json!({
+            format!("/cdpm/{executable}"): {"ros__parameters": parameters}
+        });
+        std::fs::write(&params, serde_norway::to_string(&file).unwrap()).unwrap();
+        check_starts(executable, &params);
+    }
+    assert_eq!(
+        read["on_exit"],
+        serde_json::json!([{"process": "cdpm_plant", "shuts_down": true}])
+    );
+}
+
+/// `executable` started on the params file `params` gets past its parameters and starts (the
+/// node says `started`), or the test fails with what it said.
+fn check_starts(executable: &str, params: &std::path::Path) {
+    use std::io::BufRead;
+    let mut child = std::process::Command::new(support::node_binary(executable))
+        .current_dir(support::repo())
+        .args(["--ros-args", "-r", "__ns:=/cdpm", "--params-file"])
+        .arg(params)
+        .env("ROS_DOMAIN_ID", "79")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut said = Vec::new();
+    for line in std::io::BufReader::new(child.stderr.take().unwrap()).lines() {
+        let line = line.unwrap();
+        let started = line.contains(&format!("started /cdpm/{executable}"));
+        said.push(line);
+        if started {
+            break;
+        }
+    }
+    child.kill().ok();
+    let status = child.wait().unwrap();
+    assert!(
+        said.last()
+            .is_some_and(|l| l.contains(&format!("started /cdpm/{executable}"))),
+        "{executable} did not start ({status}): {said:#?}"
+    );
+}
