@@ -16,10 +16,10 @@ use cdpm_ros::frames;
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
 
-/// Width of a rail's drawn section, m.
-const RAIL_WIDTH_M: f64 = 0.04;
-/// Size of a drawn carriage, m.
-const CARRIAGE_SIZE_M: [f64; 3] = [0.12, 0.12, 0.06];
+/// Width of a rail's drawn section, m (the markers draw rails as wide).
+pub const RAIL_WIDTH_M: f64 = 0.04;
+/// Size of a drawn carriage, m (the markers draw carriages as large).
+pub const CARRIAGE_SIZE_M: [f64; 3] = [0.12, 0.12, 0.06];
 /// Radius of a drawn anchor, m.
 const ANCHOR_RADIUS_M: f64 = 0.02;
 

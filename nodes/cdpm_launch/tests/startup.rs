@@ -150,7 +150,10 @@ fn the_python_launch_file_names_only_executables_and_parameters_that_exist() {
     let dir = tempfile::tempdir().unwrap();
     for (node, yaml) in nodes.iter().zip(expected) {
         let executable = node["executable"].as_str().unwrap();
-        assert_eq!(executable, yaml["executable"], "the nodes in default.yaml's order");
+        assert_eq!(
+            executable, yaml["executable"],
+            "the nodes in default.yaml's order"
+        );
         assert_eq!(node["namespace"], "cdpm", "{executable}");
         let package = node["package"].as_str().unwrap();
         let manifest =

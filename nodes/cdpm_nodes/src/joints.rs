@@ -246,9 +246,14 @@ mod tests {
         let home = robot.home_heights();
         let moved: Vec<f64> = home.iter().map(|h| h + 0.01).collect();
         let mut rates = RateEstimate::default();
-        let first = rates.measured(&robot, &positions_only(&robot, 0, &home)).unwrap();
+        let first = rates
+            .measured(&robot, &positions_only(&robot, 0, &home))
+            .unwrap();
         assert!(!first.rates_measured);
-        assert!(first.height_rates.iter().all(|r| *r == 0.0), "nothing before");
+        assert!(
+            first.height_rates.iter().all(|r| *r == 0.0),
+            "nothing before"
+        );
         let second = positions_only(&robot, 100, &moved);
         let estimated = rates.measured(&robot, &second).unwrap().height_rates;
         for rate in &estimated {
@@ -259,11 +264,16 @@ mod tests {
             estimated,
             "the same message again"
         );
-        let older = rates.measured(&robot, &positions_only(&robot, 50, &home)).unwrap();
+        let older = rates
+            .measured(&robot, &positions_only(&robot, 50, &home))
+            .unwrap();
         assert!(older.height_rates.iter().all(|r| *r == 0.0), "an older one");
         let after_gap = positions_only(&robot, 1_200, &home);
         let after_gap = rates.measured(&robot, &after_gap).unwrap();
-        assert!(after_gap.height_rates.iter().all(|r| *r == 0.0), "1.1 s later");
+        assert!(
+            after_gap.height_rates.iter().all(|r| *r == 0.0),
+            "1.1 s later"
+        );
     }
 
     #[test]

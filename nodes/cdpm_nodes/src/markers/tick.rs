@@ -3,6 +3,7 @@
 
 use cdpm_core::robot::Interval;
 use cdpm_core::{CableGeometry, Robot};
+use cdpm_description::urdf::{CARRIAGE_SIZE_M, RAIL_WIDTH_M};
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, HumanSkeletonArray};
 use cdpm_msgs::geometry_msgs::{Point, PoseStamped, Vector3};
@@ -14,11 +15,9 @@ use nalgebra::{Isometry3, Point3, UnitQuaternion};
 /// How long a skeleton sample is drawn after its stamp, s: a tracker gone quiet leaves no
 /// person standing in the view.
 const PEOPLE_SHOWN_S: f64 = 1.0;
-/// Line widths and sizes, m.
-const RAIL_WIDTH_M: f64 = 0.04;
+/// Line widths, m; rails and carriages as the URDF draws them.
 const CABLE_WIDTH_M: f64 = 0.015;
 const CLOSEST_WIDTH_M: f64 = 0.02;
-const CARRIAGE_SIZE_M: [f64; 3] = [0.12, 0.12, 0.06];
 
 const GREY: ColorRGBA = colour(0.6, 0.6, 0.6, 1.0);
 const BLUE: ColorRGBA = colour(0.1, 0.4, 0.8, 1.0);

@@ -27,6 +27,8 @@ pub async fn serve(node: &mut RosNode<WorkspaceConfig>) -> Result<(), String> {
     let mut states = std::pin::pin!(states.decoded(&log).fuse());
     let (jobs, mut maps) = map_maker(tick.clone())?;
     let mut schedule = Schedule::new(config.move_threshold_m, tick.coarse_first());
+    // Anyone may publish bad joint_states at any rate: said at most once a second.
+    let mut bad_states = cdpm_ros::throttle::Throttle::default();
     let start = |job: Option<Job>, coalesced: u64| {
         // The maker ends only with this node: a job it can no longer take is moot.
         job.map(|job| jobs.send((job, coalesced)))
@@ -40,7 +42,7 @@ pub async fn serve(node: &mut RosNode<WorkspaceConfig>) -> Result<(), String> {
                         let job = schedule.carriages(message.header.stamp, measured.heights);
                         let _ = start(job, schedule.coalesced());
                     }
-                    Err(e) => log.warn(format!("workspace not mapped: {e}")),
+                    Err(e) => bad_states.warn(&log, format!("workspace not mapped: {e}")),
                 }
             }
             made = maps.recv() => {
