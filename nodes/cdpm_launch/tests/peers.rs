@@ -522,3 +522,131 @@ fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
         }
     }
 }
+
+/// A hardware driver in place of the plant (`tests/interop/cyclone_driver.py`, Cyclone DDS):
+/// announced as ros2_control's `/cdpm/joint_state_broadcaster`, it publishes `joint_states`
+/// volatile, with positions only, on the system clock, and its ideal winches and carriages go
+/// where the commands put them. The command chain, started with `joint_states_writer` naming it,
+/// runs the circular trajectory on its states: every winch command is the IK of that tick's
+/// commanded pose with that tick's carriages (to 1e-9 m), and the platform moves.
+#[test]
+fn a_volatile_position_only_driver_drives_the_command_chain() {
+    if rerun_isolated(
+        "a_volatile_position_only_driver_drives_the_command_chain",
+        "",
+    ) {
+        return;
+    }
+    let robot = thesis_robot();
+    let start = [3.0, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
+    let heights = robot.home_heights();
+    let lengths =
+        cdpm_core::CableGeometry::compute(&robot, &support::peers::pose_of(&start), &heights)
+            .lengths;
+    let file = |path: &str| repo().join(path).display().to_string();
+    let robot_file = format!("robot_file:={}", file("params/robots/thesis_8cable.yaml"));
+    let nodes: Vec<(&str, Vec<String>)> = vec![
+        (
+            "cdpm_trajectory",
+            vec![format!(
+                "trajectory_file:={}",
+                file("params/trajectories/circular.csv")
+            )],
+        ),
+        (
+            "cdpm_collision_monitor",
+            vec![robot_file.clone(), "threshold_m:=0.132".into()],
+        ),
+        (
+            "cdpm_reconfiguration",
+            vec![robot_file.clone(), "threshold_m:=0.132".into()],
+        ),
+        ("cdpm_kinematics", vec![robot_file.clone()]),
+        ("cdpm_tension", vec![robot_file.clone()]),
+    ];
+    let mut running: Vec<std::process::Child> = nodes
+        .iter()
+        .map(|(executable, parameters)| {
+            let mut command = Command::new(support::node_binary(executable));
+            command.args(["--ros-args", "-r", "__ns:=/cdpm"]);
+            for parameter in parameters
+                .iter()
+                .map(String::as_str)
+                .chain(["joint_states_writer:=/cdpm/joint_state_broadcaster"])
+            {
+                command.args(["-p", parameter]);
+            }
+            command
+                .env("ROS_DOMAIN_ID", "80")
+                .stdout(std::process::Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let cables: Vec<&str> = robot.cables.iter().map(|c| c.name.as_str()).collect();
+    let peer = python::command()
+        .arg(repo().join("tests/interop/cyclone_driver.py"))
+        .args([
+            "--domain",
+            "80",
+            "--seconds",
+            "8",
+            "--cables",
+            &cables.join(","),
+        ])
+        .args(["--lengths", &serde_json::to_string(&lengths).unwrap()])
+        .args(["--heights", &serde_json::to_string(&heights).unwrap()])
+        .output()
+        .unwrap_or_else(|e| panic!("{} ({e})", python::hint()));
+    for node in &mut running {
+        node.kill().ok();
+        node.wait().ok();
+    }
+    assert!(
+        peer.status.success(),
+        "{}",
+        String::from_utf8_lossy(&peer.stderr)
+    );
+    let lines: Vec<Value> = String::from_utf8_lossy(&peer.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let by_stamp = |topic: &str| -> std::collections::BTreeMap<i64, &Value> {
+        messages_on(&lines, topic)
+            .into_iter()
+            .map(|m| (stamp_ns(m), m))
+            .collect()
+    };
+    let (poses, rails, winches) = (
+        by_stamp("pose_cmd"),
+        by_stamp("rail_cmd"),
+        by_stamp("winch_cmd"),
+    );
+    let mut checked = 0;
+    let mut xs = Vec::new();
+    for (stamp, winch) in &winches {
+        let (Some(pose), Some(rail)) = (poses.get(stamp), rails.get(stamp)) else {
+            continue;
+        };
+        let target = target_of(pose);
+        let error = ik_error(
+            &robot,
+            &target,
+            &floats(&rail["height"]),
+            &floats(&winch["length"]),
+        );
+        assert!(
+            error <= 1e-9,
+            "tick at {stamp} ns: winch lengths off the IK by {error:e} m"
+        );
+        checked += 1;
+        xs.push(target[0]);
+    }
+    assert!(
+        checked >= 40,
+        "{checked} ticks commanded on the driver's states in 8 s at 10 Hz"
+    );
+    let travel =
+        xs.iter().copied().fold(f64::MIN, f64::max) - xs.iter().copied().fold(f64::MAX, f64::min);
+    assert!(travel > 0.1, "the platform moved {travel} m along x");
+}

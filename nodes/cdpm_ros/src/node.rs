@@ -31,7 +31,7 @@ use crate::param_services::{ParameterServices, ParameterState};
 use crate::params::{NodeConfig, ParamError, Parameters};
 use crate::qos::Purpose;
 use crate::qos::overrides::{Entity, QosOverrides};
-use crate::writers::{self, LocalWriters, TickSubscription, WriterOwners};
+use crate::writers::{self, LocalWriters, TickReaders, TickSubscription, WriterOwners};
 
 /// How often the diagnostics status is published when nothing changes.
 pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
@@ -214,6 +214,7 @@ impl<C: NodeConfig> NodeSetup<C> {
             ParameterServices::create(&mut node, &context.context.get_parameter_events_topic())
                 .map_err(StartError::Dds)?;
         let qos_overrides = parameters.qos_overrides().clone();
+        let joint_states_writer = parameters.joint_states_writer().map(str::to_owned);
         let state = Arc::new(ParameterState::new(
             &fqn,
             parameters,
@@ -235,6 +236,7 @@ impl<C: NodeConfig> NodeSetup<C> {
             writer_owners: None,
             qos_overrides,
             qos_overrides_said: HashSet::new(),
+            joint_states_writer,
             context: context.clone(),
         };
         if args.rosout_logs {
@@ -280,6 +282,8 @@ pub struct RosNode<C: NodeConfig> {
     qos_overrides: QosOverrides,
     /// The overrides already said in the log (a topic may have several subscriptions).
     qos_overrides_said: HashSet<String>,
+    /// The driver whose `joint_states` are taken, if not the plant.
+    joint_states_writer: Option<String>,
     /// Declared last so it drops last: the participant outlives every entity of the node.
     context: RosContext,
 }
@@ -452,10 +456,20 @@ impl<C: NodeConfig> RosNode<C> {
         let writer = contract::writer_of(spec).ok_or_else(|| {
             StartError::Name(format!("{}: no node writes it per tick", spec.name))
         })?;
-        let expected = format!("{}/{writer}", self.node.namespace().trim_end_matches('/'));
         let owners = self.writer_owners()?;
+        // `joint_states_writer` names a driver outside the graph: its joint_states, at any QoS.
+        if *spec == names::JOINT_STATES
+            && let Some(driver) = self.joint_states_writer.clone()
+        {
+            return Ok(TickSubscription {
+                readers: TickReaders::AnyPublisher(Box::new(self.external_subscription(spec)?)),
+                expected: driver,
+                owners,
+            });
+        }
+        let expected = format!("{}/{writer}", self.node.namespace().trim_end_matches('/'));
         Ok(TickSubscription {
-            subscription: self.subscription(spec)?,
+            readers: TickReaders::Graph(self.subscription(spec)?),
             expected,
             owners,
         })

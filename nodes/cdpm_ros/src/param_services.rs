@@ -221,6 +221,11 @@ impl<C: NodeConfig> ParameterState<C> {
                         descriptor.description =
                             "the safety parameters that may change while the node runs".to_owned();
                     }
+                    None if name == crate::params::JOINT_STATES_WRITER => {
+                        descriptor.description = "the node whose joint_states are taken per \
+                            tick, from any publisher (empty: the plant)"
+                            .to_owned();
+                    }
                     None => {}
                     Some(spec) => {
                         descriptor.description = spec.description.to_owned();

@@ -23,7 +23,7 @@ pub async fn serve(node: &mut RosNode<WorkspaceConfig>) -> Result<(), String> {
     let log = node.log().clone();
     let clouds = node.publisher::<PointCloud2>(&names::WORKSPACE)?;
     node.publishers_ready().await?;
-    let states = node.subscription::<JointState>(&names::JOINT_STATES)?;
+    let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
     let mut states = std::pin::pin!(states.decoded(&log).fuse());
     let (jobs, mut maps) = map_maker(tick.clone())?;
     let mut schedule = Schedule::new(config.move_threshold_m, tick.coarse_first());

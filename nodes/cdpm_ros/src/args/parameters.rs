@@ -295,6 +295,27 @@ mod tests {
     }
 
     #[test]
+    fn the_joint_states_writer_is_a_fully_qualified_node_name_or_empty() {
+        let writer = |name: &str| {
+            let args = RosArgs::default()
+                .with_param("joint_states_writer", ParamValue::String(name.into()));
+            resolve_parameters::<Demo>("/demo", &args)
+                .map(|r| r.parameters.joint_states_writer().map(str::to_owned))
+        };
+        assert_eq!(writer(""), Ok(None));
+        assert_eq!(
+            writer("/cdpm/joint_state_broadcaster"),
+            Ok(Some("/cdpm/joint_state_broadcaster".to_owned()))
+        );
+        assert_eq!(
+            writer("joint_state_broadcaster").unwrap_err().to_string(),
+            "-p: parameter 'joint_states_writer': \"joint_state_broadcaster\" is not a fully \
+             qualified node name (/ns/node), or empty"
+        );
+        assert!(writer("/cdpm//x").is_err() && writer("/a b").is_err());
+    }
+
+    #[test]
     fn a_value_of_the_wrong_type_is_refused() {
         assert_eq!(
             command_line_error("rate_hz", ParamValue::String("fast".into())),

@@ -168,6 +168,7 @@ fn list_follows_prefixes_and_depth() {
         [
             "cables",
             "io.retries",
+            "joint_states_writer",
             "live_parameters",
             "mode",
             "rate_hz",
@@ -179,6 +180,7 @@ fn list_follows_prefixes_and_depth() {
         state.list(&[], 1).names,
         [
             "cables",
+            "joint_states_writer",
             "live_parameters",
             "mode",
             "rate_hz",

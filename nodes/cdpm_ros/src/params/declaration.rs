@@ -1,7 +1,7 @@
 //! What a node declares about each parameter (default, meaning, bounds, choices, whether it may
 //! change live), the check of a value against it, and what makes a parameter name.
 
-use super::{LIVE_PARAMETERS, ParamError, ParamValue, USE_SIM_TIME};
+use super::{BUILTIN, ParamError, ParamValue};
 
 /// Inclusive numeric bounds of a parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,8 +137,8 @@ fn check_double(v: f64, min: f64, max: f64) -> Result<(), String> {
     }
 }
 
-/// Checks a node's declarations once: every name valid and unique, not `use_sim_time` or
-/// `live_parameters` (every node has them), and every default within its own bounds.
+/// Checks a node's declarations once: every name valid and unique, none of [`BUILTIN`] (every
+/// node has them), and every default within its own bounds.
 pub fn check_declarations(specs: &[ParamSpec]) -> Result<(), ParamError> {
     let declared = |name: &str, reason: String| ParamError::Invalid {
         origin: "declaration".to_owned(),
@@ -149,7 +149,7 @@ pub fn check_declarations(specs: &[ParamSpec]) -> Result<(), ParamError> {
         if let Some(reason) = param_name_error(spec.name) {
             return Err(declared(spec.name, reason.to_owned()));
         }
-        let builtin = [USE_SIM_TIME, LIVE_PARAMETERS].contains(&spec.name);
+        let builtin = BUILTIN.contains(&spec.name);
         if builtin || specs[..index].iter().any(|s| s.name == spec.name) {
             return Err(declared(spec.name, "declared twice".to_owned()));
         }
@@ -186,7 +186,7 @@ mod tests {
         let bad_default =
             ParamSpec::new("rate", ParamValue::Double(0.0), "").double_range(1.0, 2.0);
         let twice = ParamSpec::new("a", ParamValue::Bool(true), "");
-        let reserved = ParamSpec::new(USE_SIM_TIME, ParamValue::Bool(true), "");
+        let reserved = ParamSpec::new(crate::params::USE_SIM_TIME, ParamValue::Bool(true), "");
         let cases = [
             (
                 vec![bad_default],

@@ -24,6 +24,15 @@ pub use value::ParamValue;
 /// `use_sim_time` is on every ROS 2 node; ros2-client declares it, we read it.
 pub const USE_SIM_TIME: &str = "use_sim_time";
 
+/// On every cdpm node: the node whose `joint_states` it takes per tick, fully qualified (a
+/// hardware driver's, such as ros2_control's `/cdpm/joint_state_broadcaster`), read from any
+/// publisher, reliable or best effort, volatile or transient-local; empty (the default): the
+/// tick contract's writer, the plant. Fixed.
+pub const JOINT_STATES_WRITER: &str = "joint_states_writer";
+
+/// The parameters every cdpm node has besides its own.
+pub const BUILTIN: [&str; 3] = [USE_SIM_TIME, LIVE_PARAMETERS, JOINT_STATES_WRITER];
+
 /// On every cdpm node: the safety parameters ([`ParamSpec::safety`]) that may change while it
 /// runs, named at start. Fixed itself.
 pub const LIVE_PARAMETERS: &str = "live_parameters";

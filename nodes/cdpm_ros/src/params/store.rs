@@ -5,7 +5,9 @@ use std::collections::BTreeMap;
 
 use crate::qos::overrides::QosOverrides;
 
-use super::{LIVE_PARAMETERS, ParamError, ParamSpec, ParamValue, USE_SIM_TIME};
+use super::{
+    BUILTIN, JOINT_STATES_WRITER, LIVE_PARAMETERS, ParamError, ParamSpec, ParamValue, USE_SIM_TIME,
+};
 
 /// The resolved parameter values of one node.
 #[derive(Clone, Debug, PartialEq)]
@@ -17,6 +19,8 @@ pub struct Parameters {
     live_safety: Vec<String>,
     /// The `qos_overrides` given at start.
     qos_overrides: QosOverrides,
+    /// `joint_states_writer`.
+    joint_states_writer: String,
 }
 
 impl Parameters {
@@ -29,7 +33,14 @@ impl Parameters {
             use_sim_time: false,
             live_safety: Vec::new(),
             qos_overrides: QosOverrides::default(),
+            joint_states_writer: String::new(),
         }
+    }
+
+    /// The node whose `joint_states` this node takes per tick, if not the plant
+    /// ([`JOINT_STATES_WRITER`]).
+    pub fn joint_states_writer(&self) -> Option<&str> {
+        (!self.joint_states_writer.is_empty()).then_some(self.joint_states_writer.as_str())
     }
 
     /// The `qos_overrides` given at start.
@@ -88,6 +99,30 @@ impl Parameters {
         if name == LIVE_PARAMETERS {
             return self.name_live_safety(source, value);
         }
+        if name == JOINT_STATES_WRITER {
+            let invalid = |reason: String| ParamError::Invalid {
+                origin: source.to_owned(),
+                name: name.to_owned(),
+                reason,
+            };
+            let ParamValue::String(writer) = value else {
+                return Err(invalid(format!(
+                    "expected string, got {}",
+                    value.type_name()
+                )));
+            };
+            let token_ok =
+                |t: &str| !t.is_empty() && t.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+            if !writer.is_empty()
+                && !(writer.starts_with('/') && writer[1..].split('/').all(token_ok))
+            {
+                return Err(invalid(format!(
+                    "{writer:?} is not a fully qualified node name (/ns/node), or empty"
+                )));
+            }
+            self.joint_states_writer = writer;
+            return Ok(());
+        }
         let Some(spec) = self.specs.iter().find(|s| s.name == name) else {
             let known: Vec<&str> = self.specs.iter().map(|s| s.name).collect();
             return Err(ParamError::Unknown {
@@ -139,19 +174,19 @@ impl Parameters {
         Ok(())
     }
 
-    /// The value of `name` (`use_sim_time` and `live_parameters` included), if declared.
+    /// The value of `name` (the [`BUILTIN`] ones included), if declared.
     pub fn value(&self, name: &str) -> Option<ParamValue> {
         match name {
             USE_SIM_TIME => Some(ParamValue::Bool(self.use_sim_time)),
             LIVE_PARAMETERS => Some(ParamValue::StringArray(self.live_safety.clone())),
+            JOINT_STATES_WRITER => Some(ParamValue::String(self.joint_states_writer.clone())),
             _ => self.values.get(name).cloned(),
         }
     }
 
-    /// Every declared name, `use_sim_time` and `live_parameters` included, sorted.
+    /// Every declared name, the [`BUILTIN`] ones included, sorted.
     pub fn names(&self) -> Vec<&str> {
-        let builtin = [USE_SIM_TIME, LIVE_PARAMETERS];
-        let mut names: Vec<&str> = self.values.keys().copied().chain(builtin).collect();
+        let mut names: Vec<&str> = self.values.keys().copied().chain(BUILTIN).collect();
         names.sort_unstable();
         names
     }
