@@ -19,13 +19,13 @@ use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::ObjectsStamped;
+use cdpm_ros::external::Readers;
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::names::{self, TopicSpec};
 use cdpm_ros::qos::Purpose;
-use cdpm_ros::{ExternalSubscription, RosNode, Subscription, contract};
+use cdpm_ros::{RosNode, contract};
 use futures::future::LocalBoxFuture;
-use futures::{FutureExt, Stream, StreamExt};
-use ros2_client::{MessageInfo, ReadResult};
+use futures::{FutureExt, StreamExt};
 
 use crate::summary::Recording;
 
@@ -54,23 +54,6 @@ fn offered_as(spec: &TopicSpec) -> Purpose {
         Purpose::Lockstep
     } else {
         spec.purpose
-    }
-}
-
-/// How the recorder reads a topic.
-enum Reader<M: RosMessage> {
-    /// Written by the graph's nodes, at its purpose's QoS.
-    Ours(Box<Subscription<M>>),
-    /// From any publisher.
-    AnyPublisher(Box<ExternalSubscription<M>>),
-}
-
-impl<M: RosMessage> Reader<M> {
-    fn async_stream(&self) -> impl Stream<Item = ReadResult<(M, MessageInfo)>> + '_ {
-        match self {
-            Self::Ours(s) => s.async_stream().left_stream(),
-            Self::AnyPublisher(s) => s.async_stream().right_stream(),
-        }
     }
 }
 
@@ -141,8 +124,8 @@ fn record_to_file<'a, M: RosMessage>(
     store: Option<fn(&mut Recording, M)>,
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
     let reader = match FROM_ANY_PUBLISHER.contains(&spec) {
-        true => Reader::AnyPublisher(Box::new(node.external_subscription::<M>(spec)?)),
-        false => Reader::Ours(Box::new(node.subscription::<M>(spec)?)),
+        true => Readers::AnyPublisher(Box::new(node.external_subscription::<M>(spec)?)),
+        false => Readers::Graph(Box::new(node.subscription::<M>(spec)?)),
     };
     let topic = node.resolve(spec.name);
     Ok(async move {

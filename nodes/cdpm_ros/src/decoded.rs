@@ -5,7 +5,7 @@ use cdpm_msgs::RosMessage;
 use futures::stream::{FusedStream, StreamExt};
 use ros2_client::{MessageInfo, ReadError, ReadResult};
 
-use crate::external::ExternalSubscription;
+use crate::external::{ExternalSubscription, Readers};
 use crate::local::Subscription;
 use crate::logging::NodeLog;
 use crate::throttle::Throttle;
@@ -23,6 +23,13 @@ impl<M: RosMessage> Subscription<M> {
 
 impl<M: RosMessage> ExternalSubscription<M> {
     /// Every sample that decodes, once, as [`Subscription::decoded`] gives them.
+    pub fn decoded(&self, log: &NodeLog) -> impl FusedStream<Item = Delivery<M>> + use<'_, M> {
+        without_undecodable(self.async_stream(), self.topic(), log.clone())
+    }
+}
+
+impl<M: RosMessage> Readers<M> {
+    /// Every sample that decodes, as [`Subscription::decoded`] gives them.
     pub fn decoded(&self, log: &NodeLog) -> impl FusedStream<Item = Delivery<M>> + use<'_, M> {
         without_undecodable(self.async_stream(), self.topic(), log.clone())
     }

@@ -96,6 +96,32 @@ impl<M: RosMessage> ExternalSubscription<M> {
     }
 }
 
+/// A topic read either way: from the graph's own nodes at the topic's QoS, or from any publisher.
+pub enum Readers<M: RosMessage> {
+    /// From the graph's nodes, at the topic's QoS.
+    Graph(Box<Subscription<M>>),
+    /// From any publisher ([`ExternalSubscription`]).
+    AnyPublisher(Box<ExternalSubscription<M>>),
+}
+
+impl<M: RosMessage> Readers<M> {
+    /// The resolved topic name.
+    pub fn topic(&self) -> &str {
+        match self {
+            Self::Graph(s) => s.topic(),
+            Self::AnyPublisher(s) => s.topic(),
+        }
+    }
+
+    /// Every sample as it arrives (once), errors passed through.
+    pub fn async_stream(&self) -> impl FusedStream<Item = ReadResult<(M, MessageInfo)>> + '_ {
+        match self {
+            Self::Graph(s) => s.async_stream().left_stream(),
+            Self::AnyPublisher(s) => s.async_stream().right_stream(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

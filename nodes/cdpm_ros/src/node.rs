@@ -23,7 +23,7 @@ use crate::clock::RosClock;
 use crate::contract;
 use crate::diagnostics::Diagnostics;
 use crate::discovery::{DdsEnvironment, EnvError};
-use crate::external::ExternalSubscription;
+use crate::external::{ExternalSubscription, Readers};
 use crate::local::{LocalBus, Publisher, Subscription};
 use crate::logging::NodeLog;
 use crate::names::{self, NameResolver, TopicSpec};
@@ -31,7 +31,7 @@ use crate::param_services::{ParameterServices, ParameterState};
 use crate::params::{NodeConfig, ParamError, Parameters};
 use crate::qos::Purpose;
 use crate::qos::overrides::{Entity, QosOverrides};
-use crate::writers::{self, LocalWriters, TickReaders, TickSubscription, WriterOwners};
+use crate::writers::{self, LocalWriters, TickSubscription, WriterOwners};
 
 /// How often the diagnostics status is published when nothing changes.
 pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
@@ -462,14 +462,14 @@ impl<C: NodeConfig> RosNode<C> {
             && let Some(driver) = self.joint_states_writer.clone()
         {
             return Ok(TickSubscription {
-                readers: TickReaders::AnyPublisher(Box::new(self.external_subscription(spec)?)),
+                readers: Readers::AnyPublisher(Box::new(self.external_subscription(spec)?)),
                 expected: driver,
                 owners,
             });
         }
         let expected = format!("{}/{writer}", self.node.namespace().trim_end_matches('/'));
         Ok(TickSubscription {
-            readers: TickReaders::Graph(self.subscription(spec)?),
+            readers: Readers::Graph(Box::new(self.subscription(spec)?)),
             expected,
             owners,
         })

@@ -26,8 +26,7 @@ use ros2_client::{Context, Gid, MessageInfo};
 use serde::Deserialize;
 use tokio::sync::watch;
 
-use crate::external::ExternalSubscription;
-use crate::local::Subscription;
+use crate::external::Readers;
 use crate::logging::NodeLog;
 use crate::throttle::Throttle;
 
@@ -355,18 +354,10 @@ impl<M> OneWriter<M> {
     }
 }
 
-/// How a per-tick topic is read.
-pub(crate) enum TickReaders<M: RosMessage> {
-    /// From a node of the graph, at the topic's QoS.
-    Graph(Subscription<M>),
-    /// From a node outside it (a hardware driver), at any QoS its publisher offers.
-    AnyPublisher(Box<ExternalSubscription<M>>),
-}
-
 /// A subscription to a per-tick topic that takes it from one node only
 /// ([`crate::RosNode::tick_subscription`]).
 pub struct TickSubscription<M: RosMessage> {
-    pub(crate) readers: TickReaders<M>,
+    pub(crate) readers: Readers<M>,
     pub(crate) expected: String,
     pub(crate) owners: WriterOwners,
 }
@@ -374,10 +365,7 @@ pub struct TickSubscription<M: RosMessage> {
 impl<M: RosMessage> TickSubscription<M> {
     /// The topic's resolved name.
     pub fn topic(&self) -> &str {
-        match &self.readers {
-            TickReaders::Graph(s) => s.topic(),
-            TickReaders::AnyPublisher(s) => s.topic(),
-        }
+        self.readers.topic()
     }
 
     /// The node it is taken from, e.g. `/cdpm/cdpm_plant`.
@@ -388,12 +376,8 @@ impl<M: RosMessage> TickSubscription<M> {
     /// Every sample that decodes and comes from the expected node, as it arrives; the others are
     /// reported on `log`, once per writer.
     pub fn decoded(&self, log: &NodeLog) -> impl Stream<Item = Delivery<M>> + use<'_, M> {
-        let samples = match &self.readers {
-            TickReaders::Graph(s) => s.decoded(log).left_stream(),
-            TickReaders::AnyPublisher(s) => s.decoded(log).right_stream(),
-        };
         from_writer(
-            samples,
+            self.readers.decoded(log),
             self.topic(),
             &self.expected,
             &self.owners,

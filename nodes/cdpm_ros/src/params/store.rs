@@ -113,9 +113,8 @@ impl Parameters {
             };
             let token_ok =
                 |t: &str| !t.is_empty() && t.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-            if !writer.is_empty()
-                && !(writer.starts_with('/') && writer[1..].split('/').all(token_ok))
-            {
+            let fully_qualified = writer.starts_with('/') && writer[1..].split('/').all(token_ok);
+            if !(writer.is_empty() || fully_qualified) {
                 return Err(invalid(format!(
                     "{writer:?} is not a fully qualified node name (/ns/node), or empty"
                 )));
