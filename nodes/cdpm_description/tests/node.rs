@@ -301,7 +301,8 @@ fn bad_input_stops_it_with_a_message_naming_the_problem() {
     if rerun_isolated("bad_input_stops_it_with_a_message_naming_the_problem", "") {
         return;
     }
-    let unknown = params_file("/**:\n  ros__parameters:\n    robot: x.yaml\n");
+    // Given to the node by name: a typo (under `/**` it would be ignored, as rclcpp does).
+    let unknown = params_file("/cdpm/cdpm_description:\n  ros__parameters:\n    robot: x.yaml\n");
     let unknown_arg = format!("{}", unknown.path().display());
     let (code, message) = run_failing(
         &[
