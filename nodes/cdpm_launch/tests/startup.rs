@@ -56,20 +56,19 @@ fn a_shared_wildcard_params_file_starts_every_node_and_a_named_typo_stops_one() 
     ) {
         return;
     }
-    let nodes = [
-        "cdpm_plant",
-        "cdpm_trajectory",
-        "cdpm_collision_monitor",
-        "cdpm_reconfiguration",
-        "cdpm_kinematics",
-        "cdpm_tension",
-    ];
+    // Every node the launch file starts.
+    let launch = launch_file_nodes("thesis_circular");
+    let nodes: Vec<&str> = launch
+        .iter()
+        .map(|n| n["executable"].as_str().unwrap())
+        .collect();
+    assert_eq!(nodes.len(), 6, "{nodes:?}");
     let dir = tempfile::tempdir().unwrap();
     let run = |name: &str, params_text: &str| {
         let params = dir.path().join(format!("{name}.yaml"));
         std::fs::write(&params, params_text).unwrap();
         let file = edited_launch_file(dir.path(), "thesis_circular", |mut text| {
-            for node in nodes {
+            for node in &nodes {
                 text = text.replace(
                     &format!("  - executable: {node}\n"),
                     &format!(
@@ -90,7 +89,7 @@ fn a_shared_wildcard_params_file_starts_every_node_and_a_named_typo_stops_one() 
                   vendor_gain: 2.5\n    qos_overrides_typo: 1\n";
     let (success, stderr) = run("shared", shared);
     assert!(success, "{stderr}");
-    for node in nodes {
+    for node in &nodes {
         let warnings: Vec<&str> = stderr
             .lines()
             .filter(|line| {
@@ -129,23 +128,12 @@ fn the_python_launch_file_names_only_executables_and_parameters_that_exist() {
     ) {
         return;
     }
-    let output = cdpm_test_harness::python::command()
-        .arg(support::repo().join("tests/interop/read_launch_py.py"))
-        .arg(support::repo().join("launch_scripts/cdpm_default.launch.py"))
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let read = support::interop_json(
+        "read_launch_py.py",
+        &support::repo().join("launch_scripts/cdpm_default.launch.py"),
     );
-    let read: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
-    let default: serde_json::Value = serde_norway::from_str(
-        &std::fs::read_to_string(support::repo().join("launch_scripts/default.yaml")).unwrap(),
-    )
-    .unwrap();
+    let expected = launch_file_nodes("default");
     let nodes = read["nodes"].as_array().unwrap();
-    let expected = default["nodes"].as_array().unwrap();
     assert_eq!(nodes.len(), expected.len(), "{nodes:#?}");
     let dir = tempfile::tempdir().unwrap();
     for (node, yaml) in nodes.iter().zip(expected) {
@@ -187,6 +175,14 @@ fn the_python_launch_file_names_only_executables_and_parameters_that_exist() {
         read["on_exit"],
         serde_json::json!([{"process": "cdpm_plant", "shuts_down": true}])
     );
+}
+
+/// The node entries of `launch_scripts/<name>.yaml`, as its YAML says them.
+fn launch_file_nodes(name: &str) -> Vec<serde_json::Value> {
+    let path = support::repo().join(format!("launch_scripts/{name}.yaml"));
+    let launch: serde_json::Value =
+        serde_norway::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    launch["nodes"].as_array().unwrap().clone()
 }
 
 /// `executable` started on the params file `params` gets past its parameters and starts (the

@@ -53,29 +53,41 @@ impl PlantCarriages {
     }
 
     /// The prediction of the plant's carriages, one tick ahead.
-    pub fn prediction(&self, robot: &Robot) -> CarriagePrediction {
+    pub fn prediction(&self, robot: &Robot) -> CarriagesAhead {
         let dt = crate::stamp::tick_nanos(self.rate_hz) as f64 / 1e9;
-        CarriagePrediction::new(robot, RailModel::of(self.rail_model, robot), dt)
+        CarriagesAhead {
+            prediction: CarriagePrediction::new(robot, RailModel::of(self.rail_model, robot), dt),
+            rates: RateEstimate::default(),
+        }
     }
 }
 
-/// The carriage heights after tick `rail`, from the state of the same tick (its carriage rates
-/// estimated by `rates` where it has none), or why the tick's inputs cannot be used.
-pub fn after_tick<'a>(
-    prediction: &'a mut CarriagePrediction,
-    rates: &mut RateEstimate,
-    robot: &Robot,
-    rail: &RailCommand,
-    state: &JointState,
-) -> Result<&'a [f64], String> {
-    robot
-        .check_heights(&rail.height)
-        .map_err(|e| format!("rail_cmd: {e}"))?;
-    let measured = rates.measured(robot, state)?;
-    Ok(prediction.after(
-        robot,
-        &measured.heights,
-        &measured.height_rates,
-        &rail.height,
-    ))
+/// Where the plant's carriages will be after a tick: the rail model's prediction from each tick's
+/// measured heights and rates (estimated where `joint_states` has none).
+#[derive(Debug)]
+pub struct CarriagesAhead {
+    prediction: CarriagePrediction,
+    rates: RateEstimate,
+}
+
+impl CarriagesAhead {
+    /// The carriage heights after tick `rail`, from the state of the same tick, or why the
+    /// tick's inputs cannot be used.
+    pub fn after_tick(
+        &mut self,
+        robot: &Robot,
+        rail: &RailCommand,
+        state: &JointState,
+    ) -> Result<&[f64], String> {
+        robot
+            .check_heights(&rail.height)
+            .map_err(|e| format!("rail_cmd: {e}"))?;
+        let measured = self.rates.measured(robot, state)?;
+        Ok(self.prediction.after(
+            robot,
+            &measured.heights,
+            &measured.height_rates,
+            &rail.height,
+        ))
+    }
 }

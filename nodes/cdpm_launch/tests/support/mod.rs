@@ -86,34 +86,30 @@ pub fn launcher_for(file: &Path, runs: &Path, domain: &str) -> Command {
     command
 }
 
-/// What rosbags' `AnyReader` finds in the run folder `dir`, opened as a rosbag2 bag.
-pub fn read_bag(dir: &Path) -> Value {
+/// The JSON that the independent reader `tests/interop/<script>` prints for `path`, once it
+/// has succeeded.
+pub fn interop_json(script: &str, path: &Path) -> Value {
     let output = python::command()
-        .arg(repo().join("tests/interop/read_bag.py"))
-        .arg(dir)
-        .output()
-        .unwrap_or_else(|e| panic!("{} ({e})", python::hint()));
-    assert!(
-        output.status.success(),
-        "read_bag.py failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    serde_json::from_slice(&output.stdout).unwrap()
-}
-
-/// What the independent MCAP readers find in `path`.
-pub fn read_mcap(path: &Path) -> Value {
-    let output = python::command()
-        .arg(repo().join("tests/interop/read_mcap.py"))
+        .arg(repo().join("tests/interop").join(script))
         .arg(path)
         .output()
         .unwrap_or_else(|e| panic!("{} ({e})", python::hint()));
     assert!(
         output.status.success(),
-        "read_mcap.py failed: {}",
+        "{script} failed: {}",
         String::from_utf8_lossy(&output.stderr)
     );
     serde_json::from_slice(&output.stdout).unwrap()
+}
+
+/// What rosbags' `AnyReader` finds in the run folder `dir`, opened as a rosbag2 bag.
+pub fn read_bag(dir: &Path) -> Value {
+    interop_json("read_bag.py", dir)
+}
+
+/// What the independent MCAP readers find in `path`.
+pub fn read_mcap(path: &Path) -> Value {
+    interop_json("read_mcap.py", path)
 }
 
 /// The plant's last `/diagnostics` values in a run's MCAP file.

@@ -2,7 +2,6 @@
 //! carriages where they will be, refusing a pose that fails the command checks, and the pose the
 //! measured lengths give (FK).
 
-use cdpm_core::carriages::CarriagePrediction;
 use cdpm_core::command_check::{self, Accepted};
 use cdpm_core::fk::{FkOptions, ForwardKinematics};
 use cdpm_core::tension::{Objective, TensionAllocator};
@@ -215,9 +214,7 @@ pub struct KinematicsTick {
     frame_id: String,
     cable_names: Vec<String>,
     winches: Winches,
-    prediction: CarriagePrediction,
-    /// Carriage rates where `joint_states` has none.
-    rates: crate::joints::RateEstimate,
+    carriages: crate::carriages::CarriagesAhead,
     fk: ForwardKinematics,
     fk_options: FkOptions,
     warm_start: Pose,
@@ -236,8 +233,7 @@ impl KinematicsTick {
             frame_id: config.frame_id.clone(),
             cable_names: robot.cables.iter().map(|c| c.name.clone()).collect(),
             winches: Winches::new(&robot),
-            prediction: config.carriages.prediction(&robot),
-            rates: crate::joints::RateEstimate::default(),
+            carriages: config.carriages.prediction(&robot),
             fk: ForwardKinematics::new(&robot),
             fk_options: FkOptions::new(&robot),
             warm_start: Pose::from_position(robot.workspace_box.center()),
@@ -317,14 +313,10 @@ impl KinematicsTick {
             .map(|reason| format!("interlock: {reason}"));
         let pose = crate::pose_from_msg(&pose.pose)
             .map_err(|e| format!("pose_cmd at {t} s refused: {e}"))?;
-        let heights = crate::carriages::after_tick(
-            &mut self.prediction,
-            &mut self.rates,
-            &self.robot,
-            rail,
-            state,
-        )
-        .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
+        let heights = self
+            .carriages
+            .after_tick(&self.robot, rail, state)
+            .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
         let lengths = self
             .winches
             .tick_unless(

@@ -1,7 +1,6 @@
 //! One tick of the tension node, no DDS: the allocation at the commanded pose with the predicted
 //! carriages.
 
-use cdpm_core::carriages::CarriagePrediction;
 use cdpm_core::choice::Choice;
 use cdpm_core::tension::{Method, TensionAllocator};
 use cdpm_core::{CableGeometry, Robot};
@@ -22,9 +21,7 @@ pub struct TensionTick {
     frame_id: String,
     cable_names: Vec<String>,
     method: Method,
-    prediction: CarriagePrediction,
-    /// Carriage rates where `joint_states` has none.
-    rates: crate::joints::RateEstimate,
+    carriages: crate::carriages::CarriagesAhead,
     allocator: TensionAllocator,
     geometry: CableGeometry,
     infeasible: u64,
@@ -39,8 +36,7 @@ impl TensionTick {
             frame_id: config.frame_id.clone(),
             cable_names: robot.cables.iter().map(|c| c.name.clone()).collect(),
             method: config.method,
-            prediction: config.carriages.prediction(&robot),
-            rates: crate::joints::RateEstimate::default(),
+            carriages: config.carriages.prediction(&robot),
             allocator: TensionAllocator::new(&robot, config.objective),
             geometry: CableGeometry::new(&robot),
             infeasible: 0,
@@ -61,14 +57,10 @@ impl TensionTick {
         let t = self.clock.tick(stamp);
         let pose = crate::pose_from_msg(&pose.pose)
             .map_err(|e| format!("pose_cmd at {t} s dropped: {e}"))?;
-        let heights = crate::carriages::after_tick(
-            &mut self.prediction,
-            &mut self.rates,
-            &self.robot,
-            rail,
-            state,
-        )
-        .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
+        let heights = self
+            .carriages
+            .after_tick(&self.robot, rail, state)
+            .map_err(|e| format!("tick at {t} s skipped: {e}"))?;
         self.geometry.update(&self.robot, &pose, heights);
         let allocation = self.allocator.solve(&self.geometry.structure, self.method);
         self.infeasible += u64::from(!allocation.feasible);
