@@ -1,7 +1,12 @@
 //! An operator's `target_pose` stream, filtered, no DDS.
 
+use std::collections::VecDeque;
+
 use cdpm_core::Pose;
 use cdpm_msgs::builtin_interfaces::Time;
+
+/// How many targets from after the newest tick are kept (a second of a 256 Hz stream).
+const PENDING_LIMIT: usize = 256;
 
 /// An operator's `target_pose` stream, filtered: a target is commanded only while fresh, and
 /// never one older than a target already taken. Times are the graph's (tick stamps).
@@ -13,11 +18,17 @@ use cdpm_msgs::builtin_interfaces::Time;
 /// `ros2 topic pub` sends) ages from its arrival, and so does one stamped ahead of the graph's
 /// clock (another clock: its stamps still order it). Once the newest target is older than the
 /// timeout, the last commanded pose stands until a fresh one comes.
+///
+/// A tick commands only what was on the graph by its stamp: a target stamped (or, unstamped,
+/// arrived) after it waits for the next tick, however long the tick waited for its
+/// `motion_hold`, so no command is stamped before the target it carries.
 #[derive(Debug, Clone)]
 pub struct OperatorTarget {
     timeout_ns: i64,
-    /// The newest target: pose and the graph time its age counts from.
+    /// The newest target a tick has seen: pose and the graph time its age counts from.
     newest: Option<(Pose, i64)>,
+    /// Targets taken but from after the newest tick, oldest first (their graph times rise).
+    pending: VecDeque<(Pose, i64)>,
     newest_stamp: Option<Time>,
     commanded: Pose,
     ignored: u64,
@@ -48,6 +59,7 @@ impl OperatorTarget {
         Self {
             timeout_ns: cdpm_core::nanos(timeout_s),
             newest: None,
+            pending: VecDeque::new(),
             newest_stamp: None,
             commanded: initial,
             ignored: 0,
@@ -73,12 +85,23 @@ impl OperatorTarget {
             // Ahead of the graph's clock: not on it, so its age counts from its arrival.
             stamp.to_nanos().min(now.to_nanos())
         };
-        self.newest = Some((pose, since));
+        if self.pending.len() == PENDING_LIMIT {
+            // Targets faster than ticks: the oldest waiting one is superseded anyway.
+            self.pending.pop_front();
+        }
+        self.pending.push_back((pose, since));
         true
     }
 
     /// The command of the tick stamped `tick`.
     pub fn tick(&mut self, tick: Time) -> OperatorCommand {
+        while let Some(&(pose, since)) = self.pending.front() {
+            if since > tick.to_nanos() {
+                break;
+            }
+            self.newest = Some((pose, since));
+            self.pending.pop_front();
+        }
         match self.newest {
             Some((pose, since)) if tick.to_nanos() - since <= self.timeout_ns => {
                 self.commanded = pose;
@@ -124,6 +147,20 @@ mod tests {
             target.tick(ms(500)),
             OperatorCommand::Stand(at(3.1), Some(0.4))
         );
+    }
+
+    #[test]
+    fn a_target_from_after_a_tick_is_commanded_from_the_next_tick_on() {
+        let mut target = OperatorTarget::new(at(3.0), 0.3);
+        assert!(target.receive(at(3.1), ms(100), ms(100)));
+        // Stamped after tick 0.1 s, it came while that tick waited for its motion_hold.
+        assert!(target.receive(at(3.2), ms(120), ms(130)));
+        assert_eq!(target.tick(ms(100)), OperatorCommand::Target(at(3.1)));
+        assert_eq!(target.tick(ms(200)), OperatorCommand::Target(at(3.2)));
+        // Unstamped, it is from when it came: after tick 0.3 s, though before its command.
+        assert!(target.receive(at(3.3), Time::default(), ms(310)));
+        assert_eq!(target.tick(ms(300)), OperatorCommand::Target(at(3.2)));
+        assert_eq!(target.tick(ms(400)), OperatorCommand::Target(at(3.3)));
     }
 
     #[test]
