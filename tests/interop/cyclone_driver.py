@@ -4,7 +4,9 @@ announces itself as the ROS node `<namespace>/joint_state_broadcaster` (as ros2_
 and publishes `joint_states` as that broadcaster does, reliable, volatile, positions only, on the
 system clock, every `--period` s. Its hardware is ideal: each winch and carriage is where the
 newest `winch_cmd` and `rail_cmd` put it. It prints every pose_cmd, winch_cmd and rail_cmd it
-reads as a JSON line {"topic": ..., "message": ...} and stops `--seconds` after its first state.
+reads as a JSON line {"topic": ..., "message": ...}, and each state it writes as
+{"state": {"stamp_ns": ..., "rail_cmd_ns": stamp of the rail_cmd it shows, or null}}, and stops
+`--seconds` after its first state.
 
   python3 tests/interop/cyclone_driver.py --domain 80 --cables c1,c2 --lengths '[..]' \
       --heights '[..]' --seconds 6
@@ -55,6 +57,7 @@ def main():
                                   ("rail_cmd", RailCommand)]}
     announce_again = announce(participant, {f"{args.namespace}/joint_state_broadcaster": [states]})
     first = None
+    shown_rail_ns = None
     next_state = time.monotonic()
     announced = 0.0
     while first is None or time.monotonic() - first < args.seconds:
@@ -71,6 +74,8 @@ def main():
                     lengths = list(sample.length)
                 elif name == "rail_cmd":
                     heights = list(sample.height)
+                    shown_rail_ns = sample.header.stamp.sec * 1_000_000_000 \
+                        + sample.header.stamp.nanosec
         if now >= next_state:
             next_state = now + args.period
             first = first if first is not None else now
@@ -79,6 +84,7 @@ def main():
                 header=Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
                               frame_id=""),
                 name=names, position=lengths + heights, velocity=[], effort=[]))
+            print(json.dumps({"state": {"stamp_ns": ns, "rail_cmd_ns": shown_rail_ns}}), flush=True)
         time.sleep(0.005)
 
 

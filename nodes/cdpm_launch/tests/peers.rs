@@ -527,12 +527,10 @@ fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
 /// announced as ros2_control's `/cdpm/joint_state_broadcaster`, it publishes `joint_states`
 /// volatile, with positions only, on the system clock, and its ideal winches and carriages go
 /// where the commands put them. The command chain, started with `joint_states_writer` naming it,
-/// runs the circular trajectory on its states: every winch command is the IK of that tick's
-/// commanded pose with that tick's carriages (to 1e-9 m), and the platform moves.
+/// runs the circular trajectory on its states: every winch command of a tick on time (its state
+/// showing the tick before's commands) is the IK of that tick's commanded pose with that tick's
+/// carriages (to 1e-9 m), and the platform moves.
 #[test]
-#[ignore = "flaky: once in CI a winch command was 1.8e-4 m off its tick's IK, about 0.65 s after \
-            the nodes started (a refused or held tick at start-up, not yet explained); run with \
-            --ignored"]
 fn a_volatile_position_only_driver_drives_the_command_chain() {
     if rerun_isolated(
         "a_volatile_position_only_driver_drives_the_command_chain",
@@ -625,12 +623,30 @@ fn a_volatile_position_only_driver_drives_the_command_chain() {
         by_stamp("rail_cmd"),
         by_stamp("winch_cmd"),
     );
+    // The driver is on its own clock: a state written before the last tick's commands came
+    // shows older carriages, and the prediction rightly differs from rail_cmd. A tick is on time
+    // when its state and the one before show the commands of the ticks before them.
+    let states: Vec<(i64, Option<i64>)> = lines
+        .iter()
+        .filter_map(|l| {
+            let state = l.get("state")?;
+            Some((state["stamp_ns"].as_i64()?, state["rail_cmd_ns"].as_i64()))
+        })
+        .collect();
+    let on_time: std::collections::BTreeSet<i64> = states
+        .windows(3)
+        .filter(|w| w[2].1 == Some(w[1].0) && w[1].1 == Some(w[0].0))
+        .map(|w| w[2].0)
+        .collect();
     let mut checked = 0;
     let mut xs = Vec::new();
     for (stamp, winch) in &winches {
         let (Some(pose), Some(rail)) = (poses.get(stamp), rails.get(stamp)) else {
             continue;
         };
+        if !on_time.contains(stamp) {
+            continue;
+        }
         let target = target_of(pose);
         let error = ik_error(
             &robot,
@@ -647,7 +663,7 @@ fn a_volatile_position_only_driver_drives_the_command_chain() {
     }
     assert!(
         checked >= 40,
-        "{checked} ticks commanded on the driver's states in 8 s at 10 Hz"
+        "{checked} ticks commanded on time on the driver's states in 8 s at 10 Hz"
     );
     let travel =
         xs.iter().copied().fold(f64::MIN, f64::max) - xs.iter().copied().fold(f64::MAX, f64::min);

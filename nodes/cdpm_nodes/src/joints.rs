@@ -27,7 +27,9 @@ pub const LONGEST_RATE_GAP_S: f64 = 1.0;
 /// ros2_control's `joint_state_broadcaster` publishes a position-only interface): the backward
 /// difference of each carriage's height over the stamps of two messages in a row. The first
 /// message, one older than the newest, or one more than [`LONGEST_RATE_GAP_S`] after it, has
-/// rates of zero; the same message again has the rates it had.
+/// rates of zero; the same message again has the rates it had. An estimate is no faster than
+/// the carriages go: beyond that it is the stamps' jitter, which would make a carriage that
+/// stops after a move at full speed look unable to.
 #[derive(Clone, Debug, Default)]
 pub struct RateEstimate {
     /// The newest message's stamp (ns), heights and rates.
@@ -46,8 +48,9 @@ impl RateEstimate {
                     if stamp > *last && (stamp - last) as f64 / 1e9 <= LONGEST_RATE_GAP_S =>
                 {
                     let dt = (stamp - last) as f64 / 1e9;
+                    let fastest = robot.actuators.carriage_max_speed;
                     measured.height_rates = (measured.heights.iter().zip(heights))
-                        .map(|(now, before)| (now - before) / dt)
+                        .map(|(now, before)| ((now - before) / dt).clamp(-fastest, fastest))
                         .collect();
                 }
                 _ => {}
@@ -228,14 +231,10 @@ mod tests {
 
     /// Positions only, as a hardware driver may publish them: the carriages at `heights` at
     /// `ms` milliseconds.
-    fn positions_only(robot: &Robot, ms: i64, heights: &[f64]) -> JointState {
+    fn positions_only(robot: &Robot, ms: f64, heights: &[f64]) -> JointState {
         let pose = cdpm_core::Pose::from_position(robot.workspace_box.center());
-        let mut state = at_rest(
-            robot,
-            Header::new(Time::from_nanos(ms * 1_000_000), ""),
-            &pose,
-            heights,
-        );
+        let stamp = Time::from_nanos((ms * 1e6).round() as i64);
+        let mut state = at_rest(robot, Header::new(stamp, ""), &pose, heights);
         state.velocity.clear();
         state
     }
@@ -247,14 +246,14 @@ mod tests {
         let moved: Vec<f64> = home.iter().map(|h| h + 0.01).collect();
         let mut rates = RateEstimate::default();
         let first = rates
-            .measured(&robot, &positions_only(&robot, 0, &home))
+            .measured(&robot, &positions_only(&robot, 0.0, &home))
             .unwrap();
         assert!(!first.rates_measured);
         assert!(
             first.height_rates.iter().all(|r| *r == 0.0),
             "nothing before"
         );
-        let second = positions_only(&robot, 100, &moved);
+        let second = positions_only(&robot, 100.0, &moved);
         let estimated = rates.measured(&robot, &second).unwrap().height_rates;
         for rate in &estimated {
             assert!((rate - 0.1).abs() < 1e-12, "0.01 m in 0.1 s: {rate}");
@@ -265,15 +264,33 @@ mod tests {
             "the same message again"
         );
         let older = rates
-            .measured(&robot, &positions_only(&robot, 50, &home))
+            .measured(&robot, &positions_only(&robot, 50.0, &home))
             .unwrap();
         assert!(older.height_rates.iter().all(|r| *r == 0.0), "an older one");
-        let after_gap = positions_only(&robot, 1_200, &home);
+        let after_gap = positions_only(&robot, 1_200.0, &home);
         let after_gap = rates.measured(&robot, &after_gap).unwrap();
         assert!(
             after_gap.height_rates.iter().all(|r| *r == 0.0),
             "1.1 s later"
         );
+    }
+
+    #[test]
+    fn an_estimate_is_no_faster_than_the_carriages_go() {
+        let robot = crate::test_files::thesis();
+        let fastest = robot.actuators.carriage_max_speed;
+        let home = robot.home_heights();
+        // A move at full speed, over stamps 0.2 ms short of the 0.1 s tick.
+        let moved: Vec<f64> = home.iter().map(|h| h - fastest * 0.1).collect();
+        let mut rates = RateEstimate::default();
+        rates
+            .measured(&robot, &positions_only(&robot, 0.0, &home))
+            .unwrap();
+        let estimated = rates
+            .measured(&robot, &positions_only(&robot, 99.8, &moved))
+            .unwrap()
+            .height_rates;
+        assert_eq!(estimated, vec![-fastest; robot.cable_count()]);
     }
 
     #[test]
