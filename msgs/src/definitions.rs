@@ -74,6 +74,33 @@ const DEFINITIONS: &[Definition] = &[
         uses: &[],
     },
     Definition {
+        interface: "std_msgs/msg/MultiArrayDimension",
+        text: "string label\nuint32 size\nuint32 stride\n",
+        uses: &[],
+    },
+    Definition {
+        interface: "std_msgs/msg/MultiArrayLayout",
+        text: "std_msgs/MultiArrayDimension[] dim\nuint32 data_offset\n",
+        uses: &["std_msgs/msg/MultiArrayDimension"],
+    },
+    Definition {
+        interface: "std_msgs/msg/Float64MultiArray",
+        text: "std_msgs/MultiArrayLayout layout\nfloat64[] data\n",
+        uses: &["std_msgs/msg/MultiArrayLayout"],
+    },
+    Definition {
+        interface: "trajectory_msgs/msg/JointTrajectoryPoint",
+        text: "float64[] positions\nfloat64[] velocities\nfloat64[] accelerations\nfloat64[] effort\n\
+               builtin_interfaces/Duration time_from_start\n",
+        uses: &[DURATION],
+    },
+    Definition {
+        interface: "trajectory_msgs/msg/JointTrajectory",
+        text: "std_msgs/Header header\nstring[] joint_names\n\
+               trajectory_msgs/JointTrajectoryPoint[] points\n",
+        uses: &[HEADER, "trajectory_msgs/msg/JointTrajectoryPoint"],
+    },
+    Definition {
         interface: "std_msgs/msg/String",
         text: "string data\n",
         uses: &[],

@@ -18,6 +18,7 @@ pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod std_srvs;
 pub mod tf2_msgs;
+pub mod trajectory_msgs;
 pub mod visualization_msgs;
 pub mod zed_msgs;
 

@@ -1,4 +1,4 @@
-//! `std_msgs`: Header, ColorRGBA, Bool, String.
+//! `std_msgs`: Header, ColorRGBA, Bool, String, Float64MultiArray (and its layout).
 
 use serde::{Deserialize, Serialize};
 
@@ -41,7 +41,41 @@ pub struct String {
     pub data: std::string::String,
 }
 
+/// `std_msgs/msg/MultiArrayDimension`: one dimension of a multi-array's layout.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MultiArrayDimension {
+    /// What the dimension indexes.
+    pub label: std::string::String,
+    /// Its length.
+    pub size: u32,
+    /// Elements spanned by one step of it.
+    pub stride: u32,
+}
+
+/// `std_msgs/msg/MultiArrayLayout`: how `data` is laid out (empty `dim`: a flat array, as
+/// ros2_control's forward_command_controller reads it).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MultiArrayLayout {
+    /// The dimensions, outermost first.
+    pub dim: Vec<MultiArrayDimension>,
+    /// Elements before the first.
+    pub data_offset: u32,
+}
+
+/// `std_msgs/msg/Float64MultiArray`: what ros2_control's forward_command_controller takes, one
+/// value per joint in its `joints` order.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Float64MultiArray {
+    /// The layout.
+    pub layout: MultiArrayLayout,
+    /// The values.
+    pub data: Vec<f64>,
+}
+
 ros_message!(Header, "std_msgs", "Header");
+ros_message!(MultiArrayDimension, "std_msgs", "MultiArrayDimension");
+ros_message!(MultiArrayLayout, "std_msgs", "MultiArrayLayout");
+ros_message!(Float64MultiArray, "std_msgs", "Float64MultiArray");
 ros_message!(String, "std_msgs", "String");
 ros_message!(ColorRGBA, "std_msgs", "ColorRGBA");
 ros_message!(Bool, "std_msgs", "Bool");

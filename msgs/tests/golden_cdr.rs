@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 use byteorder::LittleEndian;
 use cdpm_msgs::{
     RosMessage, builtin_interfaces, cdpm, diagnostic_msgs, geometry_msgs, hri_msgs, rcl_interfaces,
-    rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs, zed_msgs,
+    rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, trajectory_msgs, visualization_msgs, zed_msgs,
 };
 use serde_json::Value;
 
@@ -99,6 +99,11 @@ fn every_message_matches_the_independent_serializer() {
         check::<std_msgs::ColorRGBA>(&fixtures),
         check::<std_msgs::Bool>(&fixtures),
         check::<std_msgs::String>(&fixtures),
+        check::<std_msgs::MultiArrayDimension>(&fixtures),
+        check::<std_msgs::MultiArrayLayout>(&fixtures),
+        check::<std_msgs::Float64MultiArray>(&fixtures),
+        check::<trajectory_msgs::JointTrajectoryPoint>(&fixtures),
+        check::<trajectory_msgs::JointTrajectory>(&fixtures),
         check::<geometry_msgs::Point>(&fixtures),
         check::<geometry_msgs::Vector3>(&fixtures),
         check::<geometry_msgs::Quaternion>(&fixtures),

@@ -137,6 +137,12 @@ ZED_OBJECT = {
     "skeleton_3d": {"keypoints": keypoints(70, 3, 500.0)},
 }
 
+DIMENSION = {"label": "joints", "size": 3, "stride": 7}
+LAYOUT = {"dim": [DIMENSION], "data_offset": 11}
+TRAJECTORY_POINT = {"positions": [4.25, 0.75], "velocities": [0.5, -1.25],
+                    "accelerations": [], "effort": [], "time_from_start": {"sec": 0,
+                                                                           "nanosec": 100_000_000}}
+
 SAMPLES = {
     "builtin_interfaces/msg/Time": {"sec": -2, "nanosec": 999_999_999},
     "builtin_interfaces/msg/Duration": {"sec": 3, "nanosec": 250},
@@ -148,6 +154,13 @@ SAMPLES = {
                                "file": "nodes/cdpm_nodes/src/plant.rs", "function": "",
                                "line": 716},
     "std_msgs/msg/String": {"data": "name: thesis_8cable\nframe_id: world\n"},
+    "std_msgs/msg/MultiArrayDimension": DIMENSION,
+    "std_msgs/msg/MultiArrayLayout": LAYOUT,
+    "std_msgs/msg/Float64MultiArray": {"layout": LAYOUT, "data": [2.375, -0.625, 9.5]},
+    "trajectory_msgs/msg/JointTrajectoryPoint": TRAJECTORY_POINT,
+    "trajectory_msgs/msg/JointTrajectory": {
+        "header": stamp(0, 0, ""), "joint_names": ["cable1", "cable1_carriage"],
+        "points": [TRAJECTORY_POINT, dict(TRAJECTORY_POINT, positions=[1.5, 2.5])]},
     "geometry_msgs/msg/Point": point(1.0, -2.0, 3.5),
     "geometry_msgs/msg/Vector3": point(-0.5, 0.25, 9.81),
     "geometry_msgs/msg/Quaternion": quaternion(0.1, 0.2, 0.3, 0.9),
