@@ -226,6 +226,59 @@ impl Plant {
         })
     }
 
+    /// Takes a real robot's measured state for its own (a command guard's model of the
+    /// hardware): the lengths and carriages measured, the pose their forward kinematics from the
+    /// last one, the tensions allocated there. Refused, the state kept, when they are not finite
+    /// and positive, fit no pose within `residual_tolerance_m`, put the platform outside the
+    /// workspace box or leave it wrench-infeasible.
+    pub fn track(
+        &mut self,
+        lengths: &[f64],
+        heights: &[f64],
+        height_rates: &[f64],
+        residual_tolerance_m: f64,
+    ) -> Result<(), String> {
+        let robot = &self.robot;
+        if let Some((cable, length)) =
+            (robot.cables.iter().zip(lengths)).find(|(_, l)| !(l.is_finite() && **l > 0.0))
+        {
+            return Err(format!("{} is {length} m long", cable.name));
+        }
+        robot.check_heights(heights).map_err(|e| e.to_string())?;
+        if let Some(rate) = height_rates.iter().find(|r| !r.is_finite()) {
+            return Err(format!("a carriage moves at {rate} m/s"));
+        }
+        let fit = self
+            .fk
+            .solve(robot, lengths, heights, &self.state.pose, &self.fk_options);
+        let residual_m = fit.residual_norm;
+        if !fit.converged || residual_m.is_nan() || residual_m > residual_tolerance_m {
+            return Err(format!(
+                "the lengths fit no pose (forward kinematics residual {residual_m:.3e} m, more than {residual_tolerance_m} m)"
+            ));
+        }
+        let (p, workspace) = (fit.pose.position, &robot.workspace_box);
+        if (0..3).any(|i| !(workspace.min[i]..=workspace.max[i]).contains(&p[i])) {
+            return Err(format!(
+                "the platform is at ({:.3}, {:.3}, {:.3}), outside the workspace box",
+                p.x, p.y, p.z
+            ));
+        }
+        self.geometry.update(robot, &fit.pose, heights);
+        let allocation = self.allocator.solve(&self.geometry.structure, Method::Fast);
+        if !allocation.feasible {
+            return Err("the platform is not wrench-feasible there".into());
+        }
+        let state = &mut self.state;
+        state.lengths.copy_from_slice(lengths);
+        state.length_rates.fill(0.0);
+        state.heights.copy_from_slice(heights);
+        state.height_rates.copy_from_slice(height_rates);
+        state.tensions.copy_from_slice(&allocation.tensions);
+        state.pose = fit.pose;
+        Ok(())
+    }
+
     /// Refuses commanded lengths whose forward kinematics leaves a residual over `tolerance_m`:
     /// lengths that fit no pose with the carriages the plant has (none by default).
     pub fn set_fk_tolerance(&mut self, tolerance_m: f64) {

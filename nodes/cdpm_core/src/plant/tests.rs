@@ -228,3 +228,46 @@ fn an_infeasible_command_holds_and_says_why() {
     );
     assert_eq!(plant.state().lengths, before.lengths, "nothing moved");
 }
+
+#[test]
+fn a_tracked_state_is_the_measured_one_and_one_out_of_limits_is_refused_and_not_taken() {
+    let robot = thesis();
+    let heights = robot.home_heights();
+    let mut plant = Plant::new(&robot, RailModel::Ideal, start(), &heights).unwrap();
+    let moved = Pose::from_xyz_rpy([3.6, 3.4, 4.1], [0.02, 0.0, -0.01]);
+    let raised: Vec<f64> = heights.iter().map(|h| h - 0.1).collect();
+    let lengths = CableGeometry::compute(&robot, &moved, &raised).lengths;
+    plant.track(&lengths, &raised, &[0.0; 8], 1e-6).unwrap();
+    let state = plant.state().clone();
+    assert_eq!(state.lengths, lengths);
+    assert_eq!(state.heights, raised);
+    assert!(state.pose.distance_to(&moved) < 1e-9, "{:?}", state.pose);
+    // Lengths that fit no pose: 5 cm more on one cable.
+    let mut slack = lengths.clone();
+    slack[0] += 0.05;
+    let refused = |plant: &mut Plant, lengths: &[f64], heights: &[f64]| {
+        plant.track(lengths, heights, &[0.0; 8], 1e-6).unwrap_err()
+    };
+    assert!(
+        refused(&mut plant, &slack, &raised).starts_with("the lengths fit no pose"),
+        "{}",
+        refused(&mut plant, &slack, &raised)
+    );
+    // A carriage below its rail's end.
+    let mut low = raised.clone();
+    low[3] = robot.cables[3].z_limits.min - 1.0;
+    let below = refused(&mut plant, &lengths, &low);
+    assert!(below.contains("outside z_limits"), "{below}");
+    // Outside the workspace box.
+    let outside = Pose::from_xyz_rpy([3.5, 3.5, robot.workspace_box.max.z + 0.2], [0.0; 3]);
+    let far = CableGeometry::compute(&robot, &outside, &raised).lengths;
+    let away = refused(&mut plant, &far, &raised);
+    assert!(away.ends_with("outside the workspace box"), "{away}");
+    let mut nan = lengths.clone();
+    nan[2] = f64::NAN;
+    assert_eq!(
+        refused(&mut plant, &nan, &raised),
+        format!("{} is NaN m long", robot.cables[2].name)
+    );
+    assert_eq!(plant.state(), &state, "nothing refused was taken");
+}
