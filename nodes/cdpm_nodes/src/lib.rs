@@ -10,6 +10,7 @@
 
 pub mod carriages;
 pub mod collision_monitor;
+pub mod command_guard;
 pub mod human_sim;
 pub mod joints;
 pub mod kinematics;

@@ -72,13 +72,27 @@ fn start(executable: &str, binary: &str, domain: u16, run: Run, extra: &[&str]) 
 
 /// Runs `executable` and compares what it offers with its row of the table.
 fn check(executable: &str, binary: &str, domain: u16, run: Run) {
+    check_with(executable, binary, domain, run, &[], &[]);
+}
+
+/// [`check`], with the `extra` parameters, which leave out the outputs named `left_out`.
+fn check_with(
+    executable: &str,
+    binary: &str,
+    domain: u16,
+    run: Run,
+    extra: &[&str],
+    left_out: &[&str],
+) {
     let row =
         contract::of(executable).unwrap_or_else(|| panic!("{executable} is not in the table"));
-    let mut node = start(executable, binary, domain, run, &[]);
-    let outputs =
-        row.outputs.iter().chain(EVERY_NODE_OUTPUTS).filter(|o| {
-            run == Run::Lockstep || !contract::LOCKSTEP_ONLY_OUTPUTS.contains(&o.topic)
-        });
+    let mut node = start(executable, binary, domain, run, extra);
+    let outputs = row
+        .outputs
+        .iter()
+        .chain(EVERY_NODE_OUTPUTS)
+        .filter(|o| run == Run::Lockstep || !contract::LOCKSTEP_ONLY_OUTPUTS.contains(&o.topic))
+        .filter(|o| !left_out.contains(&o.topic.name));
     let publications: BTreeSet<String> = outputs.clone().map(|o| topic(o.topic.name)).collect();
     let inputs = row.inputs.iter().chain(EVERY_NODE_INPUTS);
     let subscriptions: BTreeSet<String> = inputs.map(|i| topic(i.topic.name)).collect();
@@ -137,7 +151,8 @@ macro_rules! contract_tests {
         /// Every node of the table has its test above.
         #[test]
         fn every_node_of_the_table_is_checked() {
-            let checked = [$($executable),*];
+            // The guard is checked below, once with each hardware interface.
+            let checked = [$($executable),*, "cdpm_command_guard"];
             for row in contract::CONTRACT {
                 assert!(checked.contains(&row.executable), "{} has no contract test", row.executable);
             }
@@ -179,6 +194,33 @@ contract_tests! {
         "cdpm_markers" at env!("CARGO_BIN_EXE_cdpm_markers"), on 47,
     the_workspace_offers_what_the_contract_says:
         "cdpm_workspace" at env!("CARGO_BIN_EXE_cdpm_workspace"), on 49,
+}
+
+/// The command guard publishes the set-points on the topic of the interface asked for, and
+/// only there.
+#[test]
+fn the_command_guard_offers_what_the_contract_says_for_each_interface() {
+    if rerun_isolated(
+        "the_command_guard_offers_what_the_contract_says_for_each_interface",
+        "",
+    ) {
+        return;
+    }
+    let binary = env!("CARGO_BIN_EXE_cdpm_command_guard");
+    for (domain, interface, left_out) in [
+        (52, "forward_command", "hardware_trajectory"),
+        (53, "joint_trajectory", "hardware_commands"),
+    ] {
+        let parameter = format!("hardware_interface:={interface}");
+        check_with(
+            "cdpm_command_guard",
+            binary,
+            domain,
+            Run::Realtime,
+            &[&parameter],
+            &[left_out],
+        );
+    }
 }
 
 /// The workspace node makes its maps on a thread of its own at nice 19, the lowest priority,

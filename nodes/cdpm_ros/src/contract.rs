@@ -113,6 +113,21 @@ pub const CONTRACT: &[NodeContract] = &[
             output(names::PLANT_HOLD, Latched),
         ],
     },
+    // In place of the plant on a real robot, never beside it: its driver writes joint_states.
+    NodeContract {
+        executable: "cdpm_command_guard",
+        inputs: &[
+            input(names::JOINT_STATES, TickK, Content),
+            input(names::WINCH_CMD, TickK, Content),
+            input(names::RAIL_CMD, TickK, Content),
+            input(names::ESTOP, Latest, Content),
+        ],
+        outputs: &[
+            output(names::PLANT_HOLD, Latched),
+            output(names::HARDWARE_COMMANDS, EverySample),
+            output(names::HARDWARE_TRAJECTORY, EverySample),
+        ],
+    },
     NodeContract {
         executable: "cdpm_trajectory",
         inputs: &[
@@ -224,10 +239,12 @@ mod tests {
     #[test]
     fn every_per_tick_topic_has_one_writer_and_is_read_for_the_tick_it_is_written_for() {
         for topic in names::TOPICS {
+            // The guard stands in for the plant: the two are never in one graph.
             let writers: Vec<&str> = CONTRACT
                 .iter()
                 .filter(|node| node.outputs.iter().any(|o| o.topic == *topic))
                 .map(|node| node.executable)
+                .filter(|writer| !(*writer == "cdpm_command_guard" && *topic == names::PLANT_HOLD))
                 .collect();
             assert!(writers.len() <= 1, "{} has writers {writers:?}", topic.name);
             for node in CONTRACT {

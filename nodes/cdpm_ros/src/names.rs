@@ -143,6 +143,20 @@ pub const WINCH_CMD: TopicSpec = topic(
     Purpose::Lockstep,
     "commanded cable lengths (m) and rates (m/s)",
 );
+/// The command guard's set-points for ros2_control's forward_command_controller.
+pub const HARDWARE_COMMANDS: TopicSpec = topic(
+    "hardware_commands",
+    "std_msgs/msg/Float64MultiArray",
+    Purpose::Command,
+    "the guarded winch and carriage set-points, one per hardware joint (remap to <controller>/commands)",
+);
+/// The command guard's set-points for ros2_control's joint_trajectory_controller.
+pub const HARDWARE_TRAJECTORY: TopicSpec = topic(
+    "hardware_trajectory",
+    "trajectory_msgs/msg/JointTrajectory",
+    Purpose::Command,
+    "the guarded set-points as one point a period ahead (remap to <controller>/joint_trajectory)",
+);
 /// Estimated platform pose.
 pub const POSE: TopicSpec = topic(
     "pose",
@@ -252,6 +266,8 @@ pub const TOPICS: &[TopicSpec] = &[
     MOTION_HOLD,
     PLANT_HOLD,
     WINCH_CMD,
+    HARDWARE_COMMANDS,
+    HARDWARE_TRAJECTORY,
     POSE,
     TENSIONS,
     ESTOP,

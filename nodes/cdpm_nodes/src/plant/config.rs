@@ -84,28 +84,13 @@ impl Default for PlantConfig {
     }
 }
 
-impl NodeConfig for PlantConfig {
-    fn declare(&self) -> Vec<ParamSpec> {
+impl PlantConfig {
+    /// The parameters a command guard shares with the plant: the robot, its tick rate and
+    /// carriages, and every check of the fail-safe chain.
+    pub fn shared_specs(&self) -> Vec<ParamSpec> {
         vec![
             params::robot_file_spec(&self.robot_file),
-            params::choice_spec(
-                "mode",
-                self.mode,
-                "lockstep: wait for each tick's commands; realtime: wall-clock ticks",
-            ),
             params::rate_hz_spec(self.rate_hz, "tick rate, Hz"),
-            ParamSpec::new(
-                "ticks",
-                ParamValue::Integer(self.ticks),
-                "ticks to run, then stop (0: until stopped)",
-            )
-            .integer_range(0, i64::from(i32::MAX)),
-            ParamSpec::new(
-                "lockstep_timeout_s",
-                ParamValue::Double(self.lockstep_timeout_s),
-                "lockstep: longest wait for a tick's commands, s",
-            )
-            .double_range(0.001, 3600.0),
             ParamSpec::new(
                 "command_timeout_s",
                 ParamValue::Double(self.command_timeout_s),
@@ -117,24 +102,6 @@ impl NodeConfig for PlantConfig {
                 self.rail_model,
                 "ideal carriages, or second-order drives with the robot file's dynamics and limits",
             ),
-            ParamSpec::new(
-                "initial_pose",
-                ParamValue::DoubleArray(params::pose_values(&self.initial_pose)),
-                "initial pose: x, y, z (m), roll, pitch, yaw (rad)",
-            )
-            .double_range(-1e7, 1e7),
-            ParamSpec::new(
-                "initial_heights",
-                ParamValue::DoubleArray(self.initial_heights.clone()),
-                "initial carriage heights, m (empty: home heights)",
-            )
-            .double_range(-1e7, 1e7),
-            ParamSpec::new(
-                "wait_for_readers",
-                ParamValue::Integer(self.wait_for_readers),
-                "realtime: readers of joint_states in other processes to wait for before the first tick (at most 10 s; cdpm_launch sets it)",
-            )
-            .integer_range(0, 1000),
             ParamSpec::new(
                 "estop_heartbeat_s",
                 ParamValue::Double(self.estop_heartbeat_s),
@@ -158,21 +125,73 @@ impl NodeConfig for PlantConfig {
         ]
     }
 
-    fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
+    /// The shared parameters' values, the others at their defaults.
+    pub fn shared_from_parameters(p: &Parameters) -> Result<Self, ParamError> {
         Ok(Self {
             robot_file: params::robot_file_param(p)?,
-            mode: params::choice_param(p, "mode")?,
             rate_hz: p.double("rate_hz")?,
-            ticks: p.integer("ticks")?,
-            lockstep_timeout_s: p.double("lockstep_timeout_s")?,
             command_timeout_s: p.double("command_timeout_s")?,
             rail_model: params::choice_param(p, "rail_model")?,
-            initial_pose: params::pose_param(p, "initial_pose")?,
-            initial_heights: p.doubles("initial_heights")?,
-            wait_for_readers: p.integer("wait_for_readers")?,
             estop_heartbeat_s: p.double("estop_heartbeat_s")?,
             estop_listen_s: p.double("estop_listen_s")?,
             fk_residual_tolerance_m: p.double("fk_residual_tolerance_m")?,
+            ..Self::default()
+        })
+    }
+}
+
+impl NodeConfig for PlantConfig {
+    fn declare(&self) -> Vec<ParamSpec> {
+        let mut specs = self.shared_specs();
+        specs.extend([
+            params::choice_spec(
+                "mode",
+                self.mode,
+                "lockstep: wait for each tick's commands; realtime: wall-clock ticks",
+            ),
+            ParamSpec::new(
+                "ticks",
+                ParamValue::Integer(self.ticks),
+                "ticks to run, then stop (0: until stopped)",
+            )
+            .integer_range(0, i64::from(i32::MAX)),
+            ParamSpec::new(
+                "lockstep_timeout_s",
+                ParamValue::Double(self.lockstep_timeout_s),
+                "lockstep: longest wait for a tick's commands, s",
+            )
+            .double_range(0.001, 3600.0),
+            ParamSpec::new(
+                "initial_pose",
+                ParamValue::DoubleArray(params::pose_values(&self.initial_pose)),
+                "initial pose: x, y, z (m), roll, pitch, yaw (rad)",
+            )
+            .double_range(-1e7, 1e7),
+            ParamSpec::new(
+                "initial_heights",
+                ParamValue::DoubleArray(self.initial_heights.clone()),
+                "initial carriage heights, m (empty: home heights)",
+            )
+            .double_range(-1e7, 1e7),
+            ParamSpec::new(
+                "wait_for_readers",
+                ParamValue::Integer(self.wait_for_readers),
+                "realtime: readers of joint_states in other processes to wait for before the first tick (at most 10 s; cdpm_launch sets it)",
+            )
+            .integer_range(0, 1000),
+        ]);
+        specs
+    }
+
+    fn from_parameters(p: &Parameters) -> Result<Self, ParamError> {
+        Ok(Self {
+            mode: params::choice_param(p, "mode")?,
+            ticks: p.integer("ticks")?,
+            lockstep_timeout_s: p.double("lockstep_timeout_s")?,
+            initial_pose: params::pose_param(p, "initial_pose")?,
+            initial_heights: p.doubles("initial_heights")?,
+            wait_for_readers: p.integer("wait_for_readers")?,
+            ..Self::shared_from_parameters(p)?
         })
     }
 

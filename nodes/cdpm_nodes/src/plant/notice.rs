@@ -13,6 +13,7 @@ use super::TickOutcome;
 enum StopKind {
     Estop,
     LostCommands,
+    StateOutOfLimits,
     /// Still stopped: a command for elsewhere than where the platform stands was refused.
     AwayFromStand,
 }
@@ -83,6 +84,7 @@ impl TickOutcome {
         match self {
             Self::Stopped(super::StopCause::Estop(_)) => Some(StopKind::Estop),
             Self::Stopped(super::StopCause::LostCommands { .. }) => Some(StopKind::LostCommands),
+            Self::Stopped(super::StopCause::StateOutOfLimits) => Some(StopKind::StateOutOfLimits),
             Self::Refused(Refusal::AwayFromStand { .. }) => Some(StopKind::AwayFromStand),
             Self::Moved | Self::NoCommand | Self::Refused(_) => None,
         }

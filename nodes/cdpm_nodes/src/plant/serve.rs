@@ -30,7 +30,7 @@ const RESET_REMINDER: Duration = Duration::from_secs(10);
 
 /// What reaches the e-stop latch: an `estop` sample, a `~/reset_estop` request, or the end of
 /// either (which ends the run: the plant cannot be stopped or reset any more).
-enum Safety {
+pub(crate) enum Safety {
     Estop(bool),
     Reset(ReadResult<(RmwRequestId, TriggerRequest)>),
     Ended(&'static str),
@@ -38,7 +38,7 @@ enum Safety {
 
 /// Applies `event` to the latch (answering a reset request; what is said of bad or refused
 /// requests, which anyone may send at any rate, goes through `warnings`).
-async fn on_safety(
+pub(crate) async fn on_safety(
     event: Option<Safety>,
     server: &Server<TriggerRequest, TriggerResponse>,
     tick: &mut PlantTick,

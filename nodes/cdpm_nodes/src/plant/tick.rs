@@ -27,6 +27,7 @@ use super::inputs::Inputs;
 use super::latency::CommandLatency;
 use super::notice::StopNotice;
 use super::{PlantConfig, PlantMode};
+use crate::joints::Measured;
 
 /// Why the plant is stopped: it says so on `plant_hold`, and moves again only on a command for
 /// where the platform stands.
@@ -39,6 +40,8 @@ pub enum StopCause {
         /// The last command's age, s.
         age_s: f64,
     },
+    /// Guarding a real robot: the state its driver measured is out of limits.
+    StateOutOfLimits,
 }
 
 /// What a tick did.
@@ -63,6 +66,9 @@ impl std::fmt::Display for TickOutcome {
             Self::Stopped(StopCause::Estop(latched)) => write!(f, "stopped: {latched}"),
             Self::Stopped(StopCause::LostCommands { age_s }) => {
                 write!(f, "stopped: the last winch command is {age_s:.3} s old")
+            }
+            Self::Stopped(StopCause::StateOutOfLimits) => {
+                write!(f, "stopped: the measured joint_states are out of limits")
             }
         }
     }
@@ -101,6 +107,8 @@ pub struct PlantTick {
     /// platform stands where it put it).
     last_applied: Option<Time>,
     carried_out: Option<Time>,
+    /// Guarding a real robot: why the state its driver measured for this tick is out of limits.
+    state_fault: Option<String>,
     /// The tick being run.
     k: i64,
     not_moved: u64,
@@ -141,6 +149,7 @@ impl PlantTick {
             notice: StopNotice::default(),
             last_applied: None,
             carried_out: None,
+            state_fault: None,
             k: 0,
             not_moved: 0,
             refused: [0; Refusal::KINDS.len()],
@@ -155,6 +164,38 @@ impl PlantTick {
         debug_assert_eq!(self.k, 0, "before the first tick");
         self.start = start;
         self.stamp = start;
+    }
+
+    /// Guarding a real robot: runs the tick stamped `stamp` from the state its driver measured,
+    /// instead of the simulated one. A state out of limits (not read, or with lengths that fit
+    /// no pose within `residual_tolerance_m`, …) stops the robot.
+    pub fn track(
+        &mut self,
+        stamp: Time,
+        measured: Result<&Measured, String>,
+        residual_tolerance_m: f64,
+    ) {
+        if self.k == 0 {
+            self.start = stamp;
+        }
+        self.stamp = stamp;
+        self.state_fault = measured
+            .and_then(|measured| {
+                self.plant.track(
+                    &measured.lengths,
+                    &measured.heights,
+                    &measured.height_rates,
+                    residual_tolerance_m,
+                )
+            })
+            .err();
+    }
+
+    /// The robot's lengths and carriages after the last step: the commanded ones carried out,
+    /// or where it stands when the step did not move it.
+    pub fn positions(&self) -> (&[f64], &[f64]) {
+        let state = self.plant.state();
+        (&state.lengths, &state.heights)
     }
 
     /// The time of the tick being run.
@@ -288,7 +329,13 @@ impl PlantTick {
                     }
                     _ => self.plant.brake(),
                 }
-                (Level::Error, outcome.to_string())
+                let message = match (&outcome, &self.state_fault) {
+                    (TickOutcome::Stopped(StopCause::StateOutOfLimits), Some(fault)) => {
+                        format!("{outcome}: {fault}")
+                    }
+                    _ => outcome.to_string(),
+                };
+                (Level::Error, message)
             }
         };
         if let TickOutcome::Refused(refusal) = outcome {
@@ -328,6 +375,9 @@ impl PlantTick {
     fn apply(&mut self, stamp: Time, dt: f64, now: Instant) -> TickOutcome {
         if let Some(latched) = self.estop.latched(now) {
             return TickOutcome::Stopped(StopCause::Estop(latched));
+        }
+        if self.state_fault.is_some() {
+            return TickOutcome::Stopped(StopCause::StateOutOfLimits);
         }
         // The tick's own commands refused (a winch command refused is not kept).
         if let Some(refusal) = self.inputs.refusal(stamp) {
