@@ -12,7 +12,8 @@ where its winches and carriages are}}, and stops
 With `--commands forward` it is a ros2_control stack behind our command guard instead: its
 winches and carriages are where the newest `hardware_commands` (std_msgs/Float64MultiArray, the
 lengths then the heights, as a position forward_command_controller takes them) put them, each
-printed with "after_s" (since its first state). It calls the guard's `~/reset_estop` from the
+printed with "after_s" (since its first state) as topic "hardware_commands", from
+`--commands-topic` (as remapped). It calls the guard's `~/reset_estop` from the
 start until it is answered; `--bad-state FROM UNTIL` reports the first carriage 1 m below its
 rail's end in that window (s after its first state), out of limits; `--estop-at S` presses the
 e-stop (std_msgs/Bool true on `estop`, reliable) S s after its first state.
@@ -71,6 +72,8 @@ def main():
     parser.add_argument("--peer", default="127.0.0.1")
     parser.add_argument("--commands", choices=["graph", "forward"], default="graph")
     parser.add_argument("--guard", default="cdpm_command_guard")
+    parser.add_argument("--commands-topic", default="hardware_commands",
+                        help="where the set-points come, in the namespace")
     parser.add_argument("--bad-state", type=float, nargs=2, default=None)
     parser.add_argument("--estop-at", type=float, default=None)
     parser.add_argument("--z-min", type=float, default=0.0,
@@ -97,7 +100,7 @@ def main():
     if forward:
         # As a controller subscribes: reliable, volatile (a set-point is for now, never replayed).
         readers["hardware_commands"] = DataReader(
-            participant, topic("hardware_commands", Float64MultiArray), qos=volatile)
+            participant, topic(args.commands_topic, Float64MultiArray), qos=volatile)
         service = f"{args.namespace}/{args.guard}/reset_estop"
         resets = DataWriter(participant, Topic(participant, f"rq{service}Request", TriggerRequest),
                             qos=Qos(reliable, Policy.History.KeepLast(10), cdr))

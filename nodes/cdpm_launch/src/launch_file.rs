@@ -26,6 +26,7 @@ use serde::Deserialize;
 /// The executables a launch file may start.
 pub const EXECUTABLES: &[&str] = &[
     "cdpm_plant",
+    "cdpm_command_guard",
     "cdpm_trajectory",
     "cdpm_collision_monitor",
     "cdpm_reconfiguration",
@@ -134,6 +135,29 @@ impl LaunchFile {
         self.nodes.iter().position(|n| n.executable == "cdpm_plant")
     }
 
+    /// Where the command guard is, when a real robot stands in for the plant.
+    pub fn guard_index(&self) -> Option<usize> {
+        self.nodes
+            .iter()
+            .position(|n| n.executable == "cdpm_command_guard")
+    }
+
+    /// The node that holds the robot: the plant, or the guard in front of a real one.
+    pub fn robot_node_index(&self) -> Option<usize> {
+        self.plant_index().or_else(|| self.guard_index())
+    }
+
+    /// The hardware driver a guarded run takes `joint_states` from: the guard's
+    /// `joint_states_writer`.
+    pub fn joint_states_writer(&self) -> Option<&str> {
+        let guard = &self.nodes[self.guard_index()?];
+        guard
+            .params
+            .get(cdpm_ros::params::JOINT_STATES_WRITER)
+            .and_then(|v| v.as_str())
+            .filter(|writer| !writer.is_empty())
+    }
+
     /// The plant's `ticks`, for the status line (0, until stopped, when not a count).
     pub fn plant_ticks(&self) -> u64 {
         self.plant_index()
@@ -142,9 +166,13 @@ impl LaunchFile {
             .unwrap_or(0)
     }
 
-    /// The plant's `mode` (lockstep unless it says otherwise).
+    /// The plant's `mode` (lockstep unless it says otherwise); a real robot's run, guarded, is
+    /// realtime.
     pub fn plant_mode(&self) -> Result<PlantMode, String> {
         let plant = self.plant_index();
+        if plant.is_none() && self.guard_index().is_some() {
+            return Ok(PlantMode::Realtime);
+        }
         let Some((i, mode)) = plant.and_then(|i| self.nodes[i].params.get("mode").map(|m| (i, m)))
         else {
             return Ok(PlantMode::Lockstep);

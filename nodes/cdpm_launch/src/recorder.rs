@@ -17,6 +17,7 @@ use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::{JointState, PointCloud2};
 use cdpm_msgs::std_msgs;
 use cdpm_msgs::tf2_msgs::TFMessage;
+use cdpm_msgs::trajectory_msgs::JointTrajectory;
 use cdpm_msgs::visualization_msgs::MarkerArray;
 use cdpm_msgs::zed_msgs::ObjectsStamped;
 use cdpm_ros::external::Readers;
@@ -123,7 +124,9 @@ fn record_to_file<'a, M: RosMessage>(
     sinks: Sinks,
     store: Option<fn(&mut Recording, M)>,
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
-    let reader = match FROM_ANY_PUBLISHER.contains(&spec) {
+    // A driver's joint_states, named by `joint_states_writer`, come at any QoS too.
+    let driver_states = *spec == names::JOINT_STATES && node.joint_states_writer().is_some();
+    let reader = match FROM_ANY_PUBLISHER.contains(&spec) || driver_states {
         true => Readers::AnyPublisher(Box::new(node.external_subscription::<M>(spec)?)),
         false => Readers::Graph(Box::new(node.subscription::<M>(spec)?)),
     };
@@ -207,6 +210,8 @@ pub async fn record(
         keep::<IdsList>(node, &names::HUMANS_BODIES_TRACKED, r(), None)?,
         keep::<MotionHold>(node, &names::PLANT_HOLD, r(), None)?,
         keep::<WinchCommand>(node, &names::WINCH_CMD, r(), Some(|r, m| r.winch_cmd(&m)))?,
+        keep::<std_msgs::Float64MultiArray>(node, &names::HARDWARE_COMMANDS, r(), None)?,
+        keep::<JointTrajectory>(node, &names::HARDWARE_TRAJECTORY, r(), None)?,
         keep::<std_msgs::Bool>(node, &names::ESTOP, r(), None)?,
         keep::<std_msgs::String>(node, &names::ROBOT_DESCRIPTION, r(), None)?,
         keep::<std_msgs::String>(node, &names::PLATFORM_DESCRIPTION, r(), None)?,

@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 
 use cdpm_core::simulate::Summary;
 use cdpm_nodes::{
-    collision_monitor, human_sim, kinematics, markers, plant, reconfiguration, tension, trajectory,
-    workspace,
+    collision_monitor, command_guard, human_sim, kinematics, markers, plant, reconfiguration,
+    tension, trajectory, workspace,
 };
 use cdpm_ros::node::NodeSetup;
 use cdpm_ros::params::NodeConfig;
@@ -99,6 +99,7 @@ fn compose<'a>(
 ) -> Result<NodeFuture<'a>, String> {
     match entry.executable.as_str() {
         "cdpm_plant" => composed(entry, namespace, context, plant::serve),
+        "cdpm_command_guard" => composed(entry, namespace, context, command_guard::serve),
         "cdpm_trajectory" => composed(entry, namespace, context, trajectory::serve),
         "cdpm_collision_monitor" => composed(entry, namespace, context, collision_monitor::serve),
         "cdpm_reconfiguration" => composed(entry, namespace, context, reconfiguration::serve),
@@ -178,17 +179,17 @@ fn stop(processes: &mut [Process]) -> Result<(), String> {
     }
 }
 
-/// The robot file the plant runs on (its `robot_file` parameter).
+/// The robot file the plant (or the guard of a real robot) runs on (its `robot_file`).
 fn robot_of(launch: &LaunchFile) -> Result<cdpm_core::Robot, String> {
-    let plant = launch
-        .plant_index()
+    let holder = launch
+        .robot_node_index()
         .map(|i| &launch.nodes[i])
-        .ok_or("the launch file has no cdpm_plant: nothing to summarise")?;
-    let path = plant
+        .ok_or("the launch file has no cdpm_plant (or cdpm_command_guard): nothing to summarise")?;
+    let path = holder
         .params
         .get("robot_file")
         .and_then(|v| v.as_str())
-        .ok_or("cdpm_plant: robot_file not set")?;
+        .ok_or_else(|| format!("{}: robot_file not set", holder.executable))?;
     cdpm_nodes::load_robot(path)
 }
 
@@ -281,7 +282,14 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         Mode::Compose => context.composing(launch.nodes.len() + 1),
         Mode::Processes => context,
     };
-    let recorder_args = cdpm_ros::args::RosArgs::in_namespace(&launch.namespace);
+    let mut recorder_args = cdpm_ros::args::RosArgs::in_namespace(&launch.namespace);
+    // A real robot's states are its driver's: recorded as the graph takes them.
+    if let Some(driver) = launch.joint_states_writer() {
+        recorder_args = recorder_args.with_param(
+            cdpm_ros::params::JOINT_STATES_WRITER,
+            cdpm_ros::params::ParamValue::String(driver.to_owned()),
+        );
+    }
     let mut recorder_node = RosNode::<()>::start(&context, "cdpm_recorder", &recorder_args)
         .map_err(|e| e.to_string())?;
     // Written as the run goes: what was recorded survives a failed or killed launcher.
@@ -295,13 +303,15 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     let mut recording_task =
         Box::pin(recorder::record(&mut recorder_node, recording.clone(), mcap.sender()).fuse());
 
-    // The plant's name, from its command line alone: a bad parameter is the plant's to report.
-    let plant = launch
-        .plant_index()
+    // The robot's holder's name, from its command line alone: a bad parameter is its own to
+    // report.
+    let holder = launch
+        .robot_node_index()
         .map(|i| &launch.nodes[i])
-        .ok_or("the launch file has no cdpm_plant")?;
-    let plant = cdpm_ros::node::node_name(&plant.executable, &plant.ros_args(&launch.namespace))
-        .map_err(|e| format!("{}: {e}", plant.node_name()))?
+        .ok_or("the launch file has no cdpm_plant (or cdpm_command_guard)")?;
+    let simulated = holder.executable == "cdpm_plant";
+    let holder = cdpm_ros::node::node_name(&holder.executable, &holder.ros_args(&launch.namespace))
+        .map_err(|e| format!("{}: {e}", holder.node_name()))?
         .fully_qualified_name();
     let mut processes = Vec::new();
     let mut composed_nodes: FuturesUnordered<NodeFuture<'_>> = FuturesUnordered::new();
@@ -329,15 +339,23 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
     }
 
     let namespace = launch.namespace.clone();
+    // A simulated plant is reset as an operator presses reset after power-up; a real robot's
+    // guard only by a person who sees the robot.
     let reset = tokio::spawn(async move {
-        match crate::estop_reset::reset_estop(&namespace, &plant).await {
+        if !simulated {
+            eprintln!(
+                "cdpm_launch: the command guard holds the robot until its e-stop is reset by someone who sees it: `ros2 service call {holder}/reset_estop std_srvs/srv/Trigger`"
+            );
+            return;
+        }
+        match crate::estop_reset::reset_estop(&namespace, &holder).await {
             Ok(done) => {
                 eprintln!(
                     "cdpm_launch: the plant starts with its e-stop latched; cdpm_launch reset it: {done}"
                 )
             }
             Err(e) => eprintln!(
-                "cdpm_launch: the plant's e-stop was not reset ({e}): it stays stopped until `ros2 service call {plant}/reset_estop std_srvs/srv/Trigger`"
+                "cdpm_launch: the plant's e-stop was not reset ({e}): it stays stopped until `ros2 service call {holder}/reset_estop std_srvs/srv/Trigger`"
             ),
         }
     });

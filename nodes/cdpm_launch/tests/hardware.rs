@@ -12,12 +12,12 @@ use std::process::{Child, Command, Output};
 use cdpm_test_harness::isolation::rerun_isolated;
 use cdpm_test_harness::python;
 use serde_json::Value;
-use support::peers::{ik_error, messages_on, stamp_ns, target_of};
+use support::peers::{RunEnd, ik_error, messages_on, peer_lines_ending, stamp_ns, target_of};
 use support::{floats, repo, thesis_robot};
 
 /// The command chain on the circular trajectory, reading the driver's states, in namespace
-/// `/cdpm` on `domain`; with `guard`, `cdpm_command_guard` too.
-fn command_chain(domain: &str, guard: bool) -> Vec<Child> {
+/// `/cdpm` on `domain`.
+fn command_chain(domain: &str) -> Vec<Child> {
     let file = |path: &str| repo().join(path).display().to_string();
     let robot_file = format!("robot_file:={}", file("params/robots/thesis_8cable.yaml"));
     let trajectory = format!(
@@ -25,7 +25,7 @@ fn command_chain(domain: &str, guard: bool) -> Vec<Child> {
         file("params/trajectories/circular.csv")
     );
     let threshold = "threshold_m:=0.132".to_owned();
-    let mut nodes: Vec<(&str, Vec<String>)> = vec![
+    let nodes: Vec<(&str, Vec<String>)> = vec![
         ("cdpm_trajectory", vec![trajectory]),
         (
             "cdpm_collision_monitor",
@@ -33,11 +33,8 @@ fn command_chain(domain: &str, guard: bool) -> Vec<Child> {
         ),
         ("cdpm_reconfiguration", vec![robot_file.clone(), threshold]),
         ("cdpm_kinematics", vec![robot_file.clone()]),
-        ("cdpm_tension", vec![robot_file.clone()]),
+        ("cdpm_tension", vec![robot_file]),
     ];
-    if guard {
-        nodes.push(("cdpm_command_guard", vec![robot_file]));
-    }
     nodes
         .iter()
         .map(|(executable, parameters)| {
@@ -59,9 +56,8 @@ fn command_chain(domain: &str, guard: bool) -> Vec<Child> {
         .collect()
 }
 
-/// Runs the driver with `arguments` on `domain` beside the `running` nodes (then stopped),
-/// its robot at the circle's start; the JSON lines it printed.
-fn driver_run(domain: &str, mut running: Vec<Child>, arguments: &[&str]) -> Vec<Value> {
+/// The driver with `arguments` on `domain`, its robot at the circle's start.
+fn driver(domain: &str, arguments: &[&str]) -> Command {
     let robot = thesis_robot();
     let start = [3.0, 3.5, 4.0, 0.0, 0.0, 0.0, 1.0];
     let heights = robot.home_heights();
@@ -69,12 +65,19 @@ fn driver_run(domain: &str, mut running: Vec<Child>, arguments: &[&str]) -> Vec<
         cdpm_core::CableGeometry::compute(&robot, &support::peers::pose_of(&start), &heights)
             .lengths;
     let cables: Vec<&str> = robot.cables.iter().map(|c| c.name.as_str()).collect();
-    let peer: Output = python::command()
+    let mut command = python::command();
+    command
         .arg(repo().join("tests/interop/cyclone_driver.py"))
         .args(["--domain", domain, "--cables", &cables.join(",")])
         .args(["--lengths", &serde_json::to_string(&lengths).unwrap()])
         .args(["--heights", &serde_json::to_string(&heights).unwrap()])
-        .args(arguments)
+        .args(arguments);
+    command
+}
+
+/// Runs `driver` beside the `running` nodes (then stopped); the JSON lines it printed.
+fn driver_run(mut running: Vec<Child>, mut driver: Command) -> Vec<Value> {
+    let peer: Output = driver
         .output()
         .unwrap_or_else(|e| panic!("{} ({e})", python::hint()));
     for node in &mut running {
@@ -112,7 +115,7 @@ fn a_volatile_position_only_driver_drives_the_command_chain() {
         return;
     }
     let robot = thesis_robot();
-    let lines = driver_run("80", command_chain("80", false), &["--seconds", "8"]);
+    let lines = driver_run(command_chain("80"), driver("80", &["--seconds", "8"]));
     let (poses, rails, winches) = (
         by_stamp(&lines, "pose_cmd"),
         by_stamp(&lines, "rail_cmd"),
@@ -170,9 +173,10 @@ fn travel(xs: &[f64]) -> f64 {
     xs.iter().copied().fold(f64::MIN, f64::max) - xs.iter().copied().fold(f64::MAX, f64::min)
 }
 
-/// A ros2_control stack behind `cdpm_command_guard`: the driver takes only the guard's
-/// `hardware_commands` (std_msgs/Float64MultiArray, as a position forward_command_controller),
-/// and resets the guard's e-stop at start. Every set-point it gets is a tick's winch command with
+/// `launch_scripts/hardware_ros2_control.yaml`, with a ros2_control stack behind
+/// `cdpm_command_guard`: the driver takes only the guard's set-points (std_msgs/Float64MultiArray
+/// on `forward_position_controller/commands`, as a position forward_command_controller), and
+/// resets the guard's e-stop at start, which the launcher leaves to a person. Every set-point it gets is a tick's winch command with
 /// the carriages that tick's lengths were computed for, the IK of its commanded pose (to 1e-9 m),
 /// and the platform follows the circle. While its state is out of limits (a carriage reported 1 m
 /// below its rail) no set-point comes; once it presses the e-stop, every set-point is the same
@@ -195,12 +199,18 @@ fn behind_the_command_guard_a_ros2_control_stack_follows_and_its_bad_state_or_es
         BAD_UNTIL_S.to_string(),
         ESTOP_AT_S.to_string(),
     );
-    let lines = driver_run(
+    let runs = tempfile::tempdir().unwrap();
+    let file = repo().join("launch_scripts/hardware_ros2_control.yaml");
+    let launcher = support::launcher_for(&file, runs.path(), "81")
+        .spawn()
+        .unwrap();
+    let mut driver = driver(
         "81",
-        command_chain("81", true),
         &[
             "--commands",
             "forward",
+            "--commands-topic",
+            "forward_position_controller/commands",
             "--seconds",
             "9",
             "--bad-state",
@@ -212,6 +222,7 @@ fn behind_the_command_guard_a_ros2_control_stack_follows_and_its_bad_state_or_es
             &estop_at,
         ],
     );
+    let lines = peer_lines_ending(launcher, &mut driver, RunEnd::AfterThePeer);
     let (poses, winches) = (by_stamp(&lines, "pose_cmd"), by_stamp(&lines, "winch_cmd"));
     let n = robot.cable_count();
     // Each set-point with where the robot stood when it came (the newest state before it).

@@ -446,6 +446,11 @@ impl<C: NodeConfig> RosNode<C> {
         self.subscription_as(spec, spec.purpose)
     }
 
+    /// The hardware driver whose `joint_states` this node takes, if not the plant.
+    pub fn joint_states_writer(&self) -> Option<&str> {
+        self.joint_states_writer.as_deref()
+    }
+
     /// A subscription to a per-tick topic, taken only from the node the tick contract names as
     /// its writer, in this node's namespace ([`crate::writers`]); any other writer is reported
     /// and ignored. A topic without a per-tick writer is an error.
