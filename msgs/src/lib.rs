@@ -12,6 +12,7 @@ pub mod definitions;
 pub mod diagnostic_msgs;
 pub mod geometry_msgs;
 pub mod hri_msgs;
+pub mod lifecycle_msgs;
 pub mod rcl_interfaces;
 pub mod rosgraph_msgs;
 pub mod sensor_msgs;

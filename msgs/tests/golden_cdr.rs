@@ -10,8 +10,9 @@ use std::collections::BTreeSet;
 
 use byteorder::LittleEndian;
 use cdpm_msgs::{
-    RosMessage, builtin_interfaces, cdpm, diagnostic_msgs, geometry_msgs, hri_msgs, rcl_interfaces,
-    rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, trajectory_msgs, visualization_msgs, zed_msgs,
+    RosMessage, builtin_interfaces, cdpm, diagnostic_msgs, geometry_msgs, hri_msgs, lifecycle_msgs,
+    rcl_interfaces, rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, trajectory_msgs,
+    visualization_msgs, zed_msgs,
 };
 use serde_json::Value;
 
@@ -51,7 +52,14 @@ fn decode_hex(hex: &str) -> Vec<u8> {
 
 /// Checks `T` against its fixture and returns the interface name it covered.
 fn check<T: RosMessage>(fixtures: &[Fixture]) -> String {
-    let interface = T::interface_name();
+    check_as::<T>(fixtures, &T::interface_name())
+}
+
+/// Checks `T`, the type of the interface (or part of a service) `interface`, against its fixture.
+fn check_as<T>(fixtures: &[Fixture], interface: &str) -> String
+where
+    T: serde::Serialize + serde::de::DeserializeOwned + PartialEq + std::fmt::Debug,
+{
     let fixture = fixtures
         .iter()
         .find(|f| f.interface == interface)
@@ -86,7 +94,7 @@ fn check<T: RosMessage>(fixtures: &[Fixture]) -> String {
         body.len(),
         "{interface}: bytes left over after decoding"
     );
-    interface
+    interface.to_owned()
 }
 
 #[test]
@@ -149,6 +157,31 @@ fn every_message_matches_the_independent_serializer() {
         check::<zed_msgs::Skeleton3D>(&fixtures),
         check::<zed_msgs::Object>(&fixtures),
         check::<zed_msgs::ObjectsStamped>(&fixtures),
+        check::<lifecycle_msgs::State>(&fixtures),
+        check::<lifecycle_msgs::Transition>(&fixtures),
+        check::<lifecycle_msgs::TransitionDescription>(&fixtures),
+        check::<lifecycle_msgs::TransitionEvent>(&fixtures),
+        check_as::<lifecycle_msgs::EmptyRequest>(&fixtures, "lifecycle_msgs/srv/GetState_Request"),
+        check_as::<lifecycle_msgs::ChangeStateRequest>(
+            &fixtures,
+            "lifecycle_msgs/srv/ChangeState_Request",
+        ),
+        check_as::<lifecycle_msgs::ChangeStateResponse>(
+            &fixtures,
+            "lifecycle_msgs/srv/ChangeState_Response",
+        ),
+        check_as::<lifecycle_msgs::GetStateResponse>(
+            &fixtures,
+            "lifecycle_msgs/srv/GetState_Response",
+        ),
+        check_as::<lifecycle_msgs::GetAvailableStatesResponse>(
+            &fixtures,
+            "lifecycle_msgs/srv/GetAvailableStates_Response",
+        ),
+        check_as::<lifecycle_msgs::GetAvailableTransitionsResponse>(
+            &fixtures,
+            "lifecycle_msgs/srv/GetAvailableTransitions_Response",
+        ),
     ]
     .into_iter()
     .collect();

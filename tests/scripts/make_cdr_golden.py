@@ -4,7 +4,8 @@
 The bytes come from the `rosbags` package: its ROS 2 Jazzy typestore for the standard types,
 our own `msgs/msg/*.msg` files parsed by rosbags for `cdpm_msgs`, and the ZED wrapper's
 `zed_msgs` fields as listed in `msgs/zed_msgs/*.msg`, and ROS4HRI's `hri_msgs` fields as listed
-in `msgs/hri_msgs/*.msg`. Each sample's values are written
+in `msgs/hri_msgs/*.msg`, and the parts of `lifecycle_msgs`' services as Jazzy's `.srv` files
+define them. Each sample's values are written
 beside its bytes, so the Rust test (`msgs/tests/golden_cdr.rs`) builds the same message from the
 values, encodes it and compares, then decodes the bytes and compares the values.
 
@@ -33,6 +34,21 @@ for path in sorted((ROOT / "msgs" / "zed_msgs").glob("*.msg")):
     own_types.update(get_types_from_msg(path.read_text(), f"zed_msgs/msg/{path.stem}"))
 for path in sorted((ROOT / "msgs" / "hri_msgs").glob("*.msg")):
     own_types.update(get_types_from_msg(path.read_text(), f"hri_msgs/msg/{path.stem}"))
+# lifecycle_msgs' services, which the typestore lacks: each request and response as ROS 2
+# Jazzy's .srv files define them, an empty request as its one-byte placeholder.
+LIFECYCLE_SERVICES = {
+    "ChangeState_Request": "lifecycle_msgs/Transition transition",
+    "ChangeState_Response": "bool success",
+    "GetState_Response": "lifecycle_msgs/State current_state",
+    "GetAvailableStates_Response": "lifecycle_msgs/State[] available_states",
+    "GetAvailableTransitions_Response":
+        "lifecycle_msgs/TransitionDescription[] available_transitions",
+    "GetState_Request": "uint8 structure_needs_at_least_one_member",
+}
+for name, text in LIFECYCLE_SERVICES.items():
+    # Parsed as a message (rosbags names a parsed srv part .../srv/msg/...), kept as the srv part.
+    (fields,) = get_types_from_msg(text, f"lifecycle_msgs/msg/{name}").values()
+    own_types[f"lifecycle_msgs/srv/{name}"] = fields
 typestore.register(own_types)
 
 NUMPY_TYPES = {
@@ -143,6 +159,11 @@ TRAJECTORY_POINT = {"positions": [4.25, 0.75], "velocities": [0.5, -1.25],
                     "accelerations": [], "effort": [], "time_from_start": {"sec": 0,
                                                                            "nanosec": 100_000_000}}
 
+STATE = {"id": 13, "label": "activating"}
+LIFECYCLE_TRANSITION = {"id": 3, "label": "activate"}
+TRANSITION_DESCRIPTION = {"transition": LIFECYCLE_TRANSITION,
+                          "start_state": {"id": 2, "label": "inactive"}, "goal_state": STATE}
+
 SAMPLES = {
     "builtin_interfaces/msg/Time": {"sec": -2, "nanosec": 999_999_999},
     "builtin_interfaces/msg/Duration": {"sec": 3, "nanosec": 250},
@@ -234,6 +255,22 @@ SAMPLES = {
                              "ids": ["67dd1", "b0", "c1d2e3f"]},
     "cdpm_msgs/msg/MotionHold": {"header": stamp(6, 0, "world"), "hold": True,
                                  "reason": "carriage cable7 moving"},
+    "lifecycle_msgs/msg/State": STATE,
+    "lifecycle_msgs/msg/Transition": LIFECYCLE_TRANSITION,
+    "lifecycle_msgs/msg/TransitionDescription": TRANSITION_DESCRIPTION,
+    "lifecycle_msgs/msg/TransitionEvent": {
+        "timestamp": 1_797_925_431_892_519_932, "transition": {"id": 30,
+                                                               "label": "transition_success"},
+        "start_state": STATE, "goal_state": {"id": 3, "label": "active"}},
+    "lifecycle_msgs/srv/GetState_Request": {"structure_needs_at_least_one_member": 0},
+    "lifecycle_msgs/srv/ChangeState_Request": {"transition": {"id": 1, "label": "configure"}},
+    "lifecycle_msgs/srv/ChangeState_Response": {"success": True},
+    "lifecycle_msgs/srv/GetState_Response": {"current_state": {"id": 2, "label": "inactive"}},
+    "lifecycle_msgs/srv/GetAvailableStates_Response": {"available_states": [
+        STATE, {"id": 15, "label": "errorprocessing"}]},
+    "lifecycle_msgs/srv/GetAvailableTransitions_Response": {"available_transitions": [
+        TRANSITION_DESCRIPTION, dict(TRANSITION_DESCRIPTION,
+                                     transition={"id": 6, "label": "shutdown"})]},
 }
 
 
@@ -249,7 +286,8 @@ def main():
     out.write_text(json.dumps({
         "generator": "tests/scripts/make_cdr_golden.py",
         "serializer": "rosbags (ROS 2 Jazzy typestore; cdpm_msgs from msgs/msg/*.msg; zed_msgs from "
-                      "msgs/zed_msgs/*.msg; hri_msgs from msgs/hri_msgs/*.msg)",
+                      "msgs/zed_msgs/*.msg; hri_msgs from msgs/hri_msgs/*.msg; lifecycle_msgs' service "
+                      "parts from Jazzy's .srv fields)",
         "messages": fixtures,
     }, indent=1) + "\n")
     print(f"wrote {len(fixtures)} messages to {out}")
