@@ -448,7 +448,7 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
             && recording
                 .lock()
                 .unwrap_or_else(|e| e.into_inner())
-                .complete()
+                .complete(launch.plant_ticks())
         {
             break;
         }

@@ -341,11 +341,17 @@ impl Recording {
         }
     }
 
-    /// Whether every per-tick topic has arrived up to the last `joint_states`.
-    pub fn complete(&self) -> bool {
+    /// Whether the plant's `ticks` have all arrived (0: as many as it ran, unknown here), and
+    /// every per-tick topic up to the last `joint_states`. Topics aligned on a tick are not
+    /// enough: a recorder that lags behind the plant sees every topic at the same tick while the
+    /// last ticks are still on their way.
+    pub fn complete(&self, ticks: u64) -> bool {
         let Some(last) = self.joint_states.last else {
             return false;
         };
+        if (self.ticks as u64) < ticks {
+            return false;
+        }
         [
             self.pose_cmd,
             self.clearance,

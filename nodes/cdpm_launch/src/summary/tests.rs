@@ -209,10 +209,10 @@ fn a_realtime_run_reads_as_its_lockstep_twin() {
 }
 
 #[test]
-fn complete_once_every_per_tick_topic_reached_the_last_joint_states() {
+fn complete_once_every_per_tick_topic_reached_the_last_joint_states_of_the_last_tick() {
     let robot = thesis();
     let mut recording = Recording::new(8);
-    assert!(!recording.complete());
+    assert!(!recording.complete(0));
     recording.joint_states(joint_states(&robot, 0, &robot.home_heights()));
     recording.pose_cmd(pose(0, 0.0, 0.0));
     recording.clearance(Clearance {
@@ -221,17 +221,24 @@ fn complete_once_every_per_tick_topic_reached_the_last_joint_states() {
     });
     recording.rail_cmd(rails(0, robot.home_heights()));
     recording.tensions(tensions(0, vec![20.0; 8]));
-    assert!(!recording.complete());
+    assert!(!recording.complete(0));
     recording.motion_hold(MotionHold {
         header: header(0),
         ..MotionHold::default()
     });
-    assert!(!recording.complete());
+    assert!(!recording.complete(0));
     recording.winch_cmd(&WinchCommand {
         header: header(0),
         ..WinchCommand::default()
     });
-    assert!(recording.complete());
+    assert!(recording.complete(0));
+    // Every topic at tick 0 of a plant that runs two: the second is still to come.
+    assert!(!recording.complete(2));
+    recording.joint_states(joint_states(&robot, 1, &robot.home_heights()));
+    assert!(
+        !recording.complete(2),
+        "tick 1's commands are still to come"
+    );
 }
 
 #[test]
