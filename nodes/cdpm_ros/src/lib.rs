@@ -13,6 +13,7 @@ pub mod diagnostics;
 pub mod discovery;
 pub mod external;
 pub mod frames;
+pub mod lifecycle;
 pub mod local;
 pub mod logging;
 pub mod names;

@@ -21,6 +21,7 @@ use crate::contract;
 use crate::diagnostics::Diagnostics;
 use crate::discovery::EnvError;
 use crate::external::{ExternalSubscription, Readers};
+use crate::lifecycle::Lifecycle;
 use crate::local::{Publisher, Subscription};
 use crate::logging::NodeLog;
 use crate::names::{self, NameResolver, TopicSpec};
@@ -364,6 +365,21 @@ impl<C: NodeConfig> RosNode<C> {
     ) -> Result<ros2_client::dds::Server<Req, Resp>, StartError> {
         crate::param_services::private_server(&mut self.node, service, type_name)
             .map_err(StartError::Dds)
+    }
+
+    /// Makes this a managed node: its lifecycle services and `~/transition_event`, and the
+    /// transitions its body is to carry out ([`crate::lifecycle`]). With `autostart` it
+    /// configures and activates itself at once.
+    pub fn lifecycle(&mut self, autostart: bool) -> Result<Lifecycle, StartError> {
+        let (lifecycle, serve) = crate::lifecycle::services::create(
+            &mut self.node,
+            autostart,
+            self.clock.clone(),
+            self.log.clone(),
+        )
+        .map_err(StartError::Dds)?;
+        self.spawn(serve);
+        Ok(lifecycle)
     }
 
     /// The underlying ros2-client node, for what this crate does not wrap.
