@@ -33,9 +33,11 @@ def node(package, executable, **params):
 def generate_launch_description():
     robot = LaunchConfiguration("robot_file")
     trajectory = LaunchConfiguration("trajectory_file")
+    # The managed nodes (cdpm_plant, cdpm_kinematics) come up by themselves (autostart), as no
+    # lifecycle manager runs here; cdpm_launch brings them up through their lifecycle services.
     plant = node("cdpm_nodes", "cdpm_plant", robot_file=robot, mode="realtime", rate_hz=10.0,
                  ticks=210, rail_model="second_order", command_timeout_s=0.5,
-                 initial_pose=[3.0, 3.5, 4.0, 0.0, 0.0, 0.0])
+                 initial_pose=[3.0, 3.5, 4.0, 0.0, 0.0, 0.0], autostart=True)
     return LaunchDescription([
         DeclareLaunchArgument("robot_file", default_value="params/robots/thesis_8cable.yaml",
                               description="the robot file (docs/robot-file.md)"),
@@ -48,7 +50,7 @@ def generate_launch_description():
         node("cdpm_nodes", "cdpm_reconfiguration", robot_file=robot, policy="predictive",
              threshold_m=0.132, rail_model="second_order", trajectory_file=trajectory),
         node("cdpm_nodes", "cdpm_kinematics", robot_file=robot, rail_model="second_order",
-             rate_hz=10.0),
+             rate_hz=10.0, autostart=True),
         node("cdpm_nodes", "cdpm_tension", robot_file=robot, rail_model="second_order",
              rate_hz=10.0),
         node("cdpm_description", "cdpm_description", robot_file=robot),

@@ -3,7 +3,7 @@
 //! computed from the recorded messages alone.
 
 pub mod bag;
-pub mod estop_reset;
+pub mod bring_up;
 pub mod launch_file;
 pub mod live;
 pub mod mcap_file;

@@ -338,27 +338,44 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
         }
     }
 
-    let namespace = launch.namespace.clone();
-    // A simulated plant is reset as an operator presses reset after power-up; a real robot's
-    // guard only by a person who sees the robot.
-    let reset = tokio::spawn(async move {
-        if !simulated {
-            eprintln!(
-                "cdpm_launch: the command guard holds the robot until its e-stop is reset by someone who sees it: `ros2 service call {holder}/reset_estop std_srvs/srv/Trigger`"
-            );
-            return;
-        }
-        match crate::estop_reset::reset_estop(&namespace, &holder).await {
-            Ok(done) => {
-                eprintln!(
-                    "cdpm_launch: the plant starts with its e-stop latched; cdpm_launch reset it: {done}"
-                )
+    // Brought up as after power-up: the managed nodes activated (the robot's holder last), a
+    // simulated plant's e-stop reset; a real robot's guard only by a person who sees the robot.
+    // A node that does not come up ends the run; so does one restarted later.
+    let managed_name = |entry: &NodeEntry| {
+        cdpm_nodes::MANAGED_NODES
+            .contains(&entry.executable.as_str())
+            .then(|| {
+                cdpm_ros::node::node_name(&entry.executable, &entry.ros_args(&launch.namespace))
+            })
+            .and_then(Result::ok)
+            .map(|name| name.fully_qualified_name())
+    };
+    let mut managed: Vec<String> = launch.nodes.iter().filter_map(managed_name).collect();
+    managed.sort_by_key(|name| *name == holder);
+    let (bring_up_failures, mut failed_bring_ups) = tokio::sync::mpsc::unbounded_channel();
+    let bring_up = {
+        let (namespace, failures) = (launch.namespace.clone(), bring_up_failures.clone());
+        tokio::spawn(async move {
+            let reset_plant = simulated.then_some(holder.as_str());
+            match crate::bring_up::bring_up(&namespace, &managed, reset_plant).await {
+                Err(e) => {
+                    failures.send(e).ok();
+                }
+                Ok(brought_up) => match brought_up.reset {
+                    None => eprintln!(
+                        "cdpm_launch: the command guard holds the robot until its e-stop is reset by someone who sees it: `ros2 service call {holder}/reset_estop std_srvs/srv/Trigger`"
+                    ),
+                    Some(Ok(done)) => eprintln!(
+                        "cdpm_launch: the plant starts with its e-stop latched; cdpm_launch reset it: {done}"
+                    ),
+                    Some(Err(e)) => eprintln!(
+                        "cdpm_launch: the plant's e-stop was not reset ({e}): it stays stopped until `ros2 service call {holder}/reset_estop std_srvs/srv/Trigger`"
+                    ),
+                },
             }
-            Err(e) => eprintln!(
-                "cdpm_launch: the plant's e-stop was not reset ({e}): it stays stopped until `ros2 service call {holder}/reset_estop std_srvs/srv/Trigger`"
-            ),
-        }
-    });
+        })
+    };
+    let mut bring_ups = vec![bring_up];
 
     let deadline = match launch.scenario.timeout_s {
         0.0 => futures::future::pending().left_future(),
@@ -403,6 +420,14 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
                 Ok(process) => processes.push(process),
                 Err(e) => break Ending::Failed(e),
             }
+            if let Some(name) = managed_name(entry) {
+                let (namespace, failures) = (launch.namespace.clone(), bring_up_failures.clone());
+                bring_ups.push(tokio::spawn(async move {
+                    if let Err(e) = crate::bring_up::bring_up(&namespace, &[name], None).await {
+                        failures.send(e).ok();
+                    }
+                }));
+            }
         }
         tokio::select! {
             finished = composed_nodes.next(), if !composed_nodes.is_empty() => {
@@ -420,6 +445,9 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
                 Err(e) => format!("the recorder failed: {e}"),
             }),
             _ = tokio::time::sleep(POLL) => {}
+            failed = failed_bring_ups.recv() => if let Some(failure) = failed {
+                break Ending::Failed(failure);
+            },
             _ = &mut deadline => break Ending::Failed(format!("the scenario did not end within {} s", launch.scenario.timeout_s)),
             _ = &mut interrupt => break Ending::Interrupted,
         }
@@ -472,7 +500,9 @@ pub async fn launch(launch_path: &Path, mode: Mode, runs_root: &Path) -> Result<
             _ = &mut recording_task => {}
         }
     }
-    reset.abort();
+    for bring_up in bring_ups {
+        bring_up.abort();
+    }
     drop(composed_nodes);
     // With the recording task go its subscriptions and its senders to the file.
     drop(recording_task);

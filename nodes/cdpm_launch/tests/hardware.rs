@@ -32,7 +32,11 @@ fn command_chain(domain: &str) -> Vec<Child> {
             vec![robot_file.clone(), threshold.clone()],
         ),
         ("cdpm_reconfiguration", vec![robot_file.clone(), threshold]),
-        ("cdpm_kinematics", vec![robot_file.clone()]),
+        // Managed: up by itself, with no launcher to bring it up.
+        (
+            "cdpm_kinematics",
+            vec![robot_file.clone(), "autostart:=true".to_owned()],
+        ),
         ("cdpm_tension", vec![robot_file]),
     ];
     nodes

@@ -31,12 +31,18 @@ impl Drop for FarNode {
 }
 
 fn start_on_far_host(far_host: &str, executable: &str, range: &str) -> FarNode {
-    let child = Command::new("nsenter")
+    let mut command = Command::new("nsenter");
+    command
         .args(["-t", far_host, "-n"])
         .arg(node_binary(executable))
         .args(["--ros-args", "-r", "__ns:=/cdpm"])
         .args(["-p", "robot_file:=params/robots/thesis_8cable.yaml"])
-        .args(["-p", "use_sim_time:=true"])
+        .args(["-p", "use_sim_time:=true"]);
+    // A managed node the launcher here does not know of: up by itself.
+    if cdpm_nodes::MANAGED_NODES.contains(&executable) {
+        command.args(["-p", "autostart:=true"]);
+    }
+    let child = command
         .current_dir(support::repo())
         .env("ROS_DOMAIN_ID", DOMAIN)
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", range)

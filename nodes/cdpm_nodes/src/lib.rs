@@ -28,6 +28,10 @@ pub mod workspace;
 
 pub use params::load_robot;
 
+/// The managed (lifecycle) nodes: the two that drive the robot, and the kinematics that
+/// commands it. Each declares `autostart` and moves nothing unless active.
+pub const MANAGED_NODES: [&str; 3] = ["cdpm_kinematics", "cdpm_plant", "cdpm_command_guard"];
+
 use cdpm_core::Pose;
 use cdpm_msgs::geometry_msgs;
 use nalgebra::Isometry3;

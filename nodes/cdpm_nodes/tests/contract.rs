@@ -93,7 +93,11 @@ fn check_with(
         .chain(EVERY_NODE_OUTPUTS)
         .filter(|o| run == Run::Lockstep || !contract::LOCKSTEP_ONLY_OUTPUTS.contains(&o.topic))
         .filter(|o| !left_out.contains(&o.topic.name));
-    let publications: BTreeSet<String> = outputs.clone().map(|o| topic(o.topic.name)).collect();
+    let mut publications: BTreeSet<String> = outputs.clone().map(|o| topic(o.topic.name)).collect();
+    // A managed node says its every lifecycle step.
+    if cdpm_nodes::MANAGED_NODES.contains(&executable) {
+        publications.insert(topic(&format!("{executable}/transition_event")));
+    }
     let inputs = row.inputs.iter().chain(EVERY_NODE_INPUTS);
     let subscriptions: BTreeSet<String> = inputs.map(|i| topic(i.topic.name)).collect();
     let found = discovered(

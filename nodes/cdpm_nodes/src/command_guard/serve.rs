@@ -1,5 +1,6 @@
 //! The guard on DDS: the driver's `joint_states` (from the node `joint_states_writer` names)
 //! start the ticks; each tick's commands, checked, go to the hardware as soon as they are in.
+//! A managed node: only while active, each activation latched until an e-stop reset.
 
 use std::time::Instant;
 
@@ -9,13 +10,14 @@ use cdpm_msgs::std_msgs::{Bool, Float64MultiArray};
 use cdpm_msgs::std_srvs::{TriggerRequest, TriggerResponse, trigger_type};
 use cdpm_msgs::trajectory_msgs::JointTrajectory;
 use cdpm_ros::clock::wall_time;
+use cdpm_ros::lifecycle::Step;
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::throttle::Throttle;
 use cdpm_ros::{Publisher, RosNode, names};
 use futures::StreamExt;
 
 use super::{GuardConfig, GuardStep, GuardTick, HardwareCommand, HardwareInterface};
-use crate::plant::{Safety, TickOutcome, on_safety};
+use crate::plant::{Safety, TickOutcome, on_safety, refuse_reset};
 
 /// Where the set-points go: the one publisher of the interface asked for.
 enum Hardware {
@@ -49,13 +51,11 @@ fn publish(
     node.diagnostics().update(step.status);
 }
 
-/// Runs the guard.
+/// Runs the guard, a managed node: set-points go out only while it is active.
 pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
     let config = node.config();
-    let robot = crate::load_robot(&config.plant.robot_file)?;
     let log = node.log().clone();
-    let mut tick = GuardTick::new(robot, &config)?;
-    let hardware = match tick.hardware().interface() {
+    let hardware = match config.interface {
         HardwareInterface::ForwardCommand => {
             Hardware::Forward(node.publisher(&names::HARDWARE_COMMANDS)?)
         }
@@ -83,13 +83,7 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
         .map(Safety::Reset)
         .chain(ended("~/reset_estop"));
     let mut safety = std::pin::pin!(futures::stream::select(estops, resets));
-    let listen = std::time::Duration::from_secs_f64(config.plant.estop_listen_s);
-    tick.plant()
-        .listen_for_standing_estop(Instant::now() + listen);
-    log.info(format!(
-        "holding the robot until reset: call ~/reset_estop (ros2 service call {}/reset_estop std_srvs/srv/Trigger)",
-        node.fully_qualified_name()
-    ));
+    let mut lifecycle = node.lifecycle(config.plant.autostart)?;
     let mut updates = node.config_updates();
     // Anyone can send bad input at any rate: what is said of it is throttled.
     let (mut state_warnings, mut command_warnings, mut reset_warnings) = (
@@ -97,41 +91,129 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
         Throttle::default(),
         Throttle::default(),
     );
+    // Configured, and whether active. While not active, the driver's states and the graph's
+    // commands are taken and dropped: an activation starts from the robot as it is then.
+    let mut configured: Option<GuardTick> = None;
+    let mut active = false;
     loop {
         let steps: Vec<GuardStep> = tokio::select! {
-            received = states.next() => match received {
-                Some((state, _)) => tick.state(&state, Instant::now()).unwrap_or_else(|e| {
+            pending = lifecycle.next() => {
+                let pending = pending.ok_or("the lifecycle services ended")?;
+                let step = pending.step();
+                let (outcome, steps) = transition(step, &mut configured, &mut active, node, &log);
+                pending.finish(outcome)?;
+                for step in steps {
+                    publish(node, step, &hardware, &plant_hold, &log);
+                }
+                if step == Step::Shutdown {
+                    return Ok(());
+                }
+                continue;
+            }
+            received = states.next() => match (received, configured.as_mut().filter(|_| active)) {
+                (Some((state, _)), Some(tick)) => tick.state(&state, Instant::now()).unwrap_or_else(|e| {
                     state_warnings.warn(&log, format_args!("joint_states refused: {e}"));
                     Vec::new()
                 }),
-                None => return Err("joint_states subscription ended".into()),
+                (Some(_), None) => Vec::new(),
+                (None, _) => return Err("joint_states subscription ended".into()),
             },
-            received = winch.next() => match received {
-                Some((command, _)) => tick
+            received = winch.next() => match (received, configured.as_mut().filter(|_| active)) {
+                (Some((command, _)), Some(tick)) => tick
                     .winch(command, Instant::now(), wall_time().to_nanos())
                     .into_iter()
                     .collect(),
-                None => return Err("winch_cmd subscription ended".into()),
+                (Some(_), None) => Vec::new(),
+                (None, _) => return Err("winch_cmd subscription ended".into()),
             },
-            received = rail.next() => match received {
-                Some((command, _)) => tick.rail(command, Instant::now()).into_iter().collect(),
-                None => return Err("rail_cmd subscription ended".into()),
+            received = rail.next() => match (received, configured.as_mut().filter(|_| active)) {
+                (Some((command, _)), Some(tick)) => tick.rail(command, Instant::now()).into_iter().collect(),
+                (Some(_), None) => Vec::new(),
+                (None, _) => return Err("rail_cmd subscription ended".into()),
             },
-            event = safety.next() => {
-                on_safety(event, &reset, tick.plant(), &log, &mut reset_warnings).await?;
-                // A pressed e-stop holds the robot now, not when the commands come.
-                match tick.plant().estop_latched(Instant::now()) {
-                    Some(_) => tick.step_now(Instant::now()).into_iter().collect(),
-                    None => Vec::new(),
+            event = safety.next() => match (event, configured.as_mut()) {
+                (Some(Safety::Reset(request)), Some(tick)) if active => {
+                    on_safety(Some(Safety::Reset(request)), &reset, tick.plant(), &log, &mut reset_warnings).await?;
+                    Vec::new()
                 }
+                (Some(Safety::Reset(request)), _) => {
+                    refuse_reset(&reset, request, "the guard is not active: activate it first (ros2 lifecycle set … activate)", &log).await;
+                    Vec::new()
+                }
+                (event, Some(tick)) => {
+                    on_safety(event, &reset, tick.plant(), &log, &mut reset_warnings).await?;
+                    // A pressed e-stop holds the robot now, not when the commands come.
+                    match (active, tick.plant().estop_latched(Instant::now())) {
+                        (true, Some(_)) => tick.step_now(Instant::now()).into_iter().collect(),
+                        _ => Vec::new(),
+                    }
+                }
+                (event, None) => match event {
+                    Some(Safety::Estop(_)) => Vec::new(),
+                    Some(Safety::Ended(what)) => return Err(format!("{what} ended")),
+                    _ => return Err("estop and ~/reset_estop ended".into()),
+                },
             },
         };
-        for warning in tick.take_warnings() {
-            command_warnings.warn(&log, warning);
+        if let Some(tick) = configured.as_mut() {
+            for warning in tick.take_warnings() {
+                command_warnings.warn(&log, warning);
+            }
+            crate::apply_updates(&mut updates, tick);
         }
-        crate::apply_updates(&mut updates, &mut tick);
         for step in steps {
             publish(node, step, &hardware, &plant_hold, &log);
+        }
+    }
+}
+
+/// Carries out a lifecycle step: its outcome, and what it sends (a deactivation holds the
+/// robot where it stands).
+fn transition(
+    step: Step,
+    configured: &mut Option<GuardTick>,
+    active: &mut bool,
+    node: &RosNode<GuardConfig>,
+    log: &NodeLog,
+) -> (Result<(), String>, Vec<GuardStep>) {
+    match step {
+        Step::Configure => {
+            let config = node.config();
+            let outcome = crate::load_robot(&config.plant.robot_file)
+                .and_then(|robot| GuardTick::new(robot, &config))
+                .map(|mut tick| {
+                    let listen = std::time::Duration::from_secs_f64(config.plant.estop_listen_s);
+                    tick.plant()
+                        .listen_for_standing_estop(Instant::now() + listen);
+                    *configured = Some(tick);
+                });
+            (outcome, Vec::new())
+        }
+        Step::Cleanup => {
+            *configured = None;
+            (Ok(()), Vec::new())
+        }
+        Step::Activate => match configured {
+            None => (Err("not configured".into()), Vec::new()),
+            Some(_) => {
+                *active = true;
+                log.info(format!(
+                    "holding the robot until reset: call ~/reset_estop (ros2 service call {}/reset_estop std_srvs/srv/Trigger)",
+                    node.fully_qualified_name()
+                ));
+                (Ok(()), Vec::new())
+            }
+        },
+        Step::Deactivate | Step::Shutdown => {
+            let was_active = std::mem::take(active);
+            let steps = match configured.as_mut().filter(|_| was_active) {
+                Some(tick) => {
+                    tick.plant().deactivate();
+                    tick.step_now(Instant::now()).into_iter().collect()
+                }
+                None => Vec::new(),
+            };
+            (Ok(()), steps)
         }
     }
 }

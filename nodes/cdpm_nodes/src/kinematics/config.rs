@@ -20,6 +20,9 @@ pub struct KinematicsConfig {
     /// Whether each carriage's frame goes on `/tf` (not where `robot_state_publisher` puts
     /// it there from `joint_states`).
     pub carriage_tf: bool,
+    /// Configure and activate at start, instead of waiting unconfigured for a lifecycle
+    /// manager (cdpm_launch is one).
+    pub autostart: bool,
 }
 
 impl Default for KinematicsConfig {
@@ -30,6 +33,7 @@ impl Default for KinematicsConfig {
             carriages: PlantCarriages::default(),
             human_hard_limit_m: 0.05,
             carriage_tf: true,
+            autostart: false,
         }
     }
 }
@@ -52,6 +56,7 @@ impl NodeConfig for KinematicsConfig {
                 "publish rail_<i> -> <cable>_carriage on /tf at the measured heights (false where \
                  robot_state_publisher does it from joint_states and robot_description)",
             ),
+            cdpm_ros::lifecycle::autostart_spec(self.autostart),
         ]
         .into_iter()
         .chain(self.carriages.declare())
@@ -65,6 +70,7 @@ impl NodeConfig for KinematicsConfig {
             carriages: PlantCarriages::from_parameters(p)?,
             human_hard_limit_m: p.double("human_hard_limit_m")?,
             carriage_tf: p.bool("carriage_tf")?,
+            autostart: p.bool(cdpm_ros::lifecycle::AUTOSTART)?,
         })
     }
 }

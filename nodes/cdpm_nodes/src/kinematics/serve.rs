@@ -1,5 +1,6 @@
 //! The kinematics node on DDS: `winch_cmd(k)` once tick k's commands, state and the interlock's
-//! verdicts are in; `pose` for every `joint_states`.
+//! verdicts are in; `pose` for every `joint_states`. A managed node: all of it only while
+//! active.
 
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, RailCommand, WinchCommand};
@@ -7,6 +8,7 @@ use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::clock::RosClock;
+use cdpm_ros::lifecycle::Step;
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::qos::Purpose;
 use cdpm_ros::throttle::Throttle;
@@ -40,10 +42,9 @@ fn tick_inputs<'a>(
     pairing::pair(commands, verdicts)
 }
 
-/// Runs the node.
+/// Runs the node, a managed one: it reads and publishes only while active.
 pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     let config = node.config();
-    let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
     let clock = node.clock().clone();
     let winch_cmd = node.publisher::<WinchCommand>(&names::WINCH_CMD)?;
@@ -60,30 +61,57 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     // tension allocation's output for it, so the plant stops when either of them is gone.
     let clearances = node.tick_subscription::<Clearance>(&names::CLEARANCE)?;
     let allocations = node.tick_subscription::<CableTensions>(&names::TENSIONS)?;
-    let mut tick = KinematicsTick::new(robot, &config);
     let mut updates = node.config_updates();
-    let mut commands = std::pin::pin!(
-        tick_inputs(
-            &poses,
-            &rails,
-            &tick_states,
-            &clearances,
-            &allocations,
-            &log,
-            &clock
-        )
-        .fuse()
-    );
+    let mut commands = std::pin::pin!(tick_inputs(
+        &poses,
+        &rails,
+        &tick_states,
+        &clearances,
+        &allocations,
+        &log,
+        &clock
+    ));
     // The pose of every state, but not of one stamped from the future.
     let mut state_gate = StampGate::new(states.topic(), clock.clone(), log.clone());
-    let mut measurements = std::pin::pin!(states.decoded(&log).fuse());
+    let mut measurements = std::pin::pin!(states.decoded(&log));
     // Said at most once a second: one per joint_states.
     let mut state_warnings = Throttle::default();
+    let mut lifecycle = node.lifecycle(config.autostart)?;
+    // Configured, and whether active. While inactive nothing is read: what comes waits in the
+    // per-tick topics' history for the activation.
+    let mut configured: Option<KinematicsTick> = None;
+    let mut active = false;
     loop {
-        futures::select! {
-            inputs = commands.next() => {
+        tokio::select! {
+            pending = lifecycle.next() => {
+                let pending = pending.ok_or("the lifecycle services ended")?;
+                let step = pending.step();
+                let outcome = match (step, configured.is_some()) {
+                    (Step::Configure, _) => crate::load_robot(&node.config().robot_file)
+                        .map(|robot| configured = Some(KinematicsTick::new(robot, &node.config()))),
+                    (Step::Cleanup, _) => {
+                        configured = None;
+                        Ok(())
+                    }
+                    (Step::Activate, false) => Err("not configured".into()),
+                    (Step::Activate, true) => {
+                        active = true;
+                        Ok(())
+                    }
+                    (Step::Deactivate | Step::Shutdown, _) => {
+                        active = false;
+                        Ok(())
+                    }
+                };
+                pending.finish(outcome)?;
+                if step == Step::Shutdown {
+                    return Ok(());
+                }
+            }
+            inputs = commands.next(), if active => {
                 let Some((stamp, (pose, rail, state), (clearance, tensions))) = inputs else { return Ok(()) };
-                crate::apply_updates(&mut updates, &mut tick);
+                let Some(tick) = configured.as_mut() else { continue };
+                crate::apply_updates(&mut updates, tick);
                 match tick.command(stamp, (&pose, &rail, &state), (&clearance, &tensions)) {
                     Ok(output) => {
                         if let Some(refused) = &output.refused {
@@ -94,8 +122,9 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
                     Err(e) => log.warn(e),
                 }
             }
-            measured = measurements.next() => {
+            measured = measurements.next(), if active => {
                 let Some((state, _)) = measured else { return Ok(()) };
+                let Some(tick) = configured.as_mut() else { continue };
                 if !state_gate.admits(state.header.stamp) {
                     continue;
                 }

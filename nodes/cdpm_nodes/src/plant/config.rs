@@ -62,6 +62,9 @@ pub struct PlantConfig {
     /// Commanded lengths whose forward kinematics leaves a larger residual fit no pose with
     /// the carriages the plant has, and are refused, m.
     pub fk_residual_tolerance_m: f64,
+    /// Configure and activate at start, instead of waiting unconfigured for a lifecycle
+    /// manager (cdpm_launch is one).
+    pub autostart: bool,
 }
 
 impl Default for PlantConfig {
@@ -80,6 +83,7 @@ impl Default for PlantConfig {
             estop_heartbeat_s: 0.0,
             estop_listen_s: 1.0,
             fk_residual_tolerance_m: cdpm_core::plant::FK_RESIDUAL_TOLERANCE_M,
+            autostart: false,
         }
     }
 }
@@ -122,6 +126,7 @@ impl PlantConfig {
             )
             .double_range(1e-9, 0.05)
             .safety(),
+            cdpm_ros::lifecycle::autostart_spec(self.autostart),
         ]
     }
 
@@ -135,6 +140,7 @@ impl PlantConfig {
             estop_heartbeat_s: p.double("estop_heartbeat_s")?,
             estop_listen_s: p.double("estop_listen_s")?,
             fk_residual_tolerance_m: p.double("fk_residual_tolerance_m")?,
+            autostart: p.bool(cdpm_ros::lifecycle::AUTOSTART)?,
             ..Self::default()
         })
     }

@@ -10,6 +10,8 @@ use std::time::{Duration, Instant};
 pub enum Latched {
     /// Not reset since the plant started.
     NotReset,
+    /// Not reset since the node was deactivated (a managed node's `deactivate`).
+    Deactivated,
     /// An `estop` true came.
     Pressed,
     /// With `estop_heartbeat_s` set, no `estop` false came within it.
@@ -23,6 +25,7 @@ impl std::fmt::Display for Latched {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::NotReset => write!(f, "estop: not reset since the plant started"),
+            Self::Deactivated => write!(f, "estop: not reset since the plant was deactivated"),
             Self::Pressed => write!(f, "estop"),
             Self::HeartbeatLost { silent_s } => {
                 write!(f, "estop: no heartbeat for {silent_s:.3} s")
@@ -82,6 +85,12 @@ impl Estop {
         } else {
             self.alive_since = Some(now);
         }
+    }
+
+    /// Latches as after power-up: a deactivated node moves again only once reset after its
+    /// next activation. A latch already there keeps its cause.
+    pub fn deactivated(&mut self) {
+        self.latched.get_or_insert(Latched::Deactivated);
     }
 
     /// The reset at `now`: refused, with the reason, while the plant still listens for a

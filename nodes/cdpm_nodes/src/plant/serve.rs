@@ -1,11 +1,14 @@
 //! The plant on DDS: `joint_states` each tick (and `/clock`, in lockstep), then the tick's
-//! commands applied once they are in (lockstep) or when the next tick starts (realtime).
+//! commands applied once they are in (lockstep) or when the next tick starts (realtime). It is
+//! a managed node: `configure` puts it at rest at its initial pose, it ticks only while active,
+//! and each activation waits for an e-stop reset, as after power-up.
 //!
 //! A lockstep run is on sim time: tick k is stamped k periods from zero and published on
 //! `/clock`, which every node follows under `use_sim_time`. A realtime run is on the system
 //! clock: each tick is stamped when it started, nobody publishes `/clock`, and a tick that
 //! started late is integrated over the time that really passed.
 
+use std::pin::Pin;
 use std::time::{Duration, Instant};
 
 use cdpm_msgs::cdpm::{MotionHold, RailCommand, WinchCommand};
@@ -15,11 +18,12 @@ use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Bool;
 use cdpm_msgs::std_srvs::{TriggerRequest, TriggerResponse, trigger_type};
 use cdpm_ros::clock::wall_time;
+use cdpm_ros::lifecycle::{Lifecycle, Pending, Step};
 use cdpm_ros::logging::NodeLog;
-use cdpm_ros::{RosNode, names};
-use futures::StreamExt;
+use cdpm_ros::{Publisher, RosNode, names};
+use futures::{Stream, StreamExt};
 use ros2_client::dds::Server;
-use ros2_client::{ReadResult, RmwRequestId};
+use ros2_client::{MessageInfo, ReadResult, RmwRequestId};
 
 use super::pacer::Pacer;
 use super::{PlantConfig, PlantMode, PlantTick, TickOutcome};
@@ -90,16 +94,30 @@ async fn answer_reset(
     }
 }
 
-/// Runs the plant.
+type Events<'a, T> = Pin<Box<dyn Stream<Item = T> + 'a>>;
+
+/// What the plant talks to: its publishers, and what comes in.
+struct Io<'a> {
+    clock: Option<Publisher<Clock>>,
+    joint_states: Publisher<JointState>,
+    plant_hold: Publisher<MotionHold>,
+    winch: Events<'a, (WinchCommand, MessageInfo)>,
+    rail: Events<'a, (RailCommand, MessageInfo)>,
+    /// Only for the command latency in the diagnostics.
+    pose_cmd: Events<'a, (PoseStamped, MessageInfo)>,
+    safety: Events<'a, Safety>,
+    reset: &'a Server<TriggerRequest, TriggerResponse>,
+    reset_warnings: Throttle,
+}
+
+/// Runs the plant, a managed node: it ticks only while active.
 pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let config = node.config();
-    let robot = crate::load_robot(&config.robot_file)?;
     let log = node.log().clone();
-    let lockstep = config.mode == PlantMode::Lockstep;
     // A realtime run's clock is the system's: a /clock here would clash with a simulator's.
-    let clock = match lockstep {
-        true => Some(node.publisher::<Clock>(&names::CLOCK)?),
-        false => None,
+    let clock = match config.mode {
+        PlantMode::Lockstep => Some(node.publisher::<Clock>(&names::CLOCK)?),
+        PlantMode::Realtime => None,
     };
     let joint_states = node.publisher::<JointState>(&names::JOINT_STATES)?;
     let plant_hold = node.publisher::<MotionHold>(&names::PLANT_HOLD)?;
@@ -110,10 +128,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     // plant started.
     let estop = node.external_subscription::<Bool>(&names::ESTOP)?;
     let reset = node.service::<TriggerRequest, TriggerResponse>("reset_estop", &trigger_type())?;
-    // Only for the command latency in the diagnostics.
     let pose_cmd = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
-    let mut winch = std::pin::pin!(winch.decoded(&log));
-    let mut rail = std::pin::pin!(rail.decoded(&log));
     let ended = |what| futures::stream::once(async move { Safety::Ended(what) });
     let estops = estop
         .decoded(&log)
@@ -123,8 +138,112 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         .receive_request_stream()
         .map(Safety::Reset)
         .chain(ended("~/reset_estop"));
-    let mut safety = std::pin::pin!(futures::stream::select(estops, resets));
-    let mut pose_cmd = std::pin::pin!(pose_cmd.decoded(&log));
+    let mut io = Io {
+        clock,
+        joint_states,
+        plant_hold,
+        winch: Box::pin(winch.decoded(&log)),
+        rail: Box::pin(rail.decoded(&log)),
+        pose_cmd: Box::pin(pose_cmd.decoded(&log)),
+        safety: Box::pin(futures::stream::select(estops, resets)),
+        reset: &reset,
+        reset_warnings: Throttle::default(),
+    };
+    let mut lifecycle = node.lifecycle(config.autostart)?;
+    let mut configured: Option<PlantTick> = None;
+    loop {
+        // Not active: no tick; resets are refused, e-stops still latch.
+        let pending = tokio::select! {
+            pending = lifecycle.next() => pending.ok_or("the lifecycle services ended")?,
+            event = io.safety.next() => {
+                match (event, configured.as_mut()) {
+                    (Some(Safety::Reset(request)), _) => {
+                        refuse_reset(io.reset, request, "the plant is not active: activate it first (ros2 lifecycle set … activate)", &log).await;
+                    }
+                    (event, Some(tick)) => on_safety(event, io.reset, tick, &log, &mut io.reset_warnings).await?,
+                    (Some(Safety::Estop(_)), None) => {}
+                    (Some(Safety::Ended(what)), None) => return Err(format!("{what} ended")),
+                    (None, None) => return Err("estop and ~/reset_estop ended".into()),
+                }
+                continue;
+            }
+        };
+        match pending.step() {
+            Step::Configure => {
+                let outcome = configure(&node.config()).map(|tick| configured = Some(tick));
+                pending.finish(outcome)?;
+            }
+            Step::Cleanup => {
+                configured = None;
+                pending.finish(Ok(()))?;
+            }
+            Step::Activate => {
+                let Some(tick) = configured.as_mut() else {
+                    pending.finish(Err("not configured".into()))?;
+                    continue;
+                };
+                pending.finish(Ok(()))?;
+                let Some(leaving) = run_active(node, tick, &mut io, &mut lifecycle).await? else {
+                    return Ok(()); // the ticks asked for are run
+                };
+                // Deactivated or shut down: stopped where it stands, and latched.
+                tick.deactivate();
+                let shutdown = leaving.step() == Step::Shutdown;
+                leaving.finish(Ok(()))?;
+                if shutdown {
+                    return Ok(());
+                }
+            }
+            // From inactive or unconfigured there is nothing to deactivate.
+            Step::Deactivate => pending.finish(Ok(()))?,
+            Step::Shutdown => {
+                pending.finish(Ok(()))?;
+                return Ok(());
+            }
+        }
+    }
+}
+
+/// `configure`: the plant at rest at its initial pose and heights, listening for a standing
+/// e-stop before it accepts a reset.
+fn configure(config: &PlantConfig) -> Result<PlantTick, String> {
+    let robot = crate::load_robot(&config.robot_file)?;
+    let mut tick = PlantTick::new(
+        robot,
+        config,
+        cdpm_msgs::builtin_interfaces::Time::default(),
+    )?;
+    tick.listen_for_standing_estop(Instant::now() + Duration::from_secs_f64(config.estop_listen_s));
+    Ok(tick)
+}
+
+/// Answers a reset request with a refusal: `why`.
+pub(crate) async fn refuse_reset(
+    server: &Server<TriggerRequest, TriggerResponse>,
+    request: ReadResult<(RmwRequestId, TriggerRequest)>,
+    why: &str,
+    log: &NodeLog,
+) {
+    let Ok((id, _)) = request else { return };
+    log.warn(format!("~/reset_estop refused: {why}"));
+    let response = TriggerResponse {
+        success: false,
+        message: why.to_owned(),
+    };
+    server.async_send_response(id, response).await.ok();
+}
+
+/// The plant while active: it waits for a reset, then ticks until the ticks asked for are
+/// run (`None`) or a transition leaves the active state (returned, for the caller to finish).
+async fn run_active(
+    node: &mut RosNode<PlantConfig>,
+    tick: &mut PlantTick,
+    io: &mut Io<'_>,
+    lifecycle: &mut Lifecycle,
+) -> Result<Option<Pending>, String> {
+    let config = node.config();
+    let log = node.log().clone();
+    let lockstep = config.mode == PlantMode::Lockstep;
     if !lockstep && config.wait_for_readers > 0 {
         let wanted = usize::try_from(config.wait_for_readers).unwrap_or(usize::MAX);
         let waited = Instant::now();
@@ -142,39 +261,36 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
     }
-    // Stopped after power-up: the first tick waits for the first reset.
-    let mut tick = PlantTick::new(
-        robot,
-        &config,
-        cdpm_msgs::builtin_interfaces::Time::default(),
-    )?;
-    tick.listen_for_standing_estop(Instant::now() + Duration::from_secs_f64(config.estop_listen_s));
+    // Stopped after power-up (and after a deactivation): the first tick waits for a reset.
     let waiting = format!(
         "stopped until reset: call ~/reset_estop (ros2 service call {}/reset_estop std_srvs/srv/Trigger)",
         node.fully_qualified_name()
     );
     log.info(&waiting);
-    let mut reset_warnings = Throttle::default();
     let mut reminder =
         tokio::time::interval_at(tokio::time::Instant::now() + RESET_REMINDER, RESET_REMINDER);
     while tick.estop_latched(Instant::now()).is_some() {
         tokio::select! {
             _ = reminder.tick() => log.warn(&waiting),
-            event = safety.next() => on_safety(event, &reset, &mut tick, &log, &mut reset_warnings).await?,
+            event = io.safety.next() => on_safety(event, io.reset, tick, &log, &mut io.reset_warnings).await?,
+            pending = lifecycle.next() => return Ok(Some(pending.ok_or("the lifecycle services ended")?)),
         }
     }
     let period = Duration::from_nanos(crate::stamp::tick_nanos(config.rate_hz).unsigned_abs());
     let (mut pacer, start) = Pacer::start(period, !lockstep);
-    tick.restart_at(start);
+    // Sim time goes on from where it stood; a realtime tick is stamped when it starts.
+    if !lockstep || tick.ticks_run() == 0 {
+        tick.restart_at(start);
+    }
     let mut updates = node.config_updates();
     // Anyone can send bad commands at any rate: what is said of them is throttled.
     let (mut winch_warnings, mut rail_warnings) = (Throttle::default(), Throttle::default());
     loop {
         let (clock_now, state) = tick.outputs();
-        if let Some(clock) = &clock {
+        if let Some(clock) = &io.clock {
             crate::publish(clock, "/clock", clock_now, &log);
         }
-        crate::publish(&joint_states, "joint_states", state, &log);
+        crate::publish(&io.joint_states, "joint_states", state, &log);
         let mut next = tick.next_on_schedule();
 
         // Wait for this tick's commands (lockstep) or for the next tick (realtime).
@@ -182,25 +298,26 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         let mut deadline = std::pin::pin!(deadline);
         while !(lockstep && tick.ready()) {
             tokio::select! {
-                received = winch.next() => match received {
+                received = io.winch.next() => match received {
                     Some((command, _)) => if let Err(e) = tick.winch(command, Instant::now(), wall_time().to_nanos()) {
                         winch_warnings.warn(&log, format_args!("winch_cmd refused: {e}"));
                     },
                     None => return Err("winch_cmd subscription ended".into()),
                 },
-                received = rail.next() => match received {
+                received = io.rail.next() => match received {
                     Some((command, _)) => if let Err(e) = tick.rail(command) {
                         rail_warnings.warn(&log, format_args!("rail_cmd refused: {e}"));
                     },
                     None => return Err("rail_cmd subscription ended".into()),
                 },
-                received = pose_cmd.next() => match received {
+                received = io.pose_cmd.next() => match received {
                     Some((pose, info)) => if let Some(published) = info.source_timestamp() {
                         tick.pose_published(pose.header.stamp, published.to_nanos());
                     },
                     None => return Err("pose_cmd subscription ended".into()),
                 },
-                event = safety.next() => on_safety(event, &reset, &mut tick, &log, &mut reset_warnings).await?,
+                event = io.safety.next() => on_safety(event, io.reset, tick, &log, &mut io.reset_warnings).await?,
+                pending = lifecycle.next() => return Ok(Some(pending.ok_or("the lifecycle services ended")?)),
                 started = pacer.next_start() => {
                     next = started;
                     break;
@@ -217,10 +334,10 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             }
         }
 
-        crate::apply_updates(&mut updates, &mut tick);
+        crate::apply_updates(&mut updates, tick);
         let step = tick.step(Instant::now(), next);
         if let Some(notice) = step.notice {
-            crate::publish(&plant_hold, "plant_hold", notice, &log);
+            crate::publish(&io.plant_hold, "plant_hold", notice, &log);
         }
         if !matches!(step.outcome, TickOutcome::Moved | TickOutcome::NoCommand) {
             log.warn(format!("tick {}: {}", step.tick, step.outcome));
@@ -228,7 +345,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         node.diagnostics().update(step.status);
         if config.ticks > 0 && tick.ticks_run() >= config.ticks {
             log.info(tick.summary());
-            return Ok(());
+            return Ok(None);
         }
     }
 }

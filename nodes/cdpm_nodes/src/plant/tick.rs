@@ -158,12 +158,19 @@ impl PlantTick {
         })
     }
 
-    /// Runs the first tick at `start` instead: when the plant starts ticking, after its first
-    /// reset.
+    /// Runs the next tick at `start` instead: when the plant starts ticking after a reset
+    /// (the time it stood still is no motion to integrate).
     pub fn restart_at(&mut self, start: Time) {
-        debug_assert_eq!(self.k, 0, "before the first tick");
-        self.start = start;
+        if self.k == 0 {
+            self.start = start;
+        }
         self.stamp = start;
+    }
+
+    /// Deactivated (a managed node's `deactivate`): the e-stop latches, so the plant moves
+    /// again only once reset after it is activated again.
+    pub fn deactivate(&mut self) {
+        self.estop.deactivated();
     }
 
     /// Guarding a real robot: runs the tick stamped `stamp` from the state its driver measured,
