@@ -17,7 +17,7 @@ use cdpm_ros::{Publisher, RosNode, names};
 use futures::StreamExt;
 
 use super::{GuardConfig, GuardStep, GuardTick, HardwareCommand, HardwareInterface};
-use crate::plant::{Safety, TickOutcome, on_safety, refuse_reset};
+use crate::plant::{Safety, TickOutcome, on_safety, refuse_reset, safety_events};
 
 /// Where the set-points go: the one publisher of the interface asked for.
 enum Hardware {
@@ -73,16 +73,8 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
     let mut states = std::pin::pin!(states.decoded(&log));
     let mut winch = std::pin::pin!(winch.decoded(&log));
     let mut rail = std::pin::pin!(rail.decoded(&log));
-    let ended = |what| futures::stream::once(async move { Safety::Ended(what) });
-    let estops = estop
-        .decoded(&log)
-        .map(|(message, _)| Safety::Estop(message.data))
-        .chain(ended("estop subscription"));
-    let resets = reset
-        .receive_request_stream()
-        .map(Safety::Reset)
-        .chain(ended("~/reset_estop"));
-    let mut safety = std::pin::pin!(futures::stream::select(estops, resets));
+    let (safety, pressed) = safety_events(&estop, &reset, &log);
+    let mut safety = std::pin::pin!(safety);
     let mut lifecycle = node.lifecycle(config.plant.autostart)?;
     let mut updates = node.config_updates();
     // Anyone can send bad input at any rate: what is said of it is throttled.
@@ -95,12 +87,16 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
     // commands are taken and dropped: an activation starts from the robot as it is then.
     let mut configured: Option<GuardTick> = None;
     let mut active = false;
+
     loop {
         let steps: Vec<GuardStep> = tokio::select! {
             pending = lifecycle.next() => {
                 let pending = pending.ok_or("the lifecycle services ended")?;
                 let step = pending.step();
                 let (outcome, steps) = transition(step, &mut configured, &mut active, node, &log);
+                if let (Step::Configure, Some(tick), true) = (step, configured.as_mut(), pressed.get()) {
+                    tick.plant().estop(true, Instant::now());
+                }
                 pending.finish(outcome)?;
                 for step in steps {
                     publish(node, step, &hardware, &plant_hold, &log);

@@ -8,7 +8,9 @@
 //! clock: each tick is stamped when it started, nobody publishes `/clock`, and a tick that
 //! started late is integrated over the time that really passed.
 
+use std::cell::Cell;
 use std::pin::Pin;
+use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 use cdpm_msgs::cdpm::{MotionHold, RailCommand, WinchCommand};
@@ -20,7 +22,7 @@ use cdpm_msgs::std_srvs::{TriggerRequest, TriggerResponse, trigger_type};
 use cdpm_ros::clock::wall_time;
 use cdpm_ros::lifecycle::{Lifecycle, Pending, Step};
 use cdpm_ros::logging::NodeLog;
-use cdpm_ros::{Publisher, RosNode, names};
+use cdpm_ros::{ExternalSubscription, Publisher, RosNode, names};
 use futures::{Stream, StreamExt};
 use ros2_client::dds::Server;
 use ros2_client::{MessageInfo, ReadResult, RmwRequestId};
@@ -38,6 +40,34 @@ pub(crate) enum Safety {
     Estop(bool),
     Reset(ReadResult<(RmwRequestId, TriggerRequest)>),
     Ended(&'static str),
+}
+
+/// What reaches the latch, `estop` samples and `~/reset_estop` requests, each stream's end
+/// said; and whether the last `estop` said pressed, whatever state the node was in, so that a
+/// configuration made after it starts pressed (a transient-local e-stop comes once, maybe
+/// before).
+pub(crate) fn safety_events<'a>(
+    estop: &'a ExternalSubscription<Bool>,
+    reset: &'a Server<TriggerRequest, TriggerResponse>,
+    log: &NodeLog,
+) -> (impl Stream<Item = Safety> + 'a, Rc<Cell<bool>>) {
+    let ended = |what| futures::stream::once(async move { Safety::Ended(what) });
+    let pressed = Rc::new(Cell::new(false));
+    let estops = estop
+        .decoded(log)
+        .map({
+            let pressed = pressed.clone();
+            move |(message, _)| {
+                pressed.set(message.data);
+                Safety::Estop(message.data)
+            }
+        })
+        .chain(ended("estop subscription"));
+    let resets = reset
+        .receive_request_stream()
+        .map(Safety::Reset)
+        .chain(ended("~/reset_estop"));
+    (futures::stream::select(estops, resets), pressed)
 }
 
 /// Applies `event` to the latch (answering a reset request; what is said of bad or refused
@@ -129,15 +159,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let estop = node.external_subscription::<Bool>(&names::ESTOP)?;
     let reset = node.service::<TriggerRequest, TriggerResponse>("reset_estop", &trigger_type())?;
     let pose_cmd = node.subscription::<PoseStamped>(&names::POSE_CMD)?;
-    let ended = |what| futures::stream::once(async move { Safety::Ended(what) });
-    let estops = estop
-        .decoded(&log)
-        .map(|(message, _)| Safety::Estop(message.data))
-        .chain(ended("estop subscription"));
-    let resets = reset
-        .receive_request_stream()
-        .map(Safety::Reset)
-        .chain(ended("~/reset_estop"));
+    let (safety, pressed) = safety_events(&estop, &reset, &log);
     let mut io = Io {
         clock,
         joint_states,
@@ -145,7 +167,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         winch: Box::pin(winch.decoded(&log)),
         rail: Box::pin(rail.decoded(&log)),
         pose_cmd: Box::pin(pose_cmd.decoded(&log)),
-        safety: Box::pin(futures::stream::select(estops, resets)),
+        safety: Box::pin(safety),
         reset: &reset,
         reset_warnings: Throttle::default(),
     };
@@ -170,7 +192,12 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         };
         match pending.step() {
             Step::Configure => {
-                let outcome = configure(&node.config()).map(|tick| configured = Some(tick));
+                let outcome = configure(&node.config()).map(|mut tick| {
+                    if pressed.get() {
+                        tick.estop(true, Instant::now());
+                    }
+                    configured = Some(tick);
+                });
                 pending.finish(outcome)?;
             }
             Step::Cleanup => {
