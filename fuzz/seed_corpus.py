@@ -14,7 +14,8 @@ KINDS = ["sensor_msgs/msg/JointState", "geometry_msgs/msg/PoseStamped", "cdpm_ms
          "cdpm_msgs/msg/ReconfigurationEvent", "diagnostic_msgs/msg/DiagnosticArray",
          "tf2_msgs/msg/TFMessage", "rcl_interfaces/msg/Log", "visualization_msgs/msg/MarkerArray",
          "cdpm_msgs/msg/HumanSkeletonArray", "zed_msgs/msg/ObjectsStamped",
-         ("tf2_msgs/msg/TFMessage", "hri_msgs/msg/IdsList"), "std_msgs/msg/String"]
+         ("tf2_msgs/msg/TFMessage", "hri_msgs/msg/IdsList"),
+         "lifecycle_msgs/srv/ChangeState_Request", "std_msgs/msg/String"]
 golden = {m["type"]: bytes.fromhex(m["cdr_hex"]) for m in
           json.loads((root / "tests/fixtures/cdr_golden.json").read_text())["messages"]}
 (corpus / "cdr_decode").mkdir(parents=True, exist_ok=True)

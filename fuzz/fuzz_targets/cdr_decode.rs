@@ -4,7 +4,8 @@
 //! through the plant's step, clearances through the reconfiguration rule, pause requests and
 //! stop notices through the trajectory, transforms through the TF buffer, Azure Kinect markers,
 //! ZED objects, ROS4HRI body lists with their frames and native skeletons through the collision
-//! monitor's adapters and its tick). Nothing may panic.
+//! monitor's adapters and its tick, lifecycle requests through the lifecycle machine). Nothing
+//! may panic.
 #![no_main]
 
 use std::sync::OnceLock;
@@ -19,6 +20,7 @@ use cdpm_msgs::cdpm::{
 use cdpm_msgs::diagnostic_msgs::DiagnosticArray;
 use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::hri_msgs::IdsList;
+use cdpm_msgs::lifecycle_msgs::ChangeStateRequest;
 use cdpm_msgs::rcl_interfaces::Log;
 use cdpm_msgs::rosgraph_msgs::Clock;
 use cdpm_msgs::sensor_msgs::JointState;
@@ -41,6 +43,7 @@ use cdpm_nodes::plant::{PlantConfig, PlantTick};
 use cdpm_nodes::tf_buffer::TfBuffer;
 use cdpm_nodes::reconfiguration::{MotionAhead, ReconfigurationTick, Reconfigurator};
 use cdpm_nodes::trajectory::{Source, TrajectoryConfig, TrajectoryTick};
+use cdpm_ros::lifecycle::Machine;
 use libfuzzer_sys::fuzz_target;
 
 fn robot() -> &'static Robot {
@@ -88,7 +91,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let robot = robot();
-    match kind % 18 {
+    match kind % 19 {
         0 => {
             if let Some(state) = decode::<JointState>(bytes) {
                 let (pose, _) = at_rest(robot);
@@ -113,7 +116,7 @@ fuzz_target!(|data: &[u8]| {
             let mut plant = PlantTick::new(robot.clone(), &config, Time::default()).expect("the plant at rest");
             let now = std::time::Instant::now();
             plant.reset_estop(now).expect("nothing holds the e-stop");
-            if kind % 18 == 2 {
+            if kind % 19 == 2 {
                 if let Some(rail) = decode::<RailCommand>(bytes) {
                     let _ = plant.rail(rail);
                 }
@@ -204,6 +207,18 @@ fuzz_target!(|data: &[u8]| {
                         if let Placement::Placed(skeletons) = placement {
                             measure(robot, &skeletons);
                         }
+                    }
+                }
+            }
+        }
+        17 => {
+            // A lifecycle request, as a managed node's ~/change_state takes it, tried from each
+            // primary state it leads to.
+            if let Some(request) = decode::<ChangeStateRequest>(bytes) {
+                let mut machine = Machine::default();
+                for _ in 0..4 {
+                    if machine.begin(&request.transition).is_ok() {
+                        let _ = machine.finish(true);
                     }
                 }
             }
