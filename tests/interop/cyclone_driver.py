@@ -7,16 +7,17 @@ newest `winch_cmd` and `rail_cmd` put it. It prints every pose_cmd, winch_cmd an
 reads as a JSON line {"topic": ..., "message": ...}, and each state it writes as
 {"state": {"stamp_ns": ..., "rail_cmd_ns": stamp of the rail_cmd it shows, or null, "position":
 where its winches and carriages are}}, and stops
-`--seconds` after its first state.
+`--seconds` after its first state (with `--commands forward`, after the guard's release).
 
 With `--commands forward` it is a ros2_control stack behind our command guard instead: its
 winches and carriages are where the newest `hardware_commands` (std_msgs/Float64MultiArray, the
 lengths then the heights, as a position forward_command_controller takes them) put them, each
-printed with "after_s" (since its first state) as topic "hardware_commands", from
-`--commands-topic` (as remapped). It calls the guard's `~/reset_estop` from the
-start until it is answered; `--bad-state FROM UNTIL` reports the first carriage 1 m below its
-rail's end in that window (s after its first state), out of limits; `--estop-at S` presses the
-e-stop (std_msgs/Bool true on `estop`, reliable) S s after its first state.
+printed with "after_s" as topic "hardware_commands", from `--commands-topic` (as remapped). It
+calls the guard's `~/reset_estop` from the start until it succeeds (the graph may take a while to
+come up), and its times count from that release, when the robot may first move: "after_s" (-1
+before it), `--bad-state FROM UNTIL` reports the first carriage 1 m below its rail's end in that
+window, out of limits; `--estop-at S` presses the e-stop (std_msgs/Bool true on `estop`,
+reliable) S s after it.
 
   python3 tests/interop/cyclone_driver.py --domain 80 --cables c1,c2 --lengths '[..]' \
       --heights '[..]' --seconds 6
@@ -38,6 +39,9 @@ from cyclonedds.idl.types import float64, sequence, uint32
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 from dataclasses import dataclass
+
+# Longest the guard may take to release the robot after the first state.
+RELEASE_LIMIT_S = 60.0
 
 
 @dataclass
@@ -116,11 +120,16 @@ def main():
         return heights
 
     first = None
+    # What the times count from: the guard's release (--commands forward), else the first state.
+    origin = None
     shown_rail_ns = None
     next_state = time.monotonic()
     announced = 0.0
-    while first is None or time.monotonic() - first < args.seconds:
+    while origin is None or time.monotonic() - origin < args.seconds:
         now = time.monotonic()
+        if origin is None and first is not None and now - first > RELEASE_LIMIT_S:
+            print(json.dumps({"released": False}), flush=True)
+            break
         if now - announced >= 0.25:
             announce_again()
             announced = now
@@ -130,10 +139,10 @@ def main():
                     continue
                 line = {"topic": name, "message": plain(sample)}
                 if first is not None:
-                    line["after_s"] = now - first
+                    line["after_s"] = now - origin if origin is not None else -1.0
                 print(json.dumps(line), flush=True)
-                if name == "reset_estop" and sample.success:
-                    reset_done = True
+                if name == "reset_estop" and sample.success and not reset_done:
+                    reset_done, origin = True, now
                 if name == "hardware_commands":
                     n = len(cables)
                     lengths, heights = list(sample.data[:n]), list(sample.data[n:2 * n])
@@ -148,19 +157,22 @@ def main():
         if forward and first is not None and not reset_done and now - last_reset >= 0.5:
             resets.write(TriggerRequest(structure_needs_at_least_one_member=0))
             last_reset = now
-        if forward and args.estop_at is not None and not estopped and first is not None \
-                and now - first >= args.estop_at:
+        if forward and args.estop_at is not None and not estopped and origin is not None \
+                and now - origin >= args.estop_at:
             estop.write(Bool(data=True))
             estopped = True
-            print(json.dumps({"estop_after_s": now - first}), flush=True)
+            print(json.dumps({"estop_after_s": now - origin}), flush=True)
         if now >= next_state:
             next_state = now + args.period
             first = first if first is not None else now
+            origin = origin if origin is not None or forward else first
             ns = time.time_ns()
             states.write(JointState(
                 header=Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
                               frame_id=""),
-                name=names, position=lengths + reported(heights, now - first), velocity=[],
+                name=names,
+                position=lengths + (heights if origin is None else reported(heights, now - origin)),
+                velocity=[],
                 effort=[]))
             print(json.dumps({"state": {"stamp_ns": ns, "rail_cmd_ns": shown_rail_ns,
                                         "position": lengths + heights}}), flush=True)

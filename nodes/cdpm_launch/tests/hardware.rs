@@ -180,7 +180,9 @@ fn travel(xs: &[f64]) -> f64 {
 /// `launch_scripts/hardware_ros2_control.yaml`, with a ros2_control stack behind
 /// `cdpm_command_guard`: the driver takes only the guard's set-points (std_msgs/Float64MultiArray
 /// on `forward_position_controller/commands`, as a position forward_command_controller), and
-/// resets the guard's e-stop at start, which the launcher leaves to a person. Every set-point it gets is a tick's winch command with
+/// resets the guard's e-stop, which the launcher leaves to a person, until it succeeds once the
+/// launcher has brought the guard up; its times count from that release, not from a start whose
+/// distance to it varies. Every set-point it gets is a tick's winch command with
 /// the carriages that tick's lengths were computed for, the IK of its commanded pose (to 1e-9 m),
 /// and the platform follows the circle. While its state is out of limits (a carriage reported 1 m
 /// below its rail) no set-point comes; once it presses the e-stop, every set-point is the same

@@ -159,6 +159,15 @@ fn the_python_launch_file_names_only_executables_and_parameters_that_exist() {
             }
         }
         assert_eq!(parameters.remove("use_sim_time"), Some(false.into()));
+        // No lifecycle manager runs here: the managed nodes come up by themselves (cdpm_launch
+        // brings its own up).
+        if cdpm_nodes::MANAGED_NODES.contains(&executable) {
+            assert_eq!(
+                parameters.remove("autostart"),
+                Some(true.into()),
+                "{executable} comes up by itself"
+            );
+        }
         assert_eq!(
             serde_json::Value::Object(parameters.clone()),
             yaml["params"],
