@@ -65,25 +65,25 @@ async fn activate(node: &mut RosNode<()>, target: &str) -> Result<(), String> {
         &format!("{target}/change_state"),
         &service_type("ChangeState"),
     )?;
-    // Each request is sent again until answered (one sent while discovery still matches us is
-    // lost), and each change asked for only after the state says it is still to make: an
-    // answer lost on the way is no second transition.
-    let asking = async {
-        loop {
-            let state = match tokio::time::timeout(
-                RETRY,
-                get_state.async_call_service(EmptyRequest::default()),
-            )
+    let state_now = async || loop {
+        match tokio::time::timeout(RETRY, get_state.async_call_service(EmptyRequest::default()))
             .await
-            {
-                Ok(Ok(answer)) => State::from_id(answer.current_state.id),
-                Ok(Err(_)) => {
-                    tokio::time::sleep(RETRY).await;
-                    continue;
-                }
-                Err(_) => continue,
-            };
-            let label = match state {
+        {
+            Ok(Ok(answer)) => return State::from_id(answer.current_state.id),
+            Ok(Err(_)) => tokio::time::sleep(RETRY).await,
+            // Unanswered (one end may not have matched the other yet): asked again.
+            Err(_) => {}
+        }
+    };
+    let asking = async {
+        // Once discovery has matched both services, so that little is lost; what is (an answer
+        // written before the node matched us) is asked again, each change only after the state
+        // says it is still to make, so a lost answer is no second transition.
+        get_state.wait_for_service(node.inner()).await;
+        change_state.wait_for_service(node.inner()).await;
+        loop {
+            let from = state_now().await;
+            let label = match from {
                 Some(State::Unconfigured) => "configure",
                 Some(State::Inactive) => "activate",
                 Some(State::Active) => return Ok(()),
@@ -100,8 +100,12 @@ async fn activate(node: &mut RosNode<()>, target: &str) -> Result<(), String> {
                     label: label.to_owned(),
                 },
             };
-            if let Ok(Ok(ChangeStateResponse { success: false })) =
-                tokio::time::timeout(RETRY, change_state.async_call_service(request)).await
+            let answer =
+                tokio::time::timeout(RETRY, change_state.async_call_service(request)).await;
+            // A refusal counts only if the node is still where it was asked from: a request
+            // sent again while the first was still on its way is refused once that one is made.
+            if let Ok(Ok(ChangeStateResponse { success: false })) = answer
+                && state_now().await == from
             {
                 return Err(format!("{target}: {label} failed (its log says why)"));
             }

@@ -35,8 +35,8 @@ struct Managed {
     reset: Client<TriggerRequest, TriggerResponse>,
 }
 
-/// Sends `call()` until an answer comes (a request sent before discovery has matched the
-/// client with the server is lost), within [`ANSWER_LIMIT`].
+/// Sends `call()`, a query, until an answer comes (one sent or answered before discovery has
+/// matched the client and the server both ways is lost), within [`ANSWER_LIMIT`].
 async fn answered<T, E: std::fmt::Debug, F: Future<Output = Result<T, E>>>(
     what: &str,
     call: impl Fn() -> F,
@@ -55,7 +55,28 @@ async fn answered<T, E: std::fmt::Debug, F: Future<Output = Result<T, E>>>(
         .unwrap_or_else(|_| panic!("{what}: no answer within {ANSWER_LIMIT:?}"))
 }
 
+/// The answer to a request that must go once (a change, a reset), its services matched first.
+async fn once<T, E: std::fmt::Debug>(what: &str, call: impl Future<Output = Result<T, E>>) -> T {
+    tokio::time::timeout(ANSWER_LIMIT, call)
+        .await
+        .unwrap_or_else(|_| panic!("{what}: no answer within {ANSWER_LIMIT:?}"))
+        .unwrap_or_else(|e| panic!("{what}: {e:?}"))
+}
+
 impl Managed {
+    /// Once discovery has matched every service with this client.
+    async fn matched(&self, node: &mut RosNode<()>) {
+        let matching = async {
+            self.get_state.wait_for_service(node.inner()).await;
+            self.change_state.wait_for_service(node.inner()).await;
+            self.available.wait_for_service(node.inner()).await;
+            self.reset.wait_for_service(node.inner()).await;
+        };
+        tokio::time::timeout(ANSWER_LIMIT, matching)
+            .await
+            .expect("the plant's services within the limit");
+    }
+
     fn of(node: &mut RosNode<()>, target: &str) -> Self {
         let service = |name: &str| format!("{target}/{name}");
         Self {
@@ -103,17 +124,19 @@ impl Managed {
                 label: label.to_owned(),
             },
         };
-        answered("change_state", || {
-            self.change_state.async_call_service(request.clone())
-        })
+        once(
+            "change_state",
+            self.change_state.async_call_service(request),
+        )
         .await
         .success
     }
 
     async fn reset(&self) -> TriggerResponse {
-        answered("reset_estop", || {
-            self.reset.async_call_service(TriggerRequest::default())
-        })
+        once(
+            "reset_estop",
+            self.reset.async_call_service(TriggerRequest::default()),
+        )
         .await
     }
 }
@@ -198,6 +221,7 @@ fn a_client_drives_the_plant_through_its_lifecycle_and_it_ticks_only_while_activ
         let quiet = Duration::from_secs(1);
 
         assert_eq!(managed.state().await, "unconfigured");
+        managed.matched(&mut node).await;
         assert!(!managed.change("activate").await, "activated unconfigured");
         assert!(managed.change("configure").await);
         assert_eq!(managed.state().await, "inactive");
@@ -302,6 +326,7 @@ fn a_deactivated_plant_stands_still_and_goes_on_once_activated_and_reset() {
         )
         .await;
         assert_eq!(heard, Ok(20), "the graph did not get going");
+        managed.matched(&mut node).await;
         assert!(managed.change("deactivate").await);
         assert_eq!(managed.state().await, "inactive");
         tokio::time::sleep(inactive_for).await;
@@ -317,9 +342,8 @@ fn a_deactivated_plant_stands_still_and_goes_on_once_activated_and_reset() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
     let found = read_mcap(&runs.path().join("default/run.mcap"));
-    // 210 ticks, and the one the deactivation cut short (its state published, not stepped)
-    // published again when the plant went on.
-    assert_eq!(found["counts"]["/cdpm/joint_states"], 211, "{stderr}");
+    // One state a tick: the tick the deactivation cut short ended as a stop.
+    assert_eq!(found["counts"]["/cdpm/joint_states"], 210, "{stderr}");
     let stamps = support::tick_stamps(&found);
     let gaps: Vec<(usize, i64)> = stamps
         .windows(2)

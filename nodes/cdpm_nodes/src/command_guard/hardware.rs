@@ -72,11 +72,6 @@ impl HardwareOutput {
         })
     }
 
-    /// The interface the set-points go to.
-    pub fn interface(&self) -> HardwareInterface {
-        self.interface
-    }
-
     /// The hardware set-points for cable `lengths` and carriage `heights`.
     pub fn command(&self, lengths: &[f64], heights: &[f64]) -> HardwareCommand {
         let value = |index: usize| match index.checked_sub(self.cables) {

@@ -17,7 +17,7 @@ use cdpm_ros::{Publisher, RosNode, names};
 use futures::StreamExt;
 
 use super::{GuardConfig, GuardStep, GuardTick, HardwareCommand, HardwareInterface};
-use crate::plant::{Safety, TickOutcome, on_safety, refuse_reset, safety_events};
+use crate::plant::{NOT_ACTIVE, Safety, TickOutcome, on_safety, refuse_reset, safety_events};
 
 /// Where the set-points go: the one publisher of the interface asked for.
 enum Hardware {
@@ -89,7 +89,32 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
     let mut active = false;
 
     loop {
+        // Safety first: a reset sent before an activation is refused, never taken by it.
         let steps: Vec<GuardStep> = tokio::select! {
+            biased;
+            event = safety.next() => match (event, configured.as_mut()) {
+                (Some(Safety::Reset(request)), Some(tick)) if active => {
+                    on_safety(Some(Safety::Reset(request)), &reset, tick.plant(), &log, &mut reset_warnings).await?;
+                    Vec::new()
+                }
+                (Some(Safety::Reset(request)), _) => {
+                    refuse_reset(&reset, request, NOT_ACTIVE, &log, &mut reset_warnings).await;
+                    Vec::new()
+                }
+                (event, Some(tick)) => {
+                    on_safety(event, &reset, tick.plant(), &log, &mut reset_warnings).await?;
+                    // A pressed e-stop holds the robot now, not when the commands come.
+                    match (active, tick.plant().estop_latched(Instant::now())) {
+                        (true, Some(_)) => tick.step_now(Instant::now()).into_iter().collect(),
+                        _ => Vec::new(),
+                    }
+                }
+                (event, None) => match event {
+                    Some(Safety::Estop(_)) => Vec::new(),
+                    Some(Safety::Ended(what)) => return Err(format!("{what} ended")),
+                    _ => return Err("estop and ~/reset_estop ended".into()),
+                },
+            },
             pending = lifecycle.next() => {
                 let pending = pending.ok_or("the lifecycle services ended")?;
                 let step = pending.step();
@@ -127,29 +152,6 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
                 (Some(_), None) => Vec::new(),
                 (None, _) => return Err("rail_cmd subscription ended".into()),
             },
-            event = safety.next() => match (event, configured.as_mut()) {
-                (Some(Safety::Reset(request)), Some(tick)) if active => {
-                    on_safety(Some(Safety::Reset(request)), &reset, tick.plant(), &log, &mut reset_warnings).await?;
-                    Vec::new()
-                }
-                (Some(Safety::Reset(request)), _) => {
-                    refuse_reset(&reset, request, "the guard is not active: activate it first (ros2 lifecycle set … activate)", &log).await;
-                    Vec::new()
-                }
-                (event, Some(tick)) => {
-                    on_safety(event, &reset, tick.plant(), &log, &mut reset_warnings).await?;
-                    // A pressed e-stop holds the robot now, not when the commands come.
-                    match (active, tick.plant().estop_latched(Instant::now())) {
-                        (true, Some(_)) => tick.step_now(Instant::now()).into_iter().collect(),
-                        _ => Vec::new(),
-                    }
-                }
-                (event, None) => match event {
-                    Some(Safety::Estop(_)) => Vec::new(),
-                    Some(Safety::Ended(what)) => return Err(format!("{what} ended")),
-                    _ => return Err("estop and ~/reset_estop ended".into()),
-                },
-            },
         };
         if let Some(tick) = configured.as_mut() {
             for warning in tick.take_warnings() {
@@ -163,8 +165,8 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
     }
 }
 
-/// Carries out a lifecycle step: its outcome, and what it sends (a deactivation holds the
-/// robot where it stands).
+/// Carries out a lifecycle step: its outcome, and what it sends (a deactivation ends the tick
+/// in progress as a stop, holding the robot where it stands).
 fn transition(
     step: Step,
     configured: &mut Option<GuardTick>,

@@ -81,11 +81,6 @@ impl GuardTick {
         &mut self.plant
     }
 
-    /// Which controller the set-points go to.
-    pub fn hardware(&self) -> &HardwareOutput {
-        &self.hardware
-    }
-
     /// The driver's `joint_states`: it starts a tick, after stepping the one before if its
     /// commands never all came, and steps it too if its commands came first. A state not after
     /// the newest is dropped with the reason; a malformed one or one out of limits stops the

@@ -20,7 +20,7 @@ pub use config::{PlantConfig, PlantMode};
 pub use estop::{Latched, STILL_LISTENING};
 pub use pacer::tick_start;
 pub use serve::serve;
-pub(crate) use serve::{Safety, on_safety, refuse_reset, safety_events};
+pub(crate) use serve::{NOT_ACTIVE, Safety, on_safety, refuse_reset, safety_events};
 pub use tick::{PlantStep, PlantTick, StopCause, TickOutcome};
 
 /// Longest a realtime plant waits for `wait_for_readers` before its first tick.

@@ -174,13 +174,14 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
     let mut lifecycle = node.lifecycle(config.autostart)?;
     let mut configured: Option<PlantTick> = None;
     loop {
-        // Not active: no tick; resets are refused, e-stops still latch.
+        // Not active: no tick; resets are refused, e-stops still latch. Safety first: a reset
+        // sent before an activation is refused, never taken by the activation that follows.
         let pending = tokio::select! {
-            pending = lifecycle.next() => pending.ok_or("the lifecycle services ended")?,
+            biased;
             event = io.safety.next() => {
                 match (event, configured.as_mut()) {
                     (Some(Safety::Reset(request)), _) => {
-                        refuse_reset(io.reset, request, "the plant is not active: activate it first (ros2 lifecycle set … activate)", &log).await;
+                        refuse_reset(io.reset, request, NOT_ACTIVE, &log, &mut io.reset_warnings).await;
                     }
                     (event, Some(tick)) => on_safety(event, io.reset, tick, &log, &mut io.reset_warnings).await?,
                     (Some(Safety::Estop(_)), None) => {}
@@ -189,6 +190,7 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
                 }
                 continue;
             }
+            pending = lifecycle.next() => pending.ok_or("the lifecycle services ended")?,
         };
         match pending.step() {
             Step::Configure => {
@@ -244,15 +246,20 @@ fn configure(config: &PlantConfig) -> Result<PlantTick, String> {
     Ok(tick)
 }
 
-/// Answers a reset request with a refusal: `why`.
+/// Why a reset is refused while the node is not active.
+pub(crate) const NOT_ACTIVE: &str = "not active: activate it first (ros2 lifecycle set … activate)";
+
+/// Answers a reset request with a refusal: `why` (said through `warnings`: anyone may ask at
+/// any rate).
 pub(crate) async fn refuse_reset(
     server: &Server<TriggerRequest, TriggerResponse>,
     request: ReadResult<(RmwRequestId, TriggerRequest)>,
     why: &str,
     log: &NodeLog,
+    warnings: &mut Throttle,
 ) {
     let Ok((id, _)) = request else { return };
-    log.warn(format!("~/reset_estop refused: {why}"));
+    warnings.warn(log, format_args!("~/reset_estop refused: {why}"));
     let response = TriggerResponse {
         success: false,
         message: why.to_owned(),
@@ -261,7 +268,8 @@ pub(crate) async fn refuse_reset(
 }
 
 /// The plant while active: it waits for a reset, then ticks until the ticks asked for are
-/// run (`None`) or a transition leaves the active state (returned, for the caller to finish).
+/// run (`None`) or a transition leaves the active state (returned, for the caller to finish;
+/// a tick in progress ends as a stop first).
 async fn run_active(
     node: &mut RosNode<PlantConfig>,
     tick: &mut PlantTick,
@@ -271,7 +279,7 @@ async fn run_active(
     let config = node.config();
     let log = node.log().clone();
     let lockstep = config.mode == PlantMode::Lockstep;
-    if !lockstep && config.wait_for_readers > 0 {
+    if !lockstep && config.wait_for_readers > 0 && tick.ticks_run() == 0 {
         let wanted = usize::try_from(config.wait_for_readers).unwrap_or(usize::MAX);
         let waited = Instant::now();
         loop {
@@ -320,7 +328,9 @@ async fn run_active(
         crate::publish(&io.joint_states, "joint_states", state, &log);
         let mut next = tick.next_on_schedule();
 
-        // Wait for this tick's commands (lockstep) or for the next tick (realtime).
+        // Wait for this tick's commands (lockstep) or for the next tick (realtime), or for a
+        // transition out of active.
+        let mut leaving = None;
         let deadline = tokio::time::sleep(Duration::from_secs_f64(config.lockstep_timeout_s));
         let mut deadline = std::pin::pin!(deadline);
         while !(lockstep && tick.ready()) {
@@ -344,7 +354,13 @@ async fn run_active(
                     None => return Err("pose_cmd subscription ended".into()),
                 },
                 event = io.safety.next() => on_safety(event, io.reset, tick, &log, &mut io.reset_warnings).await?,
-                pending = lifecycle.next() => return Ok(Some(pending.ok_or("the lifecycle services ended")?)),
+                pending = lifecycle.next() => {
+                    // The tick whose state is out ends as a stop, latched, where the platform
+                    // stands: every published state is a tick run.
+                    leaving = Some(pending.ok_or("the lifecycle services ended")?);
+                    tick.deactivate();
+                    break;
+                }
                 started = pacer.next_start() => {
                     next = started;
                     break;
@@ -370,6 +386,9 @@ async fn run_active(
             log.warn(format!("tick {}: {}", step.tick, step.outcome));
         }
         node.diagnostics().update(step.status);
+        if leaving.is_some() {
+            return Ok(leaving);
+        }
         if config.ticks > 0 && tick.ticks_run() >= config.ticks {
             log.info(tick.summary());
             return Ok(None);
