@@ -32,6 +32,8 @@ use crate::throttle::Throttle;
 #[derive(Debug)]
 pub struct Pending {
     step: Step,
+    /// The transition's label, e.g. `configure`.
+    label: &'static str,
     /// Asked by the node's own `autostart`, not by a request.
     autostart: bool,
     outcome: oneshot::Sender<Result<(), String>>,
@@ -48,22 +50,12 @@ impl Pending {
     /// `success: false` and the node waits for the next.
     pub fn finish(self, outcome: Result<(), String>) -> Result<(), String> {
         let fatal = match (&outcome, self.autostart) {
-            (Err(e), true) => Some(format!("{}: {e}", step_name(self.step))),
+            (Err(e), true) => Some(format!("{}: {e}", self.label)),
             _ => None,
         };
         // The services' task ends only with the node.
         self.outcome.send(outcome).ok();
         fatal.map_or(Ok(()), Err)
-    }
-}
-
-fn step_name(step: Step) -> &'static str {
-    match step {
-        Step::Configure => "configure",
-        Step::Cleanup => "cleanup",
-        Step::Activate => "activate",
-        Step::Deactivate => "deactivate",
-        Step::Shutdown => "shutdown",
     }
 }
 
@@ -251,6 +243,7 @@ impl Task {
         let (outcome_sender, outcome) = oneshot::channel();
         let pending = Pending {
             step,
+            label: edge.label,
             autostart: asked_by.is_none(),
             outcome: outcome_sender,
         };
