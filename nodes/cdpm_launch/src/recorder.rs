@@ -88,39 +88,41 @@ struct Sinks {
 
 /// Records `spec`'s topic; `store` keeps the decoded message too. The file gets every writer's
 /// samples; the summary, on a per-tick topic, only those of the node the tick contract names
-/// (as every node of the graph takes them), so that a second writer cannot change it.
+/// (as every node of the graph takes them), so that a second writer cannot change it. Both come
+/// from one reader, each sample filed before it is tallied: the run that ends once the tally is
+/// complete then finds every tallied sample in its file.
 fn keep<'a, M: RosMessage>(
     node: &mut RosNode<()>,
     spec: &'static TopicSpec,
     sinks: Sinks,
     store: Option<fn(&mut Recording, M)>,
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
-    let (per_tick, store) = match (store, contract::writer_of(spec)) {
-        (Some(store), Some(_)) => (Some((node.tick_subscription::<M>(spec)?, store)), None),
-        (store, _) => (None, store),
+    let topic = node.resolve(spec.name);
+    let (Some(store), Some(_)) = (store, contract::writer_of(spec)) else {
+        return record_to_file(node, spec, topic, sinks, store);
     };
-    let recorded = record_to_file(node, spec, sinks.clone(), store)?;
-    let Some((subscription, store)) = per_tick else {
-        return Ok(recorded);
-    };
-    let stored = async move {
-        let mut stream = std::pin::pin!(subscription.decoded(&sinks.log));
+    let subscription = node.tick_subscription::<M>(spec)?;
+    Ok(async move {
+        // The file is closed only after this task is dropped: a send cannot fail here.
+        let file_each = |(message, _): &(M, _)| {
+            to_file(&sinks, spec, &topic, message);
+        };
+        let mut stream = std::pin::pin!(subscription.decoded_seeing_all(&sinks.log, file_each));
         while let Some((message, _)) = stream.next().await {
             store(
                 &mut sinks.recording.lock().unwrap_or_else(|e| e.into_inner()),
                 message,
             );
         }
-    };
-    Ok(futures::future::join(recorded, stored)
-        .map(|_| ())
-        .boxed_local())
+    }
+    .boxed_local())
 }
 
-/// Records every sample of `spec`'s topic to the file; `store` keeps the decoded message too.
+/// Records every sample of `spec`'s `topic` to the file; `store` keeps the decoded message too.
 fn record_to_file<'a, M: RosMessage>(
     node: &mut RosNode<()>,
     spec: &'static TopicSpec,
+    topic: String,
     sinks: Sinks,
     store: Option<fn(&mut Recording, M)>,
 ) -> Result<LocalBoxFuture<'a, ()>, String> {
@@ -130,7 +132,6 @@ fn record_to_file<'a, M: RosMessage>(
         true => Readers::AnyPublisher(Box::new(node.external_subscription::<M>(spec)?)),
         false => Readers::Graph(Box::new(node.subscription::<M>(spec)?)),
     };
-    let topic = node.resolve(spec.name);
     Ok(async move {
         let mut stream = std::pin::pin!(reader.async_stream());
         while let Some(received) = stream.next().await {
@@ -143,23 +144,7 @@ fn record_to_file<'a, M: RosMessage>(
                     continue;
                 }
             };
-            // Our encoding is byte-identical to ROS 2's (msgs/tests/golden_cdr.rs).
-            let cdr = match cdr_encoding::to_vec::<M, LittleEndian>(&message) {
-                Ok(body) => CDR_LE.iter().copied().chain(body).collect(),
-                Err(e) => {
-                    sinks.log.warn(format!("{topic}: not recorded: {e}"));
-                    continue;
-                }
-            };
-            let raw = RawMessage {
-                topic: topic.clone(),
-                interface: M::interface_name(),
-                offered: offered_as(spec),
-                received_ns: u64::try_from(cdpm_ros::clock::wall_time().to_nanos()).unwrap_or(0),
-                cdr,
-            };
-            if sinks.file.send(raw).is_err() {
-                // The file is closed: the run is over.
+            if !to_file(&sinks, spec, &topic, &message) {
                 return;
             }
             if let Some(store) = store {
@@ -171,6 +156,27 @@ fn record_to_file<'a, M: RosMessage>(
         }
     }
     .boxed_local())
+}
+
+/// Sends `message` of `spec`'s `topic` to the file as CDR; false once the file is closed (the run
+/// is over). One that does not encode is logged and skipped.
+fn to_file<M: RosMessage>(sinks: &Sinks, spec: &TopicSpec, topic: &str, message: &M) -> bool {
+    // Our encoding is byte-identical to ROS 2's (msgs/tests/golden_cdr.rs).
+    let cdr = match cdr_encoding::to_vec::<M, LittleEndian>(message) {
+        Ok(body) => CDR_LE.iter().copied().chain(body).collect(),
+        Err(e) => {
+            sinks.log.warn(format!("{topic}: not recorded: {e}"));
+            return true;
+        }
+    };
+    let raw = RawMessage {
+        topic: topic.to_owned(),
+        interface: M::interface_name(),
+        offered: offered_as(spec),
+        received_ns: u64::try_from(cdpm_ros::clock::wall_time().to_nanos()).unwrap_or(0),
+        cdr,
+    };
+    sinks.file.send(raw).is_ok()
 }
 
 /// Subscribes `node` to every topic of the graph, once the nodes composed with it have their

@@ -376,8 +376,19 @@ impl<M: RosMessage> TickSubscription<M> {
     /// Every sample that decodes and comes from the expected node, as it arrives; the others are
     /// reported on `log`, once per writer.
     pub fn decoded(&self, log: &NodeLog) -> impl Stream<Item = Delivery<M>> + use<'_, M> {
+        self.decoded_seeing_all(log, |_| {})
+    }
+
+    /// As [`Self::decoded`], with `each` shown every sample that decodes first, whichever node
+    /// wrote it: a recorder files them all from the same reader, so that what it tallies is
+    /// always in its file already.
+    pub fn decoded_seeing_all<'a, F: FnMut(&Delivery<M>) + 'a>(
+        &'a self,
+        log: &NodeLog,
+        each: F,
+    ) -> impl Stream<Item = Delivery<M>> + use<'a, M, F> {
         from_writer(
-            self.readers.decoded(log),
+            self.readers.decoded(log).inspect(each),
             self.topic(),
             &self.expected,
             &self.owners,
