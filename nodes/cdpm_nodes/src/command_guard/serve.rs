@@ -10,7 +10,7 @@ use cdpm_msgs::std_msgs::{Bool, Float64MultiArray};
 use cdpm_msgs::std_srvs::{TriggerRequest, TriggerResponse, trigger_type};
 use cdpm_msgs::trajectory_msgs::JointTrajectory;
 use cdpm_ros::clock::wall_time;
-use cdpm_ros::lifecycle::Step;
+use cdpm_ros::lifecycle::{Managed, Step};
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::throttle::Throttle;
 use cdpm_ros::{Publisher, RosNode, names};
@@ -83,16 +83,16 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
         Throttle::default(),
         Throttle::default(),
     );
-    // Configured, and whether active. While not active, the driver's states and the graph's
-    // commands are taken and dropped: an activation starts from the robot as it is then.
-    let mut configured: Option<GuardTick> = None;
-    let mut active = false;
+    // While not active, the driver's states and the graph's commands are taken and dropped: an
+    // activation starts from the robot as it is then.
+    let mut managed = Managed::<GuardTick>::default();
 
     loop {
+        let active = managed.active().is_some();
         // Safety first: a reset sent before an activation is refused, never taken by it.
         let steps: Vec<GuardStep> = tokio::select! {
             biased;
-            event = safety.next() => match (event, configured.as_mut()) {
+            event = safety.next() => match (event, managed.configured()) {
                 (Some(Safety::Reset(request)), Some(tick)) if active => {
                     on_safety(Some(Safety::Reset(request)), &reset, tick.plant(), &log, &mut reset_warnings).await?;
                     Vec::new()
@@ -118,10 +118,7 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
             pending = lifecycle.next() => {
                 let pending = pending.ok_or("the lifecycle services ended")?;
                 let step = pending.step();
-                let (outcome, steps) = transition(step, &mut configured, &mut active, node, &log);
-                if let (Step::Configure, Some(tick), true) = (step, configured.as_mut(), pressed.get()) {
-                    tick.plant().estop(true, Instant::now());
-                }
+                let (outcome, steps) = transition(step, &mut managed, node, pressed.get(), &log);
                 pending.finish(outcome)?;
                 for step in steps {
                     publish(node, step, &hardware, &plant_hold, &log);
@@ -131,7 +128,7 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
                 }
                 continue;
             }
-            received = states.next() => match (received, configured.as_mut().filter(|_| active)) {
+            received = states.next() => match (received, managed.active()) {
                 (Some((state, _)), Some(tick)) => tick.state(&state, Instant::now()).unwrap_or_else(|e| {
                     state_warnings.warn(&log, format_args!("joint_states refused: {e}"));
                     Vec::new()
@@ -139,7 +136,7 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
                 (Some(_), None) => Vec::new(),
                 (None, _) => return Err("joint_states subscription ended".into()),
             },
-            received = winch.next() => match (received, configured.as_mut().filter(|_| active)) {
+            received = winch.next() => match (received, managed.active()) {
                 (Some((command, _)), Some(tick)) => tick
                     .winch(command, Instant::now(), wall_time().to_nanos())
                     .into_iter()
@@ -147,13 +144,13 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
                 (Some(_), None) => Vec::new(),
                 (None, _) => return Err("winch_cmd subscription ended".into()),
             },
-            received = rail.next() => match (received, configured.as_mut().filter(|_| active)) {
+            received = rail.next() => match (received, managed.active()) {
                 (Some((command, _)), Some(tick)) => tick.rail(command, Instant::now()).into_iter().collect(),
                 (Some(_), None) => Vec::new(),
                 (None, _) => return Err("rail_cmd subscription ended".into()),
             },
         };
-        if let Some(tick) = configured.as_mut() {
+        if let Some(tick) = managed.configured() {
             for warning in tick.take_warnings() {
                 command_warnings.warn(&log, warning);
             }
@@ -165,53 +162,41 @@ pub async fn serve(node: &mut RosNode<GuardConfig>) -> Result<(), String> {
     }
 }
 
-/// Carries out a lifecycle step: its outcome, and what it sends (a deactivation ends the tick
-/// in progress as a stop, holding the robot where it stands).
+/// Carries out a lifecycle step: its outcome, and what it sends. Configured, it listens for a
+/// standing e-stop, latched already if one was `pressed`; a deactivation ends the tick in
+/// progress as a stop, holding the robot where it stands.
 fn transition(
     step: Step,
-    configured: &mut Option<GuardTick>,
-    active: &mut bool,
+    managed: &mut Managed<GuardTick>,
     node: &RosNode<GuardConfig>,
+    pressed: bool,
     log: &NodeLog,
 ) -> (Result<(), String>, Vec<GuardStep>) {
-    match step {
-        Step::Configure => {
-            let config = node.config();
-            let outcome = crate::load_robot(&config.plant.robot_file)
-                .and_then(|robot| GuardTick::new(robot, &config))
-                .map(|mut tick| {
-                    let listen = std::time::Duration::from_secs_f64(config.plant.estop_listen_s);
-                    tick.plant()
-                        .listen_for_standing_estop(Instant::now() + listen);
-                    *configured = Some(tick);
-                });
-            (outcome, Vec::new())
+    let config = node.config();
+    let configure = || {
+        let mut tick = GuardTick::new(crate::load_robot(&config.plant.robot_file)?, &config)?;
+        let now = Instant::now();
+        let listen = std::time::Duration::from_secs_f64(config.plant.estop_listen_s);
+        tick.plant().listen_for_standing_estop(now + listen);
+        if pressed {
+            tick.plant().estop(true, now);
         }
-        Step::Cleanup => {
-            *configured = None;
+        Ok(tick)
+    };
+    match (step, managed.step(step, configure)) {
+        (_, Err(e)) => (Err(e), Vec::new()),
+        (Step::Activate, Ok(_)) => {
+            log.info(format!(
+                "holding the robot until reset: call ~/reset_estop (ros2 service call {}/reset_estop std_srvs/srv/Trigger)",
+                node.fully_qualified_name()
+            ));
             (Ok(()), Vec::new())
         }
-        Step::Activate => match configured {
-            None => (Err("not configured".into()), Vec::new()),
-            Some(_) => {
-                *active = true;
-                log.info(format!(
-                    "holding the robot until reset: call ~/reset_estop (ros2 service call {}/reset_estop std_srvs/srv/Trigger)",
-                    node.fully_qualified_name()
-                ));
-                (Ok(()), Vec::new())
-            }
-        },
-        Step::Deactivate | Step::Shutdown => {
-            let was_active = std::mem::take(active);
-            let steps = match configured.as_mut().filter(|_| was_active) {
-                Some(tick) => {
-                    tick.plant().deactivate();
-                    tick.step_now(Instant::now()).into_iter().collect()
-                }
-                None => Vec::new(),
-            };
+        (Step::Deactivate | Step::Shutdown, Ok(Some(was_active))) => {
+            was_active.plant().deactivate();
+            let steps = was_active.step_now(Instant::now()).into_iter().collect();
             (Ok(()), steps)
         }
+        (_, Ok(_)) => (Ok(()), Vec::new()),
     }
 }

@@ -8,7 +8,7 @@ use cdpm_msgs::geometry_msgs::PoseStamped;
 use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::tf2_msgs::TFMessage;
 use cdpm_ros::clock::RosClock;
-use cdpm_ros::lifecycle::Step;
+use cdpm_ros::lifecycle::{Managed, Step};
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::qos::Purpose;
 use cdpm_ros::throttle::Throttle;
@@ -77,40 +77,27 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
     // Said at most once a second: one per joint_states.
     let mut state_warnings = Throttle::default();
     let mut lifecycle = node.lifecycle(config.autostart)?;
-    // Configured, and whether active. While inactive nothing is read: what comes waits in the
-    // per-tick topics' history for the activation.
-    let mut configured: Option<KinematicsTick> = None;
-    let mut active = false;
+    // While inactive nothing is read: what comes waits in the per-tick topics' history for the
+    // activation.
+    let mut managed = Managed::<KinematicsTick>::default();
     loop {
+        let active = managed.active().is_some();
         tokio::select! {
             pending = lifecycle.next() => {
                 let pending = pending.ok_or("the lifecycle services ended")?;
                 let step = pending.step();
-                let outcome = match (step, configured.is_some()) {
-                    (Step::Configure, _) => crate::load_robot(&node.config().robot_file)
-                        .map(|robot| configured = Some(KinematicsTick::new(robot, &node.config()))),
-                    (Step::Cleanup, _) => {
-                        configured = None;
-                        Ok(())
-                    }
-                    (Step::Activate, false) => Err("not configured".into()),
-                    (Step::Activate, true) => {
-                        active = true;
-                        Ok(())
-                    }
-                    (Step::Deactivate | Step::Shutdown, _) => {
-                        active = false;
-                        Ok(())
-                    }
+                let configure = || {
+                    let robot = crate::load_robot(&node.config().robot_file)?;
+                    Ok(KinematicsTick::new(robot, &node.config()))
                 };
-                pending.finish(outcome)?;
+                pending.finish(managed.step(step, configure).map(|_| ()))?;
                 if step == Step::Shutdown {
                     return Ok(());
                 }
             }
             inputs = commands.next(), if active => {
                 let Some((stamp, (pose, rail, state), (clearance, tensions))) = inputs else { return Ok(()) };
-                let Some(tick) = configured.as_mut() else { continue };
+                let Some(tick) = managed.active() else { continue };
                 crate::apply_updates(&mut updates, tick);
                 match tick.command(stamp, (&pose, &rail, &state), (&clearance, &tensions)) {
                     Ok(output) => {
@@ -124,7 +111,7 @@ pub async fn serve(node: &mut RosNode<KinematicsConfig>) -> Result<(), String> {
             }
             measured = measurements.next(), if active => {
                 let Some((state, _)) = measured else { return Ok(()) };
-                let Some(tick) = configured.as_mut() else { continue };
+                let Some(tick) = managed.active() else { continue };
                 if !state_gate.admits(state.header.stamp) {
                     continue;
                 }

@@ -20,7 +20,7 @@ use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs::Bool;
 use cdpm_msgs::std_srvs::{TriggerRequest, TriggerResponse, trigger_type};
 use cdpm_ros::clock::wall_time;
-use cdpm_ros::lifecycle::{Lifecycle, Pending, Step};
+use cdpm_ros::lifecycle::{Lifecycle, Managed, Pending, Step};
 use cdpm_ros::logging::NodeLog;
 use cdpm_ros::{ExternalSubscription, Publisher, RosNode, names};
 use futures::{Stream, StreamExt};
@@ -172,14 +172,14 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
         reset_warnings: Throttle::default(),
     };
     let mut lifecycle = node.lifecycle(config.autostart)?;
-    let mut configured: Option<PlantTick> = None;
+    let mut managed = Managed::<PlantTick>::default();
     loop {
         // Not active: no tick; resets are refused, e-stops still latch. Safety first: a reset
         // sent before an activation is refused, never taken by the activation that follows.
         let pending = tokio::select! {
             biased;
             event = io.safety.next() => {
-                match (event, configured.as_mut()) {
+                match (event, managed.configured()) {
                     (Some(Safety::Reset(request)), _) => {
                         refuse_reset(io.reset, request, NOT_ACTIVE, &log, &mut io.reset_warnings).await;
                     }
@@ -192,57 +192,48 @@ pub async fn serve(node: &mut RosNode<PlantConfig>) -> Result<(), String> {
             }
             pending = lifecycle.next() => pending.ok_or("the lifecycle services ended")?,
         };
-        match pending.step() {
-            Step::Configure => {
-                let outcome = configure(&node.config()).map(|mut tick| {
-                    if pressed.get() {
-                        tick.estop(true, Instant::now());
-                    }
-                    configured = Some(tick);
-                });
-                pending.finish(outcome)?;
-            }
-            Step::Cleanup => {
-                configured = None;
-                pending.finish(Ok(()))?;
-            }
-            Step::Activate => {
-                let Some(tick) = configured.as_mut() else {
-                    pending.finish(Err("not configured".into()))?;
-                    continue;
-                };
-                pending.finish(Ok(()))?;
-                let Some(leaving) = run_active(node, tick, &mut io, &mut lifecycle).await? else {
-                    return Ok(()); // the ticks asked for are run
-                };
-                // Deactivated or shut down: stopped where it stands, and latched.
-                tick.deactivate();
-                let shutdown = leaving.step() == Step::Shutdown;
-                leaving.finish(Ok(()))?;
-                if shutdown {
+        let step = pending.step();
+        let outcome = managed.step(step, || configure(&node.config(), pressed.get()));
+        let tick = match (step, outcome) {
+            (Step::Activate, Ok(Some(tick))) => tick,
+            (_, outcome) => {
+                pending.finish(outcome.map(|_| ()))?;
+                if step == Step::Shutdown {
                     return Ok(());
                 }
+                continue;
             }
-            // From inactive or unconfigured there is nothing to deactivate.
-            Step::Deactivate => pending.finish(Ok(()))?,
-            Step::Shutdown => {
-                pending.finish(Ok(()))?;
-                return Ok(());
-            }
+        };
+        pending.finish(Ok(()))?;
+        let Some(leaving) = run_active(node, tick, &mut io, &mut lifecycle).await? else {
+            return Ok(()); // the ticks asked for are run
+        };
+        // Deactivated or shut down: stopped where it stands, and latched.
+        if let Some(was_active) = managed.leave_active() {
+            was_active.deactivate();
+        }
+        let shutdown = leaving.step() == Step::Shutdown;
+        leaving.finish(Ok(()))?;
+        if shutdown {
+            return Ok(());
         }
     }
 }
 
 /// `configure`: the plant at rest at its initial pose and heights, listening for a standing
-/// e-stop before it accepts a reset.
-fn configure(config: &PlantConfig) -> Result<PlantTick, String> {
+/// e-stop before it accepts a reset, latched already if one was `pressed`.
+fn configure(config: &PlantConfig, pressed: bool) -> Result<PlantTick, String> {
     let robot = crate::load_robot(&config.robot_file)?;
     let mut tick = PlantTick::new(
         robot,
         config,
         cdpm_msgs::builtin_interfaces::Time::default(),
     )?;
-    tick.listen_for_standing_estop(Instant::now() + Duration::from_secs_f64(config.estop_listen_s));
+    let now = Instant::now();
+    tick.listen_for_standing_estop(now + Duration::from_secs_f64(config.estop_listen_s));
+    if pressed {
+        tick.estop(true, now);
+    }
     Ok(tick)
 }
 

@@ -283,5 +283,69 @@ impl Machine {
     }
 }
 
+/// What a managed node holds through its transitions: what its `configure` made, and whether it
+/// is active. The steps every managed node takes alike; a node adds only what is its own (the
+/// plant runs its ticks while active, the guard stops the hardware when deactivated).
+#[derive(Debug)]
+pub struct Managed<T> {
+    configured: Option<T>,
+    active: bool,
+}
+
+impl<T> Default for Managed<T> {
+    fn default() -> Self {
+        Self {
+            configured: None,
+            active: false,
+        }
+    }
+}
+
+impl<T> Managed<T> {
+    /// What `configure` made, while the node is active.
+    pub fn active(&mut self) -> Option<&mut T> {
+        self.configured.as_mut().filter(|_| self.active)
+    }
+
+    /// What `configure` made, active or not.
+    pub fn configured(&mut self) -> Option<&mut T> {
+        self.configured.as_mut()
+    }
+
+    /// Carries out `step` (`configure` makes what configure makes), or says why it fails: what
+    /// the step concerns, for the node to add its own part. Configure: what it made.
+    /// Cleanup: nothing. Activate: what becomes active (not configured: an error). Deactivate
+    /// and shutdown: what was active, to be stopped, if anything was.
+    pub fn step(
+        &mut self,
+        step: Step,
+        configure: impl FnOnce() -> Result<T, String>,
+    ) -> Result<Option<&mut T>, String> {
+        match step {
+            Step::Configure => {
+                self.active = false;
+                Ok(Some(self.configured.insert(configure()?)))
+            }
+            Step::Cleanup => {
+                self.active = false;
+                self.configured = None;
+                Ok(None)
+            }
+            Step::Activate => {
+                let configured = self.configured.as_mut().ok_or("not configured")?;
+                self.active = true;
+                Ok(Some(configured))
+            }
+            Step::Deactivate | Step::Shutdown => Ok(self.leave_active()),
+        }
+    }
+
+    /// Deactivates (or shuts down): what was active, to be stopped, if anything was.
+    pub fn leave_active(&mut self) -> Option<&mut T> {
+        let was_active = std::mem::take(&mut self.active);
+        self.configured.as_mut().filter(|_| was_active)
+    }
+}
+
 #[cfg(test)]
 mod tests;

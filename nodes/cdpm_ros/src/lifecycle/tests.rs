@@ -129,3 +129,41 @@ fn the_graph_is_rcls_and_each_state_offers_what_rcl_offers() {
         [0, 1, 2, 3, 4, 10, 11, 12, 13, 14, 15]
     );
 }
+
+#[test]
+fn managed_makes_on_configure_needs_it_to_activate_and_hands_back_what_was_active() {
+    let mut managed = Managed::<u32>::default();
+    let never = || -> Result<u32, String> { panic!("only configure makes") };
+    assert_eq!(
+        managed.step(Step::Activate, never).unwrap_err(),
+        "not configured"
+    );
+    assert_eq!(managed.step(Step::Deactivate, never), Ok(None));
+    assert_eq!(
+        managed.step(Step::Configure, || Err("no robot file".into())),
+        Err("no robot file".into())
+    );
+    assert_eq!(managed.configured(), None);
+    assert_eq!(managed.step(Step::Configure, || Ok(7)), Ok(Some(&mut 7)));
+    assert_eq!(managed.active(), None, "configured, not active");
+    assert_eq!(managed.step(Step::Activate, never), Ok(Some(&mut 7)));
+    *managed.active().unwrap() += 1;
+    assert_eq!(
+        managed.step(Step::Deactivate, never),
+        Ok(Some(&mut 8)),
+        "what was active, to stop"
+    );
+    assert_eq!(managed.active(), None);
+    assert_eq!(
+        managed.step(Step::Shutdown, never),
+        Ok(None),
+        "nothing active"
+    );
+    assert_eq!(managed.configured(), Some(&mut 8), "inactive keeps it");
+    assert_eq!(managed.step(Step::Cleanup, never), Ok(None));
+    assert_eq!(managed.configured(), None);
+    assert_eq!(
+        managed.step(Step::Activate, never).unwrap_err(),
+        "not configured"
+    );
+}
