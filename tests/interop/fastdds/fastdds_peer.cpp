@@ -21,6 +21,7 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -111,13 +112,42 @@ DomainParticipantQos loopback_participant(int domain) {
     return qos;
 }
 
+// What discovery found, on stderr (the test shows it when the peer fails): which participants,
+// which of their writers, and which of ours matched, with the time since the start.
+class DiscoveryLog : public DomainParticipantListener {
+public:
+    void on_participant_discovery(DomainParticipant*,
+                                  eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+        say("participant " + std::string(info.info.m_participantName.c_str()) + " status " +
+            std::to_string(static_cast<int>(info.status)));
+    }
+    void on_publisher_discovery(DomainParticipant*,
+                                eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+        say("writer on " + std::string(info.info.topicName().c_str()) + " status " +
+            std::to_string(static_cast<int>(info.status)));
+    }
+    void on_subscription_matched(DataReader* reader, const SubscriptionMatchedStatus& status) override {
+        say("reader " + reader->get_topicdescription()->get_name() + " matched " +
+            std::to_string(status.current_count));
+    }
+
+private:
+    void say(const std::string& what) {
+        double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        std::cerr << "fastdds_peer: " << std::fixed << std::setprecision(3) << t << " s: " << what
+                  << std::endl;
+    }
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
     Options options = parse(argc, argv);
     auto* factory = DomainParticipantFactory::get_instance();
-    DomainParticipant* participant =
-        factory->create_participant(options.domain, loopback_participant(options.domain));
+    DiscoveryLog discovery_log;
+    DomainParticipant* participant = factory->create_participant(
+        options.domain, loopback_participant(options.domain), &discovery_log);
     if (participant == nullptr) usage("cannot create the participant");
 
     TypeSupport joint_state_type(new sensor_msgs::msg::dds_::JointState_PubSubType());
