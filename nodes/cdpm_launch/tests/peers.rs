@@ -458,7 +458,10 @@ fn targets_stamped_on_the_system_clock_are_aged_by_their_stamps() {
 /// against the Debian packages) publishes a target pose and reads joint_states and our
 /// `cdpm_msgs/CableTensions` during an `operator.yaml` run. The platform reaches its target (the
 /// lengths it reads are the IK of its pose, to 1e-9), and every allocation it decodes is
-/// feasible, one tension per cable within the robot's limits.
+/// feasible, one tension per cable within the robot's limits. Discovery finds every node of the
+/// graph whole: each one's parameter services, announced first, reach the peer too (a Fast DDS
+/// peer starting with the graph once lost the SEDP samples it had to have repaired, and with
+/// them whole nodes: `vendor/README.md`).
 #[test]
 fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
     if rerun_isolated(
@@ -486,6 +489,29 @@ fn a_fast_dds_peer_drives_the_platform_and_reads_states_and_tensions() {
     peer.args(["--domain", "80", "--joint-states", "40", "--tensions", "30"])
         .args(["--target", &target.map(|v| v.to_string()).join(",")]);
     let lines = peer_lines_ending(launcher, &mut peer, RunEnd::AfterThePeer);
+    let discovered: std::collections::BTreeSet<&str> = lines
+        .iter()
+        .filter_map(|l| l["discovered_writer"].as_str())
+        .collect();
+    let launch: Value = serde_norway::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let nodes = launch["nodes"].as_array().unwrap().iter();
+    let executables = nodes.map(|n| n["executable"].as_str().unwrap());
+    for node in executables.chain(["cdpm_launch", "cdpm_recorder"]) {
+        for service in [
+            "get_parameters",
+            "get_parameter_types",
+            "set_parameters",
+            "set_parameters_atomically",
+            "list_parameters",
+            "describe_parameters",
+        ] {
+            let writer = format!("rr/cdpm/{node}/{service}Reply");
+            assert!(
+                discovered.contains(writer.as_str()),
+                "the Fast DDS peer never discovered {writer}; it found {discovered:?}"
+            );
+        }
+    }
     let states: Vec<&Value> = lines
         .iter()
         .filter(|l| l["topic"] == "joint_states")

@@ -2,7 +2,8 @@
 // the cdpm graph as a ROS 2 node on Fast DDS would (topics `rt/<name>`, types
 // `<package>::msg::dds_::<Type>_` from ros2_types.idl, XCDR1), publishes a target pose on
 // `target_pose` every 100 ms, and reads `joint_states` and our `cdpm_msgs/CableTensions` on
-// `tensions`, printing each sample as a JSON line. Discovery is unicast to 127.0.0.1 only.
+// `tensions`, printing each sample, and each writer discovery finds, as a JSON line. Discovery
+// is unicast to 127.0.0.1 only.
 //
 //   fastdds_peer --domain 80 --namespace /cdpm --target 3.05,3.5,4.0,0,0,0,1 \
 //       --joint-states 40 --tensions 20 --timeout 60
@@ -14,6 +15,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -112,8 +114,17 @@ DomainParticipantQos loopback_participant(int domain) {
     return qos;
 }
 
-// What discovery found, on stderr (the test shows it when the peer fails): which participants,
-// which of their writers, and which of ours matched, with the time since the start.
+// One line at a time on stdout: discovery callbacks come on Fast DDS's threads.
+std::mutex output;
+
+void print_line(const std::string& line) {
+    std::lock_guard<std::mutex> lock(output);
+    std::cout << line << std::endl;
+}
+
+// What discovery found: each writer discovered as a JSON line on stdout (the test checks that
+// every node of the graph is seen whole), and on stderr, with the time since the start, which
+// participants, which writers and which of our readers matched (shown when the peer fails).
 class DiscoveryLog : public DomainParticipantListener {
 public:
     void on_participant_discovery(DomainParticipant*,
@@ -123,8 +134,11 @@ public:
     }
     void on_publisher_discovery(DomainParticipant*,
                                 eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
-        say("writer on " + std::string(info.info.topicName().c_str()) + " status " +
-            std::to_string(static_cast<int>(info.status)));
+        std::string topic = info.info.topicName().c_str();
+        say("writer on " + topic + " status " + std::to_string(static_cast<int>(info.status)));
+        if (info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER) {
+            print_line("{\"discovered_writer\": \"" + topic + "\"}");
+        }
     }
     void on_subscription_matched(DataReader* reader, const SubscriptionMatchedStatus& status) override {
         say("reader " + reader->get_topicdescription()->get_name() + " matched " +
@@ -177,7 +191,7 @@ int main(int argc, char** argv) {
     DataWriter* targets = publisher->create_datawriter(topic("target_pose", pose_type), writer_qos);
     if (joint_states == nullptr || tensions == nullptr || targets == nullptr)
         usage("cannot create the readers and writer");
-    std::cout << "{\"ready\": true}" << std::endl;
+    print_line("{\"ready\": true}");
 
     geometry_msgs::msg::dds_::PoseStamped_ target;
     target.header().frame_id("world");
@@ -208,20 +222,24 @@ int main(int argc, char** argv) {
         while (joint_states->take_next_sample(&state, &info) == ReturnCode_t::RETCODE_OK) {
             if (!info.valid_data) continue;
             ++read_joint_states;
-            std::cout << "{\"topic\": \"joint_states\", \"stamp_ns\": " << nanos(state.header().stamp())
-                      << ", \"name\": " << quoted(state.name()) << ", \"position\": "
-                      << numbers(state.position()) << ", \"velocity\": " << numbers(state.velocity())
-                      << ", \"effort\": " << numbers(state.effort()) << "}" << std::endl;
+            std::ostringstream line;
+            line << "{\"topic\": \"joint_states\", \"stamp_ns\": " << nanos(state.header().stamp())
+                 << ", \"name\": " << quoted(state.name()) << ", \"position\": "
+                 << numbers(state.position()) << ", \"velocity\": " << numbers(state.velocity())
+                 << ", \"effort\": " << numbers(state.effort()) << "}";
+            print_line(line.str());
         }
         cdpm_msgs::msg::dds_::CableTensions_ allocation;
         while (tensions->take_next_sample(&allocation, &info) == ReturnCode_t::RETCODE_OK) {
             if (!info.valid_data) continue;
             ++read_tensions;
-            std::cout << "{\"topic\": \"tensions\", \"stamp_ns\": " << nanos(allocation.header().stamp())
-                      << ", \"name\": " << quoted(allocation.name()) << ", \"tension\": "
-                      << numbers(allocation.tension()) << ", \"feasible\": "
-                      << (allocation.feasible() ? "true" : "false") << ", \"method\": \""
-                      << allocation.method() << "\"}" << std::endl;
+            std::ostringstream line;
+            line << "{\"topic\": \"tensions\", \"stamp_ns\": " << nanos(allocation.header().stamp())
+                 << ", \"name\": " << quoted(allocation.name()) << ", \"tension\": "
+                 << numbers(allocation.tension()) << ", \"feasible\": "
+                 << (allocation.feasible() ? "true" : "false") << ", \"method\": \""
+                 << allocation.method() << "\"}";
+            print_line(line.str());
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
