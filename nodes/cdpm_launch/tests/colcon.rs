@@ -28,6 +28,23 @@ fn target_dir() -> PathBuf {
     launcher.ancestors().nth(2).unwrap().to_path_buf()
 }
 
+/// Whether cargo sets the environment variable `name` for a test it runs (the Cargo book,
+/// "Environment variables Cargo sets for crates").
+fn is_set_by_cargo_for_a_test(name: &str) -> bool {
+    const PREFIXES: [&str; 2] = ["CARGO_PKG_", "CARGO_BIN_EXE_"];
+    const NAMES: [&str; 8] = [
+        "CARGO",
+        "CARGO_MANIFEST_DIR",
+        "CARGO_MANIFEST_PATH",
+        "CARGO_CRATE_NAME",
+        "CARGO_BIN_NAME",
+        "CARGO_PRIMARY_PACKAGE",
+        "CARGO_TARGET_TMPDIR",
+        "CARGO_RUSTC_CURRENT_DIR",
+    ];
+    PREFIXES.iter().any(|prefix| name.starts_with(prefix)) || NAMES.contains(&name)
+}
+
 /// `colcon build` in a fresh workspace with the repository as its source, sharing this build's
 /// target directory (`scripts/colcon-cargo`): every node's executable in
 /// `install/<package>/lib/<package>/`, the same binary cargo built (one build, not one per
@@ -49,17 +66,26 @@ fn colcon_build_installs_every_node_where_ros2_run_finds_it() {
         .args(["build", "--base-paths"])
         .arg(repo())
         .args(["--packages-skip", "cdpm_msgs", "--executor", "sequential"])
-        // All targets, as `cargo test --workspace` built them: the same features, so the
-        // colcon build finds this test build's artifacts (a space before an option's name is
-        // how colcon takes it as a cargo argument).
-        .args(["--cargo-args", " --all-targets"])
+        // The targets `cargo test --workspace` built, so with the same features: the colcon
+        // build finds this test build's artifacts and compiles nothing (`--all-targets` would
+        // add the benches). A space before an option's name is how colcon takes it as a cargo
+        // argument.
+        .args([
+            "--cargo-args",
+            " --lib",
+            " --bins",
+            " --tests",
+            " --examples",
+        ])
         .current_dir(workspace.path())
         .env("PATH", path)
         .env("CARGO_COMMAND", repo().join("scripts/colcon-cargo"))
         .env("CDPM_CARGO_TARGET_DIR", target_dir());
-    // cargo sets these for the tests it runs; a build inside takes none of them.
+    // Cargo describes the test's own crate to it in these; the build inside is not that crate.
+    // The build's configuration (CARGO_HOME, CARGO_INCREMENTAL, CARGO_PROFILE_*, …) stays: with
+    // CI's CARGO_INCREMENTAL=0 dropped, the colcon build rebuilt the whole workspace (6.5 min).
     for (name, _) in std::env::vars() {
-        if name.starts_with("CARGO_") && name != "CARGO_HOME" {
+        if is_set_by_cargo_for_a_test(&name) {
             command.env_remove(name);
         }
     }
