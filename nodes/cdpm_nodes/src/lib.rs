@@ -104,6 +104,18 @@ pub(crate) mod test_files {
         cdpm_core::human::ScriptedOperator::load(repo(CIRCULAR_OPERATOR)).unwrap()
     }
 
+    /// The people of a checked skeleton `message` in `frames`, as the collision monitor
+    /// measures them.
+    pub fn people(
+        message: &cdpm_msgs::cdpm::HumanSkeletonArray,
+        frames: &crate::collision_monitor::skeletons::Frames,
+        tf: &crate::tf_buffer::TfBuffer,
+        uncertainty_m: f64,
+    ) -> Result<Vec<cdpm_core::human::Person>, String> {
+        use crate::collision_monitor::skeletons;
+        skeletons::people(&skeletons::in_world(message, frames, tf)?, uncertainty_m)
+    }
+
     /// Skeletons in `world` only: no tracker frame.
     pub fn world_frames() -> crate::collision_monitor::skeletons::Frames {
         crate::collision_monitor::skeletons::Frames {

@@ -147,8 +147,8 @@ pub fn azure_kinect_markers(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision_monitor::skeletons::{checked_native, native_person, people};
-    use crate::test_files::{circular_operator, world_frames};
+    use crate::collision_monitor::skeletons::{checked_native, native_person};
+    use crate::test_files::{circular_operator, people, world_frames};
     use crate::tf_buffer::TfBuffer;
     use cdpm_msgs::builtin_interfaces::Time;
 

@@ -1,5 +1,7 @@
-//! Which skeleton sample a tick uses, no DDS. In realtime: the newest, if it is younger than
-//! `skeleton_timeout_s` at the tick. In lockstep: the newest stamped at or before the tick, and
+//! Which skeleton sample a tick uses, no DDS. In realtime: the newest stamped at or before the
+//! tick, if it is younger than `skeleton_timeout_s` at the tick and the tracker was heard within
+//! that time (so a sample stamped ahead of the clock neither shadows the ones after it nor keeps
+//! a silent tracker looking alive). In lockstep: the newest stamped at or before the tick, and
 //! only once a sample stamped at or after it has come (the tracker is past the tick), so that a
 //! run gives the same people whatever the timing. Anything else leaves the people unknown, and
 //! the platform holds. A person who was in a sample less than `skeleton_timeout_s` before the
@@ -29,6 +31,8 @@ pub enum PeopleAt<'a> {
 pub struct PeopleBuffer {
     samples: VecDeque<(i64, Result<Vec<Person>, String>)>,
     timeout_ns: i64,
+    /// When the newest sample taken came, on the clock the ticks are stamped with.
+    last_heard_ns: Option<i64>,
 }
 
 impl PeopleBuffer {
@@ -37,6 +41,7 @@ impl PeopleBuffer {
         Self {
             samples: VecDeque::with_capacity(KEPT),
             timeout_ns: cdpm_core::nanos(timeout_s),
+            last_heard_ns: None,
         }
     }
 
@@ -45,16 +50,22 @@ impl PeopleBuffer {
         self.timeout_ns = cdpm_core::nanos(timeout_s);
     }
 
-    /// A sample stamped `stamp_ns`: its people, or why they are not known; whether it was
-    /// taken. One stamped as one already held (the same sample through a second subscription)
-    /// is ignored; one older than the oldest held is of no use and dropped.
-    pub fn push(&mut self, stamp_ns: i64, people: Result<Vec<Person>, String>) -> bool {
+    /// A sample stamped `stamp_ns` that came at `arrival_ns`: its people, or why they are not
+    /// known; whether it was taken. One stamped as one already held (the same sample through a
+    /// second subscription) is ignored; one older than the oldest held is of no use and dropped.
+    pub fn push(
+        &mut self,
+        stamp_ns: i64,
+        arrival_ns: i64,
+        people: Result<Vec<Person>, String>,
+    ) -> bool {
         let at = self.samples.partition_point(|(s, _)| *s < stamp_ns);
         if self.samples.get(at).is_some_and(|(s, _)| *s == stamp_ns)
             || (at == 0 && self.samples.len() == KEPT)
         {
             return false;
         }
+        self.last_heard_ns = self.last_heard_ns.max(Some(arrival_ns));
         if self.samples.len() == KEPT {
             self.samples.pop_front();
             self.samples.insert(at - 1, (stamp_ns, people));
@@ -76,13 +87,17 @@ impl PeopleBuffer {
         if lockstep && *newest < tick_ns {
             return PeopleAt::NotYet;
         }
-        let chosen = if lockstep {
-            let at = self.samples.partition_point(|(s, _)| *s <= tick_ns);
-            at.checked_sub(1).map(|k| &self.samples[k])
-        } else {
-            self.samples.back()
-        };
-        let Some((stamp, people)) = chosen else {
+        // Sim time stands still while a lockstep tick waits: only realtime can hear silence.
+        let silent_ns = self.last_heard_ns.map_or(0, |heard| tick_ns - heard);
+        if !lockstep && silent_ns > self.timeout_ns {
+            return PeopleAt::Unknown(format!(
+                "no skeleton heard for {:.3} s (skeleton_timeout_s {} s)",
+                silent_ns as f64 / 1e9,
+                self.timeout_ns as f64 / 1e9
+            ));
+        }
+        let at = self.samples.partition_point(|(s, _)| *s <= tick_ns);
+        let Some((stamp, people)) = at.checked_sub(1).map(|k| &self.samples[k]) else {
             return PeopleAt::Unknown("no skeleton stamped at or before the tick".into());
         };
         let age = tick_ns - stamp;
@@ -154,35 +169,43 @@ mod tests {
     fn lockstep_waits_for_the_tracker_to_pass_the_tick_and_takes_the_newest_before() {
         let mut buffer = PeopleBuffer::new(0.5);
         assert_eq!(buffer.at(100 * MS, true), PeopleAt::NotYet);
-        buffer.push(100 * MS, Ok(person("a")));
+        buffer.push(100 * MS, 100 * MS, Ok(person("a")));
         assert_eq!(id(buffer.at(100 * MS, true)), "a");
         assert_eq!(buffer.at(200 * MS, true), PeopleAt::NotYet);
         // Samples may come out of order, and twice.
-        buffer.push(233 * MS, Ok(person("c")));
-        buffer.push(166 * MS, Ok(person("b")));
-        buffer.push(166 * MS, Ok(person("duplicate")));
+        buffer.push(233 * MS, 233 * MS, Ok(person("c")));
+        buffer.push(166 * MS, 166 * MS, Ok(person("b")));
+        buffer.push(166 * MS, 166 * MS, Ok(person("duplicate")));
         assert_eq!(id(buffer.at(200 * MS, true)), "b");
         assert_eq!(id(buffer.at(233 * MS, true)), "c");
     }
 
     #[test]
-    fn realtime_takes_the_newest_while_fresh_and_says_when_it_is_stale() {
+    fn realtime_takes_the_newest_at_the_tick_while_fresh_and_says_when_it_is_stale() {
         let mut buffer = PeopleBuffer::new(0.5);
         assert_eq!(
             buffer.at(0, false),
             PeopleAt::Unknown("no skeleton received yet".into())
         );
-        buffer.push(1000 * MS, Ok(person("a")));
-        buffer.push(1100 * MS, Ok(person("b")));
-        assert_eq!(id(buffer.at(1050 * MS, false)), "b");
+        buffer.push(1000 * MS, 1000 * MS, Ok(person("a")));
+        buffer.push(1100 * MS, 1100 * MS, Ok(person("b")));
+        // b is of a later moment than the tick.
+        assert_eq!(id(buffer.at(1050 * MS, false)), "a");
         assert_eq!(id(buffer.at(1600 * MS, false)), "b");
         assert_eq!(
             buffer.at(1601 * MS, false),
+            PeopleAt::Unknown("no skeleton heard for 0.501 s (skeleton_timeout_s 0.5 s)".into())
+        );
+        // Heard just now, but of a moment too long ago.
+        buffer.push(1101 * MS, 1601 * MS, Ok(person("late")));
+        assert_eq!(
+            buffer.at(1602 * MS, false),
             PeopleAt::Unknown(
                 "the newest skeleton is 0.501 s old (skeleton_timeout_s 0.5 s)".into()
             )
         );
         buffer.push(
+            1700 * MS,
             1700 * MS,
             Err("person \"b\" (native): tracking lost".into()),
         );
@@ -193,13 +216,35 @@ mod tests {
     }
 
     #[test]
+    fn a_sample_stamped_ahead_neither_shadows_later_ones_nor_keeps_a_silent_tracker_alive() {
+        let mut buffer = PeopleBuffer::new(0.5);
+        // 0.9 s ahead of the clock: within what the stamp gate lets through.
+        buffer.push(1900 * MS, 1000 * MS, Ok(person("ahead")));
+        buffer.push(1050 * MS, 1050 * MS, Ok(person("a")));
+        buffer.push(1100 * MS, 1100 * MS, Ok(person("b")));
+        assert_eq!(id(buffer.at(1100 * MS, false)), "b");
+        assert_eq!(id(buffer.at(1600 * MS, false)), "b");
+        // Then nothing comes: the tracker is silent, whatever it stamped ahead.
+        for tick in [1601, 1900, 2000] {
+            assert_eq!(
+                buffer.at(tick * MS, false),
+                PeopleAt::Unknown(format!(
+                    "no skeleton heard for {:.3} s (skeleton_timeout_s 0.5 s)",
+                    (tick - 1100) as f64 / 1e3
+                )),
+                "tick at {tick} ms"
+            );
+        }
+    }
+
+    #[test]
     fn memory_is_bounded_and_old_samples_go_first() {
         let mut buffer = PeopleBuffer::new(0.5);
         for k in 0..1000 {
-            buffer.push(k * MS, Ok(person(&k.to_string())));
+            buffer.push(k * MS, k * MS, Ok(person(&k.to_string())));
         }
         assert_eq!(buffer.samples.len(), KEPT);
-        buffer.push(0, Ok(person("too old")));
+        buffer.push(0, 0, Ok(person("too old")));
         assert_eq!(buffer.samples.front().unwrap().0, (1000 - KEPT as i64) * MS);
         assert_eq!(id(buffer.at(999 * MS, true)), "999");
     }
@@ -208,21 +253,21 @@ mod tests {
     fn a_person_missing_from_the_newest_sample_is_not_taken_as_gone_for_the_timeout() {
         for lockstep in [false, true] {
             let mut buffer = PeopleBuffer::new(0.5);
-            buffer.push(1000 * MS, Ok(person("seen")));
-            buffer.push(1100 * MS, Ok(Vec::new()));
+            buffer.push(1000 * MS, 1000 * MS, Ok(person("seen")));
+            buffer.push(1100 * MS, 1100 * MS, Ok(Vec::new()));
             let gone = "person \"1\" left the view less than skeleton_timeout_s (0.5 s) ago";
             assert_eq!(
                 buffer.at(1100 * MS, lockstep),
                 PeopleAt::Unknown(gone.into()),
                 "lockstep {lockstep}"
             );
-            buffer.push(1500 * MS, Ok(Vec::new()));
+            buffer.push(1500 * MS, 1500 * MS, Ok(Vec::new()));
             assert_eq!(
                 buffer.at(1500 * MS, lockstep),
                 PeopleAt::Unknown(gone.into())
             );
             // Half a second after it was last seen, nobody is there.
-            buffer.push(1501 * MS, Ok(Vec::new()));
+            buffer.push(1501 * MS, 1501 * MS, Ok(Vec::new()));
             assert_eq!(buffer.at(1501 * MS, lockstep), PeopleAt::Known(&[]));
         }
     }

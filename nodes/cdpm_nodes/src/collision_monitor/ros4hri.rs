@@ -217,8 +217,8 @@ pub fn ros4hri_sample(header: &Header, id: &str, skeleton: &Skeleton) -> (TFMess
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision_monitor::skeletons::{checked_native, native_person, people};
-    use crate::test_files::{circular_operator, world_frames};
+    use crate::collision_monitor::skeletons::{checked_native, native_person};
+    use crate::test_files::{circular_operator, people, world_frames};
 
     const STAMP_NS: i64 = 10_000_000_000;
 

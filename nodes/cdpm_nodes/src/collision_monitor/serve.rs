@@ -23,6 +23,12 @@ use super::{CollisionConfig, CollisionTick};
 use crate::stamp_gate::StampGate;
 use crate::tf_buffer::TfBuffer;
 
+/// How long, of wall time, a lockstep tick waits for the tracker to pass it before its people
+/// are taken as unknown. Sim time stands still meanwhile, so nothing moves: a long wait keeps a
+/// loaded machine's run equal to its offline twin, where a wait of `skeleton_timeout_s` would
+/// turn a late scripted operator into a hold.
+const LOCKSTEP_TRACKER_WAIT: Duration = Duration::from_secs(10);
+
 /// A tick waiting, in lockstep, for the tracker to pass it: its inputs and how long it waits.
 struct Waiting {
     stamp: Time,
@@ -62,7 +68,6 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     let mut tick = CollisionTick::new(robot, &config);
     let mut people = PeopleBuffer::new(config.skeleton_timeout_s);
     let (mut frames, mut uncertainty_m) = (config.frames(), config.tracker_uncertainty_m);
-    let mut wait_s = config.skeleton_timeout_s;
     let mut ticks =
         std::pin::pin!(crate::pairing::matched(&poses, &states, log.clone(), &node_clock).fuse());
     let mut waiting: VecDeque<Waiting> = VecDeque::new();
@@ -83,7 +88,7 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
                     stamp,
                     pose,
                     state,
-                    until: Instant::now() + Duration::from_secs_f64(wait_s),
+                    until: Instant::now() + LOCKSTEP_TRACKER_WAIT,
                 }),
                 None => return Ok(()),
             },
@@ -113,20 +118,20 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
             match placement {
                 Placement::Placed(message) => heard.push(message),
                 Placement::GivenUp { stamp, why } => {
-                    people.push(stamp.to_nanos(), Err(why));
+                    people.push(stamp.to_nanos(), node_clock.now().to_nanos(), Err(why));
                 }
             }
         }
         for message in heard.drain(..) {
             intake.take(message, node_clock.now(), &mut people, |m| {
-                skeletons::people(m, &frames, &tf, uncertainty_m)
+                let placed = skeletons::in_world(m, &frames, &tf)?;
+                Ok((skeletons::people(&placed, uncertainty_m)?, placed))
             });
         }
         if crate::apply_updates(&mut updates, &mut tick) {
             let config = updates.borrow().clone();
             people.set_timeout(config.skeleton_timeout_s);
             (frames, uncertainty_m) = (config.frames(), config.tracker_uncertainty_m);
-            wait_s = config.skeleton_timeout_s;
         }
         // Ticks in order, each once its people are known or known to be unknown.
         while let Some(next) = waiting.front() {
@@ -140,7 +145,8 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
                 PeopleAt::Known(known) => Ok(known),
                 PeopleAt::Unknown(why) => Err(why),
                 PeopleAt::NotYet if Instant::now() >= next.until => Err(format!(
-                    "no skeleton stamped at or after the tick within {wait_s} s"
+                    "no skeleton stamped at or after the tick within {} s",
+                    LOCKSTEP_TRACKER_WAIT.as_secs()
                 )),
                 PeopleAt::NotYet => break,
             };
@@ -157,29 +163,41 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
     }
 }
 
-/// Where read skeleton samples go: checked by stamp, placed, kept for the ticks, published.
+/// Where read skeleton samples go: checked by stamp, placed, kept for the ticks; the people
+/// measured go out on `skeletons`, in the world frame.
 struct Intake {
     gate: StampGate,
     out: Option<Publisher<HumanSkeletonArray>>,
     log: NodeLog,
 }
 
+/// The people of a sample and the sample in the world frame, or why they are not known.
+type Measured = Result<(Vec<Person>, HumanSkeletonArray), String>;
+
 impl Intake {
-    /// Takes in `message`, heard at `arrival`: its people, as `place` finds them, go to
-    /// `people`, and the message out on `skeletons` unless it was already in.
+    /// Takes in `message`, heard at `arrival`: the people `measure` finds in it go to `people`
+    /// (or why they are not known), and out on `skeletons` unless the sample was already in.
     fn take(
         &mut self,
         message: HumanSkeletonArray,
         arrival: Time,
         people: &mut PeopleBuffer,
-        place: impl FnOnce(&HumanSkeletonArray) -> Result<Vec<Person>, String>,
+        measure: impl FnOnce(&HumanSkeletonArray) -> Measured,
     ) {
         let stamp = skeletons::stamp_or(&message, arrival);
-        if !self.gate.admits(stamp) || !people.push(stamp.to_nanos(), place(&message)) {
+        if !self.gate.admits(stamp) {
             return;
         }
-        if let Some(out) = &self.out {
-            crate::publish(out, "skeletons", message, &self.log);
+        let (known, placed) = match measure(&message) {
+            Ok((known, placed)) => (Ok(known), Some(placed)),
+            Err(why) => (Err(why), None),
+        };
+        if !people.push(stamp.to_nanos(), arrival.to_nanos(), known) {
+            return;
+        }
+        if let (Some(out), Some(mut placed)) = (&self.out, placed) {
+            placed.header.stamp = stamp;
+            crate::publish(out, "skeletons", placed, &self.log);
         }
     }
 }

@@ -202,20 +202,35 @@ impl Frames {
     }
 }
 
-/// The people of a checked `message`, in the world frame, each limb swollen by
-/// `uncertainty_m`; or why they are not known (a person not tracked, a frame not placed).
-pub fn people(
+/// A checked `message` in the world frame: every joint placed, the header's frame the world's;
+/// or why its frame cannot be placed (nobody in view is placed whatever the frame: an empty
+/// MarkerArray has none).
+pub fn in_world(
     message: &HumanSkeletonArray,
     frames: &Frames,
     tf: &TfBuffer,
-    uncertainty_m: f64,
-) -> Result<Vec<Person>, String> {
+) -> Result<HumanSkeletonArray, String> {
+    let mut placed = message.clone();
+    placed.header.frame_id.clone_from(&frames.world);
     if message.people.is_empty() {
-        // Nobody in view: known, whatever the frame (an empty MarkerArray has none).
-        return Ok(Vec::new());
+        return Ok(placed);
     }
     let header = &message.header;
     let place = frames.placement(&header.frame_id, tf, header.stamp.to_nanos())?;
+    for joint in placed.people.iter_mut().flat_map(|p| p.joints.iter_mut()) {
+        let at = place * Point3::new(joint.position.x, joint.position.y, joint.position.z);
+        joint.position = Point {
+            x: at.x,
+            y: at.y,
+            z: at.z,
+        };
+    }
+    Ok(placed)
+}
+
+/// The people of a checked `message` already [`in_world`], each limb swollen by
+/// `uncertainty_m`; or why they are not known (a person not tracked).
+pub fn people(message: &HumanSkeletonArray, uncertainty_m: f64) -> Result<Vec<Person>, String> {
     message
         .people
         .iter()
@@ -231,7 +246,7 @@ pub fn people(
                 let joint =
                     joint.ok_or_else(|| format!("person {:?}: no joint {name}", person.id))?;
                 let at = joint.position;
-                Ok::<_, String>(place * Point3::new(at.x, at.y, at.z))
+                Ok::<_, String>(Point3::new(at.x, at.y, at.z))
             };
             let limbs = person
                 .limbs
@@ -292,7 +307,7 @@ pub fn stamp_or(message: &HumanSkeletonArray, arrival: Time) -> Time {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_files::{circular_operator, world_frames};
+    use crate::test_files::{circular_operator, people, world_frames};
     use cdpm_msgs::std_msgs::Header;
 
     #[test]
@@ -322,6 +337,15 @@ mod tests {
         // Turned a quarter about z, then moved: (x, y, z) → (1 − y, 2 + x, 3 + z).
         let expected = Point3::new(1.0 - pelvis.y, 2.0 + pelvis.x, 3.0 + pelvis.z);
         assert!((torso.capsule.axis.start - expected).norm() < 1e-12);
+        // What goes out on `skeletons`: every joint so placed, in the world frame.
+        let out = in_world(&message, &placed, &TfBuffer::default()).unwrap();
+        assert_eq!(out.header.frame_id, "world");
+        for (seen, sent) in message.people[0].joints.iter().zip(&out.people[0].joints) {
+            let (x, y, z) = (seen.position.x, seen.position.y, seen.position.z);
+            assert_eq!(seen.name, sent.name);
+            let at = Point3::new(sent.position.x, sent.position.y, sent.position.z);
+            assert!((at - Point3::new(1.0 - y, 2.0 + x, 3.0 + z)).norm() < 1e-12);
+        }
         // The same camera on /tf_static, two links deep (world → base → camera).
         let link =
             |parent, child, xyz, yaw| crate::tf_buffer::transform(parent, child, 0, xyz, yaw);

@@ -197,8 +197,8 @@ pub fn zed_objects(header: &Header, id: i16, skeleton: &Skeleton) -> ObjectsStam
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision_monitor::skeletons::{checked_native, people};
-    use crate::test_files::{circular_operator, world_frames};
+    use crate::collision_monitor::skeletons::checked_native;
+    use crate::test_files::{circular_operator, people, world_frames};
     use cdpm_msgs::builtin_interfaces::Time;
 
     fn header() -> Header {

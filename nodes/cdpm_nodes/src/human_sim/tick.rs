@@ -77,7 +77,8 @@ impl HumanSimTick {
 mod tests {
     use super::*;
     use crate::collision_monitor::kinect::from_azure_kinect;
-    use crate::collision_monitor::skeletons::{checked_native, people};
+    use crate::collision_monitor::skeletons::checked_native;
+    use crate::test_files::people;
 
     #[test]
     fn every_format_carries_the_scripted_operator_at_the_run_time() {
