@@ -183,7 +183,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let operator = args
         .human
         .as_ref()
-        .map(ScriptedOperator::load)
+        .map(|file| ScriptedOperator::load(file).map_err(|e| anyhow::anyhow!("--human {e}")))
         .transpose()?;
     for (name, value, low) in [
         ("--human-threshold", args.human_threshold, 0.05),

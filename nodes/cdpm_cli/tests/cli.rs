@@ -525,3 +525,88 @@ fn a_bad_choice_is_refused_naming_it_and_listing_the_choices() {
         "{error}"
     );
 }
+
+/// The circular run with the scripted operator of thesis Fig. 24 (`--human`): the arm comes
+/// within 0.35 m of cable 8 only, so every cable–human move is cable 8's carriage for that
+/// limb; the platform holds meanwhile (paused, not changed: the whole 200-tick trajectory
+/// plays, the held ticks on top, with no deviation) and the summary says so on both outputs.
+#[test]
+fn a_scripted_operator_moves_the_cable_near_the_arm_and_holds_the_platform() {
+    let operator = repo("params/operators/circular_cable_8.yaml");
+    let human = [
+        "--human",
+        operator.as_str(),
+        "--human-threshold",
+        "0.35",
+    ];
+    let robot = repo(ROBOT);
+    let trajectory = repo("params/trajectories/circular.csv");
+    let summary = json_of(&simulate(
+        &robot,
+        &trajectory,
+        "0.132",
+        &[&human[..], &["--json"]].concat(),
+    ));
+    let moves: Vec<&Value> = summary["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] == "cable_human")
+        .collect();
+    assert!(moves.len() >= 2, "{summary}");
+    let mut heights = Vec::new();
+    for event in &moves {
+        assert_eq!(event["cable"], 8, "{event}");
+        assert_eq!(event["moved"], 8, "{event}");
+        assert_eq!(event["person"], "1", "{event}");
+        assert!(event["limb"].as_str().is_some_and(|l| !l.is_empty()), "{event}");
+        assert!(event["distance"].as_f64().unwrap() < 0.35, "{event}");
+        heights.push(event["z"].as_f64().unwrap());
+    }
+    assert!(
+        heights.windows(2).all(|w| w[1] > w[0]),
+        "cable 8's carriage moves away, one way: {heights:?}"
+    );
+    let clearance = &summary["clearance"];
+    assert_eq!(clearance["human_threshold_m"], 0.35);
+    let below = clearance["cable_human_ticks_below"].as_u64().unwrap();
+    assert!(below > 0, "{clearance}");
+    assert!(clearance["cable_human_min_m"].as_f64().unwrap() < 0.35);
+    let held_ticks = (summary["hold_s"].as_f64().unwrap() / 0.1).round() as u64;
+    assert!(held_ticks > 0, "{summary}");
+    assert_eq!(summary["ticks"].as_u64().unwrap(), 200 + held_ticks);
+    assert_eq!(summary["trajectory"]["max_deviation_m"], 0.0);
+    assert_eq!(summary["tension"]["infeasible_ticks"], 0);
+
+    let text = simulate(&robot, &trajectory, "0.132", &human);
+    assert!(text.status.success());
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.contains(&format!("ticks below 0.35 m: {below}")),
+        "{text}"
+    );
+    assert!(text.contains("platform held"), "{text}");
+
+    // Without an operator, no cable–human figures at all.
+    let alone = json_of(&simulate(&robot, &trajectory, "0.132", &["--json"]));
+    assert!(alone["clearance"].get("cable_human_min_m").is_none_or(Value::is_null));
+    assert_eq!(alone["ticks"], 200);
+
+    let missing = stderr_of(&simulate(
+        &robot,
+        &trajectory,
+        "0.132",
+        &["--human", "/nonexistent/operator.yaml"],
+    ));
+    assert!(
+        missing.starts_with("error: --human /nonexistent/operator.yaml: "),
+        "{missing}"
+    );
+    let close = stderr_of(&simulate(
+        &robot,
+        &trajectory,
+        "0.132",
+        &["--human", operator.as_str(), "--human-threshold", "0.01"],
+    ));
+    assert!(close.contains("--human-threshold"), "{close}");
+}
