@@ -533,12 +533,7 @@ fn a_bad_choice_is_refused_naming_it_and_listing_the_choices() {
 #[test]
 fn a_scripted_operator_moves_the_cable_near_the_arm_and_holds_the_platform() {
     let operator = repo("params/operators/circular_cable_8.yaml");
-    let human = [
-        "--human",
-        operator.as_str(),
-        "--human-threshold",
-        "0.35",
-    ];
+    let human = ["--human", operator.as_str(), "--human-threshold", "0.35"];
     let robot = repo(ROBOT);
     let trajectory = repo("params/trajectories/circular.csv");
     let summary = json_of(&simulate(
@@ -559,7 +554,10 @@ fn a_scripted_operator_moves_the_cable_near_the_arm_and_holds_the_platform() {
         assert_eq!(event["cable"], 8, "{event}");
         assert_eq!(event["moved"], 8, "{event}");
         assert_eq!(event["person"], "1", "{event}");
-        assert!(event["limb"].as_str().is_some_and(|l| !l.is_empty()), "{event}");
+        assert!(
+            event["limb"].as_str().is_some_and(|l| !l.is_empty()),
+            "{event}"
+        );
         assert!(event["distance"].as_f64().unwrap() < 0.35, "{event}");
         heights.push(event["z"].as_f64().unwrap());
     }
@@ -589,7 +587,11 @@ fn a_scripted_operator_moves_the_cable_near_the_arm_and_holds_the_platform() {
 
     // Without an operator, no cable–human figures at all.
     let alone = json_of(&simulate(&robot, &trajectory, "0.132", &["--json"]));
-    assert!(alone["clearance"].get("cable_human_min_m").is_none_or(Value::is_null));
+    assert!(
+        alone["clearance"]
+            .get("cable_human_min_m")
+            .is_none_or(Value::is_null)
+    );
     assert_eq!(alone["ticks"], 200);
 
     let missing = stderr_of(&simulate(

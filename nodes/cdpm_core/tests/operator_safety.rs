@@ -225,6 +225,14 @@ fn at_its_limit_a_carriage_holds_the_platform_until_the_operator_steps_back() {
             .any(|e| e.kind == "cable_human" && e.z == 0.0),
         "cable 8 goes to its limit"
     );
+    // Held there, it is reported as such: the operator must step back.
+    assert!(
+        s.at_limit
+            .iter()
+            .any(|e| e.kind == "cable_human" && e.moved == 8 && e.z == 0.0 && e.distance < 0.35),
+        "{:?}",
+        s.at_limit
+    );
     let below: Vec<bool> = run
         .ticks
         .iter()

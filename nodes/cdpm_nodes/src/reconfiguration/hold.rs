@@ -62,3 +62,57 @@ pub(super) fn hold_reason(
         )
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use cdpm_core::distance::ClosestPoints;
+    use cdpm_core::human::{HumanHold, HumanPair};
+    use nalgebra::Point3;
+
+    use super::*;
+
+    /// The reason given when cable 8 is `distance` from person 1's right hand.
+    fn reason(distance: f64, at_limit: bool, people_unknown: &str) -> Option<String> {
+        let robot = crate::test_files::thesis();
+        let pair = HumanPair {
+            cable: 7,
+            person: 0,
+            limb: 0,
+            closest: ClosestPoints {
+                distance,
+                s: 0.3,
+                t: 0.0,
+                on_first: Point3::origin(),
+                on_second: Point3::origin(),
+            },
+        };
+        let outcome = Outcome {
+            setpoints: &[],
+            actions: &[],
+            lagging: None,
+            wait: None,
+            human_actions: &[],
+            human_hold: Some(HumanHold { pair, at_limit }),
+        };
+        let people = [("1".to_owned(), vec!["right_hand".to_owned()])];
+        hold_reason(&robot, &people, 0.35, people_unknown, &outcome)
+    }
+
+    #[test]
+    fn a_carriage_at_its_limit_tells_the_operator_to_step_back() {
+        assert_eq!(
+            reason(0.2, true, "").unwrap(),
+            "cable_8 is 0.200 m from 1's right_hand (below 0.35 m) and its carriage is at its \
+             limit: the operator must step back"
+        );
+        assert_eq!(
+            reason(0.2, false, "").unwrap(),
+            "cable_8 is 0.200 m from 1's right_hand (below 0.35 m): moving its carriage away"
+        );
+        // Unknown people come first: nothing is known of where anyone is.
+        assert_eq!(
+            reason(0.2, true, "no skeleton heard for 0.6 s").unwrap(),
+            "people unknown: no skeleton heard for 0.6 s"
+        );
+    }
+}
