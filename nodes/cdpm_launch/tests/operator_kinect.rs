@@ -133,6 +133,25 @@ fn an_azure_kinect_peer_moves_cable_8_and_its_silence_and_bad_markers_hold_the_m
         (raised - markers) / 1_000_000
     );
     assert!(raised - markers <= PERIOD_NS + PERIOD_NS / 10);
+    // And the carriage's part: how far cable 8's carriage, as measured, went in the 1.0 s after
+    // the hold was raised.
+    let heights = found["carriage_heights"].as_array().unwrap();
+    let carriage_8 = |h: &Value| h[1]["cable_8_carriage"].as_f64().unwrap();
+    let at_raise = heights
+        .iter()
+        .rfind(|h| nanos(&h[0]) <= raised)
+        .map(carriage_8)
+        .unwrap();
+    let within_a_second = heights
+        .iter()
+        .filter(|h| (raised..=raised + 1_000_000_000).contains(&nanos(&h[0])))
+        .map(carriage_8)
+        .fold(at_raise, f64::max);
+    eprintln!(
+        "reaction: cable 8's carriage rose {:.3} m in the 1.0 s after the hold was raised",
+        within_a_second - at_raise
+    );
+    assert!(within_a_second - at_raise > 0.1);
     assert!(
         holds
             .iter()
