@@ -45,6 +45,16 @@ fn is_set_by_cargo_for_a_test(name: &str) -> bool {
     PREFIXES.iter().any(|prefix| name.starts_with(prefix)) || NAMES.contains(&name)
 }
 
+/// The repository's colcon packages without ROS 2 (`cdpm_msgs` needs rosidl).
+const PACKAGES: [&str; 6] = [
+    "cdpm_core",
+    "cdpm_ros",
+    "cdpm_nodes",
+    "cdpm_description",
+    "cdpm_launch",
+    "cdpm_cli",
+];
+
 /// `colcon build` in a fresh workspace with the repository as its source, sharing this build's
 /// target directory (`scripts/colcon-cargo`): every node's executable in
 /// `install/<package>/lib/<package>/`, the same binary cargo built (one build, not one per
@@ -76,6 +86,8 @@ fn colcon_build_installs_every_node_where_ros2_run_finds_it() {
             " --bins",
             " --tests",
             " --examples",
+            // Cargo's messages, so the test sees which units it compiled.
+            " --message-format=json",
         ])
         .current_dir(workspace.path())
         .env("PATH", path)
@@ -120,16 +132,48 @@ fn colcon_build_installs_every_node_where_ros2_run_finds_it() {
         );
     }
 
-    let install = workspace.path().join("install");
-    let packages = [
+    // One build: in each package's build, the libraries this test's own build compiled (those
+    // the launcher's library depends on) are fresh; a different profile or configuration would
+    // build them again (CI's CARGO_INCREMENTAL=0 dropped once: 6.5 min).
+    let ours = [
         "cdpm_core",
+        "cdpm_msgs",
         "cdpm_ros",
         "cdpm_nodes",
         "cdpm_description",
         "cdpm_launch",
-        "cdpm_cli",
     ];
-    for package in packages {
+    for package in PACKAGES {
+        let artifacts: Vec<serde_json::Value> = log(&format!("{package}/stdout.log"))
+            .lines()
+            .filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok())
+            .filter(|m| m["reason"] == "compiler-artifact")
+            .collect();
+        let libraries: Vec<&serde_json::Value> = artifacts
+            .iter()
+            .filter(|m| {
+                m["target"]["kind"] == serde_json::json!(["lib"])
+                    && m["profile"]["test"] == false
+                    && ours.iter().any(|o| m["target"]["name"] == *o)
+            })
+            .collect();
+        assert_eq!(
+            libraries.len(),
+            ours.len(),
+            "{package}: {} artifacts",
+            artifacts.len()
+        );
+        for library in libraries {
+            assert_eq!(
+                library["fresh"], true,
+                "{package}'s colcon build compiled {} again: not the test build's profile",
+                library["target"]["name"]
+            );
+        }
+    }
+
+    let install = workspace.path().join("install");
+    for package in PACKAGES {
         let share = install.join(package).join("share");
         assert!(
             share
