@@ -9,7 +9,7 @@ use super::{ParamRule, RosArgs, Scoped};
 use crate::params::{
     NodeConfig, ParamError, Parameters, check_declarations, node_pattern_matches, read_params_file,
 };
-use crate::qos::overrides::is_override;
+use crate::qos::overrides::{self, is_override};
 
 /// A node's resolved, valid parameters.
 #[derive(Debug)]
@@ -55,7 +55,21 @@ pub fn resolve_parameters<C: NodeConfig>(
                 let source = format!("params file {}", file.display());
                 for given in read_params_file(file, node_fqn)? {
                     if is_override(&given.name) {
-                        parameters.override_qos(&source, &given.name, &given.value)?;
+                        match parameters.override_qos(&source, &given.name, &given.value) {
+                            // As rclcpp, which declares an override only with its topic.
+                            Err(ParamError::Invalid { reason, .. }) if given.for_any_node => {
+                                match overrides::topic_of(&given.name) {
+                                    Some(topic) => parameters.refuse_qos_for(
+                                        topic,
+                                        &source,
+                                        &given.name,
+                                        &reason,
+                                    ),
+                                    None => ignored.push(format!("'{}' ({source})", given.name)),
+                                }
+                            }
+                            result => result?,
+                        }
                         continue;
                     }
                     match parameters.set(&source, node_fqn, &given.name, given.value) {
@@ -270,19 +284,40 @@ mod tests {
             (qos.reliability, qos.durability, applied.len()),
             (Reliability::BestEffort, Durability::Volatile, 2)
         );
-        let f = params_file(
-            "/**:\n  ros__parameters:\n    qos_overrides:\n      /cdpm/joint_states:\n        \
-             subscription:\n          reliability: maybe\n",
-        );
-        let err = resolve_parameters::<Demo>("/cdpm/demo", &with_file(f.path(), &[])).unwrap_err();
-        assert_eq!(
-            err.to_string(),
+        // A bad one in the node's own block stops it; in a wildcard block, only a node that
+        // opens its topic (as in rclcpp, which declares an override with its topic), and one
+        // that names no topic at all is ignored with the parameters the node does not declare.
+        let bad = "qos_overrides:\n      /cdpm/joint_states:\n        subscription:\n          \
+                   reliability: maybe\n      junk: 1\n";
+        let said = |f: &tempfile::NamedTempFile| {
             format!(
                 "params file {}: parameter 'qos_overrides./cdpm/joint_states.subscription.\
                  reliability': reliability: expected one of reliable, best_effort, \
                  system_default, got \"maybe\"",
                 f.path().display()
             )
+        };
+        let own = params_file(&format!("/cdpm/demo:\n  ros__parameters:\n    {bad}"));
+        let err = resolve_parameters::<Demo>("/cdpm/demo", &with_file(own.path(), &[]));
+        assert_eq!(err.unwrap_err().to_string(), said(&own));
+        let shared = params_file(&format!("/**:\n  ros__parameters:\n    {bad}"));
+        let resolved =
+            resolve_parameters::<Demo>("/cdpm/demo", &with_file(shared.path(), &[])).unwrap();
+        let overrides = resolved.parameters.qos_overrides();
+        assert_eq!(
+            overrides
+                .check("/cdpm/joint_states")
+                .unwrap_err()
+                .to_string(),
+            said(&shared)
+        );
+        assert_eq!(overrides.check("/cdpm/pose_cmd"), Ok(()));
+        assert_eq!(
+            resolved.ignored,
+            [format!(
+                "'qos_overrides.junk' (params file {})",
+                shared.path().display()
+            )]
         );
     }
 

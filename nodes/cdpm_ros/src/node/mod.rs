@@ -177,6 +177,7 @@ impl<C: NodeConfig> RosNode<C> {
             .resolve_name(spec.name)
             .map_err(StartError::Name)?;
         let resolved = name.to_string();
+        self.qos_overrides.check(&resolved)?;
         let (qos, applied) = self.qos_overrides.apply(&resolved, entity, qos);
         for applied in applied {
             if self.qos_overrides_said.insert(applied.clone()) {

@@ -65,6 +65,12 @@ impl Parameters {
             })
     }
 
+    /// Keeps the override `name` that a wildcard block at `source` gave and that is refused
+    /// for `reason`: an error only if the node opens `topic`.
+    pub fn refuse_qos_for(&mut self, topic: &str, source: &str, name: &str, reason: &str) {
+        self.qos_overrides.refuse(topic, source, name, reason);
+    }
+
     /// The declared parameters.
     pub fn specs(&self) -> &[ParamSpec] {
         &self.specs

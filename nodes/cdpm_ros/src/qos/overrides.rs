@@ -16,7 +16,7 @@ use std::time::Duration;
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, Liveliness, Reliability, WhenFull};
 
-use crate::params::ParamValue;
+use crate::params::{ParamError, ParamValue};
 
 /// Every override's parameter name starts so.
 pub const PREFIX: &str = "qos_overrides.";
@@ -69,10 +69,22 @@ struct Override {
     value: String,
 }
 
+/// An override a wildcard block gave for `topic` that does not parse.
+#[derive(Clone, Debug, PartialEq)]
+struct Refused {
+    topic: String,
+    origin: String,
+    name: String,
+    reason: String,
+}
+
 /// A node's `qos_overrides`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct QosOverrides {
     overrides: Vec<Override>,
+    /// Bad ones from wildcard blocks: as in rclcpp, an error only for a node that opens their
+    /// topic (any other node never declares them).
+    refused: Vec<Refused>,
 }
 
 /// Whether `name` is a `qos_overrides` parameter.
@@ -80,7 +92,38 @@ pub fn is_override(name: &str) -> bool {
     name.starts_with(PREFIX)
 }
 
+/// The topic of the override parameter `name`, if it names one.
+pub fn topic_of(name: &str) -> Option<&str> {
+    let rest = name.strip_prefix(PREFIX)?;
+    let mut parts = rest.rsplitn(3, '.');
+    let (_, _, topic) = (parts.next()?, parts.next()?, parts.next()?);
+    topic.starts_with('/').then_some(topic)
+}
+
 impl QosOverrides {
+    /// Keeps `name`, from a wildcard block at `origin`, refused for `reason`: it stops a node
+    /// only when the node opens `topic` ([`Self::check`]).
+    pub fn refuse(&mut self, topic: &str, origin: &str, name: &str, reason: &str) {
+        self.refused.push(Refused {
+            topic: topic.to_owned(),
+            origin: origin.to_owned(),
+            name: name.to_owned(),
+            reason: reason.to_owned(),
+        });
+    }
+
+    /// Whether the node may open `topic`: no bad override from a wildcard block names it.
+    pub fn check(&self, topic: &str) -> Result<(), ParamError> {
+        match self.refused.iter().find(|r| r.topic == topic) {
+            Some(refused) => Err(ParamError::Invalid {
+                origin: refused.origin.clone(),
+                name: refused.name.clone(),
+                reason: refused.reason.clone(),
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Adds the override `name := value`; a later one of the same policy wins. The error says
     /// what is wrong with the name or the value.
     pub fn add(&mut self, name: &str, value: &ParamValue) -> Result<(), String> {
