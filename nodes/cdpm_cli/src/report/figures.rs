@@ -7,8 +7,6 @@ use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::recording::Cloud;
-
 /// Figure size, px.
 const WIDTH: u32 = 1400;
 const PANEL_HEIGHT: u32 = 380;
@@ -167,6 +165,15 @@ fn draw_panel(
     Ok(())
 }
 
+/// One workspace boundary: the stamp of its carriages and its points (x, y, z, margin).
+#[derive(Clone, Debug)]
+pub struct Cloud {
+    /// The `joint_states` stamp of its carriages, ns.
+    pub stamp_ns: i64,
+    /// x, y, z (m) and the tension margin (N).
+    pub points: Vec<[f64; 4]>,
+}
+
 /// The workspace's boundary before (first row) and after (second row): a 3-D view, then the
 /// front (x–z), side (y–z) and top (x–y) views, points coloured by tension margin.
 pub fn workspace(path: &Path, clouds: [(&str, &Cloud); 2], region: [(f64, f64); 3]) -> Result<()> {
@@ -188,7 +195,7 @@ pub fn workspace(path: &Path, clouds: [(&str, &Cloud); 2], region: [(f64, f64); 
     for ((name, cloud), row) in clouds.iter().zip(&rows) {
         let areas = row.split_evenly((1, 4));
         let mut chart = ChartBuilder::on(&areas[0])
-            .caption(format!("{name}: 3-D"), (FONT, 18))
+            .caption(format!("{name}: 3-D (x, y across, z up; m)"), (FONT, 18))
             .margin(10)
             .build_cartesian_3d(x0..x1, z0..z1, y0..y1)
             .map_err(plot_error)?;

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use figures::{Curve, Level, Panel};
-use recording::{Cloud, Pair, Recorded};
+use figures::{Cloud, Curve, Level, Panel};
+use recording::{Pair, Recorded};
 
 #[derive(clap::Args)]
 pub struct ReportArgs {
@@ -181,7 +181,7 @@ fn pair_figure(recorded: &Recorded, pair: &Pair, out: &Path) -> Result<Written> 
                 .map(|(&t, v)| (seconds(recorded, t), v[i]))
                 .collect(),
         };
-    let tension_levels = limit_levels(moved.iter().map(|&i| &robot.cables[i]));
+    let tension_levels = limit_levels(moved.iter().map(|&i| robot.cables[i].tension_limits), "N");
     let panels = [
         Panel {
             title: format!("Distance between {}", pair.title()),
@@ -278,15 +278,14 @@ fn per_cable_figure(
     })
 }
 
-/// The tension limits of `cables` as dashed lines, each value once.
-fn limit_levels<'a>(cables: impl Iterator<Item = &'a cdpm_core::Cable>) -> Vec<Level> {
+/// The cables' `limits` (in `unit`) as dashed lines, each value once.
+fn limit_levels(limits: impl Iterator<Item = cdpm_core::Interval>, unit: &str) -> Vec<Level> {
     let mut levels: Vec<Level> = Vec::new();
-    for cable in cables {
-        let limits = cable.tension_limits;
+    for limits in limits {
         for (name, value) in [("lower limit", limits.min), ("upper limit", limits.max)] {
             if !levels.iter().any(|l| l.value == value) {
                 levels.push(Level {
-                    name: format!("{name} {value} N"),
+                    name: format!("{name} {value} {unit}"),
                     value,
                 });
             }
@@ -296,7 +295,7 @@ fn limit_levels<'a>(cables: impl Iterator<Item = &'a cdpm_core::Cable>) -> Vec<L
 }
 
 fn tensions_figure(recorded: &Recorded, out: &Path) -> Result<Written> {
-    let levels = limit_levels(recorded.robot.cables.iter());
+    let levels = limit_levels(recorded.robot.cables.iter().map(|c| c.tension_limits), "N");
     per_cable_figure(
         recorded,
         out,
@@ -315,40 +314,48 @@ fn heights_figure(recorded: &Recorded, out: &Path) -> Result<Written> {
     per_cable_figure(
         recorded,
         out,
-        ("heights", "Carriage heights", "height (m)", "m"),
+        (
+            "heights",
+            "Carriage heights with their limits",
+            "height (m)",
+            "m",
+        ),
         &recorded.heights,
-        Vec::new(),
+        limit_levels(recorded.robot.cables.iter().map(|c| c.z_limits), "m"),
     )
 }
 
-/// The grid spacing of a cloud: the smallest gap between two points of one vertical line.
-fn step_of(cloud: &Cloud) -> f64 {
-    let gaps = cloud
-        .points
-        .windows(2)
-        .filter(|w| w[0][0] == w[1][0] && w[0][1] == w[1][1])
-        .map(|w| w[1][2] - w[0][2]);
-    (gaps.fold(f64::INFINITY, f64::min) * 1000.0).round() / 1000.0
-}
-
-/// The workspace at the run's first and last finest map, if the run recorded any.
+/// The workspace at the carriages of the run's first and last tick (thesis Fig. 29–34), mapped
+/// as the summary maps its volumes (level, the robot's box, its step); none without ticks.
 fn workspace_figure(recorded: &Recorded, out: &Path) -> Result<Option<Written>> {
-    let finest = recorded
-        .clouds
-        .iter()
-        .map(step_of)
-        .fold(f64::INFINITY, f64::min);
-    let fine: Vec<&Cloud> = recorded
-        .clouds
-        .iter()
-        .filter(|c| step_of(c) == finest)
-        .collect();
-    let (Some(before), Some(after)) = (fine.first(), fine.last()) else {
+    let (Some(first), Some(last)) = (
+        recorded.heights.first_key_value(),
+        recorded.heights.last_key_value(),
+    ) else {
         return Ok(None);
     };
+    let robot = &recorded.robot;
+    let step = cdpm_core::workspace::SUMMARY_STEP_M;
+    let grid = cdpm_core::workspace::Grid::new(robot.workspace_box, step)
+        .map_err(|e| anyhow::anyhow!("the workspace figure: {e}"))?;
+    let map = |(stamp_ns, heights): (&i64, &Vec<f64>)| {
+        let level = nalgebra::UnitQuaternion::identity();
+        let margins = cdpm_core::workspace::map_margins(robot, heights, level, &grid);
+        let points = margins
+            .shell()
+            .iter()
+            .map(|p| [p.position.x, p.position.y, p.position.z, p.margin_n])
+            .collect();
+        let cloud = Cloud {
+            stamp_ns: *stamp_ns,
+            points,
+        };
+        (cloud, margins.volume_m3())
+    };
+    let (before, after) = (map(first), map(last));
     let header = ["map", "t_s", "x_m", "y_m", "z_m", "margin_n"].map(str::to_owned);
     let mut rows = Vec::new();
-    for (name, cloud) in [("first", before), ("last", after)] {
+    for (name, (cloud, _)) in [("first", &before), ("last", &after)] {
         for p in &cloud.points {
             let mut row = vec![
                 name.to_owned(),
@@ -359,21 +366,25 @@ fn workspace_figure(recorded: &Recorded, out: &Path) -> Result<Option<Written>> 
         }
     }
     write_csv(out, "workspace", &header, &rows)?;
-    let b = recorded.robot.workspace_box;
+    let b = robot.workspace_box;
     let region = [(b.min.x, b.max.x), (b.min.y, b.max.y), (b.min.z, b.max.z)];
-    let label = |when: &str, cloud: &Cloud| {
-        format!("{when} (t = {:.1} s)", seconds(recorded, cloud.stamp_ns))
+    let label = |when: &str, (cloud, volume): &(Cloud, f64)| {
+        format!(
+            "{when} (t = {:.1} s, {volume:.3} m³)",
+            seconds(recorded, cloud.stamp_ns)
+        )
     };
-    let (before_label, after_label) = (label("first map", before), label("last map", after));
+    let (before_label, after_label) = (label("start", &before), label("end", &after));
     figures::workspace(
         &out.join("workspace.png"),
-        [(&before_label, before), (&after_label, after)],
+        [(&before_label, &before.0), (&after_label, &after.0)],
         region,
     )?;
     Ok(Some(Written {
         stem: "workspace".into(),
         caption: format!(
-            "The wrench-feasible workspace's boundary at step {finest} m, {before_label} and {after_label}"
+            "The level wrench-feasible workspace's boundary at step {step} m, at the carriages of \
+             the first and the last tick: {before_label}, {after_label}"
         ),
     }))
 }

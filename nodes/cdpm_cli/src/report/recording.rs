@@ -9,7 +9,7 @@ use byteorder::LittleEndian;
 use cdpm_core::Robot;
 use cdpm_msgs::builtin_interfaces::Time;
 use cdpm_msgs::cdpm::{CableTensions, Clearance, ClearancePair, MotionHold, ReconfigurationEvent};
-use cdpm_msgs::sensor_msgs::{JointState, PointCloud2, PointField};
+use cdpm_msgs::sensor_msgs::JointState;
 use cdpm_msgs::std_msgs;
 use serde::de::DeserializeOwned;
 
@@ -70,15 +70,6 @@ impl Pair {
     }
 }
 
-/// One workspace cloud: its stamp and its points (x, y, z, margin).
-#[derive(Clone, Debug)]
-pub struct Cloud {
-    /// The `joint_states` stamp of its carriages, ns.
-    pub stamp_ns: i64,
-    /// x, y, z (m) and the tension margin (N).
-    pub points: Vec<[f64; 4]>,
-}
-
 /// What the report draws, read from the recording.
 #[derive(Debug)]
 pub struct Recorded {
@@ -96,8 +87,6 @@ pub struct Recorded {
     pub events: Vec<ReconfigurationEvent>,
     /// The intervals the platform was held (on `motion_hold` or `plant_hold`), ns.
     pub holds: Vec<(i64, i64)>,
-    /// The workspace clouds, in stamp order.
-    pub clouds: Vec<Cloud>,
     /// Why the file ended before its summary, if it did.
     pub cut: Option<String>,
 }
@@ -125,7 +114,6 @@ pub fn read(path: &Path) -> Result<Recorded> {
     let mut distances: BTreeMap<Pair, BTreeMap<i64, (f64, f64)>> = BTreeMap::new();
     let mut events = Vec::new();
     let mut hold_samples: BTreeMap<String, Vec<(i64, bool)>> = BTreeMap::new();
-    let mut clouds = Vec::new();
     let mut cut = None;
     let stream = mcap::MessageStream::new(&bytes)
         .with_context(|| format!("{}: not an MCAP file", path.display()))?;
@@ -169,7 +157,6 @@ pub fn read(path: &Path) -> Result<Recorded> {
                     .or_default()
                     .push((nanos(&hold.header.stamp), hold.hold));
             }
-            "workspace" => clouds.push(cloud(&decode::<PointCloud2>(topic, data)?)?),
             _ => {}
         }
     }
@@ -201,7 +188,6 @@ pub fn read(path: &Path) -> Result<Recorded> {
         .filter_map(|(t, s)| Some((*t, in_cable_order(&s.name, &s.tension, "")?)))
         .collect();
     events.sort_by_key(|e| nanos(&e.header.stamp));
-    clouds.sort_by_key(|c: &Cloud| c.stamp_ns);
     let end_ns = *ticks.last().unwrap_or(&start_ns);
     Ok(Recorded {
         robot,
@@ -211,7 +197,6 @@ pub fn read(path: &Path) -> Result<Recorded> {
         distances,
         events,
         holds: hold_intervals(hold_samples, end_ns),
-        clouds,
         cut,
     })
 }
@@ -246,37 +231,6 @@ fn hold_intervals(samples: BTreeMap<String, Vec<(i64, bool)>>, end_ns: i64) -> V
         }
     }
     merged
-}
-
-/// The points of a workspace cloud: float32 x, y, z and margin, as `cdpm_workspace` writes them.
-fn cloud(message: &PointCloud2) -> Result<Cloud> {
-    let offset = |name: &str| -> Result<usize> {
-        let field = message
-            .fields
-            .iter()
-            .find(|f| f.name == name && f.datatype == PointField::FLOAT32)
-            .with_context(|| format!("workspace: no float32 field {name}"))?;
-        Ok(field.offset as usize)
-    };
-    let offsets = [offset("x")?, offset("y")?, offset("z")?, offset("margin")?];
-    let step = message.point_step as usize;
-    let count = message.width as usize * message.height as usize;
-    if message.is_bigendian || step < 16 || message.data.len() < count * step {
-        bail!("workspace: a cloud whose layout is not x, y, z, margin in little-endian float32");
-    }
-    let value = |start: usize| {
-        let bytes: [u8; 4] = message.data[start..start + 4]
-            .try_into()
-            .unwrap_or_default();
-        f64::from(f32::from_le_bytes(bytes))
-    };
-    let points = (0..count)
-        .map(|k| offsets.map(|o| value(k * step + o)))
-        .collect();
-    Ok(Cloud {
-        stamp_ns: nanos(&message.header.stamp),
-        points,
-    })
 }
 
 #[cfg(test)]

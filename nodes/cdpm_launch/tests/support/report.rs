@@ -40,7 +40,7 @@ fn held(found: &Value, stamp: i64) -> bool {
 /// figure and its CSV; every figure a real PNG over 10 kB; each CSV's values those of the
 /// recording `found` (decoded by the independent reader) at the same stamps: the carriage
 /// heights, the tensions, each interfering pair's distance and threshold (a pair per moved
-/// pair of `events`), the holds, and the workspace's first and last cloud.
+/// pair of `events`), the holds, and the workspace at the first and the last tick's carriages.
 pub fn check_report(run: &Path, found: &Value) {
     super::cdpm(&["report".as_ref(), run.as_os_str()]);
     let out = run.join("report");
@@ -154,38 +154,30 @@ pub fn check_report(run: &Path, found: &Value) {
             );
         }
     }
-    // The workspace: the first and the last cloud of the finest maps, as recorded.
-    let clouds = found["workspace"].as_array().unwrap();
-    let points_of = |cloud: &Value| -> Vec<Vec<f64>> {
-        cloud["points"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(super::floats)
-            .collect()
-    };
-    let steps: Vec<f64> = clouds
-        .iter()
-        .map(|c| super::views::grid_step(&points_of(c)))
-        .collect();
-    let finest = steps.iter().copied().fold(f64::INFINITY, f64::min);
-    let fine: Vec<&Value> = clouds
-        .iter()
-        .zip(&steps)
-        .filter(|(_, s)| **s == finest)
-        .map(|(c, _)| c)
-        .collect();
+    // The workspace: the boundary shell of what `cdpm workspace --points` finds feasible at the
+    // summary's step, at the carriages of the first and the last recorded tick.
+    let states = found["carriage_heights"].as_array().unwrap();
     let (_, rows) = csv(&out.join("workspace.csv"));
-    for (name, cloud) in [("first", fine[0]), ("last", *fine.last().unwrap())] {
+    for (name, state) in [("first", &states[0]), ("last", states.last().unwrap())] {
+        let heights: Vec<f64> = super::thesis_robot()
+            .cables
+            .iter()
+            .map(|c| state[1][format!("{}_carriage", c.name)].as_f64().unwrap())
+            .collect();
+        let expected = super::views::boundary_at(&heights, 0.1);
         let points: Vec<&Vec<String>> = rows.iter().filter(|r| r[0] == name).collect();
-        let recorded = points_of(cloud);
-        assert_eq!(points.len(), recorded.len(), "{name} map");
-        for (row, point) in points.iter().zip(&recorded) {
-            for k in 0..4 {
-                assert_eq!(number(&row[k + 2]), point[k], "{name} map");
+        assert_eq!(points.len(), expected.len(), "{name} map");
+        for (row, want) in points.iter().zip(&expected) {
+            for k in 0..3 {
+                assert!(
+                    (number(&row[k + 2]) - want[k]).abs() < 1e-9,
+                    "{name} map: {row:?} vs {want:?}"
+                );
             }
+            assert!(number(&row[5]) >= 0.0, "{name} map: a margin below 0");
         }
-        assert!((t_of(cloud["stamp"].as_i64().unwrap()) - number(&points[0][1])).abs() < 1e-9);
+        let stamp = state[0].as_i64().unwrap();
+        assert!((t_of(stamp) - number(&points[0][1])).abs() < 1e-9);
     }
     for stem in &figures {
         assert!(

@@ -134,7 +134,7 @@ pub fn check_workspace(found: &Value, summary: &Value) {
             .map(|c| state[1][format!("{}_carriage", c.name)].as_f64().unwrap())
             .collect();
         let step = grid_step(&points);
-        let expected = shell_of(&feasible_points(&heights, step), step);
+        let expected = boundary_at(&heights, step);
         assert_eq!(points.len(), expected.len(), "shell sizes at step {step} m");
         for (got, want) in points.iter().zip(&expected) {
             let off = (0..3).map(|k| (got[k] - want[k]).abs()).fold(0.0, f64::max);
@@ -156,6 +156,12 @@ pub fn check_workspace(found: &Value, summary: &Value) {
             "{volume}: {summarized} vs {found}"
         );
     }
+}
+
+/// The boundary shell of the thesis robot's level workspace at `heights`, mapped at `step` by
+/// `cdpm workspace --points`, x-major.
+pub fn boundary_at(heights: &[f64], step: f64) -> Vec<[f64; 3]> {
+    shell_of(&feasible_points(heights, step), step)
 }
 
 /// The spacing of a cloud's grid: the smallest gap between two points of one vertical line.
