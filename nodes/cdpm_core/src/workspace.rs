@@ -114,16 +114,25 @@ pub fn map_workspace(
     report_progress: &(dyn Fn(usize) + Sync),
 ) -> WorkspaceMap {
     let nz = grid.counts[2];
-    let columns = map_columns(robot, heights, orientation, grid, |(i, j), margins| {
-        let feasible = (0..nz).filter(|&k| margins[k] >= 0.0);
-        let points = if keep_points {
-            feasible.clone().map(|k| grid.point(i, j, k)).collect()
-        } else {
-            Vec::new()
-        };
-        report_progress(nz);
-        (feasible.count(), points)
-    });
+    let never = || false;
+    let columns = map_columns(
+        robot,
+        heights,
+        orientation,
+        grid,
+        &never,
+        |(i, j), margins| {
+            let feasible = (0..nz).filter(|&k| margins[k] >= 0.0);
+            let points = if keep_points {
+                feasible.clone().map(|k| grid.point(i, j, k)).collect()
+            } else {
+                Vec::new()
+            };
+            report_progress(nz);
+            (feasible.count(), points)
+        },
+    )
+    .unwrap_or_default();
     let feasible_points = columns.iter().map(|(f, _)| f).sum();
     WorkspaceMap {
         total_points: grid.total(),
@@ -159,15 +168,33 @@ pub fn map_margins(
     orientation: UnitQuaternion<f64>,
     grid: &Grid,
 ) -> MarginMap {
-    let columns = map_columns(robot, heights, orientation, grid, |_, margins| {
+    let never = || false;
+    let map = map_margins_unless(robot, heights, orientation, grid, &never);
+    // Never stopped, so always made.
+    map.unwrap_or(MarginMap {
+        grid: *grid,
+        margins: Vec::new(),
+    })
+}
+
+/// As [`map_margins`], but given up (`None`) once `stop` says so, which is asked before each
+/// (x, y) column: a map that newer carriages have made moot ends within a column's time.
+pub fn map_margins_unless(
+    robot: &Robot,
+    heights: &[f64],
+    orientation: UnitQuaternion<f64>,
+    grid: &Grid,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Option<MarginMap> {
+    let columns = map_columns(robot, heights, orientation, grid, stop, |_, margins| {
         // An infeasible point's tiny negative bound must not round to −0.0, which is ≥ 0.
         let stored = |m: f64| if m >= 0.0 { m as f32 } else { -1.0 };
         margins.iter().map(|&m| stored(m)).collect::<Vec<_>>()
-    });
-    MarginMap {
+    })?;
+    Some(MarginMap {
         grid: *grid,
         margins: columns.concat(),
-    }
+    })
 }
 
 impl MarginMap {
@@ -252,14 +279,16 @@ fn volume_m3(feasible_points: usize, step: f64) -> f64 {
 
 /// Evaluates the grid in (x, y) columns spread over rayon's pool, each worker with one set of
 /// buffers, and hands `per_column` each column's indices and margins (see
-/// [`TensionAllocator::margin_if_feasible`]); the results in x-major order.
+/// [`TensionAllocator::margin_if_feasible`]); the results in x-major order, or `None` if
+/// `stop` said so before a column.
 fn map_columns<R: Send>(
     robot: &Robot,
     heights: &[f64],
     orientation: UnitQuaternion<f64>,
     grid: &Grid,
+    stop: &(dyn Fn() -> bool + Sync),
     per_column: impl Fn((usize, usize), &[f64]) -> R + Sync,
-) -> Vec<R> {
+) -> Option<Vec<R>> {
     let [nx, ny, nz] = grid.counts;
     (0..nx * ny)
         .into_par_iter()
@@ -272,6 +301,9 @@ fn map_columns<R: Send>(
                 )
             },
             |(geometry, allocator, margins), column| {
+                if stop() {
+                    return None;
+                }
                 let (i, j) = (column / ny, column % ny);
                 margins.clear();
                 for k in 0..nz {
@@ -282,7 +314,7 @@ fn map_columns<R: Send>(
                     geometry.update(robot, &pose, heights);
                     margins.push(allocator.margin_if_feasible(&geometry.structure));
                 }
-                per_column((i, j), margins)
+                Some(per_column((i, j), margins))
             },
         )
         .collect()
@@ -386,6 +418,37 @@ mod tests {
             let lp = allocator.solve(&geometry.structure, crate::tension::Method::Lp);
             assert!((lp.margin - point.margin_n).abs() < 1e-4 * lp.margin.abs().max(1.0));
         }
+    }
+
+    #[test]
+    fn a_map_is_given_up_between_columns_once_told_and_is_whole_otherwise() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let robot = Robot::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../params/robots/thesis_8cable.yaml"
+        ))
+        .unwrap();
+        let grid = Grid::new(robot.workspace_box, 0.5).unwrap();
+        let level = UnitQuaternion::identity();
+        let z = robot.home_heights();
+        let asked = AtomicUsize::new(0);
+        let columns = grid.counts[0] * grid.counts[1];
+        let unless = |stop_after: usize| {
+            asked.store(0, Ordering::SeqCst);
+            let stop = || asked.fetch_add(1, Ordering::SeqCst) >= stop_after;
+            map_margins_unless(&robot, &z, level, &grid, &stop)
+        };
+        assert_eq!(
+            unless(usize::MAX),
+            Some(map_margins(&robot, &z, level, &grid))
+        );
+        assert_eq!(
+            asked.load(Ordering::SeqCst),
+            columns,
+            "asked before each column"
+        );
+        assert_eq!(unless(10), None);
+        assert!(asked.load(Ordering::SeqCst) < columns, "given up early");
     }
 
     #[test]

@@ -2,7 +2,11 @@
 //! (a one-thread pool), the thesis robot's box, the carriages where the circular run's
 //! predictive rule leaves them. Each map is the whole job: every grid point's margin, the
 //! boundary shell and the `PointCloud2`. Issue 20's budget: the 0.2 m map within 0.1 s and the
-//! 0.1 m map within 0.5 s on one core.
+//! 0.1 m map within 0.5 s on one core; and a move that comes while the 0.1 m map runs, which
+//! gives it up for the move's 0.2 m map.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use cdpm_core::Robot;
 use cdpm_msgs::builtin_interfaces::Time;
@@ -42,9 +46,41 @@ fn maps(c: &mut Criterion) {
             resolution,
         };
         group.bench_function(name, |b| {
-            b.iter(|| one_core.install(|| tick.map(&job, 0).cloud.map(|c| c.data.len())))
+            b.iter(|| one_core.install(|| tick.map(&job, 0, &|| false).map(|m| m.cloud)))
         });
     }
+    // A move while the 0.1 m map runs: the time from the move to its 0.2 m map made, the 0.1 m
+    // map given up at its next column (the node's schedule; the move comes 50 ms into it).
+    let job = |resolution| Job {
+        stamp: Time::default(),
+        heights: MOVED.to_vec(),
+        resolution,
+    };
+    let (fine, coarse) = (job(Resolution::Fine), job(Resolution::Coarse));
+    group.bench_function(
+        "a move 50 ms into the 0.1 m map, to its 0.2 m map made",
+        |b| {
+            b.iter_custom(|iterations| {
+                (0..iterations)
+                    .map(|_| {
+                        let moot = AtomicBool::new(false);
+                        let is_moot = || moot.load(Ordering::Relaxed);
+                        std::thread::scope(|scope| {
+                            let running =
+                                scope.spawn(|| one_core.install(|| tick.map(&fine, 0, &is_moot)));
+                            std::thread::sleep(Duration::from_millis(50));
+                            let moved = Instant::now();
+                            moot.store(true, Ordering::Relaxed);
+                            let given_up = running.join().unwrap().is_none();
+                            let mapped = one_core.install(|| tick.map(&coarse, 0, &|| false));
+                            assert!(given_up && mapped.is_some());
+                            moved.elapsed()
+                        })
+                    })
+                    .sum()
+            })
+        },
+    );
     group.finish();
 }
 

@@ -1,6 +1,7 @@
 //! Which map to make next: the newest carriages, coarse first, fine once they stand. Carriage
 //! positions that come while a map is being made replace each other (coalesced); a map is
-//! never made of positions already mapped at that resolution.
+//! never made of positions already mapped at that resolution. A fine map that a move makes
+//! moot is given up, so the move's coarse map waits for no more than a column of it.
 
 use cdpm_msgs::builtin_interfaces::Time;
 
@@ -68,6 +69,26 @@ impl Schedule {
         self.next()
     }
 
+    /// Whether the running job is a fine map of carriages that have moved since: better given
+    /// up for the coarse map of where they are now.
+    pub fn running_is_moot(&self) -> bool {
+        match (&self.last, &self.newest) {
+            (Some((mapped, Resolution::Fine)), Some((_, newest))) => {
+                self.busy && self.coarse_first && self.moved(mapped, newest)
+            }
+            _ => false,
+        }
+    }
+
+    /// The running job was given up: the next one, if any. Its carriages were not mapped
+    /// finely, so should they stand there again they are.
+    pub fn given_up(&mut self) -> Option<Job> {
+        if let Some((_, resolution)) = &mut self.last {
+            *resolution = Resolution::Coarse;
+        }
+        self.finished()
+    }
+
     /// Carriage positions replaced by newer ones before they were mapped.
     pub fn coalesced(&self) -> u64 {
         self.coalesced
@@ -75,12 +96,10 @@ impl Schedule {
 
     fn next(&mut self) -> Option<Job> {
         let (stamp, heights) = self.newest.take()?;
-        let moved = self.last.as_ref().is_none_or(|(mapped, _)| {
-            mapped
-                .iter()
-                .zip(&heights)
-                .any(|(a, b)| (a - b).abs() > self.move_threshold_m)
-        });
+        let moved = self
+            .last
+            .as_ref()
+            .is_none_or(|(mapped, _)| self.moved(mapped, &heights));
         let resolution = match (&self.last, moved) {
             (_, true) if self.coarse_first => Resolution::Coarse,
             (_, true) => Resolution::Fine,
@@ -94,6 +113,14 @@ impl Schedule {
             heights,
             resolution,
         })
+    }
+}
+
+impl Schedule {
+    fn moved(&self, from: &[f64], to: &[f64]) -> bool {
+        from.iter()
+            .zip(to)
+            .any(|(a, b)| (a - b).abs() > self.move_threshold_m)
     }
 }
 
@@ -141,6 +168,43 @@ mod tests {
         assert_eq!(s.finished(), None, "nothing newer came: idle until it does");
         let fine = s.carriages(at(4), vec![1.3]).unwrap();
         assert_eq!((fine.resolution, fine.stamp), (Resolution::Fine, at(4)));
+    }
+
+    #[test]
+    fn a_move_during_a_fine_map_makes_it_moot_and_the_move_is_mapped_coarsely_next() {
+        let mut s = Schedule::new(1e-3, true);
+        s.carriages(at(0), vec![1.0]).unwrap();
+        let fine = s.finished();
+        assert_eq!(fine, None, "nothing newer");
+        let fine = s.carriages(at(1), vec![1.0]).unwrap();
+        assert_eq!(fine.resolution, Resolution::Fine);
+        // Standing still, or a coarse map running: nothing is moot.
+        assert_eq!(s.carriages(at(2), vec![1.0005]), None);
+        assert!(!s.running_is_moot());
+        assert_eq!(s.carriages(at(3), vec![1.2]), None);
+        assert!(s.running_is_moot());
+        let coarse = s.given_up().unwrap();
+        assert_eq!(
+            (coarse.resolution, coarse.heights, coarse.stamp),
+            (Resolution::Coarse, vec![1.2], at(3))
+        );
+        assert_eq!(s.carriages(at(4), vec![1.2]), None);
+        assert!(!s.running_is_moot(), "a coarse map is never given up");
+        let fine = s.finished().unwrap();
+        assert_eq!(
+            (fine.resolution, fine.heights),
+            (Resolution::Fine, vec![1.2])
+        );
+        // Moot, and then back where it was before it is given up: its carriages were never
+        // mapped finely, so they are now.
+        assert_eq!(s.carriages(at(5), vec![1.4]), None);
+        assert!(s.running_is_moot());
+        assert_eq!(s.carriages(at(6), vec![1.2]), None);
+        let again = s.given_up().unwrap();
+        assert_eq!(
+            (again.resolution, again.heights, again.stamp),
+            (Resolution::Fine, vec![1.2], at(6))
+        );
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! lowest priority, in a one-thread pool.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use cdpm_msgs::sensor_msgs::{JointState, PointCloud2};
 use cdpm_ros::{RosNode, names};
@@ -25,13 +26,18 @@ pub async fn serve(node: &mut RosNode<WorkspaceConfig>) -> Result<(), String> {
     node.publishers_ready().await?;
     let states = node.tick_subscription::<JointState>(&names::JOINT_STATES)?;
     let mut states = std::pin::pin!(states.decoded(&log).fuse());
-    let (jobs, mut maps) = map_maker(tick.clone())?;
+    // Set when the running map is moot; the map maker gives it up at its next column.
+    let moot = Arc::new(AtomicBool::new(false));
+    let (jobs, mut maps) = map_maker(tick.clone(), moot.clone())?;
     let mut schedule = Schedule::new(config.move_threshold_m, tick.coarse_first());
     // Anyone may publish bad joint_states at any rate: said at most once a second.
     let mut bad_states = cdpm_ros::throttle::Throttle::default();
     let start = |job: Option<Job>, coalesced: u64| {
-        // The maker ends only with this node: a job it can no longer take is moot.
-        job.map(|job| jobs.send((job, coalesced)))
+        job.map(|job| {
+            moot.store(false, Ordering::Relaxed);
+            // The maker ends only with this node: a job it can no longer take is moot.
+            jobs.send((job, coalesced))
+        })
     };
     loop {
         tokio::select! {
@@ -39,8 +45,12 @@ pub async fn serve(node: &mut RosNode<WorkspaceConfig>) -> Result<(), String> {
                 let Some((message, _)) = next else { return Ok(()) };
                 match crate::joints::measured(tick.robot(), &message) {
                     Ok(measured) => {
-                        let job = schedule.carriages(message.header.stamp, measured.heights);
-                        let _ = start(job, schedule.coalesced());
+                        match schedule.carriages(message.header.stamp, measured.heights) {
+                            None if schedule.running_is_moot() => moot.store(true, Ordering::Relaxed),
+                            job => {
+                                let _ = start(job, schedule.coalesced());
+                            }
+                        }
                     }
                     Err(e) => bad_states.warn(&log, format!("workspace not mapped: {e}")),
                 }
@@ -49,29 +59,35 @@ pub async fn serve(node: &mut RosNode<WorkspaceConfig>) -> Result<(), String> {
                 let Some(made) = made else {
                     return Err("the workspace map maker stopped".into());
                 };
-                match made {
-                    Ok(Mapped { cloud, status, .. }) => {
+                let next = match made {
+                    Ok(Some(Mapped { cloud, status, .. })) => {
                         if let Some(cloud) = cloud {
                             crate::publish(&clouds, "workspace", cloud, &log);
                         } else {
                             log.warn(&status.message);
                         }
                         node.diagnostics().update(status);
+                        schedule.finished()
                     }
-                    Err(e) => log.warn(e),
-                }
-                let _ = start(schedule.finished(), schedule.coalesced());
+                    Ok(None) => schedule.given_up(),
+                    Err(e) => {
+                        log.warn(e);
+                        schedule.finished()
+                    }
+                };
+                let _ = start(next, schedule.coalesced());
             }
         }
     }
 }
 
 type Jobs = std::sync::mpsc::Sender<(Job, u64)>;
-type Maps = tokio::sync::mpsc::UnboundedReceiver<Result<Mapped, String>>;
+/// A map made, or `None` if it was given up as moot.
+type Maps = tokio::sync::mpsc::UnboundedReceiver<Result<Option<Mapped>, String>>;
 
 /// Starts the map maker: jobs in, maps out (and, first, a word if its priority could not be
-/// lowered).
-fn map_maker(tick: Arc<WorkspaceTick>) -> Result<(Jobs, Maps), String> {
+/// lowered); a job is given up once `moot` is set.
+fn map_maker(tick: Arc<WorkspaceTick>, moot: Arc<AtomicBool>) -> Result<(Jobs, Maps), String> {
     let (jobs, job_queue) = std::sync::mpsc::channel::<(Job, u64)>();
     let (made, maps) = tokio::sync::mpsc::unbounded_channel();
     std::thread::Builder::new()
@@ -97,7 +113,8 @@ fn map_maker(tick: Arc<WorkspaceTick>) -> Result<(Jobs, Maps), String> {
                 }
             };
             for (job, coalesced) in job_queue {
-                let mapped = pool.install(|| tick.map(&job, coalesced));
+                let is_moot = || moot.load(Ordering::Relaxed);
+                let mapped = pool.install(|| tick.map(&job, coalesced, &is_moot));
                 if made.send(Ok(mapped)).is_err() {
                     return;
                 }

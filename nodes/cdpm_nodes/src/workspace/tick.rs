@@ -2,7 +2,7 @@
 //! out, no DDS and no threads (the caller chooses the pool the map runs on).
 
 use cdpm_core::Robot;
-use cdpm_core::workspace::{Grid, MarginMap, ShellPoint, map_margins};
+use cdpm_core::workspace::{Grid, MarginMap, ShellPoint, map_margins_unless};
 use cdpm_msgs::diagnostic_msgs::KeyValue;
 use cdpm_msgs::sensor_msgs::{PointCloud2, PointField};
 use cdpm_msgs::std_msgs::Header;
@@ -61,14 +61,20 @@ impl WorkspaceTick {
         self.coarse.step != self.fine.step
     }
 
-    /// Maps `job`'s carriages; `coalesced` is the schedule's count, for the status.
-    pub fn map(&self, job: &Job, coalesced: u64) -> Mapped {
+    /// Maps `job`'s carriages; `coalesced` is the schedule's count, for the status. Given up
+    /// (`None`) once `moot` says newer carriages have made the map moot.
+    pub fn map(
+        &self,
+        job: &Job,
+        coalesced: u64,
+        moot: &(dyn Fn() -> bool + Sync),
+    ) -> Option<Mapped> {
         let grid = match job.resolution {
             Resolution::Coarse => &self.coarse,
             Resolution::Fine => &self.fine,
         };
         let started = std::time::Instant::now();
-        let map = map_margins(&self.robot, &job.heights, self.orientation, grid);
+        let map = map_margins_unless(&self.robot, &job.heights, self.orientation, grid, moot)?;
         let shell = map.shell();
         let bytes = shell.len() * POINT_STEP as usize;
         let header = Header::new(job.stamp, self.robot.frame_id.clone());
@@ -116,11 +122,11 @@ impl WorkspaceTick {
                 format!("{volume:.3} m³ feasible at step {} m", grid.step),
             )
         };
-        Mapped {
+        Some(Mapped {
             cloud,
             status: Status::new(level, message, values),
             map,
-        }
+        })
     }
 }
 
@@ -182,7 +188,9 @@ mod tests {
             ..WorkspaceConfig::default()
         };
         let tick = tick(&config);
-        let mapped = tick.map(&job(&tick, Resolution::Coarse), 4);
+        let mapped = tick
+            .map(&job(&tick, Resolution::Coarse), 4, &|| false)
+            .unwrap();
         let cloud = mapped.cloud.unwrap();
         let shell = mapped.map.shell();
         assert!(!shell.is_empty());
@@ -232,7 +240,9 @@ mod tests {
             ..WorkspaceConfig::default()
         };
         let tick = tick(&config);
-        let mapped = tick.map(&job(&tick, Resolution::Coarse), 0);
+        let mapped = tick
+            .map(&job(&tick, Resolution::Coarse), 0, &|| false)
+            .unwrap();
         assert!(mapped.cloud.is_none());
         assert_eq!(mapped.status.level, Level::Warn);
         assert!(mapped.status.message.contains("over max_message_bytes"));
@@ -241,7 +251,9 @@ mod tests {
     #[test]
     fn the_default_fine_shell_fits_one_message() {
         let tick = tick(&WorkspaceConfig::default());
-        let mapped = tick.map(&job(&tick, Resolution::Fine), 0);
+        let mapped = tick
+            .map(&job(&tick, Resolution::Fine), 0, &|| false)
+            .unwrap();
         let cloud = mapped.cloud.expect("the 0.1 m shell fits 512 KB");
         assert!(cloud.data.len() < 512 * 1024, "{} bytes", cloud.data.len());
         assert!((mapped.map.volume_m3() - 91.158).abs() < 1e-9);
