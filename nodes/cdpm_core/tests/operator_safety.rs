@@ -336,3 +336,34 @@ fn while_the_people_are_unknown_a_carriage_moved_for_a_person_stays_where_it_was
         "known to be gone: it returns home ({known_gone} m)"
     );
 }
+
+#[test]
+fn cable_cable_avoidance_goes_on_while_the_platform_holds_for_the_operator() {
+    // Thesis 6.4.4–6.4.6: on the random run the arm is below its threshold while pairs of
+    // cables come below theirs; those pairs' carriages still move, each judged by the
+    // cable–cable threshold.
+    let (name, threshold) = RUNS[2];
+    for rails in [RailModelKind::Ideal, RailModelKind::SecondOrder] {
+        let run = run(name, thesis(), rails, threshold);
+        let arm_too_close: Vec<f64> = run
+            .ticks
+            .iter()
+            .filter(|t| t.closest_limb.is_some_and(|(_, d)| d < threshold))
+            .map(|t| t.t)
+            .collect();
+        let meanwhile: Vec<_> = run
+            .summary
+            .events
+            .iter()
+            .filter(|e| e.kind == "cable_cable")
+            .filter(|e| arm_too_close.iter().any(|t| (t - e.t).abs() < 1e-9))
+            .collect();
+        assert!(
+            !meanwhile.is_empty(),
+            "{rails:?}: no cable pair moved meanwhile"
+        );
+        for event in meanwhile {
+            assert!(event.distance < 0.132, "{rails:?}: {event:?}");
+        }
+    }
+}
