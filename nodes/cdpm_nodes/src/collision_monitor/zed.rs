@@ -205,6 +205,78 @@ mod tests {
         Header::new(Time::from_nanos(7), "world")
     }
 
+    /// The golden `zed_msgs/ObjectsStamped` of `tests/fixtures/cdr_golden.json`, as `rosbags`
+    /// serialised it: a BODY_38 person and a BODY_18 one, each 3-D keypoint k at
+    /// (500 + 0.75·k, +0.25, +0.5).
+    fn golden_objects() -> ObjectsStamped {
+        let text =
+            std::fs::read_to_string(crate::test_files::repo("tests/fixtures/cdr_golden.json"))
+                .unwrap();
+        let fixtures: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let fixture = fixtures["messages"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["type"] == "zed_msgs/msg/ObjectsStamped")
+            .unwrap();
+        let hex = fixture["cdr_hex"].as_str().unwrap();
+        let bytes: Vec<u8> = (0..hex.len())
+            .step_by(2)
+            .map(|k| u8::from_str_radix(&hex[k..k + 2], 16).unwrap())
+            .collect();
+        cdr_encoding::from_bytes::<ObjectsStamped, byteorder::LittleEndian>(&bytes[4..])
+            .unwrap()
+            .0
+    }
+
+    #[test]
+    fn the_independent_serializers_zed_message_gives_each_body_formats_joints() {
+        let read = from_zed(&golden_objects()).unwrap();
+        assert_eq!(read.header.frame_id, "zed_left_camera_frame");
+        let [body_38, body_18] = &read.people[..] else {
+            panic!("two people: {read:?}")
+        };
+        assert_eq!((body_38.id.as_str(), body_18.id.as_str()), ("7", "8"));
+        let at = |k: f64| Point {
+            x: 500.0 + 0.75 * k,
+            y: 500.25 + 0.75 * k,
+            z: 500.5 + 0.75 * k,
+        };
+        let joint = |person: &HumanSkeleton, name: &str| {
+            let joint = person.joints.iter().find(|j| j.name == name);
+            joint
+                .unwrap_or_else(|| panic!("{}: no {name}", person.id))
+                .position
+        };
+        // BODY_38_PARTS: 0 pelvis, 4 neck, 5 nose (for the head), 12/13 shoulders, 17 right
+        // wrist, 23 right ankle. BODY_18_PARTS (COCO): 0 nose, 1 neck, 2 right shoulder, 7 left
+        // wrist, 8/11 right and left hip, whose middle is the pelvis.
+        for (person, name, k) in [
+            (body_38, "pelvis", 0.0),
+            (body_38, "neck", 4.0),
+            (body_38, "head", 5.0),
+            (body_38, "left_shoulder", 12.0),
+            (body_38, "right_shoulder", 13.0),
+            (body_38, "right_wrist", 17.0),
+            (body_38, "right_ankle", 23.0),
+            (body_18, "head", 0.0),
+            (body_18, "neck", 1.0),
+            (body_18, "right_shoulder", 2.0),
+            (body_18, "left_wrist", 7.0),
+            (body_18, "right_hip", 8.0),
+            (body_18, "pelvis", 9.5),
+        ] {
+            assert_eq!(joint(person, name), at(k), "{}: {name}", person.id);
+        }
+        for person in [body_38, body_18] {
+            assert_eq!(
+                person.joints.len(),
+                15,
+                "{}: every canonical joint",
+                person.id
+            );
+        }
+    }
     #[test]
     fn every_body_format_gives_the_canonical_joints_at_their_keypoints() {
         let skeleton = circular_operator().skeleton_at(10.0);
