@@ -40,51 +40,6 @@ fn run_launch(extra: &[&str], runs: &Path, domain: &str) -> Value {
     serde_json::from_str(&text).unwrap()
 }
 
-/// The run folder opened as a rosbag2 bag by rosbags' `AnyReader`: every topic the MCAP readers
-/// count, with the same count in the metadata and read back, and each topic's offered QoS as
-/// the graph's nodes publish it (so `ros2 bag play` replays the latched ones transient-local).
-fn check_bag(dir: &Path, mcap: &Value) {
-    let bag = support::read_bag(dir);
-    let counts = mcap["counts"].as_object().unwrap();
-    let topics = bag["topics"].as_object().unwrap();
-    assert_eq!(
-        topics.keys().collect::<Vec<_>>(),
-        counts.keys().collect::<Vec<_>>(),
-        "the bag's topics are the MCAP's"
-    );
-    for (topic, count) in counts {
-        assert_eq!(&topics[topic]["count"], count, "{topic} in metadata.yaml");
-        assert_eq!(
-            &topics[topic]["read"], count,
-            "{topic} read through the bag"
-        );
-    }
-    let total: u64 = counts.values().map(|c| c.as_u64().unwrap()).sum();
-    assert_eq!(bag["message_count"], total);
-    let infinite = serde_json::json!({"sec": 9_223_372_036_u64, "nsec": 854_775_807});
-    let qos = |history: &str, depth: u64, reliability: &str, durability: &str| {
-        serde_json::json!([{
-            "history": history, "depth": depth, "reliability": reliability,
-            "durability": durability, "deadline": infinite, "lifespan": infinite,
-            "liveliness": "automatic", "liveliness_lease_duration": infinite,
-            "avoid_ros_namespace_conventions": false,
-        }])
-    };
-    let per_tick = qos("keep_last", 1000, "reliable", "transient_local");
-    for (topic, expected) in [
-        ("/cdpm/joint_states", &per_tick),
-        ("/tf", &per_tick),
-        (
-            "/cdpm/plant_hold",
-            &qos("keep_last", 1, "reliable", "transient_local"),
-        ),
-        ("/clock", &qos("keep_last", 5, "reliable", "volatile")),
-        ("/rosout", &per_tick),
-    ] {
-        assert_eq!(&topics[topic]["qos"], expected, "{topic}");
-    }
-}
-
 fn check_mcap(path: &Path) {
     let found = read_mcap(path);
     assert_eq!(found["profile"], "ros2");
@@ -113,7 +68,7 @@ fn check_mcap(path: &Path) {
     }
     assert_eq!(found["counts"]["/cdpm/events"], 32);
     support::views::check_frames(&found, 200);
-    check_bag(path.parent().unwrap(), &found);
+    support::bag::check_bag(path.parent().unwrap(), &found);
     assert_eq!(found["encodings"]["/rosout"][0], "ros2msg");
     assert!(
         found["rosout"].as_array().unwrap().iter().any(|line| {

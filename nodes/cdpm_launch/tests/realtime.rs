@@ -34,6 +34,10 @@ fn default_launch_runs_in_real_time_on_the_path_with_carriage_dynamics() {
     let mcap = runs_in_real_time(runs.path(), "default", 10.0, 210);
     let found = read_mcap(&mcap);
     assert_on_the_system_clock(&found);
+    support::bag::check_bag(mcap.parent().unwrap(), &found);
+    for latched in ["/tf_static", "/cdpm/robot_description"] {
+        assert!(found["counts"].get(latched).is_some(), "{latched} recorded");
+    }
     support::views::check_frames(&found, 210);
     support::views::check_cable_markers(&found);
     let summary = std::fs::read_to_string(runs.path().join("default/summary.json")).unwrap();

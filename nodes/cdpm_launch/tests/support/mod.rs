@@ -4,6 +4,7 @@
 
 #![allow(dead_code)] // each test binary uses its own subset
 
+pub mod bag;
 pub mod offline;
 pub mod peers;
 pub mod report;
