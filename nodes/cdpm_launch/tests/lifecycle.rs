@@ -1,6 +1,6 @@
 //! The managed nodes' lifecycle, driven by a client of its services as `ros2 lifecycle` would:
-//! the plant alone through every transition, and the plant of a running graph deactivated and
-//! activated again, standing still while inactive.
+//! the plant alone through every transition, and the plant and the kinematics of a running
+//! graph deactivated and activated again, the platform standing still while either is inactive.
 
 mod support;
 
@@ -24,15 +24,19 @@ use support::{edited_launch_file, launcher_for, node_binary, read_mcap, repo};
 
 const DOMAIN: u16 = 85;
 const PLANT: &str = "/cdpm/cdpm_plant";
+const KINEMATICS: &str = "/cdpm/cdpm_kinematics";
 /// Longest wait for one answer (discovery included).
 const ANSWER_LIMIT: Duration = Duration::from_secs(20);
 
-/// A client of one managed node's lifecycle and e-stop reset.
+/// The realtime graphs take turns: two at once on a 2-core machine start ticks late.
+static ONE_GRAPH: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// A client of one managed node's lifecycle and, for the plant, its e-stop reset.
 struct Managed {
     get_state: Client<EmptyRequest, GetStateResponse>,
     change_state: Client<ChangeStateRequest, ChangeStateResponse>,
     available: Client<EmptyRequest, GetAvailableTransitionsResponse>,
-    reset: Client<TriggerRequest, TriggerResponse>,
+    reset: Option<Client<TriggerRequest, TriggerResponse>>,
 }
 
 /// Sends `call()`, a query, until an answer comes (one sent or answered before discovery has
@@ -70,14 +74,17 @@ impl Managed {
             self.get_state.wait_for_service(node.inner()).await;
             self.change_state.wait_for_service(node.inner()).await;
             self.available.wait_for_service(node.inner()).await;
-            self.reset.wait_for_service(node.inner()).await;
+            if let Some(reset) = &self.reset {
+                reset.wait_for_service(node.inner()).await;
+            }
         };
         tokio::time::timeout(ANSWER_LIMIT, matching)
             .await
-            .expect("the plant's services within the limit");
+            .expect("the node's services within the limit");
     }
 
-    fn of(node: &mut RosNode<()>, target: &str) -> Self {
+    /// A client of `target`'s lifecycle, and of its `~/reset_estop` if it has one.
+    fn of(node: &mut RosNode<()>, target: &str, has_reset: bool) -> Self {
         let service = |name: &str| format!("{target}/{name}");
         Self {
             get_state: node
@@ -92,9 +99,10 @@ impl Managed {
                     &service_type("GetAvailableTransitions"),
                 )
                 .unwrap(),
-            reset: node
-                .client(&service("reset_estop"), &trigger_type())
-                .unwrap(),
+            reset: has_reset.then(|| {
+                node.client(&service("reset_estop"), &trigger_type())
+                    .unwrap()
+            }),
         }
     }
 
@@ -135,7 +143,10 @@ impl Managed {
     async fn reset(&self) -> TriggerResponse {
         once(
             "reset_estop",
-            self.reset.async_call_service(TriggerRequest::default()),
+            self.reset
+                .as_ref()
+                .expect("a node with an e-stop")
+                .async_call_service(TriggerRequest::default()),
         )
         .await
     }
@@ -195,7 +206,7 @@ fn a_client_drives_the_plant_through_its_lifecycle_and_it_ticks_only_while_activ
         .unwrap();
     cdpm_test_harness::runtime().block_on(async {
         let mut node = client("lifecycle_test");
-        let managed = Managed::of(&mut node, PLANT);
+        let managed = Managed::of(&mut node, PLANT, true);
         // Taken as they come, as (start, goal) labels.
         let events = transition_events(&mut node, PLANT);
         let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
@@ -297,6 +308,7 @@ fn a_client_drives_the_plant_through_its_lifecycle_and_it_ticks_only_while_activ
 /// 210 ticks and ends normally.
 #[test]
 fn a_deactivated_plant_stands_still_and_goes_on_once_activated_and_reset() {
+    let _alone = ONE_GRAPH.lock();
     if rerun_isolated(
         "a_deactivated_plant_stands_still_and_goes_on_once_activated_and_reset",
         "",
@@ -311,7 +323,7 @@ fn a_deactivated_plant_stands_still_and_goes_on_once_activated_and_reset() {
     let inactive_for = Duration::from_secs(1);
     cdpm_test_harness::runtime().block_on(async {
         let mut node = client("lifecycle_test");
-        let managed = Managed::of(&mut node, PLANT);
+        let managed = Managed::of(&mut node, PLANT, true);
         let commands = node
             .subscription::<WinchCommand>(&names::WINCH_CMD)
             .unwrap();
@@ -378,5 +390,81 @@ fn a_deactivated_plant_stands_still_and_goes_on_once_activated_and_reset() {
             (a - b).abs() < 1e-9,
             "moved while inactive: {stood:?} -> {went_on:?}"
         );
+    }
+}
+
+/// The kinematics of a running realtime graph (`default.yaml`), deactivated by a client mid-run
+/// and activated again a second later: while inactive it sends no winch command and the
+/// platform stands still (the plant holds on the lost commands); once active again the commands
+/// come back and the run goes on to its 210 ticks and ends normally.
+#[test]
+fn a_deactivated_kinematics_sends_nothing_and_the_graph_goes_on_once_activated() {
+    let _alone = ONE_GRAPH.lock();
+    if rerun_isolated(
+        "a_deactivated_kinematics_sends_nothing_and_the_graph_goes_on_once_activated",
+        "",
+    ) {
+        return;
+    }
+    let runs = tempfile::tempdir().unwrap();
+    let file = edited_launch_file(runs.path(), "default", |text| text);
+    let launcher = launcher_for(&file, runs.path(), &DOMAIN.to_string())
+        .spawn()
+        .unwrap();
+    let quiet = cdpm_test_harness::runtime().block_on(async {
+        let mut node = client("lifecycle_test");
+        let managed = Managed::of(&mut node, KINEMATICS, false);
+        let commands = node
+            .subscription::<WinchCommand>(&names::WINCH_CMD)
+            .unwrap();
+        let mut commands = Box::pin(commands.async_stream());
+        // Well under way: 20 winch commands.
+        for _ in 0..20 {
+            assert!(
+                yields(&mut commands, Duration::from_secs(60)).await,
+                "the graph did not get going"
+            );
+        }
+        managed.matched(&mut node).await;
+        assert!(managed.change("deactivate").await);
+        assert_eq!(managed.state().await, "inactive");
+        // What was in flight arrives; then nothing for a second.
+        while yields(&mut commands, Duration::from_millis(300)).await {}
+        let from = cdpm_ros::clock::wall_time().to_nanos();
+        assert!(
+            !yields(&mut commands, Duration::from_secs(1)).await,
+            "a winch command while inactive"
+        );
+        let until = cdpm_ros::clock::wall_time().to_nanos();
+        assert!(managed.change("activate").await);
+        assert!(
+            yields(&mut commands, Duration::from_secs(5)).await,
+            "no winch command once active again"
+        );
+        node.shutdown().await;
+        (from, until)
+    });
+    let output = launcher.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let found = read_mcap(&runs.path().join("default/run.mcap"));
+    assert_eq!(found["counts"]["/cdpm/joint_states"], 210, "{stderr}");
+    // The platform where the measured lengths put it, at every tick of the quiet second.
+    let stood: Vec<Vec<f64>> = found["poses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| (quiet.0..quiet.1).contains(&p[0].as_i64().unwrap()))
+        .map(|p| support::floats(p)[1..4].to_vec())
+        .collect();
+    assert!(
+        stood.len() >= 5,
+        "{} ticks in the quiet second",
+        stood.len()
+    );
+    for pose in &stood {
+        for (a, b) in pose.iter().zip(&stood[0]) {
+            assert!((a - b).abs() < 1e-9, "moved while inactive: {stood:?}");
+        }
     }
 }
