@@ -46,8 +46,10 @@ fn a_bad_params_file_stops_the_node_naming_the_field() {
 }
 
 /// A params file shared by every node, as a ROS 2 workspace has: what its `/**` block gives that
-/// a node does not declare is ignored with one warning per node, and every node runs; the same
-/// name in one node's own block stops that node, naming it.
+/// a node does not declare is ignored with one warning per node, and every node runs (those of
+/// `human_circular.yaml` in lockstep and of `default.yaml` in real time: ten of the eleven, all
+/// but the command guard, which waits for a driver); the same name in one node's own block
+/// stops that node, naming it.
 #[test]
 fn a_shared_wildcard_params_file_starts_every_node_and_a_named_typo_stops_one() {
     if rerun_isolated(
@@ -56,18 +58,16 @@ fn a_shared_wildcard_params_file_starts_every_node_and_a_named_typo_stops_one() 
     ) {
         return;
     }
-    // Every node the launch file starts.
-    let launch = launch_file_nodes("thesis_circular");
-    let nodes: Vec<&str> = launch
-        .iter()
-        .map(|n| n["executable"].as_str().unwrap())
-        .collect();
-    assert_eq!(nodes.len(), 6, "{nodes:?}");
     let dir = tempfile::tempdir().unwrap();
-    let run = |name: &str, params_text: &str| {
-        let params = dir.path().join(format!("{name}.yaml"));
+    // `launch` with every node given `params_text` as a params file, and 20 ticks.
+    let run = |launch: &str, ticks: &str, params_text: &str| {
+        let nodes: Vec<String> = launch_file_nodes(launch)
+            .iter()
+            .map(|n| n["executable"].as_str().unwrap().to_owned())
+            .collect();
+        let params = dir.path().join(format!("{launch}.params.yaml"));
         std::fs::write(&params, params_text).unwrap();
-        let file = edited_launch_file(dir.path(), "thesis_circular", |mut text| {
+        let file = edited_launch_file(dir.path(), launch, |mut text| {
             for node in &nodes {
                 text = text.replace(
                     &format!("  - executable: {node}\n"),
@@ -77,36 +77,47 @@ fn a_shared_wildcard_params_file_starts_every_node_and_a_named_typo_stops_one() 
                     ),
                 );
             }
-            text.replace("ticks: 200", "ticks: 20")
+            text.replace(ticks, "ticks: 20")
         });
         let output = launcher_for(&file, dir.path(), "78").output().unwrap();
         (
+            nodes,
             output.status.success(),
             String::from_utf8_lossy(&output.stderr).into_owned(),
         )
     };
-    let shared = "/**:\n  ros__parameters:\n    use_sim_time: true\n    \
-                  vendor_gain: 2.5\n    qos_overrides_typo: 1\n";
-    let (success, stderr) = run("shared", shared);
-    assert!(success, "{stderr}");
-    for node in &nodes {
-        let warnings: Vec<&str> = stderr
-            .lines()
-            .filter(|line| {
-                line.contains(&format!("[cdpm.{node}]"))
-                    && line.contains("ignoring parameters this node does not declare")
-            })
-            .collect();
-        assert_eq!(warnings.len(), 1, "{node}: {stderr}");
-        assert!(
-            warnings[0].contains("'vendor_gain'") && warnings[0].contains("'qos_overrides_typo'"),
-            "{}",
-            warnings[0]
-        );
+    let unknown = "    vendor_gain: 2.5\n    qos_overrides_typo: 1\n";
+    let lockstep = format!("/**:\n  ros__parameters:\n    use_sim_time: true\n{unknown}");
+    let realtime = format!("/**:\n  ros__parameters:\n{unknown}");
+    let mut started = std::collections::BTreeSet::new();
+    for (launch, ticks, shared) in [
+        ("human_circular", "ticks: 206", &lockstep),
+        ("default", "ticks: 210", &realtime),
+    ] {
+        let (nodes, success, stderr) = run(launch, ticks, shared);
+        assert!(success, "{launch}: {stderr}");
+        for node in &nodes {
+            let warnings: Vec<&str> = stderr
+                .lines()
+                .filter(|line| {
+                    line.contains(&format!("[cdpm.{node}]"))
+                        && line.contains("ignoring parameters this node does not declare")
+                })
+                .collect();
+            assert_eq!(warnings.len(), 1, "{launch}, {node}: {stderr}");
+            assert!(
+                warnings[0].contains("'vendor_gain'")
+                    && warnings[0].contains("'qos_overrides_typo'"),
+                "{}",
+                warnings[0]
+            );
+        }
+        started.extend(nodes);
     }
+    assert_eq!(started.len(), 10, "{started:?}");
     let named =
-        format!("{shared}/cdpm/cdpm_kinematics:\n  ros__parameters:\n    vendor_gain: 2.5\n");
-    let (success, stderr) = run("named", &named);
+        format!("{lockstep}/cdpm/cdpm_kinematics:\n  ros__parameters:\n    vendor_gain: 2.5\n");
+    let (_, success, stderr) = run("human_circular", "ticks: 206", &named);
     assert!(!success, "{stderr}");
     assert!(
         stderr.contains("unknown parameter 'vendor_gain' for node /cdpm/cdpm_kinematics"),
