@@ -103,8 +103,10 @@ pub fn check_cable_markers(found: &Value) {
 /// `summary`): clouds came, in `world` with x, y, z and margin; the first and the last hold
 /// exactly the boundary shell of what `cdpm workspace --points` finds feasible at the carriages
 /// of the `joint_states` their stamp names (each feasible point one of whose six neighbours
-/// along the grid's axes is not, worked out here from the CSV), every margin ≥ 0; and the
-/// summary's volumes are what `cdpm workspace` reports at the start's and the end's carriages.
+/// along the grid's axes is not, worked out here from the CSV), every margin ≥ 0, each message
+/// under 512 KB; the newest map's status on `/diagnostics` has the volume `cdpm workspace`
+/// finds at its carriages and a mean margin; and the summary's volumes are what
+/// `cdpm workspace` reports at the start's and the end's carriages.
 pub fn check_workspace(found: &Value, summary: &Value) {
     let clouds = found["workspace"].as_array().unwrap();
     assert!(clouds.len() >= 2, "{} workspace clouds", clouds.len());
@@ -140,7 +142,40 @@ pub fn check_workspace(found: &Value, summary: &Value) {
             let off = (0..3).map(|k| (got[k] - want[k]).abs()).fold(0.0, f64::max);
             assert!(off < 1e-5, "cloud point {got:?}, shell point {want:?}");
         }
+        // Under 512 KB: 16 bytes a point.
+        assert!(points.len() * 16 < 512 * 1024, "{} points", points.len());
     }
+    // The newest map's status on /diagnostics (published at its own rate, so not every map's):
+    // the volume `cdpm workspace` finds at its carriages and step, and a mean margin.
+    let status = found["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .rfind(|s| s[0] == "cdpm/cdpm_workspace" && s[3].get("volume_m3").is_some())
+        .expect("no workspace map status on /diagnostics");
+    let value = |key: &str| -> f64 { status[3][key].as_str().unwrap().parse().unwrap() };
+    let (sec, nanosec) = status[3]["heights_stamp"]
+        .as_str()
+        .unwrap()
+        .split_once('.')
+        .unwrap();
+    let stamp = sec.parse::<i64>().unwrap() * 1_000_000_000 + nanosec.parse::<i64>().unwrap();
+    let state = found["carriage_heights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s[0] == stamp)
+        .unwrap_or_else(|| panic!("no joint_states at the status's stamp {stamp}"));
+    let heights: Vec<f64> = super::thesis_robot()
+        .cables
+        .iter()
+        .map(|c| state[1][format!("{}_carriage", c.name)].as_f64().unwrap())
+        .collect();
+    let step = value("step_m");
+    let volume = feasible_points(&heights, step).len() as f64 * step.powi(3);
+    assert!((value("volume_m3") - volume).abs() < 1e-9, "{status}");
+    assert!(value("mean_margin_n") > 0.0, "{status}");
+
     let rails = &summary["rails"];
     let workspace = &summary["workspace"];
     assert_eq!(workspace["step_m"], 0.1);
