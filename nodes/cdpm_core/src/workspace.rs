@@ -379,16 +379,21 @@ mod tests {
         assert_eq!(margin_map(vec![-1.0; 27]).mean_margin_n(), 0.0);
     }
 
-    #[test]
-    fn margins_give_the_verdicts_of_the_map() {
+    /// The thesis robot, its box at 0.5 m, the level platform, the carriages at home.
+    fn thesis_at_home() -> (Robot, Grid, UnitQuaternion<f64>, Vec<f64>) {
         let robot = Robot::load(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../params/robots/thesis_8cable.yaml"
         ))
         .unwrap();
         let grid = Grid::new(robot.workspace_box, 0.5).unwrap();
-        let level = UnitQuaternion::identity();
-        let z = robot.home_heights();
+        let home = robot.home_heights();
+        (robot, grid, UnitQuaternion::identity(), home)
+    }
+
+    #[test]
+    fn margins_give_the_verdicts_of_the_map() {
+        let (robot, grid, level, z) = thesis_at_home();
         let map = map_workspace(&robot, &z, level, &grid, true, &|_| {});
         let margins = map_margins(&robot, &z, level, &grid);
         assert!(map.feasible_points > 0 && map.feasible_points < map.total_points);
@@ -423,14 +428,7 @@ mod tests {
     #[test]
     fn a_map_is_given_up_between_columns_once_told_and_is_whole_otherwise() {
         use std::sync::atomic::{AtomicUsize, Ordering};
-        let robot = Robot::load(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../params/robots/thesis_8cable.yaml"
-        ))
-        .unwrap();
-        let grid = Grid::new(robot.workspace_box, 0.5).unwrap();
-        let level = UnitQuaternion::identity();
-        let z = robot.home_heights();
+        let (robot, grid, level, z) = thesis_at_home();
         let asked = AtomicUsize::new(0);
         let columns = grid.counts[0] * grid.counts[1];
         let unless = |stop_after: usize| {

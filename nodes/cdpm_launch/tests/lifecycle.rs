@@ -302,6 +302,14 @@ fn a_client_drives_the_plant_through_its_lifecycle_and_it_ticks_only_while_activ
     });
 }
 
+/// `default.yaml` started, recording into `runs`.
+fn default_graph(runs: &std::path::Path) -> Child {
+    let file = edited_launch_file(runs, "default", |text| text);
+    launcher_for(&file, runs, &DOMAIN.to_string())
+        .spawn()
+        .unwrap()
+}
+
 /// The plant of a running realtime graph (`default.yaml`), deactivated by a client mid-run and,
 /// a second later, activated and reset again: while inactive it publishes nothing and the
 /// platform stands still (the pose after equals the pose before); then the run goes on to its
@@ -316,10 +324,7 @@ fn a_deactivated_plant_stands_still_and_goes_on_once_activated_and_reset() {
         return;
     }
     let runs = tempfile::tempdir().unwrap();
-    let file = edited_launch_file(runs.path(), "default", |text| text);
-    let launcher = launcher_for(&file, runs.path(), &DOMAIN.to_string())
-        .spawn()
-        .unwrap();
+    let launcher = default_graph(runs.path());
     let inactive_for = Duration::from_secs(1);
     cdpm_test_harness::runtime().block_on(async {
         let mut node = client("lifecycle_test");
@@ -407,10 +412,7 @@ fn a_deactivated_kinematics_sends_nothing_and_the_graph_goes_on_once_activated()
         return;
     }
     let runs = tempfile::tempdir().unwrap();
-    let file = edited_launch_file(runs.path(), "default", |text| text);
-    let launcher = launcher_for(&file, runs.path(), &DOMAIN.to_string())
-        .spawn()
-        .unwrap();
+    let launcher = default_graph(runs.path());
     let quiet = cdpm_test_harness::runtime().block_on(async {
         let mut node = client("lifecycle_test");
         let managed = Managed::of(&mut node, KINEMATICS, false);
