@@ -1,8 +1,9 @@
 //! Stereolabs ZED body tracking, field for field as in the `zed_msgs` interface package of
 //! release 5.1.1 (zed-ros2-interfaces; unchanged through 5.3.0): `ObjectsStamped` on the ZED
 //! wrapper's `~/body_trk/skeletons`. The 4.x releases named the package `zed_interfaces` with
-//! the same layout: [`ZedInterfacesObjectsStamped`] is that name. Older releases (3.x: 34
-//! keypoints) are not read.
+//! the same layout: [`ZedInterfacesObjectsStamped`] is that name. Older releases are not read:
+//! 3.6–3.8 (`zed_interfaces`, 34 keypoints), and the 18-keypoint layout of the package's first
+//! commit (f766201, 2021-12-01, before any tagged release).
 
 use serde::{Deserialize, Serialize};
 use serde_big_array::BigArray;
