@@ -15,6 +15,25 @@ use cdpm_core::human::Person;
 /// Samples kept: enough for a tracker at 30 Hz and ticks at 10 Hz a second apart.
 const KEPT: usize = 64;
 
+/// How far ahead of its arrival a realtime skeleton may be stamped, ns. A tracker stamps with
+/// the image's time, before the sample is sent: a stamp ahead of the arrival is a clock ahead
+/// of this host's, and the data are that much older than their stamp says.
+const STAMPED_AHEAD_LIMIT_NS: i64 = 100_000_000;
+
+/// Why a realtime sample stamped `stamp_ns` that came at `arrival_ns` (both on this host's
+/// system clock) cannot be trusted, if it cannot: its tracker's clock is ahead of this host's.
+pub fn stamped_ahead(stamp_ns: i64, arrival_ns: i64) -> Option<String> {
+    let ahead = stamp_ns - arrival_ns;
+    (ahead > STAMPED_AHEAD_LIMIT_NS).then(|| {
+        format!(
+            "skeleton stamped {:.3} s after it came (more than {} s): is the tracker's clock \
+             synchronised with this host's?",
+            ahead as f64 / 1e9,
+            STAMPED_AHEAD_LIMIT_NS as f64 / 1e9
+        )
+    })
+}
+
 /// The people a tick is measured against.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PeopleAt<'a> {
@@ -235,6 +254,22 @@ mod tests {
                 "tick at {tick} ms"
             );
         }
+    }
+
+    #[test]
+    fn a_sample_stamped_after_it_came_is_from_a_clock_ahead_of_ours() {
+        assert_eq!(stamped_ahead(1000 * MS, 1000 * MS), None);
+        assert_eq!(stamped_ahead(900 * MS, 1000 * MS), None, "in flight 0.1 s");
+        assert_eq!(
+            stamped_ahead(1100 * MS, 1000 * MS),
+            None,
+            "within the limit"
+        );
+        assert_eq!(
+            stamped_ahead(1900 * MS, 1000 * MS).unwrap(),
+            "skeleton stamped 0.900 s after it came (more than 0.1 s): is the tracker's clock \
+             synchronised with this host's?"
+        );
     }
 
     #[test]

@@ -15,7 +15,7 @@ use cdpm_ros::{Publisher, RosNode, names};
 use futures::{FutureExt, StreamExt};
 use tokio::time::Instant;
 
-use super::people::{PeopleAt, PeopleBuffer};
+use super::people::{PeopleAt, PeopleBuffer, stamped_ahead};
 use super::ros4hri::{PendingBodies, Placement};
 use super::skeletons::{self, SkeletonInput};
 use super::trackers::{Sample, Tracker};
@@ -122,8 +122,14 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
                 }
             }
         }
+        let realtime = !node_clock.uses_sim_time();
         for message in heard.drain(..) {
-            intake.take(message, node_clock.now(), &mut people, |m| {
+            let arrival = node_clock.now();
+            intake.take(message, arrival, &mut people, |m| {
+                let stamp = skeletons::stamp_or(m, arrival).to_nanos();
+                if let Some(why) = stamped_ahead(stamp, arrival.to_nanos()).filter(|_| realtime) {
+                    return Err(why);
+                }
                 let placed = skeletons::in_world(m, &frames, &tf)?;
                 Ok((skeletons::people(&placed, uncertainty_m)?, placed))
             });
