@@ -15,6 +15,11 @@ use serde_json::Value;
 use support::peers::{RunEnd, ik_error, messages_on, peer_lines_ending, stamp_ns, target_of};
 use support::{floats, repo, thesis_robot};
 
+/// The driver runs take turns: two realtime graphs and their drivers at once on a 2-core
+/// machine make the driver's states late (in CI a state came two rail steps behind, and the
+/// kinematics refused the tick; see docs/results.md, "Not yet here").
+static ONE_DRIVER_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// The command chain on the circular trajectory, reading the driver's states, in namespace
 /// `/cdpm` on `domain`.
 fn command_chain(domain: &str) -> Vec<Child> {
@@ -112,6 +117,7 @@ fn by_stamp<'a>(lines: &'a [Value], topic: &str) -> BTreeMap<i64, &'a Value> {
 /// pose with that tick's carriages (to 1e-9 m), and the platform moves.
 #[test]
 fn a_volatile_position_only_driver_drives_the_command_chain() {
+    let _alone = ONE_DRIVER_RUN.lock();
     if rerun_isolated(
         "a_volatile_position_only_driver_drives_the_command_chain",
         "",
@@ -189,6 +195,7 @@ fn travel(xs: &[f64]) -> f64 {
 /// hold, where the robot stands.
 #[test]
 fn behind_the_command_guard_a_ros2_control_stack_follows_and_its_bad_state_or_estop_stop_it() {
+    let _alone = ONE_DRIVER_RUN.lock();
     if rerun_isolated(
         "behind_the_command_guard_a_ros2_control_stack_follows_and_its_bad_state_or_estop_stop_it",
         "",
