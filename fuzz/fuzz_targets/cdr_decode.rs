@@ -35,7 +35,7 @@ use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_nodes::collision_monitor::kinect::from_azure_kinect;
 use cdpm_nodes::collision_monitor::ros4hri::{PendingBodies, Placement};
-use cdpm_nodes::collision_monitor::skeletons::{checked_native, people};
+use cdpm_nodes::collision_monitor::skeletons::{checked_native, in_world, people};
 use cdpm_nodes::collision_monitor::zed::from_zed;
 use cdpm_nodes::collision_monitor::{CollisionConfig, CollisionTick};
 use cdpm_nodes::kinematics::Winches;
@@ -74,7 +74,8 @@ fn at_rest(robot: &Robot) -> (PoseStamped, JointState) {
 fn measure(robot: &Robot, skeletons: &HumanSkeletonArray) {
     let config = CollisionConfig::default();
     let people = checked_native(skeletons)
-        .and_then(|()| people(skeletons, &config.frames(), &TfBuffer::default(), config.tracker_uncertainty_m));
+        .and_then(|()| in_world(skeletons, &config.frames(), &TfBuffer::default()))
+        .and_then(|placed| people(&placed, config.tracker_uncertainty_m));
     let (pose, state) = at_rest(robot);
     let mut monitor = CollisionTick::new(robot.clone(), &config);
     let _ = monitor.tick(state.header.stamp, &pose, &state, people.as_deref().map_err(Clone::clone));
