@@ -35,7 +35,7 @@ use cdpm_core::reconfig::ThesisRuleConfig;
 use cdpm_msgs::std_msgs::Header;
 use cdpm_nodes::collision_monitor::kinect::from_azure_kinect;
 use cdpm_nodes::collision_monitor::ros4hri::{PendingBodies, Placement};
-use cdpm_nodes::collision_monitor::skeletons::{checked_native, in_world, people};
+use cdpm_nodes::collision_monitor::skeletons::{self, checked_native};
 use cdpm_nodes::collision_monitor::zed::from_zed;
 use cdpm_nodes::collision_monitor::{CollisionConfig, CollisionTick};
 use cdpm_nodes::kinematics::Winches;
@@ -71,11 +71,11 @@ fn at_rest(robot: &Robot) -> (PoseStamped, JointState) {
 
 /// The people of a decoded skeleton message measured against the robot at rest, as the
 /// collision monitor does when it arrives.
-fn measure(robot: &Robot, skeletons: &HumanSkeletonArray) {
+fn measure(robot: &Robot, message: &HumanSkeletonArray) {
     let config = CollisionConfig::default();
-    let people = checked_native(skeletons)
-        .and_then(|()| in_world(skeletons, &config.frames(), &TfBuffer::default()))
-        .and_then(|placed| people(&placed, config.tracker_uncertainty_m));
+    let people = checked_native(message)
+        .and_then(|()| skeletons::measure(message, &config.frames(), &TfBuffer::default(), config.tracker_uncertainty_m))
+        .map(|(people, _)| people);
     let (pose, state) = at_rest(robot);
     let mut monitor = CollisionTick::new(robot.clone(), &config);
     let _ = monitor.tick(state.header.stamp, &pose, &state, people.as_deref().map_err(Clone::clone));

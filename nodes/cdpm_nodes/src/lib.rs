@@ -112,8 +112,8 @@ pub(crate) mod test_files {
         tf: &crate::tf_buffer::TfBuffer,
         uncertainty_m: f64,
     ) -> Result<Vec<cdpm_core::human::Person>, String> {
-        use crate::collision_monitor::skeletons;
-        skeletons::people(&skeletons::in_world(message, frames, tf)?, uncertainty_m)
+        crate::collision_monitor::skeletons::measure(message, frames, tf, uncertainty_m)
+            .map(|(people, _)| people)
     }
 
     /// Skeletons in `world` only: no tracker frame.

@@ -127,11 +127,10 @@ pub async fn serve(node: &mut RosNode<CollisionConfig>) -> Result<(), String> {
             let arrival = node_clock.now();
             intake.take(message, arrival, &mut people, |m| {
                 let stamp = skeletons::stamp_or(m, arrival).to_nanos();
-                if let Some(why) = stamped_ahead(stamp, arrival.to_nanos()).filter(|_| realtime) {
-                    return Err(why);
+                match stamped_ahead(stamp, arrival.to_nanos()).filter(|_| realtime) {
+                    Some(why) => Err(why),
+                    None => skeletons::measure(m, &frames, &tf, uncertainty_m),
                 }
-                let placed = skeletons::in_world(m, &frames, &tf)?;
-                Ok((skeletons::people(&placed, uncertainty_m)?, placed))
             });
         }
         if crate::apply_updates(&mut updates, &mut tick) {
@@ -177,9 +176,6 @@ struct Intake {
     log: NodeLog,
 }
 
-/// The people of a sample and the sample in the world frame, or why they are not known.
-type Measured = Result<(Vec<Person>, HumanSkeletonArray), String>;
-
 impl Intake {
     /// Takes in `message`, heard at `arrival`: the people `measure` finds in it go to `people`
     /// (or why they are not known), and out on `skeletons` unless the sample was already in.
@@ -188,7 +184,7 @@ impl Intake {
         message: HumanSkeletonArray,
         arrival: Time,
         people: &mut PeopleBuffer,
-        measure: impl FnOnce(&HumanSkeletonArray) -> Measured,
+        measure: impl FnOnce(&HumanSkeletonArray) -> Result<(Vec<Person>, HumanSkeletonArray), String>,
     ) {
         let stamp = skeletons::stamp_or(&message, arrival);
         if !self.gate.admits(stamp) {

@@ -272,6 +272,18 @@ pub fn people(message: &HumanSkeletonArray, uncertainty_m: f64) -> Result<Vec<Pe
         .collect()
 }
 
+/// The people of a checked `message` and the message [`in_world`], as the collision monitor
+/// measures a sample; or why its people are not known.
+pub fn measure(
+    message: &HumanSkeletonArray,
+    frames: &Frames,
+    tf: &TfBuffer,
+    uncertainty_m: f64,
+) -> Result<(Vec<Person>, HumanSkeletonArray), String> {
+    let placed = in_world(message, frames, tf)?;
+    Ok((people(&placed, uncertainty_m)?, placed))
+}
+
 /// A skeleton as the native message carries it, for `cdpm_human_sim`: the canonical joints
 /// seen, and every canonical limb.
 pub fn native_person(id: &str, skeleton: &cdpm_core::human::Skeleton) -> HumanSkeleton {

@@ -94,6 +94,13 @@ impl Schedule {
         self.coalesced
     }
 
+    /// Whether any carriage is farther than the threshold `from` where it was.
+    fn moved(&self, from: &[f64], to: &[f64]) -> bool {
+        from.iter()
+            .zip(to)
+            .any(|(a, b)| (a - b).abs() > self.move_threshold_m)
+    }
+
     fn next(&mut self) -> Option<Job> {
         let (stamp, heights) = self.newest.take()?;
         let moved = self
@@ -113,14 +120,6 @@ impl Schedule {
             heights,
             resolution,
         })
-    }
-}
-
-impl Schedule {
-    fn moved(&self, from: &[f64], to: &[f64]) -> bool {
-        from.iter()
-            .zip(to)
-            .any(|(a, b)| (a - b).abs() > self.move_threshold_m)
     }
 }
 
